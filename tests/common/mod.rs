@@ -1,0 +1,163 @@
+//! Helpers shared by the tests that run `shipcast` processes: spawning `serve`, `replay` and
+//! friends with logs to files, waiting for them, and reading what they recorded.
+#![allow(dead_code)] // each test binary uses a different subset
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use shipcast::vessel::scenario::Scenario;
+
+pub const BIN: &str = env!("CARGO_BIN_EXE_shipcast");
+
+/// The tests here run one at a time: iceoryx2 cleans up dead nodes when other nodes start,
+/// so a parallel test could remove the killed publisher before the daemon under test finds it.
+pub static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+pub fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+pub const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/models/course-keeping");
+
+pub fn prefix(test: &str) -> String {
+    format!("shipcast-test-{}-{test}/", std::process::id())
+}
+
+/// A 60 s course-keeping voyage of the reference scenario (seed 11, run 0).
+pub fn voyage(dir: &Path) -> PathBuf {
+    let mut sc = Scenario::builtin("course-keeping").unwrap();
+    sc.config.duration = 60.0;
+    let run = sc.run(11, 0).unwrap();
+    let path = dir.join("ck.mcap");
+    shipcast::cli::write_voyage(&path, &sc, 11, 0, &run).unwrap();
+    path
+}
+
+pub fn spawn(args: &[&str], log: &Path) -> Child {
+    Command::new(BIN)
+        .args(args)
+        .env("RUST_LOG", "shipcast=info")
+        .stdout(Stdio::piped())
+        .stderr(std::fs::File::create(log).unwrap())
+        .spawn()
+        .unwrap()
+}
+
+/// Starts `shipcast replay` of `voyage` on prefix `p` at `speed`, from data time `from`.
+pub fn spawn_replay(voyage: &Path, p: &str, speed: &str, from: Option<f64>, log: &Path) -> Child {
+    let mut args = vec!["replay".to_owned(), voyage.display().to_string()];
+    args.extend(["--prefix", p, "--speed", speed].map(str::to_owned));
+    if let Some(t) = from {
+        args.extend(["--from".to_owned(), t.to_string()]);
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    spawn(&args, log)
+}
+
+/// Starts `shipcast serve` with the bundled course-keeping model on prefix `p`.
+pub fn spawn_serve(
+    p: &str,
+    clock: &str,
+    members: usize,
+    horizon: usize,
+    ticks: Option<u64>,
+    rec: &Path,
+    log: &Path,
+) -> Child {
+    let (m, h) = (members.to_string(), horizon.to_string());
+    let mut args = vec![
+        "serve",
+        "--model",
+        MODEL,
+        "--prefix",
+        p,
+        "--clock",
+        clock,
+        "--members",
+        &m,
+        "--horizon",
+        &h,
+        "--record-dir",
+        rec.to_str().unwrap(),
+    ];
+    let t = ticks.map(|t| t.to_string());
+    if let Some(t) = &t {
+        args.extend(["--ticks", t.as_str()]);
+    }
+    spawn(&args, log)
+}
+
+pub fn wait(
+    child: &mut Child,
+    within: Duration,
+    what: &str,
+    log: &Path,
+) -> std::process::ExitStatus {
+    let t0 = Instant::now();
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return s;
+        }
+        if t0.elapsed() > within {
+            let _ = child.kill();
+            panic!(
+                "{what} still running after {within:?}; log:\n{}",
+                std::fs::read_to_string(log).unwrap_or_default()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Waits until the daemon says it has opened every service (so this process does not create
+/// them at the same instant).
+pub fn wait_listening(log: &Path) {
+    wait_for(
+        || std::fs::read_to_string(log).is_ok_and(|l| l.contains("listening on")),
+        "the daemon's \"listening on\" line",
+    );
+}
+
+pub fn wait_for(mut ready: impl FnMut() -> bool, what: &str) {
+    let t0 = Instant::now();
+    while !ready() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "{what}: not there after 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+pub fn recordings(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .collect();
+    v.sort();
+    v
+}
+
+pub fn python_reads(file: &Path) {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/mcap_reader/read_voyage.py");
+    let out = Command::new("python3")
+        .arg(&script)
+        .arg(file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "the Python mcap reader rejects {}: {}{}",
+        file.display(),
+        String::from_utf8_lossy(&out.stderr),
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for topic in ["/forecast", "/status", "/ship_state", "/wave_field"] {
+        assert!(
+            v["channels"][topic]["messages"].as_u64().unwrap_or(0) > 0,
+            "{topic} missing in {v:#}"
+        );
+    }
+}
