@@ -186,6 +186,9 @@ pub struct SimulateArgs {
     /// Do not fail when runs diverge (capsize in the hard SS7 turn): report and skip them.
     #[arg(long)]
     pub skip_diverged: bool,
+    /// Recorded duration, s (default: the scenario's `duration`).
+    #[arg(long)]
+    pub duration: Option<f64>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -403,7 +406,13 @@ pub fn write_voyage(
 }
 
 fn simulate(a: SimulateArgs) -> Result<()> {
-    let scenario = load_scenario(a.scenario.as_deref(), a.builtin.as_deref())?;
+    let mut scenario = load_scenario(a.scenario.as_deref(), a.builtin.as_deref())?;
+    if let Some(d) = a.duration {
+        if !(d.is_finite() && d > 0.0) {
+            bail!("--duration {d}: must be a positive number of seconds");
+        }
+        scenario.config.duration = d;
+    }
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("creating output directory {}", a.out.display()))?;
     let name = scenario.config.name.clone();

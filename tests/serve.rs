@@ -10,10 +10,8 @@ use std::time::{Duration, Instant};
 
 use shipcast::daemon::ipc::{self, Direction, Names};
 use shipcast::msg::{self, ForecastJson, ShipState, WaveField, WaveFieldJson};
-use shipcast::train::dataset::VoyageData;
 use shipcast::vessel::scenario::Scenario;
 use shipcast::voyage::{ReadOptions, Voyage};
-use shipcast::workflow::{self, EnsembleConfig};
 
 mod common;
 use common::*;
@@ -25,7 +23,6 @@ fn serve_forecasts_a_replayed_voyage_for_a_separate_subscriber() {
     let path = voyage(dir.path());
     let rec = dir.path().join("rec");
     let p = prefix("e2e");
-    std::fs::copy(&path, "/tmp/e2e-ck.mcap").unwrap();
     let ticks = 40;
     let (members, horizon) = (8, 20);
     // The daemon first, then the subscriber once the daemon publishes, then the ship (the
@@ -122,31 +119,7 @@ fn serve_forecasts_a_replayed_voyage_for_a_separate_subscriber() {
 
     // The nowcasts are exactly the offline MC-dropout prediction of the same voyage with the
     // same model, members and seed (the path `shipcast evaluate` takes).
-    let model = shipcast::model::dir::load(Path::new(MODEL)).unwrap();
-    let data = VoyageData::from_voyage(Voyage::read(&path).unwrap()).unwrap();
-    let offline = workflow::predict_voyages(
-        &model,
-        &[data],
-        &EnsembleConfig {
-            members: members as usize,
-            seed: 0,
-        },
-    )
-    .unwrap();
-    for (i, f) in v.forecasts.iter().enumerate() {
-        for d in 0..6 {
-            assert_eq!(
-                f.dofs[d].nowcast_mean,
-                offline[0].mean[i * 6 + d],
-                "tick {i} dof {d}"
-            );
-            assert_eq!(
-                f.dofs[d].nowcast_std,
-                offline[0].std[i * 6 + d],
-                "tick {i} dof {d}"
-            );
-        }
-    }
+    assert_nowcasts_are_offline(&v.forecasts, &path, Path::new(MODEL), members as usize);
 }
 
 /// Sends good and bad messages from this process, as a faulty sensor would.

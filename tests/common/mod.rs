@@ -6,7 +6,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use shipcast::msg::ForecastJson;
+use shipcast::train::dataset::VoyageData;
 use shipcast::vessel::scenario::Scenario;
+use shipcast::voyage::Voyage;
+use shipcast::workflow::{self, EnsembleConfig};
 
 pub const BIN: &str = env!("CARGO_BIN_EXE_shipcast");
 
@@ -64,11 +68,28 @@ pub fn spawn_serve(
     rec: &Path,
     log: &Path,
 ) -> Child {
+    let model = Path::new(MODEL);
+    spawn_serve_with(p, model, clock, members, horizon, ticks, rec, log)
+}
+
+/// Starts `shipcast serve` with the model in `model` on prefix `p`, N = `members`, H =
+/// `horizon`, recording into `rec`, stopping after `ticks` ticks if given.
+#[allow(clippy::too_many_arguments)]
+pub fn spawn_serve_with(
+    p: &str,
+    model: &Path,
+    clock: &str,
+    members: usize,
+    horizon: usize,
+    ticks: Option<u64>,
+    rec: &Path,
+    log: &Path,
+) -> Child {
     let (m, h) = (members.to_string(), horizon.to_string());
     let mut args = vec![
         "serve",
         "--model",
-        MODEL,
+        model.to_str().unwrap(),
         "--prefix",
         p,
         "--clock",
@@ -159,5 +180,35 @@ pub fn python_reads(file: &Path) {
             v["channels"][topic]["messages"].as_u64().unwrap_or(0) > 0,
             "{topic} missing in {v:#}"
         );
+    }
+}
+
+/// Requires every nowcast in `forecasts` (one per tick from t = 0) to equal, bit for bit, the
+/// offline MC-dropout prediction of `voyage` with the model in `model_dir`, `members` members
+/// and seed 0: the path `shipcast evaluate` takes.
+pub fn assert_nowcasts_are_offline(
+    forecasts: &[ForecastJson],
+    voyage: &Path,
+    model_dir: &Path,
+    members: usize,
+) {
+    let model = shipcast::model::dir::load(model_dir).unwrap();
+    let data = VoyageData::from_voyage(Voyage::read(voyage).unwrap()).unwrap();
+    let offline =
+        workflow::predict_voyages(&model, &[data], &EnsembleConfig { members, seed: 0 }).unwrap();
+    assert!(forecasts.len() * 6 <= offline[0].mean.len());
+    for (i, f) in forecasts.iter().enumerate() {
+        for d in 0..6 {
+            assert_eq!(
+                f.dofs[d].nowcast_mean,
+                offline[0].mean[i * 6 + d],
+                "tick {i} dof {d}"
+            );
+            assert_eq!(
+                f.dofs[d].nowcast_std,
+                offline[0].std[i * 6 + d],
+                "tick {i} dof {d}"
+            );
+        }
     }
 }
