@@ -138,8 +138,7 @@ fn compare_with_golden(name: &str, got: &[ForecastJson], golden: &[ForecastJson]
             (&w.quality, w.warmup_remaining, w.valid_steps),
             "{at}"
         );
-        for d in 0..6 {
-            let (a, b) = (&g.dofs[d], &w.dofs[d]);
+        for ((a, b), s) in g.dofs.iter().zip(&w.dofs).zip(&scale) {
             assert_eq!(a.name, b.name, "{at}");
             let pairs = [
                 (a.nowcast_mean, b.nowcast_mean),
@@ -150,13 +149,13 @@ fn compare_with_golden(name: &str, got: &[ForecastJson], golden: &[ForecastJson]
             .chain(a.std.iter().copied().zip(b.std.iter().copied()));
             assert_eq!(a.mean.len(), b.mean.len(), "{at} {}", a.name);
             for (x, y) in pairs {
-                let rel = (x - y).abs() / scale[d];
+                let rel = (x - y).abs() / s;
                 worst = worst.max(rel);
                 assert!(
                     rel <= 1e-5,
                     "{at} {}: {x} vs golden {y} ({rel:.1e} of the scale {})",
                     a.name,
-                    scale[d]
+                    s
                 );
             }
         }
