@@ -16,6 +16,7 @@ use crate::vessel::sim::{Run, Sample};
 use crate::vessel::{hull, validation};
 use crate::voyage;
 
+mod demo;
 mod live;
 
 /// shipcast — real-time 6-DoF ship motion forecasting in waves (Silva & Maki's LSTM method).
@@ -98,6 +99,17 @@ pub enum Command {
     /// Stop with SIGTERM or Ctrl-C: the tick finishes, the recording is closed, exit 0.
     #[command(verbatim_doc_comment)]
     Serve(live::ServeArgs),
+    /// The product in one command: simulates a voyage, starts the daemon (bundled model) and
+    /// the ship publishing live over iceoryx2 as separate processes, and shows the forecasts
+    /// (the next 60 s of heave, roll and pitch with their ± 2σ band, the running skill) as
+    /// they arrive. The daemon records MCAP into RECORD_DIR; Ctrl-C stops everything cleanly.
+    ///
+    /// Examples:
+    ///   shipcast demo                                       # 30 min of SS7, real time
+    ///   shipcast demo --speed 10 --duration 600             # ten times faster
+    ///   shipcast demo --builtin turning-circle --speed 4
+    #[command(verbatim_doc_comment)]
+    Demo(demo::DemoArgs),
     /// Publish a voyage's ship states and wave fields over iceoryx2 (as the onboard sensors
     /// would), for `shipcast serve` to forecast from.
     ///
@@ -255,8 +267,11 @@ pub enum BenchCommand {
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Colours only on a terminal: logs to a file or the journal stay plain text.
+    use std::io::IsTerminal;
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
@@ -305,6 +320,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Train(a) => train(a),
         Command::Evaluate(a) => evaluate(a),
         Command::Serve(a) => live::serve(a),
+        Command::Demo(a) => demo::demo(a),
         Command::Replay(a) => live::replay(a),
         Command::Watch(a) => live::watch(a),
         Command::Study { config, out } => study(&config, &out),

@@ -6,7 +6,9 @@
 //! - [`ipc`]: the iceoryx2 edge, one helper that opens every service the same way;
 //! - [`recorder`]: the MCAP recorder thread behind a bounded queue;
 //! - [`runtime`]: the loop around them (WaitSet, clock, signals, logging);
-//! - [`bench`]: the tick's compute, measured.
+//! - [`bench`]: the tick's compute, measured;
+//! - [`clients`]: `replay` and `watch`, the daemon's counterparts as separate processes;
+//! - [`display`]: the terminal view of forecasts against the realised motion (pure).
 //!
 //! The physics and the model never import iceoryx2 or MCAP; only `ipc`, `recorder` and
 //! `runtime` do.
@@ -14,6 +16,7 @@
 pub mod bench;
 pub mod clients;
 pub mod config;
+pub mod display;
 pub mod gate;
 pub mod ipc;
 pub mod recorder;

@@ -1,0 +1,412 @@
+//! `shipcast demo`: the product in one command. It simulates a voyage of the ship, starts the
+//! daemon (`shipcast serve`, a child process) and the ship (`shipcast replay` of that voyage at
+//! real-time pace, another child process: the sensors publishing over iceoryx2), subscribes
+//! to the forecasts and the ship's motion itself, and shows them in the terminal
+//! ([`crate::daemon::display`]) until the voyage ends or Ctrl-C. The daemon records MCAP as it
+//! would onboard; the children's logs and the simulated voyage go to `RECORD_DIR/demo/`.
+
+use std::collections::VecDeque;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant, SystemTime};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use iceoryx2::prelude::{CallbackProgression, WaitSetBuilder};
+
+use crate::daemon::display::{self, Skill};
+use crate::daemon::ipc::{self, Direction, Names, Receiver};
+use crate::msg::{Forecast, ShipState};
+
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// Scenario of the simulated ship (TOML). Default: the built-in course-keeping scenario
+    /// (DTMB 5415, 20 kn, SS7 stern-quartering seas, autopilot).
+    #[arg(long, conflicts_with = "builtin")]
+    pub scenario: Option<PathBuf>,
+    /// A built-in scenario instead: course-keeping or turning-circle (which picks the bundled
+    /// turning-circle model unless --model says otherwise).
+    #[arg(long)]
+    pub builtin: Option<String>,
+    /// Sea seed of the voyage.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Length of the simulated voyage (s); the demo ends with it.
+    #[arg(long, default_value_t = 1800.0)]
+    pub duration: f64,
+    /// Pace of the ship: 1 = real time, the daemon on its live clock (as onboard); any other
+    /// factor (10 = ten times faster) runs the daemon on the lockstep clock (data time).
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Daemon configuration (TOML), as for `shipcast serve`. Default: the built-in defaults.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Model directory for the daemon (default: the bundled model for the scenario).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Override the daemon's [ensemble] members.
+    #[arg(long)]
+    pub members: Option<usize>,
+    /// Override the daemon's [ensemble] horizon (steps of 0.5 s).
+    #[arg(long)]
+    pub horizon: Option<usize>,
+    /// Where the daemon records; the demo's voyage and logs go to DIR/demo/.
+    #[arg(long, default_value = "recordings")]
+    pub record_dir: PathBuf,
+    /// iceoryx2 service prefix (`shipcast watch` in another terminal sees the demo's forecasts
+    /// with the default).
+    #[arg(long, default_value = "shipcast/")]
+    pub prefix: String,
+    /// A line every 10 s of data instead of the redrawn view (the default when stdout is not
+    /// a terminal).
+    #[arg(long)]
+    pub plain: bool,
+}
+
+/// A child process whose stderr goes to a log file.
+struct Proc {
+    what: &'static str,
+    child: Child,
+    log: PathBuf,
+}
+
+impl Proc {
+    fn spawn(what: &'static str, args: &[String], log: PathBuf) -> Result<Self> {
+        let exe = std::env::current_exe().context("finding the shipcast executable")?;
+        let file = std::fs::File::create(&log)
+            .with_context(|| format!("creating the log {}", log.display()))?;
+        let mut cmd = Command::new(exe);
+        cmd.args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(file);
+        if std::env::var_os("RUST_LOG").is_none() {
+            cmd.env("RUST_LOG", "shipcast=info");
+        }
+        let child = cmd
+            .spawn()
+            .with_context(|| format!("starting the {what}"))?;
+        Ok(Self { what, child, log })
+    }
+
+    fn log_tail(&self) -> String {
+        let text = std::fs::read_to_string(&self.log).unwrap_or_default();
+        let lines: Vec<&str> = text.lines().collect();
+        lines[lines.len().saturating_sub(15)..].join("\n")
+    }
+
+    /// Exited already? An error carries the log's tail.
+    fn check(&mut self) -> Result<Option<std::process::ExitStatus>> {
+        let s = self
+            .child
+            .try_wait()
+            .with_context(|| format!("checking on the {}", self.what))?;
+        match s {
+            Some(s) if !s.success() => bail!(
+                "the {} exited with {s}; its log ({}) ends:\n{}",
+                self.what,
+                self.log.display(),
+                self.log_tail()
+            ),
+            s => Ok(s),
+        }
+    }
+
+    /// SIGTERM, then up to `within` for a clean exit, then SIGKILL.
+    fn stop(&mut self, within: Duration) -> Result<std::process::ExitStatus> {
+        if let Some(s) = self.child.try_wait()? {
+            return Ok(s);
+        }
+        // SAFETY: kill(2) with the pid of our own child, which has not been reaped yet.
+        unsafe {
+            libc::kill(self.child.id() as libc::pid_t, libc::SIGTERM);
+        }
+        let t0 = Instant::now();
+        while t0.elapsed() < within {
+            if let Some(s) = self.child.try_wait()? {
+                return Ok(s);
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        self.child.kill()?;
+        bail!(
+            "the {} did not stop within {within:?} of SIGTERM (killed); its log: {}",
+            self.what,
+            self.log.display()
+        )
+    }
+}
+
+/// Waits for the daemon's "listening on" line (every service open): clients started before
+/// that could create the same services at the same instant, which iceoryx2 0.10 does not
+/// always survive.
+fn wait_listening(serve: &mut Proc) -> Result<()> {
+    let t0 = Instant::now();
+    loop {
+        let log = std::fs::read_to_string(&serve.log).unwrap_or_default();
+        if log.contains("listening on") {
+            return Ok(());
+        }
+        if serve.check()?.is_some() {
+            bail!(
+                "the daemon exited before listening; log:\n{}",
+                serve.log_tail()
+            );
+        }
+        if t0.elapsed() > Duration::from_secs(60) {
+            bail!(
+                "the daemon did not open its services within 60 s; log:\n{}",
+                serve.log_tail()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+pub fn demo(a: DemoArgs) -> Result<()> {
+    if !(a.duration.is_finite() && a.duration > 0.0) {
+        bail!(
+            "--duration {}: must be a positive number of seconds",
+            a.duration
+        );
+    }
+    if !(a.speed.is_finite() && a.speed > 0.0) {
+        bail!("--speed {}: must be a positive factor", a.speed);
+    }
+    let started = SystemTime::now();
+    let dir = a.record_dir.join("demo");
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+
+    // The ship's voyage, simulated up front (seconds), then published at real-time pace.
+    let mut sc = super::load_scenario(a.scenario.as_deref(), a.builtin.as_deref())?;
+    sc.config.duration = a.duration;
+    let name = sc.config.name.clone();
+    eprintln!(
+        "simulating {:.0} s of the ship ({name}, seed {}) …",
+        a.duration, a.seed
+    );
+    let run = sc.run(a.seed, 0)?;
+    let voyage = dir.join(format!("ship-{name}-seed{}.mcap", a.seed));
+    super::write_voyage(&voyage, &sc, a.seed, 0, &run)?;
+
+    let mut serve_args: Vec<String> = vec!["serve".into(), "--prefix".into(), a.prefix.clone()];
+    serve_args.extend(["--record-dir".into(), a.record_dir.display().to_string()]);
+    if let Some(c) = &a.config {
+        serve_args.extend(["--config".into(), c.display().to_string()]);
+    }
+    let model = a.model.clone().or_else(|| {
+        (a.config.is_none() && name.starts_with("turning"))
+            .then(|| PathBuf::from("config/models/turning-circle"))
+    });
+    if let Some(m) = &model {
+        serve_args.extend(["--model".into(), m.display().to_string()]);
+    }
+    if let Some(n) = a.members {
+        serve_args.extend(["--members".into(), n.to_string()]);
+    }
+    if let Some(h) = a.horizon {
+        serve_args.extend(["--horizon".into(), h.to_string()]);
+    }
+    if a.speed != 1.0 {
+        // The live clock follows the wall clock (data from 10 s ahead would be an outlier);
+        // a faster ship needs the daemon to tick on data time.
+        serve_args.extend(["--clock".into(), "lockstep".into()]);
+    }
+    let mut serve = Proc::spawn("daemon", &serve_args, dir.join("serve.log"))?;
+    if let Err(e) = wait_listening(&mut serve) {
+        let _ = serve.stop(Duration::from_secs(5));
+        return Err(e);
+    }
+
+    let result = watch_while_the_ship_sails(&a, &voyage, &dir, &mut serve);
+    let stopped = serve.stop(Duration::from_secs(10));
+    let view = result?;
+    let status = stopped?;
+    if !status.success() {
+        bail!(
+            "the daemon exited with {status}; log ({}):\n{}",
+            serve.log.display(),
+            serve.log_tail()
+        );
+    }
+    let mut recorded: Vec<PathBuf> = std::fs::read_dir(&a.record_dir)
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .filter(|e| {
+                    e.path().extension().is_some_and(|x| x == "mcap")
+                        && e.metadata()
+                            .and_then(|m| m.modified())
+                            .is_ok_and(|t| t >= started)
+                })
+                .map(|e| e.path())
+                .collect()
+        })
+        .unwrap_or_default();
+    recorded.sort();
+    println!(
+        "\n{} forecasts received{}. Recorded (open in Foxglove, or `shipcast inspect`):",
+        view.forecasts,
+        if view.interrupted {
+            " (stopped by Ctrl-C)"
+        } else {
+            " (the voyage ended)"
+        }
+    );
+    for f in &recorded {
+        println!("  {}", f.display());
+    }
+    println!(
+        "Logs: {} and {}; the ship's voyage: {}",
+        dir.join("serve.log").display(),
+        dir.join("ship.log").display(),
+        voyage.display()
+    );
+    Ok(())
+}
+
+/// What the view saw.
+struct Seen {
+    forecasts: u64,
+    interrupted: bool,
+}
+
+/// Starts the ship, shows the forecasts until the voyage ends or a signal, stops the ship.
+fn watch_while_the_ship_sails(
+    a: &DemoArgs,
+    voyage: &Path,
+    dir: &Path,
+    serve: &mut Proc,
+) -> Result<Seen> {
+    let node = ipc::node("shipcast-demo")?;
+    let names = Names::new(&a.prefix);
+    let forecasts: Receiver<Forecast> =
+        ipc::stream(&node, &names.forecast(), Direction::Output)?.receiver()?;
+    let states: Receiver<ShipState> =
+        ipc::stream(&node, &names.ship_state(), Direction::Input)?.receiver()?;
+    let ship_args: Vec<String> = vec![
+        "replay".into(),
+        voyage.display().to_string(),
+        "--prefix".into(),
+        a.prefix.clone(),
+        "--speed".into(),
+        a.speed.to_string(),
+    ];
+    let mut ship = Proc::spawn("ship (replay)", &ship_args, dir.join("ship.log"))?;
+
+    let waitset = WaitSetBuilder::new()
+        .create::<ipc::Svc>()
+        .map_err(|e| anyhow::anyhow!("iceoryx2: creating the WaitSet: {e:?}"))?;
+    let _wake = waitset
+        .attach_notification(&forecasts.listener)
+        .map_err(|e| anyhow::anyhow!("iceoryx2: attaching the forecast listener: {e:?}"))?;
+    let _poll = waitset
+        .attach_interval(Duration::from_millis(100))
+        .map_err(|e| anyhow::anyhow!("iceoryx2: attaching the interval: {e:?}"))?;
+
+    let redraw = !a.plain && std::io::stdout().is_terminal();
+    let header = format!(
+        "shipcast demo: {} ({}) → serve → this view. Ctrl-C stops.",
+        voyage.file_name().unwrap_or_default().to_string_lossy(),
+        if a.speed == 1.0 {
+            "real time".to_owned()
+        } else {
+            format!("{}× real time", a.speed)
+        }
+    );
+    let mut skill = Skill::new(300.0);
+    let mut past: VecDeque<ShipState> = VecDeque::new();
+    let mut latest: Option<Box<Forecast>> = None;
+    let mut seen = Seen {
+        forecasts: 0,
+        interrupted: false,
+    };
+    let (mut next_line, mut next_skill) = (0.0, 60.0);
+    let end = a.duration;
+    let mut last_forecast = Instant::now();
+    let mut failure: Option<anyhow::Error> = None;
+    let mut out = std::io::stdout().lock();
+    let result = waitset.wait_and_process(|_| {
+        let step = states
+            .drain(|s, _| {
+                skill.add_state(s);
+                past.push_back(*s);
+                while past.front().is_some_and(|p| p.t < s.t - 30.0) {
+                    past.pop_front();
+                }
+            })
+            .and_then(|_| {
+                forecasts.drain(|f, _| {
+                    skill.add_forecast(f);
+                    seen.forecasts += 1;
+                    let mut b = latest.take().unwrap_or_default();
+                    *b = *f;
+                    latest = Some(b);
+                })
+            });
+        match &step {
+            Err(e) => {
+                failure = Some(anyhow::anyhow!("{e}"));
+                return CallbackProgression::Stop;
+            }
+            Ok(0) => {}
+            Ok(_) => {
+                if let Some(f) = &latest {
+                    let text = if redraw {
+                        let footer = format!("\n logs and the voyage: {}", dir.display());
+                        format!(
+                            "\x1b[H\x1b[2J{}",
+                            display::render(f, &past, &skill, &header, &footer)
+                        )
+                    } else if f.t >= next_line {
+                        next_line = f.t + 10.0;
+                        let mut line = format!("{}\n", super::live::forecast_line(f));
+                        if f.t >= next_skill {
+                            next_skill = f.t + 60.0;
+                            line.push_str(&format!("{}\n", display::skill_line(&skill)));
+                        }
+                        line
+                    } else {
+                        String::new()
+                    };
+                    let _ = out.write_all(text.as_bytes());
+                    let _ = out.flush();
+                }
+            }
+        }
+        if step.as_ref().is_ok_and(|n| *n > 0) {
+            last_forecast = Instant::now();
+        }
+        // The voyage over (the ship exited and the daemon has caught up), or a child failed.
+        let caught_up = latest.as_ref().is_some_and(|f| f.t >= end - 1e-6)
+            || last_forecast.elapsed() > Duration::from_secs(3);
+        match ship.check().and_then(|s| Ok((s, serve.check()?))) {
+            Ok((Some(_), None)) if !caught_up => CallbackProgression::Continue,
+            Ok((Some(_), _)) => CallbackProgression::Stop,
+            Ok((None, Some(_))) => {
+                failure = Some(anyhow::anyhow!(
+                    "the daemon stopped by itself; log:\n{}",
+                    serve.log_tail()
+                ));
+                CallbackProgression::Stop
+            }
+            Ok((None, None)) => CallbackProgression::Continue,
+            Err(e) => {
+                failure = Some(e);
+                CallbackProgression::Stop
+            }
+        }
+    });
+    seen.interrupted = matches!(
+        result,
+        Ok(iceoryx2::waitset::WaitSetRunResult::TerminationRequest
+            | iceoryx2::waitset::WaitSetRunResult::Interrupt)
+    );
+    let ship_stopped = ship.stop(Duration::from_secs(5));
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    result.map_err(|e| anyhow::anyhow!("iceoryx2: waiting: {e:?}"))?;
+    ship_stopped?;
+    Ok(seen)
+}

@@ -1,0 +1,414 @@
+//! The terminal view of a forecast stream (what `shipcast demo` shows): for heave, roll and
+//! pitch a chart of the last 30 s of realised motion and the next 60 s of forecast mean with
+//! its ± 2σ band, and the running skill of the forecasts against the motion that followed.
+//!
+//! Pure: [`Skill`] is fed forecasts and ship states and scores them; [`render`] turns the
+//! latest forecast, the recent motion and the skill into text. No I/O here.
+
+use std::collections::VecDeque;
+
+use crate::msg::{Forecast, ShipState, dof_names, quality};
+
+/// The DoFs shown: (forecast index, label, display unit, scale from SI).
+const SHOWN: [(usize, &str, &str, f64); 3] = [
+    (2, "heave", "m", 1.0),
+    (3, "roll", "deg", 180.0 / std::f64::consts::PI),
+    (4, "pitch", "deg", 180.0 / std::f64::consts::PI),
+];
+
+/// Lead times scored (s): the nowcast and three forecast leads.
+pub const LEADS_S: [f64; 4] = [0.0, 10.0, 30.0, 60.0];
+
+/// Seconds of realised motion before "now" in the charts.
+const PAST_S: f64 = 30.0;
+/// Seconds of forecast in the charts.
+const AHEAD_S: f64 = 60.0;
+/// Chart size: one column per second, this many rows.
+const ROWS: usize = 7;
+
+/// The realised value of shown DoF `k` in a ship state (SI).
+fn realised(s: &ShipState, k: usize) -> f64 {
+    match SHOWN[k].0 {
+        2 => s.z,
+        3 => s.roll,
+        _ => s.pitch,
+    }
+}
+
+/// Forecast errors against the motion that followed, over a rolling window of data time.
+#[derive(Debug, Clone)]
+pub struct Skill {
+    window_s: f64,
+    /// Forecasts waiting for their truth: (target time, shown DoF, lead index, mean, std).
+    pending: VecDeque<(f64, usize, usize, f64, f64)>,
+    /// Scored: (target time, shown DoF, lead index, error, inside ± 2σ).
+    scored: VecDeque<(f64, usize, usize, f64, bool)>,
+    /// Realised values in the window, per shown DoF (for the variance).
+    truth: VecDeque<(f64, [f64; 3])>,
+}
+
+/// The skill of one DoF at one lead over the window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LeadSkill {
+    /// Number of scored forecasts.
+    pub n: usize,
+    /// RMS error (SI).
+    pub rms: f64,
+    /// 1 − MSE / variance of the realised motion in the window (1 perfect, 0 = its mean).
+    pub skill: f64,
+    /// Fraction of realised values inside the forecast's ± 2σ.
+    pub coverage: f64,
+}
+
+impl Skill {
+    /// Scores over the last `window_s` seconds of data time.
+    pub fn new(window_s: f64) -> Self {
+        Self {
+            window_s,
+            pending: VecDeque::new(),
+            scored: VecDeque::new(),
+            truth: VecDeque::new(),
+        }
+    }
+
+    /// Remembers the forecast's values at the scored leads (those within its horizon).
+    pub fn add_forecast(&mut self, f: &Forecast) {
+        for (l, lead) in LEADS_S.iter().enumerate() {
+            let h = (lead / f.dt).round() as usize;
+            if h > f.horizon as usize {
+                continue;
+            }
+            for (k, &(d, ..)) in SHOWN.iter().enumerate() {
+                let (m, s) = if h == 0 {
+                    (f.nowcast_mean[d], f.nowcast_std[d])
+                } else {
+                    (f.mean[d][h - 1], f.std[d][h - 1])
+                };
+                let t = f.t + h as f64 * f.dt;
+                // The truth may be in already (the nowcast's ship state arrives before it).
+                match self.truth.iter().rev().find(|x| (x.0 - t).abs() < 1e-6) {
+                    Some(&(_, values)) => {
+                        let e = m - values[k];
+                        self.scored.push_back((t, k, l, e, e.abs() <= 2.0 * s));
+                    }
+                    None => self.pending.push_back((t, k, l, m, s)),
+                }
+            }
+        }
+    }
+
+    /// Scores every pending forecast for the state's time and drops what left the window.
+    pub fn add_state(&mut self, s: &ShipState) {
+        let values = [realised(s, 0), realised(s, 1), realised(s, 2)];
+        self.truth.push_back((s.t, values));
+        let mut keep = VecDeque::with_capacity(self.pending.len());
+        for p @ (t, k, l, m, sd) in self.pending.drain(..) {
+            if (t - s.t).abs() < 1e-6 {
+                let e = m - values[k];
+                self.scored.push_back((t, k, l, e, e.abs() <= 2.0 * sd));
+            } else if t > s.t {
+                keep.push_back(p);
+            }
+        }
+        self.pending = keep;
+        let oldest = s.t - self.window_s;
+        while self.truth.front().is_some_and(|x| x.0 < oldest) {
+            self.truth.pop_front();
+        }
+        while self.scored.front().is_some_and(|x| x.0 < oldest) {
+            self.scored.pop_front();
+        }
+    }
+
+    /// The skill of shown DoF `k` at lead index `l`, `None` before anything was scored.
+    pub fn at(&self, k: usize, l: usize) -> Option<LeadSkill> {
+        let errs: Vec<(f64, bool)> = self
+            .scored
+            .iter()
+            .filter(|x| x.1 == k && x.2 == l)
+            .map(|x| (x.3, x.4))
+            .collect();
+        if errs.is_empty() {
+            return None;
+        }
+        let n = errs.len();
+        let mse = errs.iter().map(|e| e.0 * e.0).sum::<f64>() / n as f64;
+        let tv: Vec<f64> = self.truth.iter().map(|x| x.1[k]).collect();
+        let mean = tv.iter().sum::<f64>() / tv.len().max(1) as f64;
+        let var = tv.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / tv.len().max(1) as f64;
+        Some(LeadSkill {
+            n,
+            rms: mse.sqrt(),
+            skill: if var > 0.0 { 1.0 - mse / var } else { f64::NAN },
+            coverage: errs.iter().filter(|e| e.1).count() as f64 / n as f64,
+        })
+    }
+
+    /// Window length (s).
+    pub fn window_s(&self) -> f64 {
+        self.window_s
+    }
+}
+
+/// Draws one DoF: realised motion (`•`) for the last 30 s, then the forecast mean (`━`) and
+/// its ± 2σ band (`░`) for the next 60 s, one column per second, `ROWS` rows, value axis
+/// labelled at the top and bottom.
+fn chart(k: usize, f: &Forecast, past: &[(f64, f64)]) -> Vec<String> {
+    let (d, label, unit, scale) = SHOWN[k];
+    let cols_past = PAST_S as usize;
+    let cols = cols_past + AHEAD_S as usize + 1;
+    // Column c is data time f.t + (c − cols_past) seconds.
+    let mut band: Vec<Option<(f64, f64, f64)>> = vec![None; cols];
+    let mut real: Vec<Option<f64>> = vec![None; cols];
+    for &(t, v) in past {
+        let c = (t - f.t).round() as i64 + cols_past as i64;
+        if (0..=cols_past as i64).contains(&c) {
+            real[c as usize] = Some(v * scale);
+        }
+    }
+    band[cols_past] = Some((
+        f.nowcast_mean[d] * scale,
+        (f.nowcast_mean[d] - 2.0 * f.nowcast_std[d]) * scale,
+        (f.nowcast_mean[d] + 2.0 * f.nowcast_std[d]) * scale,
+    ));
+    for (c, slot) in band.iter_mut().enumerate().skip(cols_past + 1) {
+        let h = ((c - cols_past) as f64 / f.dt).round() as usize;
+        if h == 0 || h > f.horizon as usize {
+            continue;
+        }
+        let (m, s) = (f.mean[d][h - 1], f.std[d][h - 1]);
+        *slot = Some((m * scale, (m - 2.0 * s) * scale, (m + 2.0 * s) * scale));
+    }
+    let values = band
+        .iter()
+        .flatten()
+        .flat_map(|b| [b.1, b.2])
+        .chain(real.iter().flatten().copied())
+        .filter(|v| v.is_finite());
+    let (mut lo, mut hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    if !(lo.is_finite() && hi.is_finite()) {
+        (lo, hi) = (-1.0, 1.0);
+    }
+    if hi - lo < 1e-9 {
+        (lo, hi) = (lo - 0.5, hi + 0.5);
+    }
+    let row = |v: f64| -> usize {
+        let r = ((hi - v) / (hi - lo) * (ROWS - 1) as f64).round();
+        r.clamp(0.0, (ROWS - 1) as f64) as usize
+    };
+    let mut grid = vec![vec![' '; cols]; ROWS];
+    for (c, b) in band.iter().enumerate() {
+        if let Some((m, a, z)) = b {
+            for cell in grid.iter_mut().take(row(*a) + 1).skip(row(*z)) {
+                cell[c] = '░';
+            }
+            grid[row(*m)][c] = '━';
+        }
+        if let Some(v) = real[c] {
+            grid[row(v)][c] = '•';
+        }
+    }
+    for g in grid.iter_mut() {
+        g[cols_past] = if g[cols_past] == ' ' {
+            '│'
+        } else {
+            g[cols_past]
+        };
+    }
+    let name = dof_names(f.outputs)[d];
+    debug_assert_eq!(name, label);
+    let mut out = Vec::with_capacity(ROWS + 1);
+    for (r, g) in grid.iter().enumerate() {
+        let axis = match r {
+            0 => format!("{hi:>+8.2}"),
+            r if r == ROWS - 1 => format!("{lo:>+8.2}"),
+            r if r == ROWS / 2 => format!("{:>8}", format!("{label} {unit}")),
+            _ => " ".repeat(8),
+        };
+        out.push(format!("{axis} {}", g.iter().collect::<String>()));
+    }
+    out.push(format!(
+        "{} -{PAST_S:.0} s{}now{}+{AHEAD_S:.0} s",
+        " ".repeat(8),
+        " ".repeat(cols_past.saturating_sub(6)),
+        " ".repeat(cols - cols_past - 7),
+    ));
+    out
+}
+
+/// The whole view: header, three charts, the skill table.
+pub fn render(
+    f: &Forecast,
+    past: &VecDeque<ShipState>,
+    skill: &Skill,
+    header: &str,
+    footer: &str,
+) -> String {
+    let mut out = String::new();
+    let q = quality::names(f.quality);
+    let flags = if q.is_empty() {
+        "good".to_owned()
+    } else {
+        q.join(", ")
+    };
+    out.push_str(&format!(
+        "{header}\n t = {:.1} s   N = {}   H = {:.0} s   quality: {flags}{}\n\n",
+        f.t,
+        f.members,
+        f.horizon as f64 * f.dt,
+        if f.warmup_remaining > 0 {
+            format!(
+                " ({:.0} s of warm-up left)",
+                f.warmup_remaining as f64 * f.dt
+            )
+        } else {
+            String::new()
+        }
+    ));
+    for k in 0..SHOWN.len() {
+        let series: Vec<(f64, f64)> = past.iter().map(|s| (s.t, realised(s, k))).collect();
+        for line in chart(k, f, &series) {
+            out.push_str(&line);
+            out.push('\n');
+        }
+    }
+    out.push_str(&format!(
+        "\n skill over the last {:.0} s (RMS error · 1 − MSE/var · inside ±2σ):\n",
+        skill.window_s()
+    ));
+    out.push_str(&format!("{:>14}", ""));
+    for lead in LEADS_S {
+        out.push_str(&format!("{:>22}", format!("+{lead:.0} s")));
+    }
+    out.push('\n');
+    for (k, &(_, label, unit, scale)) in SHOWN.iter().enumerate() {
+        out.push_str(&format!("{:>14}", format!("{label} ({unit})")));
+        for l in 0..LEADS_S.len() {
+            let cell = match skill.at(k, l) {
+                Some(s) => format!(
+                    "{:.2} · {:+.2} · {:3.0} %",
+                    s.rms * scale,
+                    s.skill,
+                    100.0 * s.coverage
+                ),
+                None => "–".to_owned(),
+            };
+            out.push_str(&format!("{cell:>28}"));
+        }
+        out.push('\n');
+    }
+    out.push_str(footer);
+    out
+}
+
+/// The skill as one line: RMS error per shown DoF at each lead.
+pub fn skill_line(skill: &Skill) -> String {
+    let mut out = format!("skill (RMS error, last {:.0} s):", skill.window_s());
+    for (k, &(_, label, unit, scale)) in SHOWN.iter().enumerate() {
+        out.push_str(&format!(" | {label}"));
+        for (l, lead) in LEADS_S.iter().enumerate() {
+            match skill.at(k, l) {
+                Some(s) => out.push_str(&format!(" +{lead:.0}s {:.2}{unit}", s.rms * scale)),
+                None => out.push_str(&format!(" +{lead:.0}s –")),
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn forecast(t: f64, heave_now: f64, heave_step: f64, std: f64) -> Box<Forecast> {
+        let mut f = Box::<Forecast>::default();
+        f.t = t;
+        f.dt = 0.5;
+        f.horizon = 120;
+        f.members = 4;
+        f.nowcast_mean[2] = heave_now;
+        f.nowcast_std[2] = std;
+        for h in 0..120 {
+            f.mean[2][h] = heave_now + heave_step * (h + 1) as f64;
+            f.std[2][h] = std;
+        }
+        f
+    }
+
+    fn state(t: f64, z: f64) -> ShipState {
+        ShipState {
+            t,
+            z,
+            ..ShipState::default()
+        }
+    }
+
+    #[test]
+    fn skill_scores_each_lead_against_the_motion_that_followed() {
+        let mut s = Skill::new(300.0);
+        // Forecast at t = 0: heave 0 now, +0.01 m per step, σ 0.1 m.
+        s.add_state(&state(0.0, 0.5)); // the state first, as over iceoryx2
+        s.add_forecast(&forecast(0.0, 0.0, 0.01, 0.1)); // nowcast error −0.5, outside ±2σ
+        assert_eq!(s.at(0, 0).unwrap().n, 1);
+        assert!((s.at(0, 0).unwrap().rms - 0.5).abs() < 1e-12);
+        assert_eq!(s.at(0, 0).unwrap().coverage, 0.0);
+        assert!(s.at(0, 1).is_none(), "+10 s not due yet");
+        for i in 1..=20 {
+            s.add_state(&state(i as f64 * 0.5, 0.2));
+        }
+        // +10 s = step 20: mean 0.2, truth 0.2 → error 0, inside.
+        let ten = s.at(0, 1).unwrap();
+        assert_eq!(ten.n, 1);
+        assert!(ten.rms < 1e-12, "{ten:?}");
+        assert_eq!(ten.coverage, 1.0);
+        // Roll and pitch are zero in both: error 0, variance 0 → skill undefined.
+        assert!(s.at(1, 0).unwrap().skill.is_nan());
+    }
+
+    #[test]
+    fn the_window_forgets_old_scores() {
+        let mut s = Skill::new(10.0);
+        s.add_forecast(&forecast(0.0, 1.0, 0.0, 0.1));
+        s.add_state(&state(0.0, 0.0));
+        assert!(s.at(0, 0).is_some());
+        s.add_state(&state(20.0, 0.0));
+        assert!(s.at(0, 0).is_none());
+    }
+
+    #[test]
+    fn the_view_shows_each_dof_its_band_and_the_skill() {
+        let f = forecast(100.0, 0.0, 0.01, 0.1);
+        let past: VecDeque<ShipState> =
+            (0..60).map(|i| state(70.0 + i as f64 * 0.5, 0.3)).collect();
+        let mut s = Skill::new(300.0);
+        s.add_forecast(&f);
+        s.add_state(&state(100.0, 0.1));
+        let text = render(&f, &past, &s, "shipcast demo", "Ctrl-C stops");
+        for want in [
+            "heave m",
+            "roll deg",
+            "pitch deg",
+            "━",
+            "░",
+            "•",
+            "now",
+            "+60 s",
+        ] {
+            assert!(text.contains(want), "{want:?} missing in\n{text}");
+        }
+        assert!(
+            text.contains("0.10 ·"),
+            "the heave nowcast RMS error:\n{text}"
+        );
+        assert!(text.ends_with("Ctrl-C stops"));
+        assert_eq!(
+            text.matches("now").count(),
+            3,
+            "one time axis per chart:\n{text}"
+        );
+        let line = skill_line(&s);
+        assert!(line.contains("heave +0s 0.10m"), "{line}");
+    }
+}

@@ -1,0 +1,97 @@
+//! `shipcast demo` as a newcomer runs it: the daemon and the simulated ship as separate
+//! processes, the forecasts shown, the recording complete; Ctrl-C (SIGINT to the whole
+//! foreground process group, as a terminal sends it) stops everything cleanly.
+
+use std::os::unix::process::CommandExt;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use shipcast::voyage::Voyage;
+
+mod common;
+use common::*;
+
+fn demo(p: &str, rec: &Path, duration: &str, speed: &str) -> Command {
+    let mut c = Command::new(BIN);
+    c.current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["demo", "--prefix", p, "--record-dir", rec.to_str().unwrap()])
+        .args(["--duration", duration, "--speed", speed])
+        .args(["--members", "4", "--horizon", "20", "--plain"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    c
+}
+
+#[test]
+fn the_demo_forecasts_a_whole_voyage_and_records_it() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let out = demo(&prefix("demo"), &rec, "20", "4").output().unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(out.status.success(), "demo failed:\n{stdout}\n{stderr}");
+    // 20 s at 0.5 s: 41 ticks, each forecast shown in the log lines every 10 s of data.
+    assert!(
+        stdout.contains("41 forecasts received (the voyage ended)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("t     10.0 s | heave now"), "{stdout}");
+    // The daemon and the ship ran as their own processes with their own logs.
+    let serve_log = std::fs::read_to_string(rec.join("demo/serve.log")).unwrap();
+    assert!(serve_log.contains("listening on"), "{serve_log}");
+    let ship_log = std::fs::read_to_string(rec.join("demo/ship.log")).unwrap();
+    assert!(ship_log.contains("ship_states=41"), "{ship_log}");
+    let files = recordings(&rec);
+    assert_eq!(files.len(), 1, "{files:?}");
+    let v = Voyage::read(&files[0]).unwrap();
+    assert_eq!(v.forecasts.len(), 41);
+    assert_eq!(v.ship_states.len(), 41);
+    python_reads(&files[0]);
+}
+
+#[test]
+fn ctrl_c_stops_the_demo_and_leaves_a_clean_recording() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    // Its own process group, as a shell gives a foreground job: Ctrl-C signals all of it.
+    let mut child = demo(&prefix("demo-int"), &rec, "600", "1")
+        .process_group(0)
+        .spawn()
+        .unwrap();
+    let serve_log = rec.join("demo/serve.log");
+    wait_for(
+        || std::fs::read_to_string(&serve_log).is_ok_and(|l| l.contains("recording to")),
+        "the daemon's first recording",
+    );
+    // A few ticks of real time.
+    std::thread::sleep(Duration::from_secs(3));
+    // SAFETY: kill(2) on the process group of our own child.
+    let r = unsafe { libc::kill(-(child.id() as libc::pid_t), libc::SIGINT) };
+    assert_eq!(r, 0);
+    let status = wait(&mut child, Duration::from_secs(20), "demo", &serve_log);
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        status.success(),
+        "demo after Ctrl-C: {status}\n{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("(stopped by Ctrl-C)"), "{stdout}");
+    let log = std::fs::read_to_string(&serve_log).unwrap();
+    assert!(
+        log.contains("stopping (SIGINT)") || log.contains("stopping (SIGTERM)"),
+        "{log}"
+    );
+    // Strictly readable: the daemon closed its file.
+    let files = recordings(&rec);
+    assert_eq!(files.len(), 1, "{files:?}");
+    let v = Voyage::read(&files[0]).unwrap();
+    assert!(v.forecasts.len() >= 4, "{} forecasts", v.forecasts.len());
+    python_reads(&files[0]);
+}
