@@ -124,8 +124,10 @@ fn known_channel(topic: &str) -> Option<&'static ChannelSpec> {
         .find(|k| k.topic == topic)
 }
 
-const SCHEMA_ENCODING: &str = "jsonschema";
-const MESSAGE_ENCODING: &str = "json";
+/// MCAP schema encoding of every channel.
+pub const SCHEMA_ENCODING: &str = "jsonschema";
+/// MCAP message encoding of every channel.
+pub const MESSAGE_ENCODING: &str = "json";
 
 // ---------------------------------------------------------------------------------------------
 // Metadata
@@ -590,7 +592,7 @@ impl VoyageWriter {
 }
 
 /// Data time (s) to MCAP log time (ns), `None` if negative, not finite or past u64.
-fn t_to_ns(t: f64) -> Option<u64> {
+pub fn t_to_ns(t: f64) -> Option<u64> {
     let ns = (t * 1e9).round();
     // u64::MAX as f64 rounds up to 2^64, which itself does not fit: compare with <.
     (t.is_finite() && ns >= 0.0 && ns < u64::MAX as f64).then_some(ns as u64)

@@ -58,6 +58,10 @@ pub struct DemoArgs {
     /// with the default).
     #[arg(long, default_value = "shipcast/")]
     pub prefix: String,
+    /// Also serve the live view for Foxglove on this port (ws://127.0.0.1:PORT; the layout is
+    /// deploy/foxglove-layout.json).
+    #[arg(long, value_name = "PORT")]
+    pub foxglove: Option<u16>,
     /// A line every 10 s of data instead of the redrawn view (the default when stdout is not
     /// a terminal).
     #[arg(long)]
@@ -207,6 +211,9 @@ pub fn demo(a: DemoArgs) -> Result<()> {
     }
     if let Some(h) = a.horizon {
         serve_args.extend(["--horizon".into(), h.to_string()]);
+    }
+    if let Some(port) = a.foxglove {
+        serve_args.extend(["--foxglove".into(), port.to_string()]);
     }
     if a.speed != 1.0 {
         // The live clock follows the wall clock (data from 10 s ahead would be an outlier);

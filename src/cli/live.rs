@@ -40,6 +40,10 @@ pub struct ServeArgs {
     /// Do not record.
     #[arg(long)]
     pub no_record: bool,
+    /// Serve the live view for Foxglove on this port (sets [foxglove] enabled and port; 0 =
+    /// any free port, logged). Open ws://127.0.0.1:PORT in Foxglove.
+    #[arg(long, value_name = "PORT")]
+    pub foxglove: Option<u16>,
     /// Stop after this many ticks (default: run until SIGTERM / Ctrl-C).
     #[arg(long)]
     pub ticks: Option<u64>,
@@ -116,6 +120,10 @@ fn effective_config(a: &ServeArgs) -> Result<ServeConfig> {
     }
     if a.no_record {
         c.recording.enabled = false;
+    }
+    if let Some(port) = a.foxglove {
+        c.foxglove.enabled = true;
+        c.foxglove.port = port;
     }
     c.check()
         .map_err(|(key, reason)| anyhow::anyhow!("{key}: {reason} (from the command line)"))?;

@@ -19,6 +19,7 @@ pub struct ServeConfig {
     pub services: ServicesSection,
     pub recording: RecordingSection,
     pub log: LogSection,
+    pub foxglove: FoxgloveConfig,
 }
 
 /// `[model]`
@@ -203,6 +204,29 @@ impl Default for LogSection {
     }
 }
 
+/// `[foxglove]`: the live view over the Foxglove WebSocket protocol (`daemon::foxglove`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FoxgloveConfig {
+    /// Serve the live view. Default false.
+    pub enabled: bool,
+    /// Address to listen on. Default "127.0.0.1" (this machine only; "0.0.0.0" for the
+    /// ship's network).
+    pub host: String,
+    /// TCP port; 0 picks a free one (logged). Default 8765, Foxglove's default.
+    pub port: u16,
+}
+
+impl Default for FoxgloveConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            host: "127.0.0.1".to_owned(),
+            port: 8765,
+        }
+    }
+}
+
 /// A configuration error, naming the file and key.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -322,6 +346,9 @@ impl ServeConfig {
         }
         positive("log.throttle_s", self.log.throttle_s)?;
         non_negative("log.summary_s", self.log.summary_s)?;
+        if self.foxglove.host.trim().is_empty() {
+            return Err(("foxglove.host", "must name an address".to_owned()));
+        }
         Ok(())
     }
 

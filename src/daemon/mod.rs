@@ -8,7 +8,8 @@
 //! - [`runtime`]: the loop around them (WaitSet, clock, signals, logging);
 //! - [`bench`]: the tick's compute, measured;
 //! - [`clients`]: `replay` and `watch`, the daemon's counterparts as separate processes;
-//! - [`display`]: the terminal view of forecasts against the realised motion (pure).
+//! - [`display`]: the terminal view of forecasts against the realised motion (pure);
+//! - [`foxglove`]: the live view, the recording's channels over the Foxglove WebSocket protocol.
 //!
 //! The physics and the model never import iceoryx2 or MCAP; only `ipc`, `recorder` and
 //! `runtime` do.
@@ -17,6 +18,7 @@ pub mod bench;
 pub mod clients;
 pub mod config;
 pub mod display;
+pub mod foxglove;
 pub mod gate;
 pub mod ipc;
 pub mod recorder;

@@ -36,7 +36,22 @@ pub enum Item {
 }
 
 impl Item {
-    fn t(&self) -> Option<f64> {
+    /// The channel the item goes to (none for [`Item::Rotate`]).
+    pub fn topic(&self) -> Option<&'static str> {
+        use crate::voyage::{
+            FORECAST_CHANNEL, SHIP_STATE_CHANNEL, STATUS_CHANNEL, WAVE_FIELD_CHANNEL,
+        };
+        match self {
+            Item::ShipState(_) => Some(SHIP_STATE_CHANNEL.topic),
+            Item::WaveField(_) => Some(WAVE_FIELD_CHANNEL.topic),
+            Item::Forecast(_) => Some(FORECAST_CHANNEL.topic),
+            Item::Status(_) => Some(STATUS_CHANNEL.topic),
+            Item::Rotate => None,
+        }
+    }
+
+    /// Its data time (s).
+    pub fn t(&self) -> Option<f64> {
         match self {
             Item::ShipState(m) => Some(m.t),
             Item::WaveField(m) => Some(m.t),

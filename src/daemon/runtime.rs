@@ -18,6 +18,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 
 use super::config::{ClockMode, ServeConfig};
+use super::foxglove::LiveView;
 use super::gate::{Accepted, Gate, Rejection};
 use super::ipc::{self, Direction, Names, Receiver, Sender, Svc};
 use super::recorder::{self, Item, Recorder, RecorderConfig};
@@ -93,6 +94,7 @@ struct Daemon {
     forecast_out: Sender<Forecast>,
     status_out: Sender<Status>,
     recorder: Recorder,
+    live: Option<LiveView>,
     throttle: Throttle,
     status: Status,
     compute: VecDeque<f64>,
@@ -157,6 +159,17 @@ fn run(
     } else {
         Recorder::off()
     };
+    let live = if config.foxglove.enabled {
+        let view = LiveView::start(&config.foxglove, &names.prefix)?;
+        tracing::info!(
+            "foxglove live view on ws://{}:{}",
+            config.foxglove.host,
+            view.port()
+        );
+        Some(view)
+    } else {
+        None
+    };
     tracing::info!(
         model = %config.model.dir.display(),
         id = %model.id_hex(),
@@ -192,6 +205,7 @@ fn run(
         forecast_out,
         status_out,
         recorder,
+        live,
         throttle: Throttle {
             every: Duration::from_secs_f64(config.log.throttle_s),
             seen: BTreeMap::new(),
@@ -254,6 +268,9 @@ fn run(
         stopped_by,
     };
     let error = d.error.take();
+    if let Some(v) = d.live.take() {
+        v.stop();
+    }
     let files = d.recorder.finish();
     for f in &files {
         tracing::info!("recorded {}", f.display());
@@ -265,6 +282,14 @@ fn run(
 }
 
 impl Daemon {
+    /// One message out: to the live view's subscribers, if any, and to the recorder.
+    fn out(&mut self, item: Item) {
+        if let Some(v) = &self.live {
+            v.log(&item);
+        }
+        self.recorder.record(item);
+    }
+
     fn wake(&mut self, ship_in: &Receiver<ShipState>, wave_in: &Receiver<WaveField>) {
         let mut fields = Vec::new();
         if let Err(e) = wave_in.drain(|m, p| fields.push((*m, p))) {
@@ -316,8 +341,7 @@ impl Daemon {
                     components = m.count,
                     "wave field accepted"
                 );
-                self.recorder
-                    .record(Item::WaveField(Box::new(WaveFieldJson::from(m))));
+                self.out(Item::WaveField(Box::new(WaveFieldJson::from(m))));
                 self.field = Some(FieldSample { t: m.t, field });
             }
             Err(r) => self.on_rejected("wave_field", r),
@@ -357,8 +381,7 @@ impl Daemon {
                     Instant::now(),
                 ));
                 self.next_due.get_or_insert(m.t);
-                self.recorder
-                    .record(Item::ShipState(ShipStateJson::from(m)));
+                self.out(Item::ShipState(ShipStateJson::from(m)));
                 true
             }
             Err(r) => {
@@ -439,7 +462,7 @@ impl Daemon {
         if let Some((json, q)) = published {
             self.status.forecasts += 1;
             self.status.quality = q;
-            self.recorder.record(Item::Forecast(Box::new(json)));
+            self.out(Item::Forecast(Box::new(json)));
         }
         self.publish_status();
         if self.limits.ticks.is_some_and(|n| self.status.ticks >= n) {
@@ -484,8 +507,7 @@ impl Daemon {
         if let Err(e) = self.status_out.send(&status) {
             self.throttle.warn("publish", || e.to_string());
         }
-        self.recorder
-            .record(Item::Status(Box::new(StatusJson::from(&status))));
+        self.out(Item::Status(Box::new(StatusJson::from(&status))));
     }
 
     fn housekeeping(&mut self, dead: &[&[String]]) {

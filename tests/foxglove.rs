@@ -1,0 +1,172 @@
+//! The live view: `shipcast serve --foxglove 0` serves its channels over the Foxglove
+//! WebSocket protocol; a plain WebSocket client (tungstenite, not the foxglove crate) checks the
+//! advertised channels against the recording's and decodes forecasts and ship states as a
+//! replayed voyage flows through the daemon.
+
+use std::net::TcpStream;
+use std::time::{Duration, Instant};
+
+use serde_json::{Value, json};
+use shipcast::msg::{ForecastJson, ShipStateJson};
+use shipcast::voyage;
+use tungstenite::client::IntoClientRequest;
+use tungstenite::stream::MaybeTlsStream;
+use tungstenite::{Message, WebSocket};
+
+mod common;
+use common::*;
+
+type Ws = WebSocket<MaybeTlsStream<TcpStream>>;
+
+fn connect(port: u16) -> Ws {
+    let mut req = format!("ws://127.0.0.1:{port}")
+        .into_client_request()
+        .unwrap();
+    req.headers_mut()
+        .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+    let (ws, resp) = tungstenite::connect(req).unwrap();
+    assert_eq!(
+        resp.headers()
+            .get("sec-websocket-protocol")
+            .map(|v| v.to_str().unwrap()),
+        Some("foxglove.sdk.v1")
+    );
+    if let MaybeTlsStream::Plain(s) = ws.get_ref() {
+        s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    }
+    ws
+}
+
+/// The next text message with `"op": op`.
+fn next_op(ws: &mut Ws, op: &str) -> Value {
+    loop {
+        match ws.read().unwrap() {
+            Message::Text(t) => {
+                let v: Value = serde_json::from_str(&t).unwrap();
+                if v["op"] == op {
+                    return v;
+                }
+            }
+            Message::Ping(_) | Message::Pong(_) | Message::Binary(_) => {}
+            m => panic!("unexpected {m:?} while waiting for {op}"),
+        }
+    }
+}
+
+#[test]
+fn the_live_view_advertises_the_recording_channels_and_streams_forecasts() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let path = voyage(dir.path());
+    let p = prefix("foxglove");
+    let log = dir.path().join("serve.log");
+    let rec = dir.path().join("rec");
+    let mut serve = spawn(
+        &[
+            "serve",
+            "--model",
+            MODEL,
+            "--prefix",
+            &p,
+            "--clock",
+            "lockstep",
+            "--members",
+            "4",
+            "--horizon",
+            "20",
+            "--record-dir",
+            rec.to_str().unwrap(),
+            "--foxglove",
+            "0",
+        ],
+        &log,
+    );
+    wait_listening(&log);
+    let text = std::fs::read_to_string(&log).unwrap();
+    let port: u16 = text
+        .lines()
+        .find_map(|l| l.split("foxglove live view on ws://127.0.0.1:").nth(1))
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no live-view port in the log:\n{text}"));
+
+    let mut ws = connect(port);
+    let info = next_op(&mut ws, "serverInfo");
+    assert!(
+        info["name"].as_str().unwrap().starts_with("shipcast"),
+        "{info}"
+    );
+    // Every channel of a recording, with its JSON Schema, as a recording has it.
+    let adv = next_op(&mut ws, "advertise");
+    let channels = adv["channels"].as_array().unwrap();
+    let expected: Vec<_> = voyage::CHANNELS
+        .iter()
+        .chain(voyage::OPTIONAL_CHANNELS.iter())
+        .collect();
+    assert_eq!(channels.len(), expected.len(), "{adv:#}");
+    let mut ids = std::collections::BTreeMap::new();
+    for spec in expected {
+        let c = channels
+            .iter()
+            .find(|c| c["topic"] == spec.topic)
+            .unwrap_or_else(|| panic!("{} not advertised: {adv:#}", spec.topic));
+        assert_eq!(c["encoding"], "json");
+        assert_eq!(c["schemaName"], spec.schema_name);
+        assert_eq!(c["schemaEncoding"], "jsonschema");
+        assert_eq!(c["schema"], spec.schema, "{}", spec.topic);
+        ids.insert(spec.topic, c["id"].as_u64().unwrap());
+    }
+    let subs = json!({"op": "subscribe", "subscriptions": [
+        {"id": 1, "channelId": ids["/forecast"]},
+        {"id": 2, "channelId": ids["/ship_state"]},
+    ]});
+    ws.send(Message::text(subs.to_string())).unwrap();
+
+    let replay_log = dir.path().join("replay.log");
+    let mut replay = spawn_replay(&path, &p, "max", None, &replay_log);
+    // Binary "message data": opcode 1, u32 subscription id, u64 log time (ns), the JSON.
+    let (mut forecasts, mut states) = (Vec::<ForecastJson>::new(), 0);
+    let t0 = Instant::now();
+    while forecasts.len() < 10 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "10 forecasts within 60 s"
+        );
+        let Message::Binary(b) = ws.read().unwrap() else {
+            continue;
+        };
+        assert_eq!(b[0], 1, "message data opcode");
+        let sub = u32::from_le_bytes(b[1..5].try_into().unwrap());
+        let log_time = u64::from_le_bytes(b[5..13].try_into().unwrap());
+        match sub {
+            1 => {
+                let f: ForecastJson = serde_json::from_slice(&b[13..]).unwrap();
+                f.validate().unwrap();
+                assert_eq!((f.members, f.horizon), (4, 20));
+                assert_eq!(log_time, (f.t * 1e9).round() as u64, "log time = data time");
+                forecasts.push(f);
+            }
+            2 => {
+                let s: ShipStateJson = serde_json::from_slice(&b[13..]).unwrap();
+                assert_eq!(log_time, (s.t * 1e9).round() as u64);
+                states += 1;
+            }
+            other => panic!("subscription {other} was never made"),
+        }
+    }
+    assert!(states >= 10, "{states} ship states");
+    for w in forecasts.windows(2) {
+        assert_eq!(w[1].seq, w[0].seq + 1, "forecasts in order, none lost");
+    }
+    drop(ws);
+    let _ = wait(&mut replay, Duration::from_secs(60), "replay", &replay_log);
+    // SAFETY: kill(2) on our own child.
+    unsafe {
+        libc::kill(serve.id() as libc::pid_t, libc::SIGTERM);
+    }
+    let status = wait(&mut serve, Duration::from_secs(10), "serve", &log);
+    assert!(
+        status.success(),
+        "serve after SIGTERM: {}",
+        std::fs::read_to_string(&log).unwrap()
+    );
+}
