@@ -7,6 +7,7 @@ use std::net::TcpStream;
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
+use shipcast::daemon::display::{self, BandJson};
 use shipcast::msg::{ForecastJson, ShipStateJson};
 use shipcast::voyage;
 use tungstenite::client::IntoClientRequest;
@@ -102,7 +103,13 @@ fn the_live_view_advertises_the_recording_channels_and_streams_forecasts() {
         .iter()
         .chain(voyage::OPTIONAL_CHANNELS.iter())
         .collect();
-    assert_eq!(channels.len(), expected.len(), "{adv:#}");
+    // … plus the live view's derived band channel.
+    assert_eq!(channels.len(), expected.len() + 1, "{adv:#}");
+    let band = channels
+        .iter()
+        .find(|c| c["topic"] == display::BAND_TOPIC)
+        .unwrap_or_else(|| panic!("no band channel: {adv:#}"));
+    assert_eq!(band["schema"], display::BAND_SCHEMA);
     let mut ids = std::collections::BTreeMap::new();
     for spec in expected {
         let c = channels
@@ -118,13 +125,14 @@ fn the_live_view_advertises_the_recording_channels_and_streams_forecasts() {
     let subs = json!({"op": "subscribe", "subscriptions": [
         {"id": 1, "channelId": ids["/forecast"]},
         {"id": 2, "channelId": ids["/ship_state"]},
+        {"id": 3, "channelId": band["id"]},
     ]});
     ws.send(Message::text(subs.to_string())).unwrap();
 
     let replay_log = dir.path().join("replay.log");
     let mut replay = spawn_replay(&path, &p, "max", None, &replay_log);
     // Binary "message data": opcode 1, u32 subscription id, u64 log time (ns), the JSON.
-    let (mut forecasts, mut states) = (Vec::<ForecastJson>::new(), 0);
+    let (mut forecasts, mut states, mut bands) = (Vec::<ForecastJson>::new(), 0, 0);
     let t0 = Instant::now();
     while forecasts.len() < 10 {
         assert!(
@@ -150,10 +158,18 @@ fn the_live_view_advertises_the_recording_channels_and_streams_forecasts() {
                 assert_eq!(log_time, (s.t * 1e9).round() as u64);
                 states += 1;
             }
+            3 => {
+                let b: BandJson = serde_json::from_slice(&b[13..]).unwrap();
+                assert_eq!(log_time, (b.t * 1e9).round() as u64);
+                assert_eq!(b.dofs.len(), 3);
+                assert_eq!(b.lead_s.len(), 60 + 1 + 20, "30 s past, now, H = 20");
+                bands += 1;
+            }
             other => panic!("subscription {other} was never made"),
         }
     }
     assert!(states >= 10, "{states} ship states");
+    assert!(bands >= 9, "{bands} bands");
     for w in forecasts.windows(2) {
         assert_eq!(w[1].seq, w[0].seq + 1, "forecasts in order, none lost");
     }
@@ -169,4 +185,69 @@ fn the_live_view_advertises_the_recording_channels_and_streams_forecasts() {
         "serve after SIGTERM: {}",
         std::fs::read_to_string(&log).unwrap()
     );
+}
+
+/// Every message path in deploy/foxglove-layout.json names a channel the live view
+/// advertises and a field its schema has (the layout is not opened in Foxglove here).
+#[test]
+fn the_deploy_layout_plots_fields_that_exist() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/deploy/foxglove-layout.json"
+    ))
+    .unwrap();
+    let layout: Value = serde_json::from_str(&text).unwrap();
+    let mut schemas: Vec<(&str, Value)> = voyage::CHANNELS
+        .iter()
+        .chain(voyage::OPTIONAL_CHANNELS.iter())
+        .map(|c| (c.topic, serde_json::from_str(c.schema).unwrap()))
+        .collect();
+    schemas.push((
+        display::BAND_TOPIC,
+        serde_json::from_str(display::BAND_SCHEMA).unwrap(),
+    ));
+    let mut paths = Vec::new();
+    for (id, panel) in layout["configById"].as_object().unwrap() {
+        for p in panel["paths"].as_array().into_iter().flatten() {
+            paths.push((id.clone(), p["value"].as_str().unwrap().to_owned()));
+        }
+        for key in ["xAxisPath", "topicPath"] {
+            let v = &panel[key];
+            if let Some(s) = v.as_str().or(v["value"].as_str()) {
+                paths.push((id.clone(), s.to_owned()));
+            }
+        }
+    }
+    assert!(paths.len() >= 10, "{paths:?}");
+    for (panel, path) in &paths {
+        let (topic, field) = match path.find('.') {
+            Some(i) => (&path[..i], Some(&path[i + 1..])),
+            None => (path.as_str(), None),
+        };
+        let schema = &schemas
+            .iter()
+            .find(|(t, _)| *t == topic)
+            .unwrap_or_else(|| panic!("{panel}: {path}: no channel {topic}"))
+            .1;
+        if let Some(field) = field {
+            let first = field.split(['.', '[']).next().unwrap();
+            assert!(
+                schema["properties"].get(first).is_some(),
+                "{panel}: {path}: {topic} has no field {first}"
+            );
+        }
+    }
+    // The band plots index the band's DoFs in its order; the history plot the forecast's roll.
+    let f = ForecastJson::from(&shipcast::msg::Forecast::default());
+    assert_eq!(f.dofs[3].name, "roll");
+    for (i, name) in ["heave", "roll", "pitch"].iter().enumerate() {
+        let id = format!("Plot!{name}");
+        let first = layout["configById"][&id]["paths"][0]["value"]
+            .as_str()
+            .unwrap();
+        assert!(
+            first.starts_with(&format!("/forecast_band.dofs[{i}].")),
+            "{id}: {first}"
+        );
+    }
 }

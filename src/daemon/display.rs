@@ -7,6 +7,8 @@
 
 use std::collections::VecDeque;
 
+use serde::{Deserialize, Serialize};
+
 use crate::msg::{Forecast, ShipState, dof_names, quality};
 
 /// The DoFs shown: (forecast index, label, display unit, scale from SI).
@@ -318,6 +320,85 @@ pub fn skill_line(skill: &Skill) -> String {
     out
 }
 
+/// The crew display's window as one message (`/forecast_band`, the live view only): for heave,
+/// roll and pitch, on one axis of lead time from −30 s to the horizon, the realised motion
+/// before now and the forecast mean with its ± 2σ band after it. Angles in degrees (a person
+/// reads them); `null` where a series has no value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BandJson {
+    /// Issue time of the forecast (s).
+    pub t: f64,
+    /// Lead time of each point (s; negative = the past).
+    pub lead_s: Vec<f64>,
+    pub dofs: Vec<BandDofJson>,
+}
+
+/// One DoF of a [`BandJson`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BandDofJson {
+    pub name: String,
+    pub unit: String,
+    pub realised: Vec<Option<f64>>,
+    pub mean: Vec<Option<f64>>,
+    pub lower: Vec<Option<f64>>,
+    pub upper: Vec<Option<f64>>,
+}
+
+/// JSON Schema of [`BandJson`].
+pub const BAND_SCHEMA: &str = include_str!("../../schemas/forecast_band.schema.json");
+/// Its schema name.
+pub const BAND_SCHEMA_NAME: &str = "shipcast.ForecastBand.v1";
+/// Its topic.
+pub const BAND_TOPIC: &str = "/forecast_band";
+
+/// Builds the band of forecast `f` with the realised motion `past` ((t, [heave, roll, pitch])
+/// in SI, oldest first; only the last 30 s are used).
+pub fn band(f: &crate::msg::ForecastJson, past: &VecDeque<(f64, [f64; 3])>) -> BandJson {
+    let n_past = (PAST_S / f.dt).round() as usize;
+    let h = f.horizon as usize;
+    let lead_s: Vec<f64> = (0..=n_past + h)
+        .map(|i| (i as f64 - n_past as f64) * f.dt)
+        .collect();
+    let dofs = SHOWN
+        .iter()
+        .enumerate()
+        .map(|(k, &(d, label, unit, scale))| {
+            let dof = &f.dofs[d];
+            let mut realised = vec![None; lead_s.len()];
+            for &(t, v) in past {
+                let i = ((t - f.t) / f.dt).round() + n_past as f64;
+                if (0.0..=n_past as f64).contains(&i) {
+                    realised[i as usize] = Some(v[k] * scale);
+                }
+            }
+            let at = |i: usize| -> Option<(f64, f64)> {
+                match i.checked_sub(n_past)? {
+                    0 => Some((dof.nowcast_mean, dof.nowcast_std)),
+                    j => Some((*dof.mean.get(j - 1)?, *dof.std.get(j - 1)?)),
+                }
+            };
+            let series = |sign: f64| -> Vec<Option<f64>> {
+                (0..lead_s.len())
+                    .map(|i| at(i).map(|(m, s)| (m + sign * 2.0 * s) * scale))
+                    .collect()
+            };
+            BandDofJson {
+                name: label.to_owned(),
+                unit: unit.to_owned(),
+                realised,
+                mean: series(0.0),
+                lower: series(-1.0),
+                upper: series(1.0),
+            }
+        })
+        .collect();
+    BandJson {
+        t: f.t,
+        lead_s,
+        dofs,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -342,6 +423,40 @@ mod tests {
             t,
             z,
             ..ShipState::default()
+        }
+    }
+
+    #[test]
+    fn the_band_puts_the_past_before_now_and_the_forecast_after() {
+        let f = crate::msg::ForecastJson::from(&*forecast(100.0, 0.2, 0.01, 0.1));
+        let past: VecDeque<(f64, [f64; 3])> = (0..100)
+            .map(|i| (60.0 + i as f64 * 0.5, [0.3, 0.01, 0.0]))
+            .collect();
+        let b = band(&f, &past);
+        assert_eq!(b.lead_s.len(), 60 + 1 + 120);
+        assert_eq!(
+            (b.lead_s[0], b.lead_s[60], b.lead_s[180]),
+            (-30.0, 0.0, 60.0)
+        );
+        let heave = &b.dofs[0];
+        assert_eq!(heave.name, "heave");
+        // The past: realised only (t = 70 … 99.5 s; the state at 100 s is not in `past`).
+        assert_eq!(heave.realised[0], Some(0.3));
+        assert_eq!(heave.realised[59], Some(0.3));
+        assert_eq!(heave.realised[60], None);
+        assert_eq!(heave.mean[59], None);
+        // Now and ahead: mean ± 2σ.
+        assert_eq!(heave.mean[60], Some(0.2));
+        assert!((heave.upper[60].unwrap() - 0.4).abs() < 1e-12);
+        assert!((heave.mean[180].unwrap() - (0.2 + 1.2)).abs() < 1e-12);
+        assert!((heave.lower[180].unwrap() - (1.4 - 0.2)).abs() < 1e-12);
+        // Roll in degrees.
+        assert!((b.dofs[1].realised[0].unwrap() - 0.01f64.to_degrees()).abs() < 1e-12);
+        // The message matches its schema's required keys.
+        let schema: serde_json::Value = serde_json::from_str(BAND_SCHEMA).unwrap();
+        let v = serde_json::to_value(&b).unwrap();
+        for key in schema["required"].as_array().unwrap() {
+            assert!(v.get(key.as_str().unwrap()).is_some(), "{key}");
         }
     }
 

@@ -4,16 +4,20 @@
 //!
 //! The channels are exactly those of a recording (`voyage::CHANNELS`: same topics, JSON
 //! messages, the same JSON Schemas), and `log_time` is the data time, as in a recording; so
-//! the layout in `deploy/foxglove-layout.json` works for both. A message is serialised only
+//! the layout in `deploy/foxglove-layout.json` works for both; one more channel,
+//! `/forecast_band` (live only, [`display::band`]), carries what the layout's band plots need
+//! (mean ± 2σ and the realised motion on one lead-time axis). A message is serialised only
 //! when some client subscribes to its channel. The server runs on its own one-thread tokio
 //! runtime ("shipcast-foxglove"), never on the tick's thread.
 
+use std::collections::VecDeque;
 use std::sync::Arc;
 
 use anyhow::Context as _;
 use foxglove::{ChannelBuilder, Context, PartialMetadata, RawChannel, Schema, WebSocketServer};
 
 use super::config::FoxgloveConfig;
+use super::display;
 use super::recorder::Item;
 use crate::voyage::{self, ChannelSpec};
 
@@ -21,6 +25,9 @@ use crate::voyage::{self, ChannelSpec};
 pub struct LiveView {
     handle: Option<foxglove::WebSocketServerHandle>,
     channels: Vec<(&'static str, Arc<RawChannel>)>,
+    /// The derived `/forecast_band` channel and the realised motion it needs (last 30 s).
+    band: Arc<RawChannel>,
+    past: VecDeque<(f64, [f64; 3])>,
     port: u16,
     /// The server holds its context weakly: kept here for as long as the server runs.
     _context: Arc<Context>,
@@ -57,6 +64,16 @@ impl LiveView {
                     .with_context(|| format!("foxglove: channel {}", spec.topic))
             })
             .collect::<anyhow::Result<Vec<_>>>()?;
+        let band = ChannelBuilder::new(display::BAND_TOPIC)
+            .message_encoding(voyage::MESSAGE_ENCODING)
+            .schema(Schema::new(
+                display::BAND_SCHEMA_NAME,
+                voyage::SCHEMA_ENCODING,
+                display::BAND_SCHEMA.as_bytes().to_vec(),
+            ))
+            .context(&context)
+            .build_raw()
+            .context("foxglove: channel /forecast_band")?;
         let handle = WebSocketServer::new()
             .name(format!("shipcast {session}"))
             .bind(config.host.clone(), config.port)
@@ -73,6 +90,8 @@ impl LiveView {
         Ok(Self {
             handle: Some(handle),
             channels,
+            band,
+            past: VecDeque::new(),
             port,
             _context: context,
             runtime: Some(runtime),
@@ -84,11 +103,27 @@ impl LiveView {
         self.port
     }
 
-    /// Sends one message to the clients subscribed to its channel (nothing if none are).
-    pub fn log(&self, item: &Item) {
+    /// Sends one message to the clients subscribed to its channel (nothing if none are), and
+    /// after a forecast its `/forecast_band`.
+    pub fn log(&mut self, item: &Item) {
         let (Some(topic), Some(t)) = (item.topic(), item.t()) else {
             return;
         };
+        let log_time = voyage::t_to_ns(t);
+        match item {
+            Item::ShipState(m) => {
+                self.past.push_back((m.t, [m.z, m.roll, m.pitch]));
+                while self.past.front().is_some_and(|p| p.0 < m.t - 30.0) {
+                    self.past.pop_front();
+                }
+            }
+            Item::Forecast(f) if self.band.has_sinks() => {
+                if let Ok(json) = serde_json::to_vec(&display::band(f, &self.past)) {
+                    self.band.log_with_meta(&json, PartialMetadata { log_time });
+                }
+            }
+            _ => {}
+        }
         let Some((_, channel)) = self.channels.iter().find(|(name, _)| *name == topic) else {
             return;
         };
@@ -102,9 +137,9 @@ impl LiveView {
             Item::Status(m) => serde_json::to_vec(m),
             Item::Rotate => return,
         };
-        let Ok(json) = json else { return };
-        let log_time = voyage::t_to_ns(t);
-        channel.log_with_meta(&json, PartialMetadata { log_time });
+        if let Ok(json) = json {
+            channel.log_with_meta(&json, PartialMetadata { log_time });
+        }
     }
 
     /// Stops the server (clients are disconnected) and its runtime.

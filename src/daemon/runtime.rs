@@ -284,7 +284,7 @@ fn run(
 impl Daemon {
     /// One message out: to the live view's subscribers, if any, and to the recorder.
     fn out(&mut self, item: Item) {
-        if let Some(v) = &self.live {
+        if let Some(v) = &mut self.live {
             v.log(&item);
         }
         self.recorder.record(item);
