@@ -1,0 +1,499 @@
+#!/usr/bin/env python3
+"""shipcast's example client: receive the daemon's forecasts over iceoryx2 shared memory.
+
+`shipcast serve` publishes one ``Forecast`` and one ``Status`` per tick (every 0.5 s of data
+time) on the iceoryx2 services ``<prefix>forecast`` and ``<prefix>status``. This module opens
+them exactly as the daemon does (same payload type names, sizes and alignments, same service
+settings; iceoryx2 refuses a service opened with others) and hands every sample to Python as a
+copy of the C payload, or as a dict shaped like the recordings' ``/forecast`` JSON
+(``schemas/forecast.schema.json``).
+
+It is written to be read: an autonomy stack can import ``ShipcastClient`` (or copy this file)
+and take what it needs. The C layout is ``docs/payloads.md``; the Rust types are
+``src/msg/forecast.rs``; the service settings are ``src/daemon/ipc.rs``.
+
+Run as a program::
+
+    python3 shipcast_client.py                      # one line per forecast, until Ctrl-C
+    python3 shipcast_client.py --json --count 10    # ten JSON lines, then exit 0
+    python3 shipcast_client.py --layout             # the payload layouts this file uses
+
+Exit status: 0 when ``--count`` forecasts arrived (or on Ctrl-C / SIGTERM), 1 on ``--timeout``
+without them, 2 on a usage or iceoryx2 error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Iterator, Optional, Union
+
+import iceoryx2 as iox2
+
+# ---------------------------------------------------------------------------------------------
+# Payloads: ctypes mirrors of the Rust #[repr(C)] types (src/msg/forecast.rs).
+# iceoryx2 matches a service's payload by type name, size and alignment only; the type name
+# carries the version, so a layout change on the Rust side comes with a new name.
+# ---------------------------------------------------------------------------------------------
+
+FORECAST_VERSION = 1
+STATUS_VERSION = 1
+FORECAST_DOFS = 6
+MAX_HORIZON = 256
+REJECT_REASON_COUNT = 8
+
+#: Bits of ``Forecast.quality`` by name, in bit order. Zero is a good forecast.
+QUALITY_FLAGS = (
+    ("warming_up", 1 << 0),
+    ("stale_ship_state", 1 << 1),
+    ("stale_wave_field", 1 << 2),
+    ("degraded", 1 << 3),
+    ("outside_prediction_zone", 1 << 4),
+)
+
+#: ``Status`` rejection counters, by index.
+REJECT_REASONS = (
+    "not_finite",
+    "unknown_version",
+    "seq_repeated",
+    "seq_backwards",
+    "time_outlier",
+    "no_components",
+    "too_many_components",
+    "invalid",
+)
+
+#: ``Status.recorder``, by value.
+RECORDER_STATES = ("off", "ok", "failed")
+
+#: ``Forecast.outputs``: 0 course-keeping (last DoF yaw), 1 turning (last DoF yaw rate).
+OUTPUTS_COURSE_KEEPING = 0
+OUTPUTS_TURNING = 1
+
+
+def dof_names(outputs: int) -> list[str]:
+    """The DoF names of a forecast, in payload order."""
+    last = "yaw_rate" if outputs == OUTPUTS_TURNING else "yaw"
+    return ["u", "v", "heave", "roll", "pitch", last]
+
+
+def dof_units(outputs: int) -> list[str]:
+    """The SI units of :func:`dof_names`."""
+    last = "rad/s" if outputs == OUTPUTS_TURNING else "rad"
+    return ["m/s", "m/s", "m", "rad", "rad", last]
+
+
+def quality_names(bits: int) -> list[str]:
+    """The names of the quality flags set in ``bits``."""
+    return [name for name, bit in QUALITY_FLAGS if bits & bit]
+
+
+class Forecast(ctypes.Structure):
+    """``shipcast::Forecast.v1``: one tick's forecast, 24 744 bytes, alignment 8.
+
+    ``mean[d][h - 1]`` and ``std[d][h - 1]`` are DoF ``d`` at data time ``t + h * dt``,
+    ``h = 1..horizon``; slots past ``horizon`` are zero. SI units, radians.
+    """
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("quality", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("t", ctypes.c_double),
+        ("dt", ctypes.c_double),
+        ("horizon", ctypes.c_uint32),
+        ("members", ctypes.c_uint32),
+        ("outputs", ctypes.c_uint32),
+        ("warmup_remaining", ctypes.c_uint32),
+        ("valid_steps", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("model_id", ctypes.c_uint8 * 16),
+        ("nowcast_mean", ctypes.c_double * FORECAST_DOFS),
+        ("nowcast_std", ctypes.c_double * FORECAST_DOFS),
+        ("mean", (ctypes.c_double * MAX_HORIZON) * FORECAST_DOFS),
+        ("std", (ctypes.c_double * MAX_HORIZON) * FORECAST_DOFS),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name the Rust side registers (``#[type_name(...)]``)."""
+        return "shipcast::Forecast.v1"
+
+
+class Status(ctypes.Structure):
+    """``shipcast::Status.v1``: the daemon's health after a tick, 272 bytes, alignment 8.
+
+    Ages are seconds of data time since the latest accepted input (NaN before the first);
+    compute times are seconds of wall time.
+    """
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("quality", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("t", ctypes.c_double),
+        ("ticks", ctypes.c_uint64),
+        ("forecasts", ctypes.c_uint64),
+        ("late_ticks", ctypes.c_uint64),
+        ("resyncs", ctypes.c_uint64),
+        ("dead_nodes", ctypes.c_uint64),
+        ("ship_state_age", ctypes.c_double),
+        ("wave_field_age", ctypes.c_double),
+        ("ship_state_accepted", ctypes.c_uint64),
+        ("wave_field_accepted", ctypes.c_uint64),
+        ("ship_state_rejected", ctypes.c_uint64 * REJECT_REASON_COUNT),
+        ("wave_field_rejected", ctypes.c_uint64 * REJECT_REASON_COUNT),
+        ("tick_compute", ctypes.c_double),
+        ("tick_compute_p99", ctypes.c_double),
+        ("recorder", ctypes.c_uint32),
+        ("members", ctypes.c_uint32),
+        ("recorded", ctypes.c_uint64),
+        ("record_dropped", ctypes.c_uint64),
+        ("record_files", ctypes.c_uint64),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name the Rust side registers (``#[type_name(...)]``)."""
+        return "shipcast::Status.v1"
+
+
+# The documented sizes (docs/payloads.md). A mismatch would make iceoryx2 refuse the service;
+# failing here says why.
+assert ctypes.sizeof(Forecast) == 24_744 and ctypes.alignment(Forecast) == 8
+assert ctypes.sizeof(Status) == 272 and ctypes.alignment(Status) == 8
+assert Forecast.mean.offset == 168 and Forecast.std.offset == 12_456
+assert Status.record_files.offset == 264
+
+
+def layout() -> dict:
+    """Size, alignment and field offsets of every payload here (``--layout``; the Rust test
+    ``tests/python_client.rs`` compares them with ``offset_of!``)."""
+    out = {}
+    for t in (Forecast, Status):
+        out[t.type_name()] = {
+            "size": ctypes.sizeof(t),
+            "align": ctypes.alignment(t),
+            "fields": {name: getattr(t, name).offset for name, _ in t._fields_},
+        }
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Conversions to plain Python
+# ---------------------------------------------------------------------------------------------
+
+
+def forecast_to_dict(f: Forecast) -> dict:
+    """The forecast as the recordings' ``/forecast`` JSON (``schemas/forecast.schema.json``):
+    quality flags by name, model id in hex, per DoF the nowcast and the mean / std trimmed
+    to ``horizon`` steps."""
+    h = min(int(f.horizon), MAX_HORIZON)
+    names, units = dof_names(f.outputs), dof_units(f.outputs)
+    return {
+        "version": f.version,
+        "seq": f.seq,
+        "t": f.t,
+        "dt": f.dt,
+        "horizon": h,
+        "members": f.members,
+        "outputs": "turning" if f.outputs == OUTPUTS_TURNING else "course_keeping",
+        "model_id": bytes(f.model_id).hex(),
+        "quality": quality_names(f.quality),
+        "warmup_remaining": f.warmup_remaining,
+        "valid_steps": f.valid_steps,
+        "dofs": [
+            {
+                "name": names[d],
+                "unit": units[d],
+                "nowcast_mean": f.nowcast_mean[d],
+                "nowcast_std": f.nowcast_std[d],
+                "mean": list(f.mean[d][:h]),
+                "std": list(f.std[d][:h]),
+            }
+            for d in range(FORECAST_DOFS)
+        ],
+    }
+
+
+def _age(v: float) -> Optional[float]:
+    return None if v != v else v  # NaN (no input yet) -> None
+
+
+def status_to_dict(s: Status) -> dict:
+    """The status as the recordings' ``/status`` JSON (``schemas/status.schema.json``)."""
+    return {
+        "version": s.version,
+        "seq": s.seq,
+        "t": s.t,
+        "quality": quality_names(s.quality),
+        "ticks": s.ticks,
+        "forecasts": s.forecasts,
+        "late_ticks": s.late_ticks,
+        "resyncs": s.resyncs,
+        "dead_nodes": s.dead_nodes,
+        "ship_state_age": _age(s.ship_state_age),
+        "wave_field_age": _age(s.wave_field_age),
+        "ship_state_accepted": s.ship_state_accepted,
+        "wave_field_accepted": s.wave_field_accepted,
+        "ship_state_rejected": dict(zip(REJECT_REASONS, s.ship_state_rejected)),
+        "wave_field_rejected": dict(zip(REJECT_REASONS, s.wave_field_rejected)),
+        "tick_compute": s.tick_compute,
+        "tick_compute_p99": s.tick_compute_p99,
+        "recorder": RECORDER_STATES[s.recorder] if s.recorder < 3 else "failed",
+        "members": s.members,
+        "recorded": s.recorded,
+        "record_dropped": s.record_dropped,
+        "record_files": s.record_files,
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# iceoryx2
+# ---------------------------------------------------------------------------------------------
+
+# Service settings: identical to src/daemon/ipc.rs (iceoryx2 refuses to open a service whose
+# settings differ from its creator's).
+HISTORY = 1  # a late joiner gets the latest forecast / status
+SUBSCRIBER_BUFFER = 16  # samples buffered per subscriber; a slower client loses the oldest
+MAX_PUBLISHERS = 4
+MAX_SUBSCRIBERS = 16
+MAX_NODES = 32
+
+
+@dataclass
+class _Stream:
+    """One output stream of the daemon: its subscriber and the listener woken per sample."""
+
+    name: str
+    payload: type
+    subscriber: object
+    listener: object
+
+
+@dataclass
+class ClientStats:
+    """What a client saw: forecasts, statuses and gaps in the forecast sequence."""
+
+    forecasts: int = 0
+    statuses: int = 0
+    #: Forecasts missed between two received ones (seq gaps): the client was too slow for
+    #: its 16-sample buffer, or started late.
+    missed: int = 0
+    last_seq: Optional[int] = field(default=None)
+
+
+class ShipcastClient:
+    """Subscribes to ``<prefix>forecast`` and ``<prefix>status`` of a running ``shipcast serve``.
+
+    The services are opened or created, so the client may start before the daemon. Samples
+    are copied out of shared memory before they are handed over (the daemon's publisher gets
+    its slot back at once). Use :meth:`receive` to wait for the next samples::
+
+        client = ShipcastClient("shipcast/")
+        for msg in client.receive(timeout=5.0):
+            if isinstance(msg, Forecast):
+                ...
+    """
+
+    def __init__(self, prefix: str = "shipcast/", node_name: str = "shipcast-py-client"):
+        iox2.set_log_level_from_env_or(iox2.LogLevel.Error)
+        self.prefix = prefix
+        self.node = (
+            iox2.NodeBuilder.new()
+            .name(iox2.NodeName.new(node_name))
+            .create(iox2.ServiceType.Ipc)
+        )
+        self.stats = ClientStats()
+        self.latest_status: Optional[Status] = None
+        self._streams = [
+            self._open(prefix + "forecast", Forecast),
+            self._open(prefix + "status", Status),
+        ]
+        self._waitset = iox2.WaitSetBuilder.new().create(iox2.ServiceType.Ipc)
+        # The guards must live as long as the attachments.
+        self._guards = [
+            self._waitset.attach_notification(s.listener) for s in self._streams
+        ]
+
+    def _open(self, name: str, payload: type) -> _Stream:
+        """Opens a daemon output stream: publish-subscribe plus its event service."""
+        service_name = iox2.ServiceName.new(name)
+        pubsub = (
+            self.node.service_builder(service_name)
+            .publish_subscribe(payload)
+            .history_size(HISTORY)
+            .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+            .max_publishers(MAX_PUBLISHERS)
+            .max_subscribers(MAX_SUBSCRIBERS)
+            .max_nodes(MAX_NODES)
+            .enable_safe_overflow(True)  # outputs overwrite the oldest sample
+            .open_or_create()
+        )
+        event = (
+            self.node.service_builder(service_name)
+            .event()
+            .max_notifiers(MAX_PUBLISHERS)
+            .max_listeners(MAX_SUBSCRIBERS)
+            .max_nodes(MAX_NODES)
+            .open_or_create()
+        )
+        return _Stream(
+            name=name,
+            payload=payload,
+            subscriber=pubsub.subscriber_builder().create(),
+            listener=event.listener_builder().create(),
+        )
+
+    def _drain(self, stream: _Stream) -> Iterator[Union[Forecast, Status]]:
+        stream.listener.try_wait()  # consume the wake-ups, or the WaitSet fires again at once
+        while True:
+            sample = stream.subscriber.receive()
+            if sample is None:
+                return
+            copy = stream.payload()
+            ctypes.memmove(ctypes.byref(copy), sample.payload_ptr, ctypes.sizeof(copy))
+            sample.delete()  # hand the slot back now
+            yield copy
+
+    def receive(self, timeout: float) -> Iterator[Union[Forecast, Status]]:
+        """Waits up to ``timeout`` seconds for samples, then yields every one waiting,
+        forecasts and statuses (each a copy). Yields nothing on a timeout. Raises
+        ``KeyboardInterrupt`` on SIGINT / SIGTERM (iceoryx2 catches them in the wait)."""
+        _, result = self._waitset.wait_and_process_with_timeout(
+            iox2.Duration.from_secs_f64(max(timeout, 0.0))
+        )
+        if result in (
+            iox2.WaitSetRunResult.TerminationRequest,
+            iox2.WaitSetRunResult.Interrupt,
+        ):
+            raise KeyboardInterrupt
+        for stream in self._streams:
+            for msg in self._drain(stream):
+                if isinstance(msg, Forecast):
+                    self._note_forecast(msg)
+                else:
+                    self.stats.statuses += 1
+                    self.latest_status = msg
+                yield msg
+
+    def _note_forecast(self, f: Forecast) -> None:
+        s = self.stats
+        s.forecasts += 1
+        if s.last_seq is not None and f.seq > s.last_seq + 1:
+            s.missed += f.seq - s.last_seq - 1
+        s.last_seq = f.seq
+
+
+# ---------------------------------------------------------------------------------------------
+# The command line
+# ---------------------------------------------------------------------------------------------
+
+
+def forecast_line(f: Forecast) -> str:
+    """One human-readable line: nowcast of heave, roll, pitch and mean ± 2σ at the horizon's
+    end, then the flags."""
+    h = min(int(f.horizon), MAX_HORIZON)
+    deg = 57.29577951308232
+    parts = [f"t={f.t:8.1f} s  seq={f.seq:<6d}"]
+    dofs = ((2, "heave", 1.0, "m"), (3, "roll", deg, "°"), (4, "pitch", deg, "°"))
+    for d, label, scale, unit in dofs:
+        now = f.nowcast_mean[d] * scale
+        if h > 0:
+            end_m, end_s = f.mean[d][h - 1] * scale, 2.0 * f.std[d][h - 1] * scale
+            parts.append(f"{label} {now:+6.2f}{unit} → {end_m:+6.2f}±{end_s:.2f}")
+        else:
+            parts.append(f"{label} {now:+6.2f}{unit}")
+    flags = quality_names(f.quality)
+    parts.append("ok" if not flags else ",".join(flags))
+    return "  ".join(parts)
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    """Runs the command line (see the module docstring)."""
+    p = argparse.ArgumentParser(
+        description="Receive shipcast forecasts over iceoryx2 (the daemon: shipcast serve)."
+    )
+    p.add_argument(
+        "--prefix", default="shipcast/", help="service name prefix (default shipcast/)"
+    )
+    p.add_argument(
+        "--count", type=int, default=0, help="exit after N forecasts (0 = until Ctrl-C)"
+    )
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=0.0,
+        help="give up after S seconds without the forecasts asked for (0 = never); exit 1",
+    )
+    p.add_argument(
+        "--json", action="store_true", help="one JSON line per forecast on stdout"
+    )
+    p.add_argument(
+        "--layout", action="store_true", help="print the payload layouts as JSON and exit"
+    )
+    p.add_argument("--node-name", default="shipcast-py-client", help="iceoryx2 node name")
+    a = p.parse_args(argv)
+    if a.layout:
+        print(json.dumps(layout(), indent=1))
+        return 0
+    if a.count < 0 or a.timeout < 0:
+        p.error("--count and --timeout must be >= 0")
+
+    try:
+        client = ShipcastClient(a.prefix, a.node_name)
+    except Exception as e:  # iceoryx2 raises its own exception types
+        print(f"shipcast_client: opening {a.prefix}forecast: {e!r}", file=sys.stderr)
+        return 2
+    # Diagnostics go to stderr; stdout carries only forecasts. The line tells scripts (and the
+    # tests) that the subscription exists.
+    print(
+        f"shipcast_client: subscribed to {a.prefix}forecast and {a.prefix}status",
+        file=sys.stderr,
+        flush=True,
+    )
+    started = time.monotonic()
+    try:
+        while a.count == 0 or client.stats.forecasts < a.count:
+            wait = 1.0
+            if a.timeout > 0:
+                wait = a.timeout - (time.monotonic() - started)
+                if wait <= 0:
+                    print(
+                        f"shipcast_client: timeout: {client.stats.forecasts} of {a.count} "
+                        f"forecasts in {a.timeout} s",
+                        file=sys.stderr,
+                    )
+                    return 1
+            for msg in client.receive(min(wait, 1.0)):
+                if not isinstance(msg, Forecast):
+                    continue
+                if a.json:
+                    print(json.dumps(forecast_to_dict(msg), separators=(",", ":")), flush=True)
+                else:
+                    print(forecast_line(msg), flush=True)
+                if a.count and client.stats.forecasts >= a.count:
+                    break
+    except KeyboardInterrupt:
+        pass
+    except BrokenPipeError:
+        return 0
+    s = client.stats
+    status = client.latest_status
+    recorder = "?"
+    if status is not None:
+        recorder = status_to_dict(status)["recorder"]
+    print(
+        f"shipcast_client: {s.forecasts} forecasts, {s.statuses} statuses, {s.missed} missed; "
+        f"recorder {recorder}",
+        file=sys.stderr,
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

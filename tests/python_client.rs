@@ -1,0 +1,188 @@
+//! The independent Python client (`clients/python/shipcast_client.py`, the iceoryx2 PyPI
+//! bindings) against the real daemon: its ctypes payloads have the Rust layout, and it receives
+//! every forecast of a replayed voyage with the values the daemon recorded, bit for bit (f64 →
+//! Python `repr` in JSON → f64). Needs `pip install -r clients/python/requirements.txt`.
+
+use std::io::Read;
+use std::mem::{align_of, offset_of, size_of};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use shipcast::msg::{Forecast, ForecastJson, Status};
+use shipcast::voyage::Voyage;
+
+mod common;
+use common::*;
+
+fn client() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("clients/python/shipcast_client.py")
+}
+
+fn python(args: &[&str]) -> Command {
+    let mut c = Command::new("python3");
+    c.arg(client()).args(args);
+    c
+}
+
+#[test]
+fn the_python_payloads_have_the_rust_layout() {
+    let out = python(&["--layout"]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "shipcast_client.py --layout failed (pip install -r clients/python/requirements.txt?): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    macro_rules! check {
+        ($t:ty, $name:literal, [$($f:ident),* $(,)?]) => {{
+            let l = &v[$name];
+            assert_eq!(l["size"], size_of::<$t>(), "{} size", $name);
+            assert_eq!(l["align"], align_of::<$t>(), "{} alignment", $name);
+            let fields = l["fields"].as_object().unwrap();
+            let rust = [$((stringify!($f), offset_of!($t, $f))),*];
+            assert_eq!(fields.len(), rust.len(), "{} field count", $name);
+            for (f, off) in rust {
+                assert_eq!(fields[f], off, "{}.{f} offset", $name);
+            }
+        }};
+    }
+    check!(
+        Forecast,
+        "shipcast::Forecast.v1",
+        [
+            version,
+            quality,
+            seq,
+            t,
+            dt,
+            horizon,
+            members,
+            outputs,
+            warmup_remaining,
+            valid_steps,
+            reserved,
+            model_id,
+            nowcast_mean,
+            nowcast_std,
+            mean,
+            std,
+        ]
+    );
+    check!(
+        Status,
+        "shipcast::Status.v1",
+        [
+            version,
+            quality,
+            seq,
+            t,
+            ticks,
+            forecasts,
+            late_ticks,
+            resyncs,
+            dead_nodes,
+            ship_state_age,
+            wave_field_age,
+            ship_state_accepted,
+            wave_field_accepted,
+            ship_state_rejected,
+            wave_field_rejected,
+            tick_compute,
+            tick_compute_p99,
+            recorder,
+            members,
+            recorded,
+            record_dropped,
+            record_files,
+        ]
+    );
+}
+
+#[test]
+fn the_python_client_receives_the_recorded_forecasts() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let path = voyage(dir.path());
+    let rec = dir.path().join("rec");
+    let p = prefix("python");
+    let ticks = 40;
+    let (members, horizon) = (8, 20);
+    // The daemon first, then the client once the daemon has opened the services, then the ship.
+    let serve_log = dir.path().join("serve.log");
+    let mut serve = spawn_serve(
+        &p,
+        "lockstep",
+        members,
+        horizon,
+        Some(ticks as u64),
+        &rec,
+        &serve_log,
+    );
+    wait_listening(&serve_log);
+    let client_log = dir.path().join("client.log");
+    let count = ticks.to_string();
+    let mut py = python(&[
+        "--prefix", &p, "--json", "--count", &count, "--timeout", "60",
+    ])
+    .stdout(Stdio::piped())
+    .stderr(std::fs::File::create(&client_log).unwrap())
+    .spawn()
+    .unwrap();
+    wait_for(
+        || std::fs::read_to_string(&client_log).is_ok_and(|l| l.contains("subscribed")),
+        "the Python client's subscription",
+    );
+    // Read the client's output as it comes (a full pipe would stall it).
+    let mut py_out = py.stdout.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        py_out.read_to_string(&mut s).unwrap();
+        s
+    });
+    let replay_log = dir.path().join("replay.log");
+    let mut replay = spawn_replay(&path, &p, "max", None, &replay_log);
+    let status = wait(&mut serve, Duration::from_secs(120), "serve", &serve_log);
+    assert!(
+        status.success(),
+        "serve failed: {}",
+        std::fs::read_to_string(&serve_log).unwrap()
+    );
+    let pstatus = wait(&mut py, Duration::from_secs(30), "the Python client", &client_log);
+    let lines = reader.join().unwrap();
+    let _ = wait(&mut replay, Duration::from_secs(30), "replay", &replay_log);
+    assert!(
+        pstatus.success(),
+        "the Python client failed: {}",
+        std::fs::read_to_string(&client_log).unwrap()
+    );
+
+    // Every forecast, in order, shaped as the recordings' /forecast JSON.
+    let received: Vec<ForecastJson> = lines
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(received.len(), ticks);
+    let seqs: Vec<u64> = received.iter().map(|f| f.seq).collect();
+    assert_eq!(seqs, (0..ticks as u64).collect::<Vec<_>>());
+
+    // Equal to what the daemon recorded, every number exactly.
+    let files = recordings(&rec);
+    assert_eq!(files.len(), 1, "{files:?}");
+    let recorded = Voyage::read(&files[0]).unwrap().forecasts;
+    assert_eq!(recorded.len(), ticks);
+    for (py, rs) in received.iter().zip(&recorded) {
+        assert_eq!(py.seq, rs.seq);
+        assert_eq!(py.t.to_bits(), rs.t.to_bits(), "seq {}", rs.seq);
+        assert_eq!(py.horizon as usize, horizon);
+        for (a, b) in py.dofs.iter().zip(&rs.dofs) {
+            assert_eq!(a.nowcast_mean.to_bits(), b.nowcast_mean.to_bits());
+            assert_eq!(a.nowcast_std.to_bits(), b.nowcast_std.to_bits());
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a.mean), bits(&b.mean), "seq {} {}", rs.seq, a.name);
+            assert_eq!(bits(&a.std), bits(&b.std), "seq {} {}", rs.seq, a.name);
+        }
+    }
+    // And the rest (flags by name, model id, warm-up count, DoF names and units).
+    assert_eq!(received, recorded);
+}
