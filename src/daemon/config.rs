@@ -164,6 +164,11 @@ pub struct RecordingSection {
     pub rotate_mb: f64,
     /// Start a new file past this much data time (s). Default 3600.
     pub rotate_s: f64,
+    /// Disk space for finished recordings in `dir` (MB, 10^6 bytes): each time a file opens,
+    /// the oldest recordings of this prefix are deleted until the rest fit (the file being
+    /// written, at most `rotate_mb`, comes on top). 0 keeps everything. At least `rotate_mb`
+    /// when set. Default 10000 (10 GB: about four days at the defaults, `deploy/README.md`).
+    pub keep_mb: f64,
     /// Messages the recorder's queue holds; when full, live mode drops (and counts) and
     /// lockstep mode waits. Default 1024.
     pub queue: usize,
@@ -178,6 +183,7 @@ impl Default for RecordingSection {
             flush_interval_s: 1.0,
             rotate_mb: 1000.0,
             rotate_s: 3600.0,
+            keep_mb: 10_000.0,
             queue: 1024,
         }
     }
@@ -311,6 +317,16 @@ impl ServeConfig {
         }
         positive("recording.rotate_mb", r.rotate_mb)?;
         positive("recording.rotate_s", r.rotate_s)?;
+        non_negative("recording.keep_mb", r.keep_mb)?;
+        if r.keep_mb > 0.0 && r.keep_mb < r.rotate_mb {
+            return Err((
+                "recording.keep_mb",
+                format!(
+                    "{} MB is less than rotate_mb ({} MB): every finished file would be deleted at once",
+                    r.keep_mb, r.rotate_mb
+                ),
+            ));
+        }
         if r.queue == 0 {
             return Err(("recording.queue", "must be at least 1".to_owned()));
         }
@@ -370,5 +386,30 @@ mod tests {
         assert!(e.contains("mode") || e.contains("fast"), "{e}");
         let e = parse("[inputs]\nship_state_max_age_s = -1\n").unwrap_err();
         assert!(e.contains("inputs.ship_state_max_age_s"), "{e}");
+        let e = parse("[recording]\nkeep_mb = 500.0\n").unwrap_err();
+        assert!(
+            e.contains("recording.keep_mb") && e.contains("rotate_mb"),
+            "{e}"
+        );
+        let e = parse("[recording]\nkeep_mb = -1.0\n").unwrap_err();
+        assert!(e.contains("recording.keep_mb"), "{e}");
+        assert_eq!(
+            parse("[recording]\nkeep_mb = 0\n")
+                .unwrap()
+                .recording
+                .keep_mb,
+            0.0
+        );
+    }
+
+    #[test]
+    fn the_onboard_example_parses() {
+        // deploy/shipcast.toml, what the install page puts in /etc/shipcast/.
+        let text = include_str!("../../deploy/shipcast.toml");
+        let c = ServeConfig::parse(text, Path::new("deploy/shipcast.toml")).unwrap();
+        assert_eq!(c.clock.mode, ClockMode::Live);
+        assert!(c.recording.dir.starts_with("/var/lib/shipcast"));
+        assert!(c.model.dir.starts_with("/usr/local/share/shipcast/models"));
+        assert!(c.recording.keep_mb > 0.0);
     }
 }

@@ -8,7 +8,10 @@
 //! starts a new file past `rotate_bytes` or `rotate_s` of data time, when asked to
 //! ([`Recorder::rotate`], a resynchronised time line), or when a message would go back in
 //! sequence or time (a restarted publisher). Files are `<dir>/<prefix>-<UTC start>-<NNNN>.mcap`,
-//! each with the configuration in effect and the model's identity in its metadata.
+//! each with the configuration in effect and the model's identity in its metadata. Each time a
+//! file opens (start and rotations), the oldest finished recordings of that name pattern in the
+//! directory are deleted until those left total at most `keep_bytes` ([`enforce_retention`];
+//! other files are never touched).
 //! Write errors stop the recording (state `failed`) but never the daemon.
 
 use std::path::{Path, PathBuf};
@@ -55,6 +58,8 @@ pub struct RecorderConfig {
     pub flush_interval: Duration,
     pub rotate_bytes: u64,
     pub rotate_s: f64,
+    /// Finished recordings kept in `dir` (bytes, the oldest deleted first); 0 keeps all.
+    pub keep_bytes: u64,
     pub queue: usize,
     /// Wait for room in the queue instead of dropping (lockstep mode).
     pub block_when_full: bool,
@@ -257,6 +262,12 @@ impl Writer {
             writer.write_wave_field(field)?;
         }
         tracing::info!("recording to {}", path.display());
+        if self.config.keep_bytes > 0 {
+            let (dir, prefix) = (&self.config.dir, &self.config.prefix);
+            if let Err(e) = enforce_retention(dir, prefix, self.config.keep_bytes, &path) {
+                tracing::warn!("recording retention in {}: {e}", dir.display());
+            }
+        }
         self.files.push(path);
         self.stats.files.fetch_add(1, Ordering::Relaxed);
         self.file = Some(Open {
@@ -335,6 +346,76 @@ impl Writer {
     }
 }
 
+/// The sort key of a recording's file name `<prefix>-<YYYYMMDDTHHMMSSZ>-<index>.mcap` (its
+/// start stamp and index: chronological order), `None` for any other name.
+pub fn recording_key(name: &str, prefix: &str) -> Option<(String, u64)> {
+    let rest = name
+        .strip_prefix(prefix)?
+        .strip_prefix('-')?
+        .strip_suffix(".mcap")?;
+    let (stamp, index) = rest.split_once('-')?;
+    let b = stamp.as_bytes();
+    let stamp_ok = b.len() == 16
+        && b[8] == b'T'
+        && b[15] == b'Z'
+        && b[..8].iter().chain(&b[9..15]).all(u8::is_ascii_digit);
+    let index_ok = index.len() >= 4 && index.bytes().all(|c| c.is_ascii_digit());
+    if !(stamp_ok && index_ok) {
+        return None;
+    }
+    Some((stamp.to_owned(), index.parse().ok()?))
+}
+
+/// Deletes the oldest finished recordings in `dir` (file names of [`recording_key`], oldest
+/// start first) until those left total at most `keep_bytes`; `current` (the file being
+/// written) is never counted nor deleted, nor is any other file. Logs each deletion at INFO and
+/// returns the files deleted with their sizes. A file that cannot be deleted is logged and
+/// skipped.
+pub fn enforce_retention(
+    dir: &Path,
+    prefix: &str,
+    keep_bytes: u64,
+    current: &Path,
+) -> std::io::Result<Vec<(PathBuf, u64)>> {
+    let mut finished = Vec::new();
+    for entry in std::fs::read_dir(dir)? {
+        let entry = entry?;
+        let path = entry.path();
+        let Some(key) = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .and_then(|n| recording_key(n, prefix))
+        else {
+            continue;
+        };
+        let meta = entry.metadata()?;
+        if !meta.is_file() || path.file_name() == current.file_name() {
+            continue;
+        }
+        finished.push((key, path, meta.len()));
+    }
+    finished.sort();
+    let mut total: u64 = finished.iter().map(|(_, _, n)| n).sum();
+    let mut deleted = Vec::new();
+    for (_, path, bytes) in finished {
+        if total <= keep_bytes {
+            break;
+        }
+        match std::fs::remove_file(&path) {
+            Ok(()) => {
+                total -= bytes;
+                tracing::info!(
+                    "retention: deleted {} ({bytes} bytes); finished recordings now {total} bytes, at most {keep_bytes} kept",
+                    path.display()
+                );
+                deleted.push((path, bytes));
+            }
+            Err(e) => tracing::warn!("retention: cannot delete {}: {e}", path.display()),
+        }
+    }
+    Ok(deleted)
+}
+
 /// `YYYYMMDDTHHMMSSZ` of a system time (UTC), for file names.
 pub fn utc_stamp(t: SystemTime) -> String {
     let secs = t
@@ -391,5 +472,119 @@ mod tests {
         assert_eq!(at(1_797_169_507), "20261213T134507Z");
         // 2024-02-29 23:59:59 UTC (leap day).
         assert_eq!(at(1_709_251_199), "20240229T235959Z");
+    }
+
+    #[test]
+    fn recording_names_are_recognised_and_ordered() {
+        let key = |n: &str| recording_key(n, "shipcast");
+        assert_eq!(
+            key("shipcast-20261213T134507Z-0003.mcap"),
+            Some(("20261213T134507Z".to_owned(), 3))
+        );
+        assert!(
+            key("shipcast-20261213T134507Z-9999.mcap")
+                < key("shipcast-20261213T134507Z-10000.mcap")
+        );
+        assert!(
+            key("shipcast-20261213T134507Z-0002.mcap") < key("shipcast-20261214T000000Z-0001.mcap")
+        );
+        for other in [
+            "shipcast-20261213T134507Z-0003.mcap.bak",
+            "shipcast-20261213T134507Z-3.mcap",
+            "shipcast-2026121xT134507Z-0003.mcap",
+            "shipcast-20261213T134507Z.mcap",
+            "other-20261213T134507Z-0003.mcap",
+            "shipcast-extra-20261213T134507Z-0003.mcap",
+            "notes.txt",
+        ] {
+            assert_eq!(key(other), None, "{other}");
+        }
+    }
+
+    #[test]
+    fn retention_deletes_the_oldest_finished_recordings_beyond_the_limit() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = |name: &str, bytes: usize| {
+            let p = dir.path().join(name);
+            std::fs::write(&p, vec![0u8; bytes]).unwrap();
+            p
+        };
+        // Two daemon runs (stamps) of 300-byte files, written out of name order.
+        let b2 = file("rec-20261214T080000Z-0002.mcap", 300);
+        let a1 = file("rec-20261213T120000Z-0001.mcap", 300);
+        let a2 = file("rec-20261213T120000Z-0002.mcap", 300);
+        let b1 = file("rec-20261214T080000Z-0001.mcap", 300);
+        let current = file("rec-20261214T080000Z-0003.mcap", 5000);
+        // Never touched: another prefix, another pattern, a directory of the pattern.
+        let others = [
+            file("shipcast-20261201T000000Z-0001.mcap", 1000),
+            file("rec-notes.mcap", 1000),
+            file("rec-20261201T000000Z-0001.mcap.partial", 1000),
+        ];
+        std::fs::create_dir(dir.path().join("rec-20261101T000000Z-0001.mcap")).unwrap();
+
+        // 1200 bytes finished, keep 700: the two oldest go, 600 stay.
+        let gone = enforce_retention(dir.path(), "rec", 700, &current).unwrap();
+        assert_eq!(gone, [(a1.clone(), 300), (a2.clone(), 300)]);
+        assert!(!a1.exists() && !a2.exists());
+        assert!(b1.exists() && b2.exists() && current.exists());
+        assert!(others.iter().all(|p| p.exists()));
+        assert!(dir.path().join("rec-20261101T000000Z-0001.mcap").is_dir());
+        // At the limit: nothing more.
+        assert!(
+            enforce_retention(dir.path(), "rec", 600, &current)
+                .unwrap()
+                .is_empty()
+        );
+        // A limit below one file keeps none of the finished ones, never the current.
+        let gone = enforce_retention(dir.path(), "rec", 1, &current).unwrap();
+        assert_eq!(gone, [(b1, 300), (b2, 300)]);
+        assert!(current.exists());
+    }
+
+    #[test]
+    fn the_recorder_keeps_its_directory_within_the_retention_limit() {
+        use crate::msg::ShipStateJson;
+        let dir = tempfile::tempdir().unwrap();
+        let keep = 12_000; // files here are about 4.7 kB each
+        let rec = Recorder::start(RecorderConfig {
+            dir: dir.path().to_path_buf(),
+            prefix: "shipcast".to_owned(),
+            flush_interval: Duration::from_secs(1),
+            rotate_bytes: u64::MAX,
+            // A new file when a message is 2 s of data time past the file's first: 4 states.
+            rotate_s: 2.0,
+            keep_bytes: keep,
+            queue: 64,
+            block_when_full: true,
+            metadata: recording_metadata("", Path::new("model"), "id"),
+        })
+        .unwrap();
+        for i in 0..60u64 {
+            let s = ShipStateJson {
+                seq: i,
+                t: i as f64 * 0.5,
+                validity: crate::msg::validity::ALL,
+                ..ShipStateJson::from(crate::msg::ShipState::default())
+            };
+            rec.record(Item::ShipState(s));
+        }
+        let files = rec.finish();
+        // 60 states, 4 per file: 15 files opened; the directory keeps the newest that fit.
+        assert_eq!(files.len(), 15, "{files:?}");
+        let left: Vec<PathBuf> = {
+            let mut v: Vec<PathBuf> = std::fs::read_dir(dir.path())
+                .unwrap()
+                .map(|e| e.unwrap().path())
+                .collect();
+            v.sort();
+            v
+        };
+        let sizes: Vec<u64> = left.iter().map(|p| p.metadata().unwrap().len()).collect();
+        let (last, finished) = sizes.split_last().unwrap();
+        assert!(finished.iter().sum::<u64>() <= keep, "{sizes:?}");
+        assert!(*last > 0 && !finished.is_empty(), "{sizes:?}");
+        assert!(left.len() < files.len(), "nothing deleted: {sizes:?}");
+        assert_eq!(left.last(), files.last(), "the newest file is kept");
     }
 }

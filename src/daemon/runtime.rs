@@ -145,6 +145,7 @@ fn run(
             flush_interval: Duration::from_secs_f64(r.flush_interval_s),
             rotate_bytes: (r.rotate_mb * 1e6) as u64,
             rotate_s: r.rotate_s,
+            keep_bytes: (r.keep_mb * 1e6) as u64,
             queue: r.queue,
             block_when_full: config.clock.mode == ClockMode::Lockstep,
             metadata: recorder::recording_metadata(
