@@ -123,7 +123,13 @@ fn the_python_client_receives_the_recorded_forecasts() {
     let client_log = dir.path().join("client.log");
     let count = ticks.to_string();
     let mut py = python(&[
-        "--prefix", &p, "--json", "--count", &count, "--timeout", "60",
+        "--prefix",
+        &p,
+        "--json",
+        "--count",
+        &count,
+        "--timeout",
+        "60",
     ])
     .stdout(Stdio::piped())
     .stderr(std::fs::File::create(&client_log).unwrap())
@@ -148,7 +154,12 @@ fn the_python_client_receives_the_recorded_forecasts() {
         "serve failed: {}",
         std::fs::read_to_string(&serve_log).unwrap()
     );
-    let pstatus = wait(&mut py, Duration::from_secs(30), "the Python client", &client_log);
+    let pstatus = wait(
+        &mut py,
+        Duration::from_secs(30),
+        "the Python client",
+        &client_log,
+    );
     let lines = reader.join().unwrap();
     let _ = wait(&mut replay, Duration::from_secs(30), "replay", &replay_log);
     assert!(

@@ -6,6 +6,7 @@
 //! - [`ipc`]: the iceoryx2 edge, one helper that opens every service the same way;
 //! - [`recorder`]: the MCAP recorder thread behind a bounded queue;
 //! - [`runtime`]: the loop around them (WaitSet, clock, signals, logging);
+//! - [`systemd`]: readiness, watchdog and status notifications to systemd (`Type=notify`);
 //! - [`bench`]: the tick's compute, measured;
 //! - [`clients`]: `replay` and `watch`, the daemon's counterparts as separate processes;
 //! - [`display`]: the terminal view of forecasts against the realised motion (pure).
@@ -21,4 +22,5 @@ pub mod gate;
 pub mod ipc;
 pub mod recorder;
 pub mod runtime;
+pub mod systemd;
 pub mod tick;

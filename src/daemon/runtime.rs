@@ -21,6 +21,7 @@ use super::config::{ClockMode, ServeConfig};
 use super::gate::{Accepted, Gate, Rejection};
 use super::ipc::{self, Direction, Names, Receiver, Sender, Svc};
 use super::recorder::{self, Item, Recorder, RecorderConfig};
+use super::systemd::{self, Notifier};
 use super::tick::{self, FieldSample, Model, ShipSample, TickInputs, TickSettings, TickState};
 use crate::frame::Pose;
 use crate::msg::{
@@ -99,6 +100,7 @@ struct Daemon {
     last_housekeeping: Instant,
     last_summary: Instant,
     limits: RunLimits,
+    notify: Notifier,
     done: bool,
     error: Option<anyhow::Error>,
 }
@@ -205,12 +207,15 @@ fn run(
         last_housekeeping: Instant::now(),
         last_summary: Instant::now(),
         limits,
+        notify: Notifier::from_env(),
         done: false,
         error: None,
         config,
         model,
         settings,
     };
+    d.notify
+        .ready(&format!("listening on {}ship_state", names.prefix));
     let result = waitset.wait_and_process(|id| {
         if id.has_missed_deadline(&ship_guard) {
             d.throttle.warn("silent", || {
@@ -226,6 +231,9 @@ fn run(
                 &ship_stream.cleanup_dead_nodes(),
                 &wave_stream.cleanup_dead_nodes(),
             ]);
+            let since = d.ships.back().map(|(_, at)| at.elapsed());
+            let (kind, line) = systemd::status_line(&d.status, &names.prefix, since);
+            d.notify.housekeeping(kind, &line, Instant::now());
         }
         if d.done {
             CallbackProgression::Stop
@@ -245,6 +253,7 @@ fn run(
     }
     .to_owned();
     tracing::info!("stopping ({stopped_by}) after {} ticks", d.status.ticks);
+    d.notify.stopping(&stopped_by);
     let summary = ServeSummary {
         ticks: d.status.ticks,
         forecasts: d.status.forecasts,
@@ -443,6 +452,7 @@ impl Daemon {
             self.recorder.record(Item::Forecast(Box::new(json)));
         }
         self.publish_status();
+        self.notify.tick_done();
         if self.limits.ticks.is_some_and(|n| self.status.ticks >= n) {
             self.done = true;
         }
