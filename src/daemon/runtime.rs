@@ -22,6 +22,7 @@ use super::foxglove::LiveView;
 use super::gate::{Accepted, Gate, Rejection};
 use super::ipc::{self, Direction, Names, Receiver, Sender, Svc};
 use super::recorder::{self, Item, Recorder, RecorderConfig};
+use super::systemd::{self, Notifier};
 use super::tick::{self, FieldSample, Model, ShipSample, TickInputs, TickSettings, TickState};
 use crate::frame::Pose;
 use crate::msg::{
@@ -101,6 +102,7 @@ struct Daemon {
     last_housekeeping: Instant,
     last_summary: Instant,
     limits: RunLimits,
+    notify: Notifier,
     done: bool,
     error: Option<anyhow::Error>,
 }
@@ -147,6 +149,7 @@ fn run(
             flush_interval: Duration::from_secs_f64(r.flush_interval_s),
             rotate_bytes: (r.rotate_mb * 1e6) as u64,
             rotate_s: r.rotate_s,
+            keep_bytes: (r.keep_mb * 1e6) as u64,
             queue: r.queue,
             block_when_full: config.clock.mode == ClockMode::Lockstep,
             metadata: recorder::recording_metadata(
@@ -218,12 +221,15 @@ fn run(
         last_housekeeping: Instant::now(),
         last_summary: Instant::now(),
         limits,
+        notify: Notifier::from_env(),
         done: false,
         error: None,
         config,
         model,
         settings,
     };
+    d.notify
+        .ready(&format!("listening on {}ship_state", names.prefix));
     let result = waitset.wait_and_process(|id| {
         if id.has_missed_deadline(&ship_guard) {
             d.throttle.warn("silent", || {
@@ -239,6 +245,9 @@ fn run(
                 &ship_stream.cleanup_dead_nodes(),
                 &wave_stream.cleanup_dead_nodes(),
             ]);
+            let since = d.ships.back().map(|(_, at)| at.elapsed());
+            let (kind, line) = systemd::status_line(&d.status, &names.prefix, since);
+            d.notify.housekeeping(kind, &line, Instant::now());
         }
         if d.done {
             CallbackProgression::Stop
@@ -258,6 +267,7 @@ fn run(
     }
     .to_owned();
     tracing::info!("stopping ({stopped_by}) after {} ticks", d.status.ticks);
+    d.notify.stopping(&stopped_by);
     let summary = ServeSummary {
         ticks: d.status.ticks,
         forecasts: d.status.forecasts,
@@ -465,6 +475,7 @@ impl Daemon {
             self.out(Item::Forecast(Box::new(json)));
         }
         self.publish_status();
+        self.notify.tick_done();
         if self.limits.ticks.is_some_and(|n| self.status.ticks >= n) {
             self.done = true;
         }
