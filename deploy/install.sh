@@ -44,6 +44,9 @@ for model in config/models/*/; do
     done
 done
 
+say "== Foxglove layout"
+put 0644 deploy/foxglove-layout.json /usr/local/share/shipcast/foxglove-layout.json
+
 say "== configuration"
 conf=/etc/shipcast/shipcast.toml
 if [ ! -f "$DESTDIR$conf" ]; then

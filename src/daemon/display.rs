@@ -429,7 +429,7 @@ mod tests {
     #[test]
     fn the_band_puts_the_past_before_now_and_the_forecast_after() {
         let f = crate::msg::ForecastJson::from(&*forecast(100.0, 0.2, 0.01, 0.1));
-        let past: VecDeque<(f64, [f64; 3])> = (0..100)
+        let past: VecDeque<(f64, [f64; 3])> = (0..80)
             .map(|i| (60.0 + i as f64 * 0.5, [0.3, 0.01, 0.0]))
             .collect();
         let b = band(&f, &past);
