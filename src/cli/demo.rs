@@ -39,18 +39,10 @@ pub struct DemoArgs {
     /// factor (10 = ten times faster) runs the daemon on the lockstep clock (data time).
     #[arg(long, default_value_t = 1.0)]
     pub speed: f64,
-    /// Daemon configuration (TOML), as for `shipcast serve`. Default: the built-in defaults.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Model directory for the daemon (default: the bundled model for the scenario).
-    #[arg(long)]
-    pub model: Option<PathBuf>,
-    /// Override the daemon's [ensemble] members.
-    #[arg(long)]
-    pub members: Option<usize>,
-    /// Override the daemon's [ensemble] horizon (steps of 0.5 s).
-    #[arg(long)]
-    pub horizon: Option<usize>,
+    /// The daemon's configuration, model and ensemble, as for `shipcast serve` (default
+    /// model: the bundled one for the scenario).
+    #[command(flatten)]
+    pub daemon: super::live::DaemonArgs,
     /// Where the daemon records; the demo's voyage and logs go to DIR/demo/.
     #[arg(long, default_value = "recordings")]
     pub record_dir: PathBuf,
@@ -196,22 +188,11 @@ pub fn demo(a: DemoArgs) -> Result<()> {
 
     let mut serve_args: Vec<String> = vec!["serve".into(), "--prefix".into(), a.prefix.clone()];
     serve_args.extend(["--record-dir".into(), a.record_dir.display().to_string()]);
-    if let Some(c) = &a.config {
-        serve_args.extend(["--config".into(), c.display().to_string()]);
+    let mut daemon = a.daemon.clone();
+    if daemon.model.is_none() && daemon.config.is_none() && name.starts_with("turning") {
+        daemon.model = Some(PathBuf::from("config/models/turning-circle"));
     }
-    let model = a.model.clone().or_else(|| {
-        (a.config.is_none() && name.starts_with("turning"))
-            .then(|| PathBuf::from("config/models/turning-circle"))
-    });
-    if let Some(m) = &model {
-        serve_args.extend(["--model".into(), m.display().to_string()]);
-    }
-    if let Some(n) = a.members {
-        serve_args.extend(["--members".into(), n.to_string()]);
-    }
-    if let Some(h) = a.horizon {
-        serve_args.extend(["--horizon".into(), h.to_string()]);
-    }
+    serve_args.extend(daemon.to_args());
     if let Some(port) = a.foxglove {
         serve_args.extend(["--foxglove".into(), port.to_string()]);
     }

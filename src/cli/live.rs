@@ -13,8 +13,9 @@ use crate::daemon::config::{ClockMode, ServeConfig};
 use crate::daemon::runtime::{self, RunLimits};
 use crate::msg::{Forecast, dof_names, quality};
 
-#[derive(Debug, Args)]
-pub struct ServeArgs {
+/// The daemon's model and ensemble on the command line (`serve` and `demo`).
+#[derive(Debug, Clone, Args)]
+pub struct DaemonArgs {
     /// Configuration (TOML; every key documented in config/shipcast.toml). Without it the
     /// built-in defaults: the bundled course-keeping model, 16 members, 60 s horizon.
     #[arg(long)]
@@ -28,6 +29,31 @@ pub struct ServeArgs {
     /// Override [ensemble] horizon (steps of 0.5 s).
     #[arg(long)]
     pub horizon: Option<usize>,
+}
+
+impl DaemonArgs {
+    /// The same flags for a `shipcast serve` child process.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let path = |p: &PathBuf| p.display().to_string();
+        for (flag, v) in [
+            ("--config", self.config.as_ref().map(path)),
+            ("--model", self.model.as_ref().map(path)),
+            ("--members", self.members.map(|n| n.to_string())),
+            ("--horizon", self.horizon.map(|h| h.to_string())),
+        ] {
+            if let Some(v) = v {
+                out.extend([flag.to_owned(), v]);
+            }
+        }
+        out
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    #[command(flatten)]
+    pub daemon: DaemonArgs,
     /// Override [clock] mode: live or lockstep.
     #[arg(long, value_parser = parse_clock)]
     pub clock: Option<ClockMode>,
@@ -96,17 +122,18 @@ pub struct WatchArgs {
 
 /// The effective configuration: the file (or defaults) with the command line's overrides.
 fn effective_config(a: &ServeArgs) -> Result<ServeConfig> {
-    let mut c = match &a.config {
+    let d = &a.daemon;
+    let mut c = match &d.config {
         Some(p) => ServeConfig::load(p)?,
         None => ServeConfig::default(),
     };
-    if let Some(m) = &a.model {
+    if let Some(m) = &d.model {
         c.model.dir = m.clone();
     }
-    if let Some(n) = a.members {
+    if let Some(n) = d.members {
         c.ensemble.members = n;
     }
-    if let Some(h) = a.horizon {
+    if let Some(h) = d.horizon {
         c.ensemble.horizon = h;
     }
     if let Some(m) = a.clock {
