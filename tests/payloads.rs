@@ -5,7 +5,9 @@
 
 use std::mem::{align_of, offset_of, size_of};
 
-use shipcast::msg::{Forecast, ShipState, Status, WaveComponent, WaveField};
+use shipcast::msg::{
+    Forecast, ShipState, Status, WaveComponent, WaveField, WaveRecord, WaveSample,
+};
 
 struct Field {
     name: &'static str,
@@ -70,7 +72,14 @@ fn tables() -> String {
         wave_field_accepted: "uint64_t", d; ship_state_rejected: "uint64_t[8]", 64;
         wave_field_rejected: "uint64_t[8]", 64; tick_compute: "double", d;
         tick_compute_p99: "double", d; recorder: "uint32_t", 4; members: "uint32_t", 4;
-        recorded: "uint64_t", d; record_dropped: "uint64_t", d; record_files: "uint64_t", d);
+        recorded: "uint64_t", d; record_dropped: "uint64_t", d; record_files: "uint64_t", d;
+        wave_record_accepted: "uint64_t", d; wave_record_rejected: "uint64_t[8]", 64;
+        reconstructions: "uint64_t", d; reconstruction_failures: "uint64_t", d;
+        reconstruction_compute: "double", d);
+    let sample = fields!(WaveSample; t: "double", d; x: "double", d; y: "double", d; eta: "double", d);
+    let record = fields!(WaveRecord;
+        version: "uint32_t", 4; count: "uint32_t", 4; seq: "uint64_t", d; t: "double", d;
+        samples: "WaveSample[64]", 64 * size_of::<WaveSample>());
     [
         table(
             "shipcast::ShipState.v1",
@@ -97,10 +106,22 @@ fn tables() -> String {
             &fc,
         ),
         table(
-            "shipcast::Status.v1",
+            "shipcast::Status.v2",
             size_of::<Status>(),
             align_of::<Status>(),
             &st,
+        ),
+        table(
+            "shipcast::WaveSample.v1",
+            size_of::<WaveSample>(),
+            align_of::<WaveSample>(),
+            &sample,
+        ),
+        table(
+            "shipcast::WaveRecord.v1",
+            size_of::<WaveRecord>(),
+            align_of::<WaveRecord>(),
+            &record,
         ),
     ]
     .join("\n")

@@ -1,11 +1,14 @@
-//! The input gate: what the daemon accepts from `ship_state` and `wave_field`, and why it
+//! The input gate: what the daemon accepts from `ship_state`, `wave_field` and `wave_record`,
+//! and why it
 //! rejects the rest. Pure (no clock, no I/O): the runtime hands it each received payload with
 //! its publisher's id and gets back an accepted value or a [`Reject`] reason, counted per
 //! stream and reason for the status.
 //!
 //! Rules, for both streams unless said otherwise:
 //! - the version must be this build's; every number finite; a wave field has 1 to
-//!   [`MAX_WAVE_COMPONENTS`] components, each valid ([`WaveFieldJson::validate`]);
+//!   [`MAX_WAVE_COMPONENTS`] components, each valid ([`WaveFieldJson::validate`]); a wave
+//!   record at most [`MAX_WAVE_SAMPLES`] samples (`too_many_components`), in time order and not
+//!   after its batch time (`invalid`, [`WaveRecord::validate`]);
 //! - per publisher, `seq` must increase: an equal one is `seq_repeated`, a smaller one
 //!   `seq_backwards`; a new publisher (restarted, or a second source) starts its own count;
 //! - a ship state more than `max_time_jump` (s) from the latest accepted one, or going back in
@@ -18,8 +21,9 @@
 use std::collections::BTreeMap;
 
 use crate::msg::{
-    self, MAX_WAVE_COMPONENTS, REJECT_REASON_COUNT, SHIP_STATE_VERSION, ShipState, ShipStateJson,
-    ValidationError, WAVE_FIELD_VERSION, WaveField, WaveFieldJson,
+    self, MAX_WAVE_COMPONENTS, MAX_WAVE_SAMPLES, REJECT_REASON_COUNT, SHIP_STATE_VERSION,
+    ShipState, ShipStateJson, ValidationError, WAVE_FIELD_VERSION, WAVE_RECORD_VERSION, WaveField,
+    WaveFieldJson, WaveRecord, WaveRecordJson,
 };
 use crate::waves;
 
@@ -49,7 +53,9 @@ impl Reject {
         match e {
             ValidationError::NotFinite { .. } => Reject::NotFinite,
             ValidationError::UnknownVersion { .. } => Reject::UnknownVersion,
-            ValidationError::TooManyComponents { .. } => Reject::TooManyComponents,
+            ValidationError::TooManyComponents { .. } | ValidationError::TooManySamples { .. } => {
+                Reject::TooManyComponents
+            }
             _ => Reject::Invalid,
         }
     }
@@ -96,6 +102,7 @@ pub struct Gate {
     outliers: Option<(f64, u32)>,
     pub ship_state: Counts,
     pub wave_field: Counts,
+    pub wave_record: Counts,
     /// Rejections since the caller last took them ([`Gate::take_rejected`]).
     rejected_since: u64,
 }
@@ -104,6 +111,7 @@ pub struct Gate {
 enum Stream {
     ShipState,
     WaveField,
+    WaveRecord,
 }
 
 impl Gate {
@@ -132,6 +140,7 @@ impl Gate {
         let c = match stream {
             Stream::ShipState => &mut self.ship_state,
             Stream::WaveField => &mut self.wave_field,
+            Stream::WaveRecord => &mut self.wave_record,
         };
         match &r {
             Ok(_) => c.accepted += 1,
@@ -267,6 +276,59 @@ impl Gate {
         self.last_seq.insert((Stream::WaveField, publisher), m.seq);
         Ok(WaveFieldJson::from(m).to_field())
     }
+
+    /// Checks a received wave-sensor record from `publisher`; on success returns its JSON twin
+    /// (for the window and the recording).
+    pub fn wave_record(
+        &mut self,
+        m: &WaveRecord,
+        publisher: u128,
+    ) -> Result<WaveRecordJson, Rejection> {
+        let r = self.wave_record_inner(m, publisher);
+        let counted = self.count(
+            Stream::WaveRecord,
+            r.as_ref().map(|_| Accepted::InLine).map_err(Clone::clone),
+        );
+        counted.and(r)
+    }
+
+    fn wave_record_inner(
+        &mut self,
+        m: &WaveRecord,
+        publisher: u128,
+    ) -> Result<WaveRecordJson, Rejection> {
+        if m.version != WAVE_RECORD_VERSION {
+            return Err(reject(
+                Reject::UnknownVersion,
+                format!(
+                    "version {} (this build reads {WAVE_RECORD_VERSION})",
+                    m.version
+                ),
+            ));
+        }
+        if m.count as usize > MAX_WAVE_SAMPLES {
+            return Err(reject(
+                Reject::TooManyComponents,
+                format!("count {} exceeds {MAX_WAVE_SAMPLES} samples", m.count),
+            ));
+        }
+        m.validate()
+            .map_err(|e| reject(Reject::of(&e), e.to_string()))?;
+        self.check_seq(Stream::WaveRecord, publisher, m.seq)?;
+        if let Some(last) = self.last_ship_t
+            && m.t > last + self.max_time_jump
+        {
+            return Err(reject(
+                Reject::TimeOutlier,
+                format!(
+                    "batch at t = {} s, more than {} s after the latest ship state (t = {last} s)",
+                    m.t, self.max_time_jump
+                ),
+            ));
+        }
+        self.last_seq.insert((Stream::WaveRecord, publisher), m.seq);
+        Ok(WaveRecordJson::from(m))
+    }
 }
 
 #[cfg(test)]
@@ -367,6 +429,68 @@ mod tests {
         );
         assert_eq!(g.wave_field.accepted, 1);
         assert_eq!(g.wave_field.rejected, [0, 0, 1, 0, 1, 1, 1, 1]);
+    }
+
+    fn record(seq: u64, t: f64, n: usize) -> WaveRecord {
+        let mut r = WaveRecord {
+            seq,
+            t,
+            count: n as u32,
+            ..WaveRecord::default()
+        };
+        for (i, s) in r.samples.iter_mut().take(n).enumerate() {
+            *s = msg::WaveSample {
+                t: t - 0.25 * (n - 1 - i) as f64,
+                x: 10.0,
+                y: -3.0,
+                eta: 0.4,
+            };
+        }
+        r
+    }
+
+    #[test]
+    fn wave_records_are_gated_like_the_other_inputs() {
+        let mut g = Gate::new(5.0);
+        g.ship_state(&state(0, 10.0), 1).unwrap();
+        let w = |g: &mut Gate, m: WaveRecord| g.wave_record(&m, 3).unwrap_err().reason;
+        let ok = g.wave_record(&record(0, 10.0, 2), 3).unwrap();
+        assert_eq!(ok.samples.len(), 2);
+        // An empty batch keeps the cadence: accepted.
+        assert!(g.wave_record(&record(1, 10.5, 0), 3).is_ok());
+        assert_eq!(w(&mut g, record(1, 11.0, 2)), Reject::SeqRepeated);
+        assert_eq!(w(&mut g, record(0, 11.0, 2)), Reject::SeqBackwards);
+        let mut nan = record(2, 11.0, 2);
+        nan.samples[1].eta = f64::NAN;
+        assert_eq!(w(&mut g, nan), Reject::NotFinite);
+        assert_eq!(
+            w(
+                &mut g,
+                WaveRecord {
+                    version: 7,
+                    ..record(2, 11.0, 2)
+                }
+            ),
+            Reject::UnknownVersion
+        );
+        assert_eq!(
+            w(
+                &mut g,
+                WaveRecord {
+                    count: 65,
+                    ..record(2, 11.0, 2)
+                }
+            ),
+            Reject::TooManyComponents
+        );
+        let mut late = record(2, 11.0, 2);
+        late.samples[1].t = 11.5; // after the batch's time
+        assert_eq!(w(&mut g, late), Reject::Invalid);
+        assert_eq!(w(&mut g, record(2, 60.0, 2)), Reject::TimeOutlier);
+        assert!(g.wave_record(&record(3, 11.0, 2), 3).is_ok());
+        assert_eq!(g.wave_record.accepted, 3);
+        assert_eq!(g.wave_record.rejected, [1, 1, 1, 1, 1, 0, 1, 1]);
+        assert_eq!(g.take_rejected(), 7);
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //! (iceoryx2 refuses to open a service with other settings): history 1 (a late joiner gets the
 //! latest wave field, forecast, status), subscriber buffer [`SUBSCRIBER_BUFFER`],
 //! [`MAX_PUBLISHERS`] publishers, [`MAX_SUBSCRIBERS`] subscribers, [`MAX_NODES`] nodes. Input
-//! streams (`ship_state`, `wave_field`) do not overflow (a full subscriber buffer drops the new
+//! streams (`ship_state`, `wave_field`, `wave_record`) do not overflow (a full subscriber buffer drops the new
 //! sample, never an old one; a full-speed replay paces itself on the daemon's status instead:
 //! a blocking, `RetryUntilDelivered` publisher was seen to lose samples here); output streams
 //! (`forecast`, `status`) overwrite the oldest sample, so a slow client never holds the daemon
@@ -53,7 +53,7 @@ fn fail(what: impl Into<String>) -> impl FnOnce(&dyn Debug) -> IpcError {
     }
 }
 
-/// The four service names under a prefix (default `shipcast/`).
+/// The service names under a prefix (default `shipcast/`).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Names {
     pub prefix: String,
@@ -70,6 +70,10 @@ impl Names {
     }
     pub fn wave_field(&self) -> String {
         format!("{}wave_field", self.prefix)
+    }
+    /// A wave sensor's elevation samples (input of `[reconstruction]`).
+    pub fn wave_record(&self) -> String {
+        format!("{}wave_record", self.prefix)
     }
     pub fn forecast(&self) -> String {
         format!("{}forecast", self.prefix)

@@ -17,7 +17,7 @@ use super::{ConversionError, ValidationError};
 /// Version of the forecast message this build writes.
 pub const FORECAST_VERSION: u32 = 1;
 /// Version of the status message this build writes.
-pub const STATUS_VERSION: u32 = 1;
+pub const STATUS_VERSION: u32 = 2;
 /// DoFs in a forecast.
 pub const FORECAST_DOFS: usize = 6;
 /// Most horizon steps a forecast holds (payload array length).
@@ -29,7 +29,7 @@ pub const STATUS_SCHEMA: &str = include_str!("../../schemas/status.schema.json")
 /// Schema name of [`FORECAST_SCHEMA`].
 pub const FORECAST_SCHEMA_NAME: &str = "shipcast.Forecast.v1";
 /// Schema name of [`STATUS_SCHEMA`].
-pub const STATUS_SCHEMA_NAME: &str = "shipcast.Status.v1";
+pub const STATUS_SCHEMA_NAME: &str = "shipcast.Status.v2";
 
 /// Bits of [`Forecast::quality`]. Zero means a good forecast.
 pub mod quality {
@@ -174,7 +174,7 @@ pub const RECORDER_FAILED: u32 = 2;
 ///
 /// Ages are in seconds of data time since the latest accepted message (NaN before the first).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("shipcast::Status.v1")]
+#[type_name("shipcast::Status.v2")]
 #[repr(C)]
 pub struct Status {
     /// [`STATUS_VERSION`].
@@ -221,6 +221,16 @@ pub struct Status {
     pub record_dropped: u64,
     /// Recording files opened (1 + rotations).
     pub record_files: u64,
+    /// Wave-sensor records accepted.
+    pub wave_record_accepted: u64,
+    /// Wave-sensor records rejected, per [`REJECT_REASONS`].
+    pub wave_record_rejected: [u64; REJECT_REASON_COUNT],
+    /// Reconstructed wave fields taken into use (`[reconstruction]`).
+    pub reconstructions: u64,
+    /// Reconstructions that failed (a long gap in the records, a singular fit; logged).
+    pub reconstruction_failures: u64,
+    /// Compute time of the latest reconstruction (s, wall clock, on its own thread).
+    pub reconstruction_compute: f64,
 }
 
 impl Default for Status {
@@ -248,6 +258,11 @@ impl Default for Status {
             recorded: 0,
             record_dropped: 0,
             record_files: 0,
+            wave_record_accepted: 0,
+            wave_record_rejected: [0; REJECT_REASON_COUNT],
+            reconstructions: 0,
+            reconstruction_failures: 0,
+            reconstruction_compute: 0.0,
         }
     }
 }
@@ -510,6 +525,11 @@ pub struct StatusJson {
     pub recorded: u64,
     pub record_dropped: u64,
     pub record_files: u64,
+    pub wave_record_accepted: u64,
+    pub wave_record_rejected: RejectCounts,
+    pub reconstructions: u64,
+    pub reconstruction_failures: u64,
+    pub reconstruction_compute: f64,
 }
 
 const RECORDER_STATES: [&str; 3] = ["off", "ok", "failed"];
@@ -544,6 +564,11 @@ impl From<&Status> for StatusJson {
             recorded: s.recorded,
             record_dropped: s.record_dropped,
             record_files: s.record_files,
+            wave_record_accepted: s.wave_record_accepted,
+            wave_record_rejected: reject_map(&s.wave_record_rejected),
+            reconstructions: s.reconstructions,
+            reconstruction_failures: s.reconstruction_failures,
+            reconstruction_compute: s.reconstruction_compute,
         }
     }
 }
@@ -561,6 +586,7 @@ impl StatusJson {
             ("t", self.t),
             ("tick_compute", self.tick_compute),
             ("tick_compute_p99", self.tick_compute_p99),
+            ("reconstruction_compute", self.reconstruction_compute),
         ] {
             if !v.is_finite() {
                 return Err(ValidationError::NotFinite {
@@ -614,6 +640,11 @@ impl TryFrom<&StatusJson> for Status {
             recorded: j.recorded,
             record_dropped: j.record_dropped,
             record_files: j.record_files,
+            wave_record_accepted: j.wave_record_accepted,
+            wave_record_rejected: reject_array(&j.wave_record_rejected),
+            reconstructions: j.reconstructions,
+            reconstruction_failures: j.reconstruction_failures,
+            reconstruction_compute: j.reconstruction_compute,
         })
     }
 }
@@ -702,6 +733,6 @@ mod tests {
         // docs/payloads.md gives these sizes to clients in other languages.
         assert_eq!(std::mem::size_of::<Forecast>(), 24_744);
         assert_eq!(std::mem::align_of::<Forecast>(), 8);
-        assert_eq!(std::mem::size_of::<Status>(), 272);
+        assert_eq!(std::mem::size_of::<Status>(), 368);
     }
 }
