@@ -114,6 +114,7 @@ pub fn run(members: &[usize], horizons: &[usize], ticks: usize) -> Result<TickBe
     let field = FieldSample {
         t: 0.0,
         field: waves::realise(&sea, 0.0, 7).map_err(|e| ModelError::Input(e.to_string()))?,
+        zone: None,
     };
     let mut out = Box::<Forecast>::default();
     let mut cells = Vec::new();

@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::tick::TickSettings;
+use crate::waves::reconstruct::{DirectionSetting, MAX_SAMPLES, ReconstructConfig, Taper};
+use crate::waves::{Depth, ReconstructError};
 
 /// The whole file. Every section and key may be left out (the default is used).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -20,6 +22,7 @@ pub struct ServeConfig {
     pub recording: RecordingSection,
     pub log: LogSection,
     pub foxglove: FoxgloveConfig,
+    pub reconstruction: ReconstructionSection,
 }
 
 /// `[model]`
@@ -233,6 +236,148 @@ impl Default for FoxgloveConfig {
     }
 }
 
+/// `[reconstruction]`: the wave field reconstructed from the `wave_record` input (a wave
+/// sensor's elevation samples, `docs/reconstruction.md`), on its own thread.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReconstructionSection {
+    /// Reconstruct the field from `wave_record` and forecast from it; received `wave_field`s
+    /// are then counted but neither used nor recorded. Default false.
+    pub enabled: bool,
+    /// Window `T` of records each reconstruction fits (s, > 0). Default 120. No field before
+    /// the records span it.
+    pub window_s: f64,
+    /// Sample interval of the sensor's grid (s, > 0): the window is resampled to it, samples
+    /// within a quarter of it taken as they are, missing ones as gaps. Default 0.5 (2 Hz).
+    pub sample_dt_s: f64,
+    /// Cadence: a reconstruction starts every this many ticks (count, ≥ 1); the field it gives
+    /// is used from the first tick after it finishes (lockstep: always the next tick). Default 2
+    /// (every 1 s with the 0.5 s tick).
+    pub every_ticks: u64,
+    /// The waves' mean direction of travel: `{ kind = "given", direction_deg = … }` (degrees,
+    /// earth frame, counter-clockwise from earth x, where the waves go). `estimate` needs three
+    /// or more sensors and `wave_record` carries one, so it is refused. Default given, 45°: the
+    /// paper's sea from 135° off the bow of a ship heading along earth x.
+    pub direction: DirectionSetting,
+    /// Lowest frequency kept (rad/s, > 0). Default 0.25.
+    pub omega_min: f64,
+    /// Highest frequency kept (rad/s, > omega_min, ≤ π / sample_dt_s). Default 1.2. It sets the
+    /// slowest group velocity: a sensor moving with the ship at a speed among the retained
+    /// group velocities has an empty prediction zone (docs/reconstruction.md).
+    pub omega_max: f64,
+    /// Most components kept (the strongest bins, 1..=512). Default 200.
+    pub max_components: usize,
+    /// Longest run of missing samples tolerated (s, ≥ 0). Default 1.
+    pub max_gap_s: f64,
+    /// Tikhonov regularisation of the fit (-, in [0, 1)). Default 1e-12.
+    pub regularisation: f64,
+    /// Time weighting of the window: `{ kind = "tukey", alpha = 0.2 }` (default), `none`, `hann`.
+    pub taper: Taper,
+    /// Wavenumber rule: `{ kind = "deep" }` (default) or `{ kind = "finite", h = … }` (m).
+    pub depth: Depth,
+}
+
+impl Default for ReconstructionSection {
+    fn default() -> Self {
+        let r = ReconstructConfig::default();
+        Self {
+            enabled: false,
+            window_s: r.window_s,
+            sample_dt_s: 0.5,
+            every_ticks: 2,
+            direction: DirectionSetting::Given {
+                direction_deg: 45.0,
+            },
+            omega_min: r.omega_min,
+            omega_max: r.omega_max,
+            max_components: r.max_components,
+            max_gap_s: r.max_gap_s,
+            regularisation: r.regularisation,
+            taper: r.taper,
+            depth: r.depth,
+        }
+    }
+}
+
+impl ReconstructionSection {
+    /// The reconstruction's own configuration.
+    pub fn reconstruct_config(&self) -> ReconstructConfig {
+        ReconstructConfig {
+            window_s: self.window_s,
+            taper: self.taper,
+            omega_min: self.omega_min,
+            omega_max: self.omega_max,
+            max_components: self.max_components,
+            direction: self.direction,
+            depth: self.depth,
+            max_gap_s: self.max_gap_s,
+            regularisation: self.regularisation,
+        }
+    }
+
+    /// Checks every key; the error names it.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        if !(self.sample_dt_s.is_finite() && self.sample_dt_s > 0.0) {
+            return Err((
+                "reconstruction.sample_dt_s",
+                format!("{} must be a positive number", self.sample_dt_s),
+            ));
+        }
+        if self.every_ticks == 0 {
+            return Err((
+                "reconstruction.every_ticks",
+                "must be at least 1".to_owned(),
+            ));
+        }
+        if let Err(ReconstructError::Config { key, reason }) =
+            self.reconstruct_config().validate()
+        {
+            let key = match key {
+                "window_s" => "reconstruction.window_s",
+                "taper" => "reconstruction.taper",
+                "omega_min" => "reconstruction.omega_min",
+                "omega_max" => "reconstruction.omega_max",
+                "max_components" => "reconstruction.max_components",
+                "direction" => "reconstruction.direction",
+                "depth" => "reconstruction.depth",
+                "max_gap_s" => "reconstruction.max_gap_s",
+                "regularisation" => "reconstruction.regularisation",
+                _ => "reconstruction",
+            };
+            return Err((key, reason));
+        }
+        let n = (self.window_s / self.sample_dt_s).round();
+        if !(8.0..=MAX_SAMPLES as f64).contains(&n) {
+            return Err((
+                "reconstruction.window_s",
+                format!(
+                    "{} s at {} s is {n} samples; need 8..={MAX_SAMPLES}",
+                    self.window_s, self.sample_dt_s
+                ),
+            ));
+        }
+        let nyquist = std::f64::consts::PI / self.sample_dt_s;
+        if self.omega_max > nyquist {
+            return Err((
+                "reconstruction.omega_max",
+                format!(
+                    "{} rad/s is above the Nyquist frequency π / sample_dt_s = {nyquist:.3} rad/s",
+                    self.omega_max
+                ),
+            ));
+        }
+        if matches!(self.direction, DirectionSetting::Estimate { .. }) {
+            return Err((
+                "reconstruction.direction",
+                "estimate needs three or more sensors and wave_record carries one: give \
+                 { kind = \"given\", direction_deg = … }"
+                    .to_owned(),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A configuration error, naming the file and key.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -365,6 +510,7 @@ impl ServeConfig {
         if self.foxglove.host.trim().is_empty() {
             return Err(("foxglove.host", "must name an address".to_owned()));
         }
+        self.reconstruction.check()?;
         Ok(())
     }
 
@@ -396,6 +542,11 @@ mod tests {
         let text = include_str!("../../config/shipcast.toml");
         assert_eq!(parse(text).unwrap(), ServeConfig::default());
         assert_eq!(parse("").unwrap(), ServeConfig::default());
+        // What --print-config writes (and recordings carry) reads back as itself.
+        let mut on = ServeConfig::default();
+        on.reconstruction.enabled = true;
+        let text = toml::to_string(&on).unwrap();
+        assert_eq!(parse(&text).unwrap(), on);
     }
 
     #[test]
@@ -438,5 +589,15 @@ mod tests {
         assert!(c.recording.dir.starts_with("/var/lib/shipcast"));
         assert!(c.model.dir.starts_with("/usr/local/share/shipcast/models"));
         assert!(c.recording.keep_mb > 0.0);
+        let e = parse("[reconstruction]\nomega_max = 0.1\n").unwrap_err();
+        assert!(e.contains("reconstruction.omega_max"), "{e}");
+        let e = parse("[reconstruction]\nevery_ticks = 0\n").unwrap_err();
+        assert!(e.contains("reconstruction.every_ticks"), "{e}");
+        let e = parse("[reconstruction]\nsample_dt_s = 4.0\n").unwrap_err();
+        assert!(e.contains("Nyquist"), "{e}");
+        let e = parse("[reconstruction]\ndirection = { kind = \"estimate\" }\n").unwrap_err();
+        assert!(e.contains("reconstruction.direction"), "{e}");
+        let e = parse("[reconstruction]\nwindow = 3\n").unwrap_err();
+        assert!(e.contains("window"), "{e}");
     }
 }

@@ -352,7 +352,11 @@ impl Daemon {
                     "wave field accepted"
                 );
                 self.out(Item::WaveField(Box::new(WaveFieldJson::from(m))));
-                self.field = Some(FieldSample { t: m.t, field });
+                self.field = Some(FieldSample {
+                    t: m.t,
+                    field,
+                    zone: None,
+                });
             }
             Err(r) => self.on_rejected("wave_field", r),
         }

@@ -12,7 +12,8 @@
 //! 2. evaluates the wave field at the probes now and at `t + h dt`, `h = 1..=H`, along it;
 //! 3. steps the live ensemble once with the nowcast input, then rolls a copy forward H steps;
 //! 4. writes the nowcast and per DoF and step the mean and std in SI units, with the quality
-//!    flags, into a [`Forecast`].
+//!    flags, into a [`Forecast`]; for a reconstructed field ([`FieldSample::zone`]) the steps
+//!    inside its prediction zone ([`valid_steps`]) and `outside_prediction_zone` if fewer than H.
 //!
 //! The nowcast path is exactly the offline one ([`crate::workflow::predict_voyages`]): the same
 //! probe sampling, standardisation and ensemble step, so a replayed voyage gives the offline
@@ -156,6 +157,9 @@ pub struct FieldSample {
     /// Data time from which it is in effect (s).
     pub t: f64,
     pub field: waves::WaveField,
+    /// Where and until when the field is valid: `Some` for a field reconstructed from a wave
+    /// sensor, `None` for a received field of components (valid everywhere, always).
+    pub zone: Option<waves::PredictionZone>,
 }
 
 /// One tick's inputs.
@@ -237,6 +241,34 @@ fn frame_path(model: &Model, live: Pose, start: f64, t: f64, horizon: usize) -> 
     }
 }
 
+/// Horizon steps inside `zone` for probes `layout` along the frame `path` (`path[h]` at data
+/// time `times[h]`, `h = 0..=H`): the largest `v ≤ H` such that at every step `h = 0..=v` (the
+/// nowcast included) every probe's earth position lies inside the zone at that step's time.
+/// 0 when the nowcast itself is outside. No zone (a received field): `H`.
+pub fn valid_steps(
+    zone: Option<&waves::PredictionZone>,
+    layout: &probes::ProbeLayout,
+    path: &[Pose],
+    times: &[f64],
+) -> usize {
+    let horizon = path.len().min(times.len()).saturating_sub(1);
+    let Some(zone) = zone else {
+        return horizon;
+    };
+    let inside = |pose: &Pose, t: f64| {
+        let (s, c) = pose.yaw.sin_cos();
+        layout
+            .offsets
+            .iter()
+            .all(|&o| zone.contains(pose.x + o * c, pose.y + o * s, t))
+    };
+    match path.iter().zip(times).position(|(p, &t)| !inside(p, t)) {
+        None => horizon,
+        Some(0) => 0,
+        Some(first_out) => first_out - 1,
+    }
+}
+
 /// Runs one tick: steps `state` and writes the forecast into `out` (every field set).
 pub fn step(
     state: &mut TickState,
@@ -287,6 +319,10 @@ pub fn step(
     if inputs.degraded {
         q |= quality::DEGRADED;
     }
+    let valid = valid_steps(inputs.field.zone.as_ref(), layout, &path, &times);
+    if valid < h {
+        q |= quality::OUTSIDE_PREDICTION_ZONE;
+    }
     *out = Forecast {
         version: FORECAST_VERSION,
         quality: q,
@@ -297,7 +333,7 @@ pub fn step(
         members: settings.members as u32,
         outputs: model.outputs_code(),
         warmup_remaining: settings.warmup_ticks.saturating_sub(state.ticks) as u32,
-        valid_steps: h as u32,
+        valid_steps: valid as u32,
         reserved: 0,
         model_id: model.id,
         ..*out
@@ -316,4 +352,123 @@ pub fn step(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::waves::reconstruct::{PredictionZone, SensorTrack};
+
+    /// A fixed sensor at the origin, waves travelling along +x, group velocities 5–10 m/s,
+    /// window [0, 100] s: a point at x ≥ 0 is valid for t in [x/5, 100 + x/10]
+    /// (`PredictionZone`'s rule, Wu 2004).
+    fn zone() -> PredictionZone {
+        PredictionZone {
+            t_start: 0.0,
+            t_end: 100.0,
+            direction: 0.0,
+            cg_min: 5.0,
+            cg_max: 10.0,
+            sensors: vec![SensorTrack {
+                start: [0.0, 0.0],
+                end: [0.0, 0.0],
+            }],
+        }
+    }
+
+    fn path(x0: f64, speed: f64, t0: f64, steps: usize) -> (Vec<Pose>, Vec<f64>) {
+        let times: Vec<f64> = (0..=steps).map(|h| t0 + 0.5 * h as f64).collect();
+        let poses = times
+            .iter()
+            .map(|t| Pose {
+                x: x0 + speed * (t - t0),
+                y: 0.0,
+                yaw: 0.0,
+            })
+            .collect();
+        (poses, times)
+    }
+
+    #[test]
+    fn a_zone_that_ends_mid_horizon_gives_the_steps_before_its_end() {
+        let layout = probes::ProbeLayout {
+            offsets: vec![-20.0, 0.0, 20.0],
+        };
+        // Ship at rest with its CG at x = 100 m from t = 100 s, H = 40 steps (20 s): the probes
+        // at 80, 100, 120 m are valid until 100 + 80/10 = 108 s (the aft probe ends first), so
+        // steps h = 0..=16 (t ≤ 108) are inside and 17.. are not: 16 valid steps.
+        let (poses, times) = path(100.0, 0.0, 100.0, 40);
+        let z = zone();
+        assert_eq!(valid_steps(Some(&z), &layout, &poses, &times), 16);
+        // Moving down-wave at 2 m/s: the aft probe's x = 80 + 2τ is valid while
+        // 100 + τ ≤ 100 + (80 + 2τ)/10, τ ≤ 10 s: 20 steps.
+        let (poses, times) = path(100.0, 2.0, 100.0, 40);
+        assert_eq!(valid_steps(Some(&z), &layout, &poses, &times), 20);
+        // A zone reaching past the horizon (probes at 280–320 m: [64, 128] s and wider):
+        // every step; no zone at all: every step.
+        let (poses, times) = path(300.0, 0.0, 100.0, 40);
+        assert_eq!(valid_steps(Some(&z), &layout, &poses, &times), 40);
+        assert_eq!(valid_steps(None, &layout, &poses, &times), 40);
+        // The nowcast already outside (up-wave of the sensor after the window): 0.
+        let (poses, times) = path(-100.0, 0.0, 100.0, 40);
+        assert_eq!(valid_steps(Some(&z), &layout, &poses, &times), 0);
+        // An empty zone (the sensor moves at a speed among the group velocities): 0.
+        let mut moving = zone();
+        moving.sensors[0].end = [700.0, 0.0];
+        assert_eq!(valid_steps(Some(&moving), &layout, &poses, &times), 0);
+    }
+
+    #[test]
+    fn the_forecast_carries_the_zone_s_steps_and_flag() {
+        let model = crate::daemon::bench::synthetic_model(3).expect("model");
+        let settings = TickSettings {
+            members: 2,
+            horizon: 40,
+            seed: 0,
+            monte_carlo: true,
+            warmup_ticks: 0,
+            ship_state_max_age: 1.0,
+            wave_field_max_age: 0.0,
+        };
+        let mut state = TickState::new(&model, &settings).expect("state");
+        let sea = waves::SeaConfig::new(waves::Spectrum::Bretschneider { hs: 2.0, tp: 10.0 }, 0.0);
+        let mut field = FieldSample {
+            t: 0.0,
+            field: waves::realise(&sea, 0.0, 1).expect("sea"),
+            zone: None,
+        };
+        let ship = ShipSample {
+            t: 0.0,
+            pose: model.meta.estimated_frame.pose_at(0.0),
+        };
+        let mut out = Forecast::default();
+        let run = |state: &mut TickState, field: &FieldSample, out: &mut Forecast| {
+            let inputs = TickInputs {
+                t: 0.0,
+                ship: &ship,
+                field,
+                degraded: false,
+            };
+            step(state, &inputs, &model, &settings, out).expect("tick");
+        };
+        run(&mut state, &field, &mut out);
+        assert_eq!(out.valid_steps, 40);
+        assert_eq!(out.quality & quality::OUTSIDE_PREDICTION_ZONE, 0);
+        // The synthetic frame runs anchored at 10.29 m/s along +x from the origin; a zone
+        // that ends 5 s after t = 0 everywhere ahead of the sensor (cg_max huge) gives 10 steps.
+        let layout = &model.meta.probes;
+        let mut z = zone();
+        let first = layout.offsets.first().copied().unwrap_or(0.0);
+        z.sensors[0].start = [first - 1e4, 0.0];
+        z.sensors[0].end = [first - 1e4, 0.0];
+        z.t_start = -1e4;
+        z.t_end = 5.0;
+        z.cg_min = 1e3;
+        z.cg_max = 1e9;
+        field.zone = Some(z);
+        let mut state = TickState::new(&model, &settings).expect("state");
+        run(&mut state, &field, &mut out);
+        assert_eq!(out.valid_steps, 10);
+        assert_ne!(out.quality & quality::OUTSIDE_PREDICTION_ZONE, 0);
+    }
 }

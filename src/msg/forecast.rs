@@ -108,7 +108,10 @@ pub struct Forecast {
     pub outputs: u32,
     /// Ticks left until the warm-up ends (0 once warm).
     pub warmup_remaining: u32,
-    /// Horizon steps inside the wave field's prediction zone (= `horizon` for a known field).
+    /// Horizon steps inside the wave field's prediction zone: steps `1..=valid_steps` (and the
+    /// nowcast) have every probe inside it at their time; 0 if the nowcast is outside. Equal to
+    /// `horizon` for a received field of components (no zone); a field reconstructed from a
+    /// wave sensor carries its zone (`daemon::tick::valid_steps`).
     pub valid_steps: u32,
     /// Padding, zero.
     pub reserved: u32,
@@ -308,6 +311,7 @@ pub struct ForecastJson {
     /// Names of the [`quality`] flags set; empty for a good forecast.
     pub quality: Vec<String>,
     pub warmup_remaining: u32,
+    /// Horizon steps inside the field's prediction zone (as [`Forecast::valid_steps`]).
     pub valid_steps: u32,
     /// The DoFs in model order.
     pub dofs: Vec<DofForecastJson>,
