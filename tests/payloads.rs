@@ -76,7 +76,8 @@ fn tables() -> String {
         wave_record_accepted: "uint64_t", d; wave_record_rejected: "uint64_t[8]", 64;
         reconstructions: "uint64_t", d; reconstruction_failures: "uint64_t", d;
         reconstruction_compute: "double", d);
-    let sample = fields!(WaveSample; t: "double", d; x: "double", d; y: "double", d; eta: "double", d);
+    let sample =
+        fields!(WaveSample; t: "double", d; x: "double", d; y: "double", d; eta: "double", d);
     let record = fields!(WaveRecord;
         version: "uint32_t", 4; count: "uint32_t", 4; seq: "uint64_t", d; t: "double", d;
         samples: "WaveSample[64]", 64 * size_of::<WaveSample>());

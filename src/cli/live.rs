@@ -8,7 +8,7 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use crate::daemon::clients::{self, ReplayOptions, Speed};
+use crate::daemon::clients::{self, Channel, ReplayOptions, Speed};
 use crate::daemon::config::{ClockMode, ServeConfig};
 use crate::daemon::runtime::{self, RunLimits};
 use crate::msg::{Forecast, dof_names, quality};
@@ -102,6 +102,10 @@ pub struct ReplayArgs {
     /// Wait this long (s) for the daemon to subscribe before publishing.
     #[arg(long, default_value_t = 10.0)]
     pub wait: f64,
+    /// Leave a channel out: wave_field or wave_record (repeatable). `--without wave_field`
+    /// makes a daemon with [reconstruction] enabled forecast from /wave_record alone.
+    #[arg(long, value_name = "CHANNEL")]
+    pub without: Vec<Channel>,
 }
 
 #[derive(Debug, Args)]
@@ -185,11 +189,13 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
             from: a.from,
             wait_for_subscriber: Duration::from_secs_f64(a.wait.max(0.0)),
             node_name: "shipcast-replay".to_owned(),
+            without: a.without,
         },
     )?;
     tracing::info!(
         ship_states = s.ship_states,
         wave_fields = s.wave_fields,
+        wave_records = s.wave_records,
         "replayed {} from t = {} s to {} s{}",
         a.voyage.display(),
         s.span.0,

@@ -1,5 +1,6 @@
 //! The daemon's counterparts as separate processes: [`replay`] publishes a recorded voyage's
-//! ship states and wave fields over iceoryx2 (as the onboard INS and wave radar would), and
+//! ship states, wave fields and wave-sensor records over iceoryx2 (as the onboard INS, a
+//! wave-field source and a wave sensor would), and
 //! [`watch`] subscribes to the forecasts (as an autonomy stack or a display would). Both use
 //! [`super::ipc`], so they open the services exactly as the daemon does.
 
@@ -9,7 +10,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 
 use super::ipc::{self, Direction, Names, Receiver};
-use crate::msg::{Forecast, ForecastJson, ShipState, Status, WaveField};
+use crate::msg::{Forecast, ForecastJson, ShipState, Status, WaveField, WaveRecord};
 use crate::voyage::Voyage;
 
 /// How fast a replay runs.
@@ -48,6 +49,30 @@ pub struct ReplayOptions {
     pub wait_for_subscriber: Duration,
     /// iceoryx2 node name.
     pub node_name: String,
+    /// Channels left out (`--without`): the ship states always go.
+    pub without: Vec<Channel>,
+}
+
+/// A channel [`replay`] can leave out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Channel {
+    /// `/wave_field`: e.g. to make the daemon reconstruct the sea from `/wave_record`.
+    WaveField,
+    /// `/wave_record`.
+    WaveRecord,
+}
+
+impl std::str::FromStr for Channel {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim_start_matches('/') {
+            "wave_field" => Ok(Channel::WaveField),
+            "wave_record" => Ok(Channel::WaveRecord),
+            _ => Err(format!(
+                "channel {s:?}: expected wave_field or wave_record (the ship states always go)"
+            )),
+        }
+    }
 }
 
 /// Ship states a full-speed replay runs ahead of the daemon's latest tick.
@@ -66,14 +91,16 @@ fn voyage_dt(states: &[&crate::msg::ShipStateJson]) -> f64 {
 pub struct ReplaySummary {
     pub ship_states: u64,
     pub wave_fields: u64,
+    pub wave_records: u64,
     /// Data time span sent (s).
     pub span: (f64, f64),
     /// Stopped by a signal before the end.
     pub interrupted: bool,
 }
 
-/// Publishes `voyage`'s `/ship_state` and `/wave_field` at their data times (scaled by the
-/// speed) over iceoryx2; a wave field goes out before the ship states from its time on.
+/// Publishes `voyage`'s `/ship_state`, `/wave_field` and `/wave_record` (those it has, less
+/// `options.without`) at their data times (scaled by the speed) over iceoryx2; wave fields and
+/// records go out before the ship states from their time on.
 pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySummary> {
     let voyage = Voyage::read(path)?;
     if voyage.ship_states.is_empty() {
@@ -83,8 +110,10 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
     let names = Names::new(&options.prefix);
     let ship_stream = ipc::stream::<ShipState>(&node, &names.ship_state(), Direction::Input)?;
     let wave_stream = ipc::stream::<WaveField>(&node, &names.wave_field(), Direction::Input)?;
+    let record_stream = ipc::stream::<WaveRecord>(&node, &names.wave_record(), Direction::Input)?;
     let ships = ship_stream.sender()?;
     let waves = wave_stream.sender()?;
+    let records_out = record_stream.sender()?;
     // At full speed, stay at most MAX_AHEAD ship states ahead of the daemon's last tick (its
     // status), so its 16-sample buffer never overflows: lockstep flow control.
     let mut status: Option<Receiver<Status>> = match options.speed {
@@ -106,7 +135,21 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
         }
     }
     let mut summary = ReplaySummary::default();
-    let mut fields = voyage.wave_fields.iter().peekable();
+    let with = |c: Channel| !options.without.contains(&c);
+    let fields: &[crate::msg::WaveFieldJson] = if with(Channel::WaveField) {
+        &voyage.wave_fields
+    } else {
+        &[]
+    };
+    let mut fields = fields.iter().peekable();
+    // Records before the start are skipped (sent at once they would overflow the daemon's
+    // buffer); its reconstruction waits for a full window from the start.
+    let records: &[crate::msg::WaveRecordJson] = if with(Channel::WaveRecord) {
+        &voyage.wave_records
+    } else {
+        &[]
+    };
+    let mut records = records.iter().filter(|r| r.t >= options.from).peekable();
     let states: Vec<_> = voyage
         .ship_states
         .iter()
@@ -165,6 +208,12 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
                 WaveField::try_from(w).with_context(|| format!("wave field seq {}", w.seq))?;
             waves.send(&payload)?;
             summary.wave_fields += 1;
+        }
+        while let Some(r) = records.next_if(|r| r.t <= s.t) {
+            let payload =
+                WaveRecord::try_from(r).with_context(|| format!("wave record seq {}", r.seq))?;
+            records_out.send(&payload)?;
+            summary.wave_records += 1;
         }
         ships
             .send(&ShipState::try_from(*s).with_context(|| format!("ship state seq {}", s.seq))?)?;

@@ -329,8 +329,7 @@ impl ReconstructionSection {
                 "must be at least 1".to_owned(),
             ));
         }
-        if let Err(ReconstructError::Config { key, reason }) =
-            self.reconstruct_config().validate()
+        if let Err(ReconstructError::Config { key, reason }) = self.reconstruct_config().validate()
         {
             let key = match key {
                 "window_s" => "reconstruction.window_s",

@@ -133,6 +133,7 @@ impl LiveView {
         let json = match item {
             Item::ShipState(m) => serde_json::to_vec(m),
             Item::WaveField(m) => serde_json::to_vec(m),
+            Item::WaveRecord(m) => serde_json::to_vec(m),
             Item::Forecast(m) => serde_json::to_vec(m),
             Item::Status(m) => serde_json::to_vec(m),
             Item::Rotate => return,

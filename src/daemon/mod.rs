@@ -5,6 +5,7 @@
 //! - [`config`]: the TOML configuration, checked with errors that name the key;
 //! - [`ipc`]: the iceoryx2 edge, one helper that opens every service the same way;
 //! - [`recorder`]: the MCAP recorder thread behind a bounded queue;
+//! - [`reconstructor`]: the wave field reconstructed from a wave sensor, on its own thread;
 //! - [`runtime`]: the loop around them (WaitSet, clock, signals, logging);
 //! - [`systemd`]: readiness, watchdog and status notifications to systemd (`Type=notify`);
 //! - [`bench`]: the tick's compute, measured;
@@ -22,6 +23,7 @@ pub mod display;
 pub mod foxglove;
 pub mod gate;
 pub mod ipc;
+pub mod reconstructor;
 pub mod recorder;
 pub mod runtime;
 pub mod systemd;

@@ -23,7 +23,7 @@ use std::time::{Duration, Instant, SystemTime};
 
 use crate::msg::{
     ForecastJson, RECORDER_FAILED, RECORDER_OFF, RECORDER_OK, ShipStateJson, StatusJson,
-    WaveFieldJson,
+    WaveFieldJson, WaveRecordJson,
 };
 use crate::voyage::{VoyageKind, VoyageMetadata, VoyageWriter, WriteError, WriteErrorKind};
 
@@ -32,6 +32,7 @@ use crate::voyage::{VoyageKind, VoyageMetadata, VoyageWriter, WriteError, WriteE
 pub enum Item {
     ShipState(ShipStateJson),
     WaveField(Box<WaveFieldJson>),
+    WaveRecord(Box<WaveRecordJson>),
     Forecast(Box<ForecastJson>),
     Status(Box<StatusJson>),
     /// Start a new file before the next message.
@@ -43,10 +44,12 @@ impl Item {
     pub fn topic(&self) -> Option<&'static str> {
         use crate::voyage::{
             FORECAST_CHANNEL, SHIP_STATE_CHANNEL, STATUS_CHANNEL, WAVE_FIELD_CHANNEL,
+            WAVE_RECORD_CHANNEL,
         };
         match self {
             Item::ShipState(_) => Some(SHIP_STATE_CHANNEL.topic),
             Item::WaveField(_) => Some(WAVE_FIELD_CHANNEL.topic),
+            Item::WaveRecord(_) => Some(WAVE_RECORD_CHANNEL.topic),
             Item::Forecast(_) => Some(FORECAST_CHANNEL.topic),
             Item::Status(_) => Some(STATUS_CHANNEL.topic),
             Item::Rotate => None,
@@ -58,6 +61,7 @@ impl Item {
         match self {
             Item::ShipState(m) => Some(m.t),
             Item::WaveField(m) => Some(m.t),
+            Item::WaveRecord(m) => Some(m.t),
             Item::Forecast(m) => Some(m.t),
             Item::Status(m) => Some(m.t),
             Item::Rotate => None,
@@ -351,6 +355,7 @@ impl Writer {
             }
             Item::WaveField(m) if !fresh => f.writer.write_wave_field(m)?,
             Item::WaveField(_) => {}
+            Item::WaveRecord(m) => f.writer.write_wave_record(m)?,
             Item::Forecast(m) => f.writer.write_forecast(m)?,
             Item::Status(m) => f.writer.write_status(m)?,
             Item::Rotate => {}

@@ -1,10 +1,12 @@
 //! The runtime around the tick: iceoryx2 in and out, the clock, the recorder, signals, logs.
 //!
-//! One thread ("shipcast-ipc") sleeps in an iceoryx2 `WaitSet` until a ship state or wave
-//! field arrives, a ship-state deadline passes (a silent publisher) or the housekeeping
+//! One thread ("shipcast-ipc") sleeps in an iceoryx2 `WaitSet` until a ship state, wave
+//! field or wave record arrives, a ship-state deadline passes (a silent publisher) or the housekeeping
 //! interval fires (the live clock, dead-node cleanup, the INFO summary). It drains the inputs
 //! through the [`Gate`], runs every tick that is due ([`ClockMode`]), publishes the forecast
-//! and the status and queues everything for the [`Recorder`]. SIGTERM and SIGINT (caught by
+//! and the status and queues everything for the [`Recorder`]. With `[reconstruction]` on, the
+//! [`Reconstructor`] thread turns the wave records into the field (submitted at a tick, taken
+//! at the next). SIGTERM and SIGINT (caught by
 //! iceoryx2) end the wait after the current tick; the recording is then finished cleanly.
 //! Logging: a `tick` span per tick at DEBUG, warnings throttled per kind, an INFO summary line
 //! every `log.summary_s`.
@@ -21,13 +23,14 @@ use super::config::{ClockMode, ServeConfig};
 use super::foxglove::LiveView;
 use super::gate::{Accepted, Gate, Rejection};
 use super::ipc::{self, Direction, Names, Receiver, Sender, Svc};
+use super::reconstructor::Reconstructor;
 use super::recorder::{self, Item, Recorder, RecorderConfig};
 use super::systemd::{self, Notifier};
 use super::tick::{self, FieldSample, Model, ShipSample, TickInputs, TickSettings, TickState};
 use crate::frame::Pose;
 use crate::msg::{
     Forecast, ForecastJson, STATUS_VERSION, ShipState, ShipStateJson, Status, StatusJson,
-    WaveField, WaveFieldJson,
+    WaveField, WaveFieldJson, WaveRecord,
 };
 
 /// How long `serve` runs.
@@ -96,6 +99,8 @@ struct Daemon {
     status_out: Sender<Status>,
     recorder: Recorder,
     live: Option<LiveView>,
+    /// `[reconstruction]` on: the field comes from the wave records.
+    recon: Option<Reconstructor>,
     throttle: Throttle,
     status: Status,
     compute: VecDeque<f64>,
@@ -139,6 +144,13 @@ fn run(
     let wave_stream = ipc::stream::<WaveField>(&node, &names.wave_field(), Direction::Input)?;
     let ship_in: Receiver<ShipState> = ship_stream.receiver()?;
     let wave_in: Receiver<WaveField> = wave_stream.receiver()?;
+    let record_stream = ipc::stream::<WaveRecord>(&node, &names.wave_record(), Direction::Input)?;
+    let record_in: Receiver<WaveRecord> = record_stream.receiver()?;
+    let recon = if config.reconstruction.enabled {
+        Some(Reconstructor::start(&config.reconstruction).context("starting the reconstruction")?)
+    } else {
+        None
+    };
     let forecast_out = ipc::stream(&node, &names.forecast(), Direction::Output)?.sender()?;
     let status_out = ipc::stream(&node, &names.status(), Direction::Output)?.sender()?;
     let recorder = if config.recording.enabled {
@@ -181,7 +193,9 @@ fn run(
         members = settings.members,
         horizon = settings.horizon,
         clock = ?config.clock.mode,
-        "shipcast serve: listening on {}ship_state and {}wave_field",
+        reconstruction = config.reconstruction.enabled,
+        "shipcast serve: listening on {}ship_state, {}wave_field and {}wave_record",
+        names.prefix,
         names.prefix,
         names.prefix
     );
@@ -195,6 +209,9 @@ fn run(
     let _wave_guard = waitset
         .attach_notification(&wave_in.listener)
         .map_err(|e| anyhow::anyhow!("iceoryx2: attaching wave_field: {e:?}"))?;
+    let _record_guard = waitset
+        .attach_notification(&record_in.listener)
+        .map_err(|e| anyhow::anyhow!("iceoryx2: attaching wave_record: {e:?}"))?;
     let _interval = waitset
         .attach_interval(Duration::from_secs_f64(dt / 5.0))
         .map_err(|e| anyhow::anyhow!("iceoryx2: attaching the clock: {e:?}"))?;
@@ -209,6 +226,7 @@ fn run(
         status_out,
         recorder,
         live,
+        recon,
         throttle: Throttle {
             every: Duration::from_secs_f64(config.log.throttle_s),
             seen: BTreeMap::new(),
@@ -239,11 +257,12 @@ fn run(
                 )
             });
         }
-        d.wake(&ship_in, &wave_in);
+        d.wake(&ship_in, &wave_in, &record_in);
         if d.last_housekeeping.elapsed() >= Duration::from_secs(1) {
             d.housekeeping(&[
                 &ship_stream.cleanup_dead_nodes(),
                 &wave_stream.cleanup_dead_nodes(),
+                &record_stream.cleanup_dead_nodes(),
             ]);
             let since = d.ships.back().map(|(_, at)| at.elapsed());
             let (kind, line) = systemd::status_line(&d.status, &names.prefix, since);
@@ -271,9 +290,12 @@ fn run(
     let summary = ServeSummary {
         ticks: d.status.ticks,
         forecasts: d.status.forecasts,
-        accepted: d.gate.ship_state.accepted + d.gate.wave_field.accepted,
+        accepted: d.gate.ship_state.accepted
+            + d.gate.wave_field.accepted
+            + d.gate.wave_record.accepted,
         rejected: d.gate.ship_state.rejected.iter().sum::<u64>()
-            + d.gate.wave_field.rejected.iter().sum::<u64>(),
+            + d.gate.wave_field.rejected.iter().sum::<u64>()
+            + d.gate.wave_record.rejected.iter().sum::<u64>(),
         files: Vec::new(),
         stopped_by,
     };
@@ -300,7 +322,19 @@ impl Daemon {
         self.recorder.record(item);
     }
 
-    fn wake(&mut self, ship_in: &Receiver<ShipState>, wave_in: &Receiver<WaveField>) {
+    fn wake(
+        &mut self,
+        ship_in: &Receiver<ShipState>,
+        wave_in: &Receiver<WaveField>,
+        record_in: &Receiver<WaveRecord>,
+    ) {
+        let mut records = Vec::new();
+        if let Err(e) = record_in.drain(|m, p| records.push((*m, p))) {
+            self.throttle.warn("ipc", || e.to_string());
+        }
+        for (m, p) in records {
+            self.on_wave_record(&m, p);
+        }
         let mut fields = Vec::new();
         if let Err(e) = wave_in.drain(|m, p| fields.push((*m, p))) {
             self.throttle.warn("ipc", || e.to_string());
@@ -338,8 +372,56 @@ impl Daemon {
         });
     }
 
+    fn on_wave_record(&mut self, m: &WaveRecord, publisher: u128) {
+        match self.gate.wave_record(m, publisher) {
+            Ok(json) => {
+                if let Some(r) = &mut self.recon {
+                    r.feed.push(&json);
+                }
+                self.out(Item::WaveRecord(Box::new(json)));
+            }
+            Err(r) => self.on_rejected("wave_record", r),
+        }
+    }
+
+    /// `[reconstruction]`: takes the newest finished field (waiting for it in lockstep mode)
+    /// and submits the next window when due.
+    fn reconstruction(&mut self, t: f64) {
+        let lockstep = self.config.clock.mode == ClockMode::Lockstep;
+        let Some(r) = &mut self.recon else { return };
+        let polled = r.poll(lockstep);
+        let failed = r.on_tick(t);
+        if let Some(s) = polled.compute_s {
+            self.status.reconstruction_compute = s;
+        }
+        for e in polled.failures.into_iter().chain(failed) {
+            self.status.reconstruction_failures += 1;
+            self.throttle
+                .warn("reconstruction", || format!("reconstruction failed: {e}"));
+        }
+        if let Some((field, json)) = polled.field {
+            tracing::debug!(
+                t = field.t,
+                components = field.field.components.len(),
+                "reconstructed field"
+            );
+            self.status.reconstructions += 1;
+            self.out(Item::WaveField(json));
+            self.field = Some(field);
+        }
+    }
+
     fn on_wave_field(&mut self, m: &WaveField, publisher: u128) {
-        match self.gate.wave_field(m, publisher) {
+        let verdict = self.gate.wave_field(m, publisher);
+        if self.recon.is_some() {
+            if verdict.is_ok() {
+                self.throttle.warn("wave_field_ignored", || {
+                    "a wave_field arrived: ignored, the field is reconstructed from wave_record ([reconstruction] enabled)".to_owned()
+                });
+            }
+            return;
+        }
+        match verdict {
             Ok(field) if self.field.as_ref().is_some_and(|f| f.field == field) => {
                 // The same sea again (a restarted publisher, a periodic re-send): nothing new.
                 tracing::debug!(seq = m.seq, t = m.t, "wave field unchanged");
@@ -377,6 +459,9 @@ impl Daemon {
                     }
                     self.ships.clear();
                     self.next_due = None;
+                    if let Some(r) = &mut self.recon {
+                        r.feed.restart();
+                    }
                     self.status.resyncs += 1;
                     self.recorder.rotate();
                 }
@@ -438,6 +523,7 @@ impl Daemon {
         else {
             return;
         };
+        self.reconstruction(t);
         self.status.ticks += 1;
         self.status.t = t;
         self.status.ship_state_age = t - ship.t;
@@ -513,6 +599,8 @@ impl Daemon {
         s.wave_field_accepted = self.gate.wave_field.accepted;
         s.ship_state_rejected = self.gate.ship_state.rejected;
         s.wave_field_rejected = self.gate.wave_field.rejected;
+        s.wave_record_accepted = self.gate.wave_record.accepted;
+        s.wave_record_rejected = self.gate.wave_record.rejected;
         s.recorder = self.recorder.state();
         let st = &self.recorder.stats;
         s.recorded = st.written.load(std::sync::atomic::Ordering::Relaxed);
@@ -543,7 +631,9 @@ impl Daemon {
                 late = s.late_ticks,
                 p99_ms = s.tick_compute_p99 * 1e3,
                 rejected = s.ship_state_rejected.iter().sum::<u64>()
-                    + s.wave_field_rejected.iter().sum::<u64>(),
+                    + s.wave_field_rejected.iter().sum::<u64>()
+                    + s.wave_record_rejected.iter().sum::<u64>(),
+                reconstructions = s.reconstructions,
                 recorded = s.recorded,
                 dropped = s.record_dropped,
                 "running"
