@@ -322,7 +322,7 @@ mod tests {
             jobs += usize::from(b.is_some());
             assert_eq!(a, b, "t = {t}");
         }
-        assert_eq!(jobs, 11, "t = 20, 21, …, 30 s");
+        assert_eq!(jobs, 21, "t = 20, 21, …, 40 s");
     }
 
     #[test]
