@@ -328,6 +328,12 @@ impl Daemon {
         wave_in: &Receiver<WaveField>,
         record_in: &Receiver<WaveRecord>,
     ) {
+        // Ship states are taken first: a field or record its publisher sent before a ship state
+        // is then taken too, and applied before that ship state's tick.
+        let mut ships = Vec::new();
+        if let Err(e) = ship_in.drain(|m, p| ships.push((*m, p))) {
+            self.throttle.warn("ipc", || e.to_string());
+        }
         let mut records = Vec::new();
         if let Err(e) = record_in.drain(|m, p| records.push((*m, p))) {
             self.throttle.warn("ipc", || e.to_string());
@@ -342,10 +348,6 @@ impl Daemon {
         let fields_n = fields.len();
         for (m, p) in fields {
             self.on_wave_field(&m, p);
-        }
-        let mut ships = Vec::new();
-        if let Err(e) = ship_in.drain(|m, p| ships.push((*m, p))) {
-            self.throttle.warn("ipc", || e.to_string());
         }
         tracing::trace!(fields = fields_n, ships = ships.len(), "woke");
         for (m, p) in ships {

@@ -226,7 +226,7 @@ pub fn pose_at(model: &Model, ship: &ShipSample, start: f64, t: f64) -> Pose {
 }
 
 /// The frame at `t + h dt`, `h = 0..=horizon`, for the model's frame mode.
-fn frame_path(model: &Model, live: Pose, start: f64, t: f64, horizon: usize) -> Vec<Pose> {
+pub fn frame_path(model: &Model, live: Pose, start: f64, t: f64, horizon: usize) -> Vec<Pose> {
     let est = &model.meta.estimated_frame;
     let dt = model.dt();
     match model.meta.frame_mode {

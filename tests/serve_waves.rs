@@ -1,0 +1,318 @@
+//! `shipcast serve` forecasting from a wave sensor: a voyage of the sensor scenario
+//! (`config/scenarios/course-keeping-sensor.toml`) replayed with only `/ship_state` and
+//! `/wave_record` (`--without wave_field`), the daemon reconstructing the field
+//! (`[reconstruction]`) on its own thread; the recording read back and checked against the
+//! same code run here (reconstruction, prediction zone, valid steps). And bad wave records
+//! rejected and counted. Processes one at a time ([`SERIAL`]), each test its own prefix.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use shipcast::daemon::config::ReconstructionSection;
+use shipcast::daemon::ipc::{self, Direction, Names};
+use shipcast::daemon::reconstructor::{Feed, reconstruct_job};
+use shipcast::daemon::tick::{self, Model, ShipSample};
+use shipcast::frame::Pose;
+use shipcast::msg::{self, ShipState, WaveRecord, WaveSample};
+use shipcast::vessel::scenario::Scenario;
+use shipcast::voyage::Voyage;
+
+mod common;
+use common::*;
+
+const DURATION_S: f64 = 80.0;
+const WINDOW_S: f64 = 30.0;
+const EVERY: u64 = 2;
+const HORIZON: usize = 20;
+
+/// An 80 s voyage of the sensor scenario (seed 5, run 0).
+fn sensor_voyage(dir: &Path) -> PathBuf {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("config/scenarios/course-keeping-sensor.toml");
+    let mut sc = Scenario::load(&path).unwrap();
+    sc.config.duration = DURATION_S;
+    let run = sc.run(5, 0).unwrap();
+    let out = dir.join("sensor.mcap");
+    shipcast::cli::write_voyage(&out, &sc, 5, 0, &run).unwrap();
+    out
+}
+
+/// The daemon's `[reconstruction]` for the test: a 30 s window every second, the default band
+/// (bins 0.42–1.05 rad/s of the 30 s window: group velocities 4.7–11.7 m/s).
+fn section() -> ReconstructionSection {
+    ReconstructionSection {
+        enabled: true,
+        window_s: WINDOW_S,
+        every_ticks: EVERY,
+        ..ReconstructionSection::default()
+    }
+}
+
+fn config_file(dir: &Path) -> PathBuf {
+    let mut c = shipcast::daemon::config::ServeConfig::default();
+    c.reconstruction = section();
+    let path = dir.join("serve.toml");
+    std::fs::write(&path, toml::to_string(&c).unwrap()).unwrap();
+    path
+}
+
+fn spawn_serve_with(
+    config: &Path,
+    p: &str,
+    ticks: u64,
+    rec: &Path,
+    log: &Path,
+) -> std::process::Child {
+    let ticks = ticks.to_string();
+    spawn(
+        &[
+            "serve",
+            "--config",
+            config.to_str().unwrap(),
+            "--model",
+            MODEL,
+            "--prefix",
+            p,
+            "--clock",
+            "lockstep",
+            "--members",
+            "4",
+            "--horizon",
+            &HORIZON.to_string(),
+            "--record-dir",
+            rec.to_str().unwrap(),
+            "--ticks",
+            &ticks,
+        ],
+        log,
+    )
+}
+
+#[test]
+fn a_voyage_with_only_ship_states_and_wave_records_is_forecast_from_the_reconstruction() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let voyage = sensor_voyage(dir.path());
+    let source = Voyage::read(&voyage).unwrap();
+    assert!(!source.wave_records.is_empty(), "the scenario has a sensor");
+    let ticks = source.ship_states.len() as u64; // 161: t = 0 … 80 s
+    let rec = dir.path().join("rec");
+    let p = prefix("waves");
+    let serve_log = dir.path().join("serve.log");
+    let mut serve = spawn_serve_with(&config_file(dir.path()), &p, ticks, &rec, &serve_log);
+    wait_listening(&serve_log);
+    let replay_log = dir.path().join("replay.log");
+    let v = voyage.display().to_string();
+    let mut replay = spawn(
+        &[
+            "replay",
+            &v,
+            "--prefix",
+            &p,
+            "--speed",
+            "max",
+            "--without",
+            "wave_field",
+        ],
+        &replay_log,
+    );
+    let status = wait(&mut serve, Duration::from_secs(120), "serve", &serve_log);
+    let log = std::fs::read_to_string(&serve_log).unwrap();
+    assert!(status.success(), "serve failed: {log}");
+    let rstatus = wait(&mut replay, Duration::from_secs(30), "replay", &replay_log);
+    let replay_text = std::fs::read_to_string(&replay_log).unwrap();
+    assert!(rstatus.success(), "replay failed: {replay_text}");
+
+    let files = recordings(&rec);
+    assert_eq!(files.len(), 1, "{files:?}");
+    let r = Voyage::read(&files[0]).unwrap();
+    // Every input recorded: the ship states and the wave records as published.
+    assert_eq!(r.ship_states.len(), source.ship_states.len());
+    assert_eq!(r.wave_records, source.wave_records);
+    // No field until the records span the 30 s window: the first reconstruction runs at the
+    // tick t = 30 s (tick 60, a multiple of every_ticks) and is used from t = 30.5 s.
+    let first_t = 30.5;
+    assert!(!r.forecasts.is_empty(), "no forecast: {log}");
+    assert_eq!(r.forecasts[0].t, first_t);
+    assert_eq!(
+        r.forecasts.len() as u64,
+        ticks - (first_t / 0.5) as u64,
+        "a forecast every tick from then on"
+    );
+    let last = r.statuses.last().unwrap();
+    assert_eq!(last.reconstruction_failures, 0, "{log}");
+    assert_eq!(last.wave_record_accepted, source.wave_records.len() as u64);
+    assert_eq!(last.wave_field_accepted, 0);
+    assert!(last.reconstruction_compute > 0.0);
+
+    // The recorded /wave_field is the reconstruction: one per cadence slot from t = 30 s,
+    // each exactly what the same feed and reconstruction give here from the recorded records.
+    let mut feed = Feed::new(&section());
+    let cfg = section().reconstruct_config();
+    let mut records = r.wave_records.iter().peekable();
+    let mut expected = Vec::new();
+    for s in &r.ship_states {
+        while let Some(w) = records.next_if(|w| w.t <= s.t) {
+            feed.push(w);
+        }
+        if let Some(job) = feed.due(s.t) {
+            let job = job.unwrap();
+            let done = reconstruct_job(&job, &cfg);
+            expected.push((job.t_end, done.result.unwrap()));
+        }
+    }
+    // The last job (t = 80 s) finished after the last tick and was never taken.
+    assert_eq!(r.wave_fields.len(), expected.len() - 1);
+    assert_eq!(
+        r.statuses.last().unwrap().reconstructions,
+        expected.len() as u64 - 1
+    );
+    for (w, (t, e)) in r.wave_fields.iter().zip(&expected) {
+        assert_eq!(w.t, *t);
+        assert_eq!(
+            w.to_field(),
+            e.field,
+            "field of the window ending t = {t} s"
+        );
+    }
+    assert_eq!(r.wave_fields[0].t, 30.0);
+
+    // valid_steps and the flag: the zone of the field in effect at each tick (the newest
+    // reconstruction of a window ending before the tick), over the model's frame path.
+    let model = Model::load(Path::new(MODEL)).unwrap();
+    let layout = &model.meta.probes;
+    let start = 0.0; // the first tick (t = 0), the frame's origin
+    let mut short = 0;
+    for f in &r.forecasts {
+        let (_, rec) = expected
+            .iter()
+            .rev()
+            .find(|(t, _)| *t < f.t - 1e-9)
+            .unwrap();
+        let s = r.ship_states.iter().find(|s| s.t == f.t).unwrap();
+        let ship = ShipSample {
+            t: s.t,
+            pose: Pose {
+                x: s.x,
+                y: s.y,
+                yaw: s.yaw,
+            },
+        };
+        let live = tick::pose_at(&model, &ship, start, f.t);
+        let path = tick::frame_path(&model, live, start, f.t, HORIZON);
+        let times: Vec<f64> = (0..=HORIZON).map(|h| f.t + h as f64 * 0.5).collect();
+        let valid = tick::valid_steps(Some(&rec.zone), layout, &path, &times);
+        assert_eq!(f.valid_steps as usize, valid, "t = {}", f.t);
+        let flagged = f.quality.iter().any(|q| q == "outside_prediction_zone");
+        assert_eq!(flagged, valid < HORIZON, "t = {}", f.t);
+        short += usize::from(flagged);
+    }
+    // The sensor moves with the ship at about 7.3 m/s along the waves, inside the default
+    // band's group velocities: the zone is empty (docs/reconstruction.md), every forecast is
+    // flagged.
+    assert_eq!(short, r.forecasts.len());
+    python_reads(&files[0]);
+}
+
+#[test]
+fn bad_wave_records_are_rejected_and_counted() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let p = prefix("badrec");
+    let ticks = 8;
+    let serve_log = dir.path().join("serve.log");
+    let mut serve = spawn_serve(&p, "lockstep", 2, 2, Some(ticks as u64), &rec, &serve_log);
+    wait_listening(&serve_log);
+    let node = ipc::node("shipcast-test-sensor").unwrap();
+    let names = Names::new(&p);
+    let ships_stream =
+        ipc::stream::<ShipState>(&node, &names.ship_state(), Direction::Input).unwrap();
+    let records_stream =
+        ipc::stream::<WaveRecord>(&node, &names.wave_record(), Direction::Input).unwrap();
+    let t0 = Instant::now();
+    while ships_stream.subscribers() == 0 || records_stream.subscribers() == 0 {
+        assert!(t0.elapsed() < Duration::from_secs(60), "never subscribed");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let ships = ships_stream.sender().unwrap();
+    let records = records_stream.sender().unwrap();
+    let pace = || std::thread::sleep(Duration::from_millis(25));
+    let record = |seq: u64, t: f64| {
+        let mut r = WaveRecord {
+            seq,
+            t,
+            count: 1,
+            ..WaveRecord::default()
+        };
+        r.samples[0] = WaveSample {
+            t,
+            x: 0.0,
+            y: 0.0,
+            eta: 0.5,
+        };
+        r
+    };
+    ships
+        .send(&ShipState {
+            seq: 0,
+            t: 0.0,
+            validity: msg::validity::ALL,
+            ..ShipState::default()
+        })
+        .unwrap();
+    pace();
+    let mut nan = record(1, 0.0);
+    nan.samples[0].eta = f64::NAN;
+    let bad = [
+        record(0, 0.0),
+        record(0, 0.0), // seq repeated
+        nan,
+        WaveRecord {
+            version: 5,
+            ..record(2, 0.0)
+        },
+        WaveRecord {
+            count: 1000,
+            ..record(3, 0.0)
+        },
+        record(4, 500.0), // far ahead of the ship state
+    ];
+    for r in &bad {
+        records.send(r).unwrap();
+        pace();
+    }
+    for i in 1..ticks as u64 + 2 {
+        ships
+            .send(&ShipState {
+                seq: i,
+                t: i as f64 * 0.5,
+                validity: msg::validity::ALL,
+                ..ShipState::default()
+            })
+            .unwrap();
+        pace();
+    }
+    let status = wait(&mut serve, Duration::from_secs(60), "serve", &serve_log);
+    assert!(
+        status.success(),
+        "serve failed: {}",
+        std::fs::read_to_string(&serve_log).unwrap()
+    );
+    let v = Voyage::read(&recordings(&rec)[0]).unwrap();
+    let last = v.statuses.last().unwrap();
+    let n = |k: &str| last.wave_record_rejected[k];
+    assert_eq!(last.wave_record_accepted, 1);
+    assert_eq!(n("seq_repeated"), 1);
+    assert_eq!(n("not_finite"), 1);
+    assert_eq!(n("unknown_version"), 1);
+    assert_eq!(n("too_many_components"), 1);
+    assert_eq!(n("time_outlier"), 1);
+    // Only the good record is recorded; the reconstruction is off (the default): no field,
+    // no forecast, but the ticks and their status go on.
+    assert_eq!(v.wave_records.len(), 1);
+    assert!(v.forecasts.is_empty());
+    assert_eq!(v.statuses.len(), ticks);
+    let log = std::fs::read_to_string(&serve_log).unwrap();
+    assert!(log.contains("wave_record rejected (not_finite)"), "{log}");
+}
