@@ -131,6 +131,18 @@ pub enum Command {
         /// Seeds of the realised seas (three windows each).
         #[arg(long, default_value_t = 32)]
         seeds: u64,
+        /// Instead: forecast skill against horizon, true field vs the field reconstructed from
+        /// the voyage's sensor (voyages of config/scenarios/course-keeping-sensor.toml, the
+        /// bundled course-keeping model, the daemon's defaults): SVG + skill.json in --out
+        /// (use docs/reconstruction-skill), the table on stdout.
+        #[arg(long)]
+        forecast_skill: bool,
+        /// With --forecast-skill: voyages simulated (seeds 100, 101, …).
+        #[arg(long, default_value_t = 4)]
+        voyages: u64,
+        /// With --forecast-skill: length of each voyage (s).
+        #[arg(long, default_value_t = 600.0)]
+        duration: f64,
     },
 }
 
@@ -309,7 +321,43 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Validate(a) => validate(a),
         Command::Bench(BenchCommand::Simulate { runs }) => bench_simulate(runs),
-        Command::ReconstructCheck { out, seeds } => reconstruct_check(&out, seeds),
+        Command::ReconstructCheck {
+            out,
+            forecast_skill: true,
+            voyages,
+            duration,
+            ..
+        } => {
+            let r = crate::daemon::skill::report(
+                Path::new("config/scenarios/course-keeping-sensor.toml"),
+                Path::new("config/models/course-keeping"),
+                &out,
+                voyages,
+                duration,
+            )?;
+            println!(
+                "skill / correlation of the ensemble mean by horizon:\n{}",
+                r.markdown
+            );
+            let rep = &r.report;
+            for (i, v) in rep.valid_steps.iter().enumerate() {
+                println!(
+                    "{}: valid_steps max {}, nowcast inside the zone {:.0} %; {} reconstructions, {} failed",
+                    rep.sums[i + 1].0,
+                    v.iter().max().copied().unwrap_or(0),
+                    100.0 * rep.nowcast_inside[i],
+                    rep.reconstructions[i],
+                    rep.reconstruction_failures[i],
+                );
+            }
+            println!(
+                "{} forecasts per field; wrote {}",
+                rep.forecasts,
+                out.display()
+            );
+            Ok(())
+        }
+        Command::ReconstructCheck { out, seeds, .. } => reconstruct_check(&out, seeds),
         Command::Bench(BenchCommand::Model) => bench_model(),
         Command::Bench(BenchCommand::Tick {
             members,

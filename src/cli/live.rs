@@ -305,6 +305,21 @@ pub fn bench_tick(
             100.0 * c.budget_share
         );
     }
+    println!(
+        "reconstruction per update ([reconstruction] defaults, one sensor moving at 20 kn, SS7; own thread):"
+    );
+    for r in &b.reconstruction {
+        println!(
+            "  window {:3.0} s at {:.0} Hz: {:3} components, p50 {:.2} ms, p99 {:.2} ms = {:.2} % of the 0.5 s tick ({} updates)",
+            r.window_s,
+            1.0 / r.sample_dt_s,
+            r.components,
+            r.p50_ms,
+            r.p99_ms,
+            100.0 * r.budget_share,
+            r.runs
+        );
+    }
     println!("{}", serde_json::to_string(&b)?);
     Ok(())
 }

@@ -3,7 +3,9 @@
 //! tick, achieved GFLOP/s, and in the same run the machine's single-precision matrix-multiply
 //! rate (a 1024³ product through candle's CPU matmul, the `gemm` crate) as the yardstick.
 //! Random weights (the figures do not depend on them), an SS7 sea of 200 components, a
-//! straight 20 kn frame. Prints nothing (the caller does).
+//! straight 20 kn frame. Also the cost of one `[reconstruction]` update (window + fit, what the
+//! reconstruction thread does per job) for a ship-mounted sensor, against the same budget.
+//! Prints nothing (the caller does).
 
 use std::time::Instant;
 
@@ -35,6 +37,21 @@ pub struct TickFigures {
     pub budget_share: f64,
 }
 
+/// One reconstruction setting.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReconstructionFigures {
+    pub window_s: f64,
+    pub sample_dt_s: f64,
+    /// Components of the reconstructed field.
+    pub components: usize,
+    pub runs: usize,
+    /// Per update: building the window from the held records and the fit (ms).
+    pub p50_ms: f64,
+    pub p99_ms: f64,
+    /// p99 as a share of the 0.5 s tick (it runs on its own thread).
+    pub budget_share: f64,
+}
+
 /// The whole run.
 #[derive(Debug, Clone, Serialize)]
 pub struct TickBench {
@@ -42,6 +59,78 @@ pub struct TickBench {
     /// Single-precision matrix multiply, 1024³, best of 5 (GFLOP/s).
     pub sgemm_gflops: f64,
     pub cells: Vec<TickFigures>,
+    pub reconstruction: Vec<ReconstructionFigures>,
+}
+
+/// Times `runs` reconstruction updates of the daemon's `[reconstruction]` defaults with the
+/// window `window_s` at `sample_dt_s`: one sensor moving at 20 kn along earth x through an SS7
+/// sea (Bretschneider Hs 7.5 m, Tp 15 s, 200 components, travelling toward 45°), 2 cm noise-free
+/// samples, the window built from held records ([`super::reconstructor::Feed`]) and fitted
+/// ([`super::reconstructor::reconstruct_job`]) per update.
+pub fn reconstruction(
+    window_s: f64,
+    sample_dt_s: f64,
+    runs: usize,
+) -> Result<ReconstructionFigures, ModelError> {
+    use super::config::ReconstructionSection;
+    use super::reconstructor::{Feed, reconstruct_job};
+    use crate::msg::{WaveSampleJson, batch_samples};
+    let bad = |e: String| ModelError::Input(format!("reconstruction bench: {e}"));
+    let section = ReconstructionSection {
+        enabled: true,
+        window_s,
+        sample_dt_s,
+        every_ticks: 1,
+        ..ReconstructionSection::default()
+    };
+    section.check().map_err(|(k, r)| bad(format!("{k}: {r}")))?;
+    let sea = SeaConfig::new(Spectrum::Bretschneider { hs: 7.5, tp: 15.0 }, 135.0);
+    let field = waves::realise(&sea, 0.0, 3).map_err(|e| bad(e.to_string()))?;
+    let until = window_s + 0.5 * runs as f64 + 1.0;
+    let samples: Vec<WaveSampleJson> = (0..)
+        .map(|i| i as f64 * sample_dt_s)
+        .take_while(|t| *t <= until)
+        .map(|t| WaveSampleJson {
+            t,
+            x: 10.29 * t + 150.0,
+            y: -100.0,
+            eta: field.elevation(10.29 * t + 150.0, -100.0, t),
+        })
+        .collect();
+    let cfg = section.reconstruct_config();
+    let mut feed = Feed::new(&section);
+    let mut times = Vec::with_capacity(runs);
+    let mut components = 0;
+    let mut batches = batch_samples(&samples, 0.5).into_iter().peekable();
+    let mut t = 0.0;
+    while times.len() < runs && t <= until {
+        while let Some(b) = batches.next_if(|b| b.t <= t) {
+            feed.push(&b);
+        }
+        let started = Instant::now();
+        if let Some(job) = feed.due(t) {
+            let done = reconstruct_job(&job.map_err(bad)?, &cfg);
+            let secs = started.elapsed().as_secs_f64();
+            components = done
+                .result
+                .map_err(|e| bad(e.to_string()))?
+                .field
+                .components
+                .len();
+            times.push(secs);
+        }
+        t += 0.5;
+    }
+    let p = |q: f64| crate::eval::metrics::quantile(&times, q);
+    Ok(ReconstructionFigures {
+        window_s,
+        sample_dt_s,
+        components,
+        runs: times.len(),
+        p50_ms: p(0.5) * 1e3,
+        p99_ms: p(0.99) * 1e3,
+        budget_share: p(0.99) / 0.5,
+    })
 }
 
 /// GEMM FLOPs of one ensemble step of `members` (layer 1 shared).
@@ -163,10 +252,15 @@ pub fn run(members: &[usize], horizons: &[usize], ticks: usize) -> Result<TickBe
             });
         }
     }
+    let mut recon = Vec::new();
+    for (window_s, dt) in [(120.0, 0.5), (120.0, 0.25), (240.0, 0.25)] {
+        recon.push(reconstruction(window_s, dt, 100)?);
+    }
     Ok(TickBench {
         threads: rayon::current_num_threads(),
         sgemm_gflops: sgemm_gflops()?,
         cells,
+        reconstruction: recon,
     })
 }
 

@@ -269,7 +269,14 @@ pub struct ReconstructionSection {
     pub max_components: usize,
     /// Longest run of missing samples tolerated (s, ≥ 0). Default 1.
     pub max_gap_s: f64,
-    /// Tikhonov regularisation of the fit (-, in [0, 1)). Default 1e-12.
+    /// Tikhonov regularisation of the fit (-, relative to the mean diagonal, in [0, 1)).
+    /// Default 1e-2, not the library's 1e-12: a sensor moving with the ship in following or
+    /// quartering seas sees pairs of frequencies at one encounter frequency (fold-over at
+    /// ω = g / 2U), and an unregularised fit gives them huge opposite amplitudes that cancel on
+    /// the sensor's track only. Measured on the sensor scenario (one 300 s voyage, relative RMS
+    /// error of η at the ship's CG at 0 / 5 / 10 / 20 / 40 s ahead): 1e-12 → 6.1 / 10 / 30 /
+    /// 114 / 328; 1e-3 → 0.52 / 0.48 / 0.80 / 1.3 / 2.4; 1e-2 → 0.60 / 0.48 / 0.63 / 1.0 /
+    /// 1.7; 1e-1 → 1.2 / 0.66 / 0.77 / 1.4 / 1.7.
     pub regularisation: f64,
     /// Time weighting of the window: `{ kind = "tukey", alpha = 0.2 }` (default), `none`, `hann`.
     pub taper: Taper,
@@ -292,7 +299,7 @@ impl Default for ReconstructionSection {
             omega_max: r.omega_max,
             max_components: r.max_components,
             max_gap_s: r.max_gap_s,
-            regularisation: r.regularisation,
+            regularisation: 1e-2,
             taper: r.taper,
             depth: r.depth,
         }

@@ -11,7 +11,8 @@
 //! - [`bench`]: the tick's compute, measured;
 //! - [`clients`]: `replay` and `watch`, the daemon's counterparts as separate processes;
 //! - [`display`]: the terminal view of forecasts against the realised motion (pure);
-//! - [`foxglove`]: the live view, the recording's channels over the Foxglove WebSocket protocol.
+//! - [`foxglove`]: the live view, the recording's channels over the Foxglove WebSocket protocol;
+//! - [`skill`]: forecast skill with the true versus the reconstructed field (offline).
 //!
 //! The physics and the model never import iceoryx2 or MCAP; only `ipc`, `recorder` and
 //! `runtime` do.
@@ -26,5 +27,6 @@ pub mod ipc;
 pub mod reconstructor;
 pub mod recorder;
 pub mod runtime;
+pub mod skill;
 pub mod systemd;
 pub mod tick;
