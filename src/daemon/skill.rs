@@ -393,8 +393,24 @@ pub fn report(
     ];
     let mut json = serde_json::Map::new();
     for (name, ylabel, f) in metrics {
+        // Skill below −1 (worse than twice the realised variance) is not drawn: it would
+        // squash the rest of the chart.
+        let floor = if name == "skill" {
+            -1.0
+        } else {
+            f64::NEG_INFINITY
+        };
         let data: Vec<Vec<Vec<f64>>> = (0..FORECAST_DOFS)
-            .map(|d| (0..rep.sums.len()).map(|src| metric(src, d, f)).collect())
+            .map(|d| {
+                (0..rep.sums.len())
+                    .map(|src| {
+                        metric(src, d, f)
+                            .into_iter()
+                            .map(|v| if v < floor { f64::NAN } else { v })
+                            .collect()
+                    })
+                    .collect()
+            })
             .collect();
         let labels: Vec<String> = (0..FORECAST_DOFS)
             .map(|d| format!("{ylabel} {} ({})", rep.dof_names[d], rep.dof_units[d]))
@@ -446,8 +462,16 @@ pub fn report(
             ..Chart::default()
         });
         let title = format!(
-            "Forecast {name} vs horizon, {} voyages of {}, {} forecasts each field (N = {}, ensemble mean)",
-            voyages, sc.config.name, rep.forecasts, settings.members
+            "Forecast {name} vs horizon, {} voyages of {}, {} forecasts each field (N = {}, ensemble mean){}",
+            voyages,
+            sc.config.name,
+            rep.forecasts,
+            settings.members,
+            if name == "skill" {
+                "; skill < −1 not drawn"
+            } else {
+                ""
+            }
         );
         let path = out.join(format!("{name}.svg"));
         std::fs::write(&path, charts(&title, XAxis::Shared, &list))
