@@ -49,8 +49,10 @@ fn section() -> ReconstructionSection {
 }
 
 fn config_file(dir: &Path) -> PathBuf {
-    let mut c = shipcast::daemon::config::ServeConfig::default();
-    c.reconstruction = section();
+    let c = shipcast::daemon::config::ServeConfig {
+        reconstruction: section(),
+        ..Default::default()
+    };
     let path = dir.join("serve.toml");
     std::fs::write(&path, toml::to_string(&c).unwrap()).unwrap();
     path

@@ -118,7 +118,7 @@ impl Feed {
     pub fn due(&mut self, t: f64) -> Option<Result<Job, String>> {
         let tick = self.ticks;
         self.ticks += 1;
-        if tick % self.every != 0 {
+        if !tick.is_multiple_of(self.every) {
             return None;
         }
         let t_end = self.times.iter().rev().find(|&&s| s <= t + 1e-9).copied()?;

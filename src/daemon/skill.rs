@@ -224,7 +224,7 @@ pub fn add_voyage(
         let ahead = i + h < states.len();
         let score = ahead && t >= opts.score_from - 1e-9 && {
             scored_ticks += 1;
-            (scored_ticks - 1) % opts.score_every.max(1) == 0
+            (scored_ticks - 1).is_multiple_of(opts.score_every.max(1))
         };
         if score && sources.iter().any(|s| s.field.is_none()) {
             return Err(ModelError::Input(format!(
@@ -386,7 +386,8 @@ pub fn report(
     let metric = |src: usize, d: usize, f: fn(&Sums) -> f64| -> Vec<f64> {
         rep.sums[src].1[d].iter().map(f).collect()
     };
-    let metrics: [(&str, &str, fn(&Sums) -> f64); 3] = [
+    type Metric = (&'static str, &'static str, fn(&Sums) -> f64);
+    let metrics: [Metric; 3] = [
         ("skill", "skill 1 − MSE/var (-)", Sums::skill),
         ("correlation", "correlation (-)", Sums::correlation),
         ("rms-error", "RMS error", Sums::rms_error),
