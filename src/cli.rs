@@ -445,12 +445,7 @@ pub fn write_voyage(
         .sensor_samples(seed, index, run)
         .unwrap_or_default()
         .iter()
-        .map(|s| crate::msg::WaveSampleJson {
-            t: s.t,
-            x: s.x,
-            y: s.y,
-            eta: s.eta,
-        })
+        .map(crate::msg::WaveSampleJson::from)
         .collect();
     let mut records = crate::msg::batch_samples(&sensor, voyage::WAVE_RECORD_PERIOD).into_iter();
     let mut next = records.next();

@@ -165,15 +165,7 @@ fn simulated_voyage_sensor_feeds_reconstruct() {
     }
     let noise = (resid / samples.len() as f64).sqrt();
     assert!((noise - 0.05).abs() < 0.01, "noise std {noise}");
-    let json: Vec<WaveSampleJson> = samples
-        .iter()
-        .map(|s| WaveSampleJson {
-            t: s.t,
-            x: s.x,
-            y: s.y,
-            eta: s.eta,
-        })
-        .collect();
+    let json: Vec<WaveSampleJson> = samples.iter().map(WaveSampleJson::from).collect();
     let mut window = WaveRecordWindow::new(130.0);
     for b in batch_samples(&json, 0.5)
         .iter()

@@ -351,12 +351,7 @@ pub fn report(
             .sensor_samples(seed, 0, &run)
             .context("the scenario has no [sensor]")?
             .iter()
-            .map(|s| WaveSampleJson {
-                t: s.t,
-                x: s.x,
-                y: s.y,
-                eta: s.eta,
-            })
+            .map(WaveSampleJson::from)
             .collect();
         let records = batch_samples(&samples, crate::voyage::WAVE_RECORD_PERIOD);
         add_voyage(&mut rep, &model, &opts, &states, &run.field, &records)?;

@@ -85,6 +85,17 @@ pub struct SensorSample {
     pub eta: f64,
 }
 
+impl From<&SensorSample> for crate::msg::WaveSampleJson {
+    fn from(s: &SensorSample) -> Self {
+        Self {
+            t: s.t,
+            x: s.x,
+            y: s.y,
+            eta: s.eta,
+        }
+    }
+}
+
 /// Samples `field` at the sensor's earth position over the time span of `samples` (the
 /// simulator's output, time ascending), adding noise from a stream seeded with
 /// `cfg.seed ^ sea_seed`. Empty if there are fewer than two samples or the config is invalid.
