@@ -71,7 +71,7 @@ fn the_python_payloads_have_the_rust_layout() {
     );
     check!(
         Status,
-        "shipcast::Status.v1",
+        "shipcast::Status.v2",
         [
             version,
             quality,
@@ -95,6 +95,11 @@ fn the_python_payloads_have_the_rust_layout() {
             recorded,
             record_dropped,
             record_files,
+            wave_record_accepted,
+            wave_record_rejected,
+            reconstructions,
+            reconstruction_failures,
+            reconstruction_compute,
         ]
     );
 }
