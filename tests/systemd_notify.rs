@@ -100,8 +100,9 @@ fn serve_tells_systemd_ready_watchdog_and_stopping() {
     assert_eq!(stopping, [got.len() - 1], "STOPPING=1 once, last: {got:?}");
     assert!(got.last().unwrap().contains("STATUS=stopping (SIGTERM)"));
     let pings = got.iter().filter(|m| *m == "WATCHDOG=1").count();
-    // The 60 s voyage gives 121 ticks in lockstep (one per ship state).
-    assert_eq!(ticks, 121, "{log}");
+    // The 60 s voyage gives 121 ticks in lockstep (one per ship state); SIGTERM comes when the
+    // replay has sent the last one, and a full-speed replay runs up to 8 states ahead.
+    assert!((121 - 8..=121).contains(&ticks), "{ticks} ticks: {log}");
     assert!(pings >= ticks, "{pings} watchdog pings for {ticks} ticks");
     assert!(
         got.iter().all(|m| m.lines().all(|l| l.contains('='))),

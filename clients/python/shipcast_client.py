@@ -125,7 +125,7 @@ class Forecast(ctypes.Structure):
 
 
 class Status(ctypes.Structure):
-    """``shipcast::Status.v1``: the daemon's health after a tick, 272 bytes, alignment 8.
+    """``shipcast::Status.v2``: the daemon's health after a tick, 368 bytes, alignment 8.
 
     Ages are seconds of data time since the latest accepted input (NaN before the first);
     compute times are seconds of wall time.
@@ -154,20 +154,25 @@ class Status(ctypes.Structure):
         ("recorded", ctypes.c_uint64),
         ("record_dropped", ctypes.c_uint64),
         ("record_files", ctypes.c_uint64),
+        ("wave_record_accepted", ctypes.c_uint64),
+        ("wave_record_rejected", ctypes.c_uint64 * REJECT_REASON_COUNT),
+        ("reconstructions", ctypes.c_uint64),
+        ("reconstruction_failures", ctypes.c_uint64),
+        ("reconstruction_compute", ctypes.c_double),
     ]
 
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name the Rust side registers (``#[type_name(...)]``)."""
-        return "shipcast::Status.v1"
+        return "shipcast::Status.v2"
 
 
 # The documented sizes (docs/payloads.md). A mismatch would make iceoryx2 refuse the service;
 # failing here says why.
 assert ctypes.sizeof(Forecast) == 24_744 and ctypes.alignment(Forecast) == 8
-assert ctypes.sizeof(Status) == 272 and ctypes.alignment(Status) == 8
+assert ctypes.sizeof(Status) == 368 and ctypes.alignment(Status) == 8
 assert Forecast.mean.offset == 168 and Forecast.std.offset == 12_456
-assert Status.record_files.offset == 264
+assert Status.record_files.offset == 264 and Status.reconstruction_compute.offset == 360
 
 
 def layout() -> dict:
@@ -249,6 +254,11 @@ def status_to_dict(s: Status) -> dict:
         "recorded": s.recorded,
         "record_dropped": s.record_dropped,
         "record_files": s.record_files,
+        "wave_record_accepted": s.wave_record_accepted,
+        "wave_record_rejected": dict(zip(REJECT_REASONS, s.wave_record_rejected)),
+        "reconstructions": s.reconstructions,
+        "reconstruction_failures": s.reconstruction_failures,
+        "reconstruction_compute": s.reconstruction_compute,
     }
 
 
