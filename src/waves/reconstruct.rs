@@ -144,7 +144,7 @@ pub struct ReconstructConfig {
     /// error; shorter ones are left out of the fit.
     pub max_gap_s: f64,
     /// Tikhonov regularisation of the fit (-, relative to the mean diagonal of the normal
-    /// matrix), ≥ 0 and < 1; default 1e-6 (numerical safety only; raise it for a moving sensor
+    /// matrix), ≥ 0 and < 1; default 1e-12 (numerical safety only; raise it for a moving sensor
     /// whose encounter frequencies fold over in following seas). It biases amplitudes low by
     /// about this fraction.
     pub regularisation: f64,
