@@ -71,9 +71,7 @@ fn ctrl_c_stops_the_demo_and_leaves_a_clean_recording() {
     );
     // A few ticks of real time.
     std::thread::sleep(Duration::from_secs(3));
-    // SAFETY: kill(2) on the process group of our own child.
-    let r = unsafe { libc::kill(-(child.id() as libc::pid_t), libc::SIGINT) };
-    assert_eq!(r, 0);
+    signal_group(&child, libc::SIGINT);
     let status = wait(&mut child, Duration::from_secs(20), "demo", &serve_log);
     let out = child.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);

@@ -175,10 +175,7 @@ fn the_live_view_advertises_the_recording_channels_and_streams_forecasts() {
     }
     drop(ws);
     let _ = wait(&mut replay, Duration::from_secs(60), "replay", &replay_log);
-    // SAFETY: kill(2) on our own child.
-    unsafe {
-        libc::kill(serve.id() as libc::pid_t, libc::SIGTERM);
-    }
+    signal(&serve, libc::SIGTERM);
     let status = wait(&mut serve, Duration::from_secs(10), "serve", &log);
     assert!(
         status.success(),

@@ -5,7 +5,6 @@
 
 use std::io::Read;
 use std::path::Path;
-use std::process::Command;
 use std::time::{Duration, Instant};
 
 use shipcast::daemon::ipc::{self, Direction, Names};
@@ -263,8 +262,7 @@ fn a_killed_publisher_is_detected_and_its_restart_picked_up() {
     let mut r1 = spawn_replay(&path, &p, "2", None, &r1_log);
     std::thread::sleep(Duration::from_secs(4));
     // kill -9: no clean-up by the publisher.
-    let pid = r1.id().to_string();
-    Command::new("kill").args(["-9", &pid]).status().unwrap();
+    signal(&r1, libc::SIGKILL);
     let _ = r1.wait();
     std::thread::sleep(Duration::from_secs(3));
     let r2_log = dir.path().join("replay2.log");
@@ -274,10 +272,7 @@ fn a_killed_publisher_is_detected_and_its_restart_picked_up() {
     std::thread::sleep(Duration::from_millis(500));
     // SIGTERM: the daemon finishes the tick, closes the recording and exits 0 promptly.
     let term = Instant::now();
-    Command::new("kill")
-        .args(["-TERM", &serve.id().to_string()])
-        .status()
-        .unwrap();
+    signal(&serve, libc::SIGTERM);
     let status = wait(
         &mut serve,
         Duration::from_secs(10),
@@ -334,10 +329,7 @@ fn a_killed_daemon_leaves_a_recording_readable_to_the_last_flush() {
     let mut replay = spawn_replay(&path, &p, "2", None, &replay_log);
     // 4 s of wall time = 8 s of data, 16 ticks; the recorder flushes every second.
     std::thread::sleep(Duration::from_secs(4));
-    Command::new("kill")
-        .args(["-9", &serve.id().to_string()])
-        .status()
-        .unwrap();
+    signal(&serve, libc::SIGKILL);
     let _ = serve.wait();
     let _ = replay.kill();
     let _ = replay.wait();

@@ -69,10 +69,7 @@ fn serve_tells_systemd_ready_watchdog_and_stopping() {
         std::fs::read_to_string(&replay_log).unwrap()
     );
     // The replay has sent everything; SIGTERM the daemon whenever, the count is in its log.
-    Command::new("kill")
-        .args(["-TERM", &serve.id().to_string()])
-        .status()
-        .unwrap();
+    signal(&serve, libc::SIGTERM);
     let s = wait(&mut serve, Duration::from_secs(60), "serve", &serve_log);
     assert!(
         s.success(),

@@ -212,3 +212,17 @@ pub fn assert_nowcasts_are_offline(
         }
     }
 }
+
+/// Sends `sig` (`libc::SIGTERM`, `SIGKILL`, `SIGINT`) to the child process.
+pub fn signal(child: &Child, sig: libc::c_int) {
+    // SAFETY: kill(2) with the pid of our own child, not reaped yet.
+    let r = unsafe { libc::kill(child.id() as libc::pid_t, sig) };
+    assert_eq!(r, 0, "kill({}, {sig})", child.id());
+}
+
+/// Sends `sig` to the child's process group (what a terminal's Ctrl-C does to a foreground job).
+pub fn signal_group(child: &Child, sig: libc::c_int) {
+    // SAFETY: kill(2) on the process group our own child leads.
+    let r = unsafe { libc::kill(-(child.id() as libc::pid_t), sig) };
+    assert_eq!(r, 0, "kill(-{}, {sig})", child.id());
+}
