@@ -15,6 +15,7 @@ use serde::Serialize;
 use super::tick::{self, FieldSample, Model, ShipSample, TickInputs, TickSettings, TickState};
 use crate::frame::{FrameMode, Pose, Track};
 use crate::model::dir::{FORMAT_VERSION, ModelFiles, ModelMeta};
+use crate::model::ensemble::Split;
 use crate::model::{ModelError, Spec, Weights};
 use crate::msg::Forecast;
 use crate::probes::ProbeLayout;
@@ -35,6 +36,36 @@ pub struct TickFigures {
     pub gflops: f64,
     /// p99 as a share of the 0.5 s tick.
     pub budget_share: f64,
+}
+
+/// One closed-loop (N, H) cell: the nowcast step of the live ensemble, then an H-step
+/// [`ensemble::rollout_closed`] of a copy whose feed hands out precomputed inputs (the model's
+/// compute alone: the probe sampling from the outputs is the caller's). The peer is ONNX
+/// Runtime's step loop (`peers.py` `lstm_step`).
+#[derive(Debug, Clone, Serialize)]
+pub struct ClosedFigures {
+    pub members: usize,
+    pub horizon: usize,
+    /// Layer 1 run per member (inputs per member) rather than once for all.
+    pub per_member: bool,
+    pub ticks: usize,
+    pub p50_ms: f64,
+    pub p99_ms: f64,
+    /// GEMM FLOPs of one tick (layer 1 per member in the rollout when `per_member`).
+    pub gflop: f64,
+    pub gflops: f64,
+    pub budget_share: f64,
+}
+
+/// The open-loop rollout alone (`ensemble::rollout`, no nowcast or probes) with one way of
+/// using the two cores ([`crate::model::ensemble::Split`]): which split scales.
+#[derive(Debug, Clone, Serialize)]
+pub struct SplitFigures {
+    pub members: usize,
+    pub horizon: usize,
+    pub split: String,
+    pub runs: usize,
+    pub p50_ms: f64,
 }
 
 /// One reconstruction setting.
@@ -59,6 +90,10 @@ pub struct TickBench {
     /// Single-precision matrix multiply, 1024³, best of 5 (GFLOP/s).
     pub sgemm_gflops: f64,
     pub cells: Vec<TickFigures>,
+    /// The closed-loop tick beside each open-loop cell, layer 1 shared and per member.
+    pub closed: Vec<ClosedFigures>,
+    /// The rollout per core split, for each N at the first H.
+    pub splits: Vec<SplitFigures>,
     pub reconstruction: Vec<ReconstructionFigures>,
 }
 
@@ -252,6 +287,22 @@ pub fn run(members: &[usize], horizons: &[usize], ticks: usize) -> Result<TickBe
             });
         }
     }
+    let mut closed = Vec::new();
+    for &n in members {
+        for &h in horizons {
+            for per_member in [false, true] {
+                closed.push(closed_cell(&model, n, h, per_member, ticks)?);
+            }
+        }
+    }
+    let mut splits = Vec::new();
+    if let Some(&h) = horizons.first() {
+        for &n in members {
+            for split in [Split::None, Split::Units, Split::Rows] {
+                splits.push(split_cell(&model, n, h, split, 10)?);
+            }
+        }
+    }
     let mut recon = Vec::new();
     for (window_s, dt) in [(120.0, 0.5), (120.0, 0.25), (240.0, 0.25)] {
         recon.push(reconstruction(window_s, dt, 100)?);
@@ -260,7 +311,100 @@ pub fn run(members: &[usize], horizons: &[usize], ticks: usize) -> Result<TickBe
         threads: rayon::current_num_threads(),
         sgemm_gflops: sgemm_gflops()?,
         cells,
+        closed,
+        splits,
         reconstruction: recon,
+    })
+}
+
+/// Times `runs` open-loop rollouts (after 2 untimed ones) with `split`.
+fn split_cell(
+    model: &Model,
+    members: usize,
+    horizon: usize,
+    split: Split,
+    runs: usize,
+) -> Result<SplitFigures, ModelError> {
+    use crate::model::ensemble::{self, EnsembleState, Mode};
+    use rand::{Rng, SeedableRng};
+    let s = model.meta.spec;
+    let mut w = model.prepared.clone();
+    w.split = split;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+    let x: Vec<f32> = (0..horizon * s.input)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    let live = EnsembleState::new(&s, members, 0, Mode::MonteCarlo)?;
+    let mut times = Vec::with_capacity(runs);
+    for i in 0..runs + 2 {
+        let t0 = Instant::now();
+        std::hint::black_box(ensemble::rollout(&live, &w, &x, horizon)?);
+        if i >= 2 {
+            times.push(t0.elapsed().as_secs_f64());
+        }
+    }
+    Ok(SplitFigures {
+        members,
+        horizon,
+        split: format!("{split:?}"),
+        runs,
+        p50_ms: crate::eval::metrics::quantile(&times, 0.5) * 1e3,
+    })
+}
+
+/// Times `ticks` closed-loop ticks (after 3 untimed ones) of `members` over `horizon` steps.
+fn closed_cell(
+    model: &Model,
+    members: usize,
+    horizon: usize,
+    per_member: bool,
+    ticks: usize,
+) -> Result<ClosedFigures, ModelError> {
+    use crate::model::ensemble::{self, EnsembleState, Mode};
+    use rand::{Rng, SeedableRng};
+    let s = model.meta.spec;
+    let w = &model.prepared;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let rows = if per_member { members } else { 1 };
+    let x: Vec<f32> = (0..(ticks + 3) * (horizon + 1) * rows * s.input)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    let mut live = EnsembleState::new(&s, members, 0, Mode::MonteCarlo)?;
+    let mut times = Vec::with_capacity(ticks);
+    let per_tick = (horizon + 1) * rows * s.input;
+    for i in 0..ticks + 3 {
+        let xt = &x[i * per_tick..(i + 1) * per_tick];
+        let t0 = Instant::now();
+        ensemble::step(&mut live, w, &xt[..s.input])?;
+        let ahead = &xt[rows * s.input..];
+        let mut feed = |h: usize, _: &[f32], xs: &mut [f32]| {
+            xs.copy_from_slice(&ahead[h * xs.len()..(h + 1) * xs.len()]);
+            Ok(())
+        };
+        let p = ensemble::rollout_closed(&live, w, horizon, per_member, &mut feed)?;
+        std::hint::black_box(&p);
+        if i >= 3 {
+            times.push(t0.elapsed().as_secs_f64());
+        }
+    }
+    let q = |v: f64| crate::eval::metrics::quantile(&times, v);
+    let layer1 = 2.0 * 4.0 * (s.hidden * (s.input + s.hidden)) as f64;
+    let extra = if per_member {
+        horizon as f64 * (members - 1) as f64 * layer1
+    } else {
+        0.0
+    };
+    let gflop = ((horizon + 1) as f64 * step_flop(&s, members) + extra) / 1e9;
+    Ok(ClosedFigures {
+        members,
+        horizon,
+        per_member,
+        ticks,
+        p50_ms: q(0.5) * 1e3,
+        p99_ms: q(0.99) * 1e3,
+        gflop,
+        gflops: gflop / q(0.5),
+        budget_share: q(0.99) / 0.5,
     })
 }
 

@@ -14,7 +14,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::kernels;
+pub use super::kernels::fused::Split;
+use super::kernels::{self, fused};
 use super::lstm::fill_dropout_mask;
 use super::{ModelError, Spec, Weights};
 use crate::train::dataset::Scaler;
@@ -32,9 +33,12 @@ pub struct Prepared {
     /// `head.weightᵀ` `[H × outputs]`.
     head_w_t: Vec<f32>,
     head_b: Vec<f32>,
-    /// Per layer `[W_ihᵀ; W_hhᵀ]` `[(in + H) × 4H]`: one product per layer and step in
-    /// [`rollout`] (input and recurrent projections fused).
-    w_cat_t: Vec<Vec<f32>>,
+    /// Per layer, the fused kernel's packed weights ([`fused::PackedLayer`]).
+    packed: Vec<fused::PackedLayer>,
+    /// `head.weightᵀ` padded to `[hp × outputs]` (zero rows past H).
+    head_w_p: Vec<f32>,
+    /// How the fused layer steps use the two cores (default [`Split::Units`]).
+    pub split: Split,
 }
 
 impl Prepared {
@@ -58,14 +62,27 @@ impl Prepared {
                 .collect(),
             head_w_t: kernels::transpose(&w.head_w, s.outputs, s.hidden),
             head_b: w.head_b.clone(),
-            w_cat_t: (0..s.layers)
-                .map(|k| {
-                    let mut m = kernels::transpose(&w.layers[k].w_ih, h4, s.layer_input(k));
-                    m.extend(kernels::transpose(&w.layers[k].w_hh, h4, s.hidden));
-                    m
+            packed: w
+                .layers
+                .iter()
+                .enumerate()
+                .map(|(k, l)| {
+                    let b: Vec<f32> = l.b_ih.iter().zip(&l.b_hh).map(|(a, b)| a + b).collect();
+                    fused::PackedLayer::new(&l.w_ih, &l.w_hh, &b, s.layer_input(k), s.hidden)
                 })
                 .collect(),
+            head_w_p: {
+                let mut m = kernels::transpose(&w.head_w, s.outputs, s.hidden);
+                m.resize(fused::padded(s.hidden) * s.outputs, 0.0);
+                m
+            },
+            split: Split::Units,
         }
+    }
+
+    /// Padded hidden width of the fused kernel's state rows.
+    fn hp(&self) -> usize {
+        self.packed.first().map_or(self.spec.hidden, |l| l.hp())
     }
 }
 
@@ -198,6 +215,10 @@ impl EnsembleState {
         Ok(())
     }
 
+    fn monte_carlo(&self) -> bool {
+        self.mode == Mode::MonteCarlo && self.spec.dropout > 0.0
+    }
+
     fn draw_masks(&mut self, out: &mut [f32]) {
         let hid = self.spec.hidden;
         let p = self.spec.dropout;
@@ -208,8 +229,221 @@ impl EnsembleState {
 }
 
 /// Advances the ensemble by one tick with inputs `x_t` (`[input]`, standardised); returns the
-/// members' outputs `[members × outputs]` (standardised units).
+/// members' outputs `[members × outputs]` (standardised units). Runs the fused kernel
+/// ([`fused::layer_step`]); equal to [`step_reference`] up to float summation order.
 pub fn step(state: &mut EnsembleState, w: &Prepared, x_t: &[f32]) -> Result<Vec<f32>, ModelError> {
+    check_pair(state, w, "ensemble step")?;
+    let s = w.spec;
+    if x_t.len() != s.input {
+        return Err(ModelError::Input(format!(
+            "ensemble step: {} inputs, expected {}",
+            x_t.len(),
+            s.input
+        )));
+    }
+    let mut e = Engine::new(state, w, false);
+    let mut y = vec![0f32; state.members * s.outputs];
+    let mc = state.monte_carlo();
+    e.step(&mut state.rngs, w, mc, x_t, &mut y);
+    e.store(state);
+    state.ticks += 1;
+    Ok(y)
+}
+
+fn check_pair(state: &EnsembleState, w: &Prepared, what: &str) -> Result<(), ModelError> {
+    if state.spec != w.spec {
+        return Err(ModelError::Input(format!(
+            "{what}: state for {:?}, weights for {:?}",
+            state.spec, w.spec
+        )));
+    }
+    Ok(())
+}
+
+/// The fused kernel's working set for one step or rollout: h and C of every layer in rows of
+/// the padded width `hp` (h double-buffered), each layer's input (the previous layer's output
+/// after dropout) and the step's dropout masks. Allocated once per call, nothing per step.
+struct Engine {
+    n: usize,
+    hp: usize,
+    /// Rows of layer 1: 1 (common to the members) or `n` (one per member).
+    rows0: usize,
+    h: Vec<Vec<f32>>,
+    h_next: Vec<Vec<f32>>,
+    c: Vec<Vec<f32>>,
+    /// `inputs[k]` is layer k's input `[n × hp]` for k ≥ 1, `inputs[layers]` the head's;
+    /// `inputs[0]` is unused.
+    inputs: Vec<Vec<f32>>,
+    /// The step's dropout masks, member-major `[n × layers × hp]` (zero past H), so that
+    /// each member's masks are drawn into one contiguous block.
+    masks: Vec<f32>,
+}
+
+impl Engine {
+    fn new(st: &EnsembleState, w: &Prepared, per_member: bool) -> Self {
+        let s = w.spec;
+        let (hid, hp, n) = (s.hidden, w.hp(), st.members);
+        let rows0 = if per_member { n } else { 1 };
+        let mut h = Vec::with_capacity(s.layers);
+        let mut c = Vec::with_capacity(s.layers);
+        for k in 0..s.layers {
+            let rows = if k == 0 { rows0 } else { n };
+            let mut hk = vec![0f32; rows * hp];
+            let mut ck = vec![0f32; rows * hp];
+            for r in 0..rows {
+                let src = if k == 0 { 0 } else { r };
+                hk[r * hp..r * hp + hid].copy_from_slice(&st.h[k][src * hid..(src + 1) * hid]);
+                ck[r * hp..r * hp + hid].copy_from_slice(&st.c[k][src * hid..(src + 1) * hid]);
+            }
+            h.push(hk);
+            c.push(ck);
+        }
+        Engine {
+            n,
+            hp,
+            rows0,
+            h_next: h.clone(),
+            h,
+            c,
+            inputs: (0..=s.layers)
+                .map(|k| if k == 0 { vec![] } else { vec![0f32; n * hp] })
+                .collect(),
+            masks: vec![0f32; n * s.layers * hp],
+        }
+    }
+
+    /// Writes h and C back into `st` (layer 1 common: `rows0 == 1`).
+    fn store(&self, st: &mut EnsembleState) {
+        let (hid, hp) = (st.spec.hidden, self.hp);
+        debug_assert_eq!(self.rows0, 1);
+        for k in 0..st.spec.layers {
+            let rows = if k == 0 { 1 } else { self.n };
+            for r in 0..rows {
+                st.h[k][r * hid..(r + 1) * hid].copy_from_slice(&self.h[k][r * hp..r * hp + hid]);
+                st.c[k][r * hid..(r + 1) * hid].copy_from_slice(&self.c[k][r * hp..r * hp + hid]);
+            }
+        }
+    }
+
+    /// One step with inputs `x` (`[rows0 × input]`): the members' outputs into `y`
+    /// (`[n × outputs]`). Masks come from `rngs` in the order of [`step_reference`].
+    fn step(&mut self, rngs: &mut [ChaCha8Rng], w: &Prepared, mc: bool, x: &[f32], y: &mut [f32]) {
+        let s = w.spec;
+        let (hid, hp, n, o) = (s.hidden, self.hp, self.n, s.outputs);
+        let ldm = s.layers * hp;
+        if mc {
+            // Each member's generator gives layer 1's mask, then layer 2's, …: per member the
+            // order of `draw_masks` once per layer. Members split over two tasks.
+            let draw = |rngs: &mut [ChaCha8Rng], masks: &mut [f32]| {
+                for (r, mk) in rngs.iter_mut().zip(masks.chunks_mut(ldm)) {
+                    for layer in mk.chunks_mut(hp) {
+                        fill_dropout_mask(r, s.dropout, &mut layer[..hid]);
+                    }
+                }
+            };
+            if w.split != Split::None && n >= 8 && rayon::current_num_threads() > 1 {
+                let half = n / 2;
+                let (r1, r2) = rngs.split_at_mut(half);
+                let (m1, m2) = self.masks.split_at_mut(half * ldm);
+                rayon::join(|| draw(r1, m1), || draw(r2, m2));
+            } else {
+                draw(rngs, &mut self.masks);
+            }
+        }
+        let split0 = if self.rows0 == 1 {
+            Split::None
+        } else {
+            w.split
+        };
+        let in1 = &mut self.inputs[1];
+        if self.rows0 == 1 {
+            fused::layer_step(
+                &w.packed[0],
+                fused::LayerIo {
+                    x,
+                    ldx: s.input,
+                    h_prev: &self.h[0],
+                    c: &mut self.c[0],
+                    h_out: &mut self.h_next[0],
+                    mask: None,
+                    ldm,
+                    x_next: None,
+                    pre: None,
+                    act: None,
+                    tanh_c: None,
+                },
+                1,
+                split0,
+            );
+            let h0 = &self.h_next[0][..hp];
+            for m in 0..n {
+                let row = &mut in1[m * hp..(m + 1) * hp];
+                if mc {
+                    let mk = &self.masks[m * ldm..m * ldm + hp];
+                    row.iter_mut()
+                        .zip(h0.iter().zip(mk))
+                        .for_each(|(v, (a, b))| *v = a * b);
+                } else {
+                    row.copy_from_slice(h0);
+                }
+            }
+        } else {
+            fused::layer_step(
+                &w.packed[0],
+                fused::LayerIo {
+                    x,
+                    ldx: s.input,
+                    h_prev: &self.h[0],
+                    c: &mut self.c[0],
+                    h_out: &mut self.h_next[0],
+                    mask: mc.then_some(&self.masks[..]),
+                    ldm,
+                    x_next: Some(in1),
+                    pre: None,
+                    act: None,
+                    tanh_c: None,
+                },
+                n,
+                split0,
+            );
+        }
+        for k in 1..s.layers {
+            let (lo, hi) = self.inputs.split_at_mut(k + 1);
+            fused::layer_step(
+                &w.packed[k],
+                fused::LayerIo {
+                    x: &lo[k],
+                    ldx: hp,
+                    h_prev: &self.h[k],
+                    c: &mut self.c[k],
+                    h_out: &mut self.h_next[k],
+                    mask: mc.then_some(&self.masks[k * hp..]),
+                    ldm,
+                    x_next: Some(&mut hi[0]),
+                    pre: None,
+                    act: None,
+                    tanh_c: None,
+                },
+                n,
+                w.split,
+            );
+        }
+        std::mem::swap(&mut self.h, &mut self.h_next);
+        for m in 0..n {
+            y[m * o..(m + 1) * o].copy_from_slice(&w.head_b);
+        }
+        kernels::matmul_acc(y, &self.inputs[s.layers], &w.head_w_p, n, hp, o);
+    }
+}
+
+/// [`step`] on the reference path: each layer's products (`matmul_acc`) into a buffer of
+/// pre-activations, then the gate pass (`gates_fwd`), then dropout. Slower; kept as the
+/// yardstick the fused kernel is tested against.
+pub fn step_reference(
+    state: &mut EnsembleState,
+    w: &Prepared,
+    x_t: &[f32],
+) -> Result<Vec<f32>, ModelError> {
     let s = w.spec;
     if state.spec != s {
         return Err(ModelError::Input(format!(
@@ -380,61 +614,19 @@ pub fn to_physical(p: &Prediction, scaler: &Scaler) -> Result<(Vec<f64>, Vec<f64
     Ok((mean, std))
 }
 
-/// `out[m×n] += a[m×k] · b[k×n]` (row-major) with the `gemm` crate on the rayon pool.
-fn gemm_acc(out: &mut [f32], a: &[f32], b: &[f32], m: usize, k: usize, n: usize) {
-    assert!(out.len() >= m * n && a.len() >= m * k && b.len() >= k * n);
-    // Threads only for big products: for the tick's (N ≤ 128) × 500 × 1000 the split costs
-    // more than it gains (measured: N = 32, H = 120 p50 200 ms on two threads, 151 ms on one).
-    let par = match rayon::current_num_threads() {
-        t if t > 1 && m * k * n >= 1 << 27 => gemm::Parallelism::Rayon(t),
-        _ => gemm::Parallelism::None,
-    };
-    // SAFETY: the slices hold the m×n, m×k and k×n row-major matrices (asserted above), out
-    // does not alias a or b (distinct borrows).
-    unsafe {
-        gemm::gemm(
-            m,
-            n,
-            k,
-            out.as_mut_ptr(),
-            1,
-            n as isize,
-            true,
-            a.as_ptr(),
-            1,
-            k as isize,
-            b.as_ptr(),
-            1,
-            n as isize,
-            1.0,
-            1.0,
-            false,
-            false,
-            false,
-            par,
-        );
-    }
-}
-
 /// The forecast: a copy of `state` rolled forward over `x` (`[steps × input]`, standardised,
 /// all known in advance), leaving `state` (and its generators) untouched. The same
-/// computation as [`run`] on `state.clone()` (masks drawn in the same order), arranged for
-/// speed: layer 1 is common to all members and its input projection is one product over
-/// all steps; each deeper layer is one fused product `[inp | h] · [W_ihᵀ; W_hhᵀ]` per step
-/// (the `gemm` crate). Equal to [`run`] up to float summation order (tested to 1e-5).
+/// computation as [`run`] on `state.clone()` (masks drawn in the same order) on the fused
+/// kernel, layer 1 common to all members; equal to stepping a copy with [`step_reference`] up
+/// to float summation order (tested to 1e-5).
 pub fn rollout(
     state: &EnsembleState,
     w: &Prepared,
     x: &[f32],
     steps: usize,
 ) -> Result<Prediction, ModelError> {
+    check_pair(state, w, "rollout")?;
     let s = w.spec;
-    if state.spec != s {
-        return Err(ModelError::Input(format!(
-            "rollout: state for {:?}, weights for {:?}",
-            state.spec, s
-        )));
-    }
     if x.len() != steps * s.input {
         return Err(ModelError::Input(format!(
             "rollout: {} input values, expected steps {steps} × input {}",
@@ -442,63 +634,15 @@ pub fn rollout(
             s.input
         )));
     }
-    let mut st = state.clone();
-    let (hid, n, o) = (s.hidden, st.members, s.outputs);
-    let h4 = 4 * hid;
-    let mc = st.mode == Mode::MonteCarlo && s.dropout > 0.0;
-    // Layer 1's input projection for every step at once.
-    let mut pre0 = Vec::with_capacity(steps * h4);
-    for _ in 0..steps {
-        pre0.extend_from_slice(&w.bias[0]);
-    }
-    gemm_acc(&mut pre0, x, &w.w_ih_t[0], steps, s.input, h4);
+    let (n, o) = (state.members, s.outputs);
+    let mut rngs = state.rngs.clone();
+    let mc = state.monte_carlo();
+    let mut e = Engine::new(state, w, false);
     let mut mean = vec![0f32; steps * o];
     let mut std = vec![0f32; steps * o];
-    let mut mask = vec![0f32; n * hid];
-    let mut tanh_c = vec![0f32; n * hid];
-    let widest = (1..s.layers)
-        .map(|k| s.layer_input(k) + hid)
-        .max()
-        .unwrap_or(0);
-    let mut cat = vec![0f32; n * widest];
-    let mut pre = vec![0f32; n * h4];
-    let mut inp = vec![0f32; n * hid];
     let mut y = vec![0f32; n * o];
     for t in 0..steps {
-        // Layer 1: one row, common to all members.
-        let p0 = &mut pre0[t * h4..(t + 1) * h4];
-        kernels::matmul_acc(p0, &st.h[0], &w.w_hh_t[0], 1, hid, h4);
-        kernels::gates_fwd(p0, &mut st.c[0], &mut tanh_c[..hid], &mut st.h[0], 1, hid);
-        for m in 0..n {
-            inp[m * hid..(m + 1) * hid].copy_from_slice(&st.h[0]);
-        }
-        if mc {
-            st.draw_masks(&mut mask);
-            inp.iter_mut().zip(&mask).for_each(|(v, f)| *v *= f);
-        }
-        for k in 1..s.layers {
-            let in_w = s.layer_input(k);
-            let width = in_w + hid;
-            for m in 0..n {
-                let row = &mut cat[m * width..(m + 1) * width];
-                row[..in_w].copy_from_slice(&inp[m * in_w..(m + 1) * in_w]);
-                row[in_w..].copy_from_slice(&st.h[k][m * hid..(m + 1) * hid]);
-            }
-            for m in 0..n {
-                pre[m * h4..(m + 1) * h4].copy_from_slice(&w.bias[k]);
-            }
-            gemm_acc(&mut pre, &cat, &w.w_cat_t[k], n, width, h4);
-            kernels::gates_fwd(&mut pre, &mut st.c[k], &mut tanh_c, &mut st.h[k], n, hid);
-            inp.copy_from_slice(&st.h[k]);
-            if mc {
-                st.draw_masks(&mut mask);
-                inp.iter_mut().zip(&mask).for_each(|(v, f)| *v *= f);
-            }
-        }
-        for m in 0..n {
-            y[m * o..(m + 1) * o].copy_from_slice(&w.head_b);
-        }
-        kernels::matmul_acc(&mut y, &inp, &w.head_w_t, n, hid, o);
+        e.step(&mut rngs, w, mc, &x[t * s.input..(t + 1) * s.input], &mut y);
         summarise(
             &y,
             n,
@@ -514,10 +658,111 @@ pub fn rollout(
     })
 }
 
+/// A forecast with every member's trajectory: the members' mean and std per step (as
+/// [`Prediction`]) and the members' outputs themselves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MemberPrediction {
+    /// Mean and population std over members, `[steps × outputs]` each.
+    pub summary: Prediction,
+    pub members: usize,
+    /// Every member's outputs (standardised), `[steps × members × outputs]`.
+    pub y: Vec<f32>,
+}
+
+/// The closed-loop forecast: a copy of `state` rolled forward `steps` steps, leaving `state`
+/// (and its generators) untouched, where each step's inputs are computed from the previous
+/// step's outputs.
+///
+/// Before step `h` (0..steps) it calls `feed(h, y_prev, x)`:
+/// - `y_prev` is `[members × outputs]`, every member's standardised outputs of step `h − 1`;
+///   for `h = 0` it is **empty** (the state keeps no outputs: a caller that needs the nowcast's
+///   member outputs has them from [`step`]);
+/// - `x` is to be filled with step `h`'s standardised inputs: `[input]`, shared by all
+///   members, when `per_member` is false (layer 1 then runs once, as in [`rollout`]);
+///   `[members × input]` when `per_member` is true (layer 1's common state fans out to one
+///   state per member at the start, and layer 1 runs per member).
+///
+/// An error from `feed` stops the rollout and is returned. Masks are drawn in the order of
+/// [`run`] and [`rollout`] (per step: layer 1, 2, …, each member from its own generator), so
+/// with a feed that returns precomputed inputs it equals [`rollout`] (shared) and [`run`] on a
+/// clone (per member, all rows equal) up to float summation order (tested to 1e-5).
+pub fn rollout_closed(
+    state: &EnsembleState,
+    w: &Prepared,
+    steps: usize,
+    per_member: bool,
+    feed: &mut dyn FnMut(usize, &[f32], &mut [f32]) -> Result<(), ModelError>,
+) -> Result<MemberPrediction, ModelError> {
+    check_pair(state, w, "rollout_closed")?;
+    let s = w.spec;
+    let (n, o) = (state.members, s.outputs);
+    let mut rngs = state.rngs.clone();
+    let mc = state.monte_carlo();
+    let mut e = Engine::new(state, w, per_member);
+    let mut x = vec![0f32; e.rows0 * s.input];
+    let mut ys = vec![0f32; steps * n * o];
+    let mut mean = vec![0f32; steps * o];
+    let mut std = vec![0f32; steps * o];
+    for t in 0..steps {
+        let (done, rest) = ys.split_at_mut(t * n * o);
+        let y_prev = if t == 0 {
+            &[][..]
+        } else {
+            &done[(t - 1) * n * o..]
+        };
+        feed(t, y_prev, &mut x)?;
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(ModelError::Input(format!(
+                "rollout_closed: step {t}: the feed returned a non-finite input"
+            )));
+        }
+        let y = &mut rest[..n * o];
+        e.step(&mut rngs, w, mc, &x, y);
+        summarise(
+            y,
+            n,
+            &mut mean[t * o..(t + 1) * o],
+            &mut std[t * o..(t + 1) * o],
+        );
+    }
+    Ok(MemberPrediction {
+        summary: Prediction {
+            steps,
+            outputs: o,
+            mean,
+            std,
+        },
+        members: n,
+        y: ys,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::Rng;
+
+    /// [`run`] on [`step_reference`].
+    fn run_reference(st: &mut EnsembleState, w: &Prepared, x: &[f32], steps: usize) -> Prediction {
+        let (i, o) = (w.spec.input, w.spec.outputs);
+        let mut mean = vec![0f32; steps * o];
+        let mut std = vec![0f32; steps * o];
+        for t in 0..steps {
+            let y = step_reference(st, w, &x[t * i..(t + 1) * i]).unwrap();
+            summarise(
+                &y,
+                st.members,
+                &mut mean[t * o..(t + 1) * o],
+                &mut std[t * o..(t + 1) * o],
+            );
+        }
+        Prediction {
+            steps,
+            outputs: o,
+            mean,
+            std,
+        }
+    }
 
     #[test]
     fn rollout_equals_stepping_a_copy() {
@@ -537,7 +782,7 @@ mod tests {
             let before = live.clone();
             let fast = rollout(&live, &w, &x[10 * 5..], 30).unwrap();
             assert_eq!(live, before, "rollout must not touch the live state");
-            let slow = run(&mut live.clone(), &w, &x[10 * 5..], 30).unwrap();
+            let slow = run_reference(&mut live.clone(), &w, &x[10 * 5..], 30);
             for (a, b) in fast
                 .mean
                 .iter()
@@ -548,6 +793,142 @@ mod tests {
                     (a - b).abs() <= 1e-5 * (1.0 + b.abs()),
                     "{a} vs {b} ({mode:?})"
                 );
+            }
+        }
+    }
+
+    fn close(a: &[f32], b: &[f32], what: &str) {
+        assert_eq!(a.len(), b.len(), "{what}: lengths");
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!(
+                (x - y).abs() <= 1e-5 * (1.0 + y.abs()),
+                "{what}[{i}]: {x} vs {y}"
+            );
+        }
+    }
+
+    #[test]
+    fn closed_rollout_with_precomputed_inputs_equals_rollout_and_run() {
+        let spec = Spec {
+            input: 5,
+            hidden: 24,
+            layers: 3,
+            dropout: 0.25,
+            outputs: 6,
+        };
+        let w = Prepared::new(&Weights::init(&spec, 4).unwrap());
+        let mut r = member_rng(9, 0);
+        let x: Vec<f32> = (0..40 * 5).map(|_| r.random_range(-1.0..1.0)).collect();
+        let (n, steps) = (7, 30);
+        for mode in [Mode::MonteCarlo, Mode::Deterministic] {
+            let mut live = EnsembleState::new(&spec, n, 3, mode).unwrap();
+            run(&mut live, &w, &x[..10 * 5], 10).unwrap();
+            let before = live.clone();
+            let ahead = &x[10 * 5..];
+            // Reference: stepping a clone, every member's outputs.
+            let mut copy = live.clone();
+            let mut ref_y = Vec::new();
+            for t in 0..steps {
+                ref_y.extend(step_reference(&mut copy, &w, &ahead[t * 5..(t + 1) * 5]).unwrap());
+            }
+            let slow = run_reference(&mut live.clone(), &w, ahead, steps);
+            let fast = rollout(&live, &w, ahead, steps).unwrap();
+            for per_member in [false, true] {
+                let mut calls = Vec::new();
+                let mut feed = |h: usize, y_prev: &[f32], xs: &mut [f32]| {
+                    calls.push(h);
+                    if h == 0 {
+                        assert!(y_prev.is_empty());
+                    } else {
+                        close(y_prev, &ref_y[(h - 1) * n * 6..h * n * 6], "y_prev");
+                    }
+                    for row in xs.chunks_mut(5) {
+                        row.copy_from_slice(&ahead[h * 5..(h + 1) * 5]);
+                    }
+                    Ok(())
+                };
+                let got = rollout_closed(&live, &w, steps, per_member, &mut feed).unwrap();
+                assert_eq!(calls, (0..steps).collect::<Vec<_>>());
+                assert_eq!(live, before, "rollout_closed must not touch the live state");
+                assert_eq!(got.members, n);
+                close(&got.y, &ref_y, "members' outputs");
+                let reference = if per_member { &slow } else { &fast };
+                close(&got.summary.mean, &reference.mean, "mean");
+                close(&got.summary.std, &reference.std, "std");
+                close(&got.summary.mean, &slow.mean, "mean vs run");
+            }
+        }
+    }
+
+    #[test]
+    fn closed_rollout_stops_on_a_feed_error() {
+        let spec = Spec {
+            input: 3,
+            hidden: 8,
+            layers: 2,
+            dropout: 0.1,
+            outputs: 6,
+        };
+        let w = Prepared::new(&Weights::init(&spec, 1).unwrap());
+        let live = EnsembleState::new(&spec, 2, 0, Mode::MonteCarlo).unwrap();
+        let mut feed = |h: usize, _: &[f32], xs: &mut [f32]| {
+            xs.fill(0.5);
+            if h == 3 {
+                Err(ModelError::Input("probe 4 left the zone".into()))
+            } else {
+                Ok(())
+            }
+        };
+        let e = rollout_closed(&live, &w, 10, true, &mut feed).unwrap_err();
+        assert!(e.to_string().contains("zone"), "{e}");
+    }
+
+    /// The fused kernel against the reference path at production size (3×250, 27 probes):
+    /// `step` on the live state, `rollout` and `rollout_closed` (shared and per member).
+    #[test]
+    fn fused_paths_equal_the_reference_at_production_size() {
+        let spec = Spec::paper(27);
+        let w = Prepared::new(&Weights::init(&spec, 11).unwrap());
+        let mut r = member_rng(5, 0);
+        let (n, warm, steps, i) = (13, 4, 6, spec.input);
+        let x: Vec<f32> = (0..(warm + steps) * i)
+            .map(|_| r.random_range(-2.0..2.0))
+            .collect();
+        for split in [Split::None, Split::Units, Split::Rows] {
+            let mut w = w.clone();
+            w.split = split;
+            let mut fast = EnsembleState::new(&spec, n, 8, Mode::MonteCarlo).unwrap();
+            let mut slow = fast.clone();
+            for t in 0..warm {
+                let a = step(&mut fast, &w, &x[t * i..(t + 1) * i]).unwrap();
+                let b = step_reference(&mut slow, &w, &x[t * i..(t + 1) * i]).unwrap();
+                close(&a, &b, "step outputs");
+            }
+            for k in 0..spec.layers {
+                close(&fast.h[k], &slow.h[k], "h");
+                close(&fast.c[k], &slow.c[k], "c");
+            }
+            assert_eq!(fast.rngs, slow.rngs, "the same draws");
+            let ahead = &x[warm * i..];
+            let mut copy = slow.clone();
+            let mut ref_y = Vec::new();
+            for t in 0..steps {
+                ref_y.extend(step_reference(&mut copy, &w, &ahead[t * i..(t + 1) * i]).unwrap());
+            }
+            let reference = run_reference(&mut slow.clone(), &w, ahead, steps);
+            let open = rollout(&fast, &w, ahead, steps).unwrap();
+            close(&open.mean, &reference.mean, "rollout mean");
+            close(&open.std, &reference.std, "rollout std");
+            for per_member in [false, true] {
+                let mut feed = |h: usize, _: &[f32], xs: &mut [f32]| {
+                    for row in xs.chunks_mut(i) {
+                        row.copy_from_slice(&ahead[h * i..(h + 1) * i]);
+                    }
+                    Ok(())
+                };
+                let got = rollout_closed(&fast, &w, steps, per_member, &mut feed).unwrap();
+                close(&got.y, &ref_y, "closed members' outputs");
+                close(&got.summary.std, &reference.std, "closed std");
             }
         }
     }

@@ -6,6 +6,8 @@
 //! FMA, or portable code) once per call; on one machine the choice, and so every result, is
 //! always the same. Owns no model logic: callers pass row-major slices and sizes.
 
+pub mod fused;
+
 /// Which code path the kernels take on this CPU.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Isa {

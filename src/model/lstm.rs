@@ -14,18 +14,20 @@ use std::sync::{Arc, Mutex};
 use candle_core::{CpuStorage, CustomOp2, DType, Device, Layout, Shape, Tensor, Var};
 use rand::RngCore;
 
-use super::kernels::{self, GatesBwd};
+use super::kernels::{self, GatesBwd, fused};
 use super::{ModelError, Spec, Weights};
 
-/// Saved activations of one recurrence forward pass, for its backward pass.
+/// Saved activations of one recurrence forward pass, for its backward pass, in rows padded to
+/// `hp` units (zero past H).
 struct Saved {
-    /// Gate activations i, f, g, o, `[T·B × 4H]`.
+    hp: usize,
+    /// Gate activations i, f, g, o, `[T·B × 4·hp]` (gate blocks `hp` wide).
     act: Vec<f32>,
-    /// Cell states `C_t`, `[T·B × H]`.
+    /// Cell states `C_t`, `[T·B × hp]`.
     c: Vec<f32>,
-    /// `tanh(C_t)`, `[T·B × H]`.
+    /// `tanh(C_t)`, `[T·B × hp]`.
     tanh_c: Vec<f32>,
-    /// Hidden states `h_t`, `[T·B × H]`.
+    /// Hidden states `h_t`, `[T·B × H]` (not padded).
     h: Vec<f32>,
 }
 
@@ -82,33 +84,67 @@ impl CustomOp2 for LstmRecurrence {
                 4 * hid * hid
             );
         }
-        let wt = kernels::transpose(w, 4 * hid, hid); // [H × 4H]
-        let mut act = p.to_vec();
-        let n = b * hid;
+        // The fused kernel (kernels::fused) on buffers padded to whole panels (`hp` units;
+        // padded units have zero weights and stay exactly 0): per step the recurrent product
+        // of all four gates, the gates and the cell update in one pass over W_hh.
+        let hp = fused::padded(hid);
+        let zero_bias = vec![0f32; 4 * hid];
+        let layer = fused::PackedLayer::new(&[], w, &zero_bias, 0, hid);
+        let rows = t_len * b;
+        let mut pre = vec![0f32; rows * 4 * hp];
+        for r in 0..rows {
+            for g in 0..4 {
+                pre[r * 4 * hp + g * hp..r * 4 * hp + g * hp + hid]
+                    .copy_from_slice(&p[r * 4 * hid + g * hid..r * 4 * hid + (g + 1) * hid]);
+            }
+        }
+        let n = b * hp;
+        let mut act = vec![0f32; rows * 4 * hp];
         let mut c = vec![0f32; t_len * n];
         let mut tanh_c = vec![0f32; t_len * n];
         let mut h = vec![0f32; t_len * n];
+        let zeros = vec![0f32; n];
         for t in 0..t_len {
-            let pre = &mut act[t * 4 * n..(t + 1) * 4 * n];
             let (h_prev, h_now) = h.split_at_mut(t * n);
             let (c_prev, c_now) = c.split_at_mut(t * n);
             let c_now = &mut c_now[..n];
-            if t > 0 {
-                kernels::matmul_acc_par(pre, &h_prev[(t - 1) * n..], &wt, b, hid, 4 * hid);
+            let h_prev = if t > 0 {
                 c_now.copy_from_slice(&c_prev[(t - 1) * n..]);
-            }
-            kernels::gates_fwd(
-                pre,
-                c_now,
-                &mut tanh_c[t * n..(t + 1) * n],
-                &mut h_now[..n],
+                &h_prev[(t - 1) * n..]
+            } else {
+                &zeros[..]
+            };
+            fused::layer_step(
+                &layer,
+                fused::LayerIo {
+                    x: &[],
+                    ldx: 0,
+                    h_prev,
+                    c: c_now,
+                    h_out: &mut h_now[..n],
+                    mask: None,
+                    ldm: hp,
+                    x_next: None,
+                    pre: Some(&pre[t * 4 * n..(t + 1) * 4 * n]),
+                    act: Some(&mut act[t * 4 * n..(t + 1) * 4 * n]),
+                    tanh_c: Some(&mut tanh_c[t * n..(t + 1) * n]),
+                },
                 b,
-                hid,
+                fused::Split::Units,
             );
         }
-        let out = h.clone();
+        let mut out = vec![0f32; rows * hid];
+        for r in 0..rows {
+            out[r * hid..(r + 1) * hid].copy_from_slice(&h[r * hp..r * hp + hid]);
+        }
         if let Ok(mut s) = self.saved.lock() {
-            *s = Some(Arc::new(Saved { act, c, tanh_c, h }));
+            *s = Some(Arc::new(Saved {
+                hp,
+                act,
+                c,
+                tanh_c,
+                h: out.clone(),
+            }));
         }
         Ok((CpuStorage::F32(out), Shape::from((t_len * b, hid))))
     }
@@ -127,14 +163,26 @@ impl CustomOp2 for LstmRecurrence {
         };
         let g = grad_res.flatten_all()?.to_vec1::<f32>()?;
         let w = w_hh.flatten_all()?.to_vec1::<f32>()?; // [4H × H]
-        let n = b * hid;
-        let mut dp = vec![0f32; t_len * 4 * n];
+        let hp = saved.hp;
+        // W_hh padded to [4·hp × hp] (gate blocks hp wide, zero past H).
+        let mut wp = vec![0f32; 4 * hp * hp];
+        for row in 0..4 * hid {
+            let (gate, j) = (row / hid, row % hid);
+            wp[(gate * hp + j) * hp..(gate * hp + j) * hp + hid]
+                .copy_from_slice(&w[row * hid..(row + 1) * hid]);
+        }
+        let n = b * hp;
+        let mut dpp = vec![0f32; 4 * n];
+        let mut dp = vec![0f32; t_len * 4 * b * hid];
         let mut dh = vec![0f32; n];
         let mut dc = vec![0f32; n];
         let zeros = vec![0f32; n];
         for t in (0..t_len).rev() {
-            for (d, gv) in dh.iter_mut().zip(&g[t * n..(t + 1) * n]) {
-                *d += gv;
+            for r in 0..b {
+                let src = &g[(t * b + r) * hid..(t * b + r + 1) * hid];
+                for (d, gv) in dh[r * hp..r * hp + hid].iter_mut().zip(src) {
+                    *d += gv;
+                }
             }
             let c_prev = if t > 0 {
                 &saved.c[(t - 1) * n..t * n]
@@ -146,11 +194,17 @@ impl CustomOp2 for LstmRecurrence {
                 c_prev,
                 tanh_c: &saved.tanh_c[t * n..(t + 1) * n],
             };
-            let dpt = &mut dp[t * 4 * n..(t + 1) * 4 * n];
-            kernels::gates_bwd(&s, &dh, &mut dc, dpt, b, hid);
+            kernels::gates_bwd(&s, &dh, &mut dc, &mut dpp, b, hp);
             dh.fill(0.0);
             if t > 0 {
-                kernels::matmul_acc_par(&mut dh, dpt, &w, b, 4 * hid, hid);
+                kernels::matmul_acc_par(&mut dh, &dpp, &wp, b, 4 * hp, hp);
+            }
+            for r in 0..b {
+                for gate in 0..4 {
+                    let dst = ((t * b + r) * 4 + gate) * hid;
+                    let src = r * 4 * hp + gate * hp;
+                    dp[dst..dst + hid].copy_from_slice(&dpp[src..src + hid]);
+                }
             }
         }
         let dev = Device::Cpu;
