@@ -1,14 +1,35 @@
 //! shipcast: real-time 6-DoF ship motion forecasting in waves.
 //!
-//! The library holds every concept once; the `shipcast` binary (`src/main.rs`, `cli`) is a thin
-//! edge over it. Dependencies point one way: `cli` → `train`/`eval` → `model`/`frame`/`probes`/
-//! `vessel` → `waves`; `msg` and `voyage` are
-//! leaves used at the edges. The physics never imports iceoryx2 or MCAP. See `../shared/DESIGN.md`
-//! for the architecture and `docs/` for the pages of each part.
+//! The library holds every concept once; the `shipcast` binary (`src/main.rs`, [`cli`]) is a
+//! thin edge over it. Its rooms, from the bottom up — a module imports only from modules below
+//! it in this list, never from one above (held by `tests/layers.rs`, which reads every
+//! `crate::…` and `super::…` path in `src/`):
+//!
+//! | tier | module | what it owns |
+//! | --- | --- | --- |
+//! | 0 | [`plot`] | SVG charts (no physics, no I/O) |
+//! | 0 | [`waves`] | linear irregular seas: spectra, realisations, dispersion, reconstruction from records |
+//! | 0 | [`msg`] | the messages: iceoryx2 payloads, their JSON twins, schemas, validation |
+//! | 0 | [`frame`] | the encounter frame: poses, tracks, the estimated frame of a model |
+//! | 1 | [`features`] | what a model sees and says: output sets and scalers |
+//! | 1 | [`probes`] | wave probes moving with a frame: layouts and elevations |
+//! | 1 | [`vessel`] | the 6-DoF DTMB 5415 simulator, its hull, scenarios and validation |
+//! | 1 | [`model`] | the LSTM: weights, the MC-dropout ensemble, kernels, the model directory |
+//! | 2 | [`voyage`] | the MCAP voyage format: reading, writing, simulated voyages |
+//! | 2 | [`train`] | datasets from voyages and the training loop |
+//! | 2 | [`eval`] | metrics, the linear baseline, reports, the reconstruction's skill |
+//! | 3 | [`workflow`] | train and predict over voyage sets, as `train`/`evaluate` run them |
+//! | 3 | [`study`] | the paper's convergence study |
+//! | 3 | [`daemon`] | the real-time service: the pure tick, inputs, recording, IPC |
+//! | 4 | [`cli`] | the command line: parse, call one library function, print |
+//!
+//! The physics never imports iceoryx2 or MCAP. See `../shared/DESIGN.md` for the architecture
+//! and `docs/` for the pages of each part.
 
 pub mod cli;
 pub mod daemon;
 pub mod eval;
+pub mod features;
 pub mod frame;
 pub mod model;
 pub mod msg;

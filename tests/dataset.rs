@@ -23,7 +23,7 @@ fn simulate(dir: &Path) -> (Scenario, Vec<PathBuf>) {
         .map(|i| {
             let run = scenario.run(SEED, i).unwrap();
             let path = dir.join(format!("course-keeping-{i:04}.mcap"));
-            shipcast::cli::write_voyage(&path, &scenario, SEED, i, &run).unwrap();
+            shipcast::voyage::write_voyage(&path, &scenario, SEED, i, &run).unwrap();
             path
         })
         .collect();

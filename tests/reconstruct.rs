@@ -3,7 +3,7 @@
 //! field is compared with the true one at points down-wave, inside and outside the prediction
 //! zone, with and without sensor noise.
 
-use shipcast::waves::reconstruct::{SkillRow, SkillStudy, skill};
+use shipcast::eval::reconstruction::{SkillRow, SkillStudy, skill};
 use shipcast::waves::{ReconstructConfig, SeaConfig, Spectrum};
 
 fn study(noise_std: f64, seeds: u64) -> SkillStudy {

@@ -33,7 +33,7 @@ fn sensor_voyage(dir: &Path) -> PathBuf {
     sc.config.duration = DURATION_S;
     let run = sc.run(5, 0).unwrap();
     let out = dir.join("sensor.mcap");
-    shipcast::cli::write_voyage(&out, &sc, 5, 0, &run).unwrap();
+    shipcast::voyage::write_voyage(&out, &sc, 5, 0, &run).unwrap();
     out
 }
 

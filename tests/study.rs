@@ -1,7 +1,7 @@
 //! `shipcast study` end to end on a tiny matrix (two sizes × two probe counts plus one model on
 //! the actual frame, 20 s voyages, a 1×4 LSTM, one epoch): the matrix is complete, a second run
 //! trains nothing and skips every model, the report's files exist with their structure, and the
-//! smaller training set is a prefix of the larger one.
+//! smaller training set (as each model records it) is a prefix of the larger one.
 
 use std::path::Path;
 
@@ -99,8 +99,9 @@ fn a_tiny_study_completes_resumes_and_reports() {
         assert!(out.join(&e.dir).join("model.json").exists());
     }
 
-    // Nested sets: the 3-run model's voyages are the first three of the 5-run model's.
-    let names = |runs: usize| -> Vec<String> {
+    // Nested sets: each model records the voyages it trained on; the 3-run model's are the
+    // first three of the 5-run model's, which are the training directory's first five runs.
+    let trained_on = |runs: usize| -> Vec<String> {
         let e = first
             .entries
             .iter()
@@ -110,18 +111,14 @@ fn a_tiny_study_completes_resumes_and_reports() {
             &std::fs::read_to_string(out.join(&e.dir).join("model.json")).unwrap(),
         )
         .unwrap();
-        let cmd = m["training"]["voyages"].as_u64().unwrap();
-        assert_eq!(cmd as usize, runs);
-        let mut v: Vec<String> =
-            std::fs::read_dir(out.join("data/voyages/course-keeping-train-s1"))
-                .unwrap()
-                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-                .collect();
-        v.sort();
-        v.truncate(runs);
-        v
+        assert_eq!(m["training"]["voyages"].as_u64(), Some(runs as u64));
+        assert_eq!(e.train_voyages.len(), runs, "{:?}", e.train_voyages);
+        e.train_voyages.clone()
     };
-    assert_eq!(names(3)[..], names(5)[..3]);
+    let (three, five) = (trained_on(3), trained_on(5));
+    assert_eq!(three[..], five[..3]);
+    let runs: Vec<String> = (0..5).map(|i| format!("course-keeping-{i:04}")).collect();
+    assert_eq!(five, runs);
 
     // Resumption: nothing is trained again, everything is skipped, the numbers are the same.
     let mut log2 = Log::default();

@@ -184,7 +184,7 @@ pub fn demo(a: DemoArgs) -> Result<()> {
     );
     let run = sc.run(a.seed, 0)?;
     let voyage = dir.join(format!("ship-{name}-seed{}.mcap", a.seed));
-    super::write_voyage(&voyage, &sc, a.seed, 0, &run)?;
+    crate::voyage::write_voyage(&voyage, &sc, a.seed, 0, &run)?;
 
     let mut serve_args: Vec<String> = vec!["serve".into(), "--prefix".into(), a.prefix.clone()];
     serve_args.extend(["--record-dir".into(), a.record_dir.display().to_string()]);

@@ -13,12 +13,12 @@ use candle_core::{Device, Tensor};
 use serde::Serialize;
 
 use super::tick::{self, FieldSample, Model, ShipSample, TickInputs, TickSettings, TickState};
+use crate::features::{Outputs, Scaler};
 use crate::frame::{FrameMode, Pose, Track};
 use crate::model::dir::{FORMAT_VERSION, ModelFiles, ModelMeta};
 use crate::model::{ModelError, Spec, Weights};
 use crate::msg::Forecast;
 use crate::probes::ProbeLayout;
-use crate::train::dataset::{Outputs, Scaler};
 use crate::waves::{self, Depth, SeaConfig, Spectrum};
 
 /// One (N, H) cell.

@@ -345,7 +345,7 @@ pub fn report(
             .samples
             .iter()
             .enumerate()
-            .map(|(i, s)| crate::cli::ship_state_json(s, i as u64))
+            .map(|(i, s)| crate::voyage::ship_state_json(s, i as u64))
             .collect();
         let samples: Vec<WaveSampleJson> = sc
             .sensor_samples(seed, 0, &run)

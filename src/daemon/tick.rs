@@ -24,6 +24,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
+use crate::features::Outputs;
 use crate::frame::{self, FrameMode, Pose};
 use crate::model::ModelError;
 use crate::model::dir::{self, META_FILE, ModelFiles, ModelMeta, WEIGHTS_FILE};
@@ -33,7 +34,6 @@ use crate::msg::{
     OUTPUTS_TURNING, quality,
 };
 use crate::probes;
-use crate::train::dataset::Outputs;
 use crate::waves;
 
 /// A model loaded for ticking: its metadata, its weights laid out for stepping, its identity.

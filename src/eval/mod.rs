@@ -22,6 +22,7 @@ pub mod baseline;
 pub mod metrics;
 pub mod pdf;
 pub mod plots;
+pub mod reconstruction;
 pub mod report;
 
 use std::path::PathBuf;

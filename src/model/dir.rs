@@ -11,9 +11,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::{ModelError, Spec, Weights};
+use crate::features::{Outputs, Scaler};
 use crate::frame::{FrameMode, Track};
 use crate::probes::ProbeLayout;
-use crate::train::dataset::{Outputs, Scaler};
 
 /// The format version this build writes and reads.
 pub const FORMAT_VERSION: u32 = 1;

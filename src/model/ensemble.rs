@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use super::kernels;
 use super::lstm::fill_dropout_mask;
 use super::{ModelError, Spec, Weights};
-use crate::train::dataset::Scaler;
+use crate::features::Scaler;
 
 /// Weights laid out for stepping: transposed so the products are row × matrix.
 #[derive(Debug, Clone)]

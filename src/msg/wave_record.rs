@@ -15,7 +15,7 @@ use std::collections::VecDeque;
 use iceoryx2::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{ConversionError, ValidationError, check_time, f64_or_null, finite};
+use super::check::{ConversionError, ValidationError, check_time, f64_or_null, finite};
 use crate::waves;
 
 /// Version of the wave-record message this build reads and writes.

@@ -5,6 +5,7 @@
 pub mod forces;
 pub mod hull;
 pub mod hydrostatics;
+pub mod plots;
 pub mod scenario;
 pub mod sea;
 pub mod sensor;

@@ -33,7 +33,7 @@ pub fn voyage(dir: &Path) -> PathBuf {
     sc.config.duration = 60.0;
     let run = sc.run(11, 0).unwrap();
     let path = dir.join("ck.mcap");
-    shipcast::cli::write_voyage(&path, &sc, 11, 0, &run).unwrap();
+    shipcast::voyage::write_voyage(&path, &sc, 11, 0, &run).unwrap();
     path
 }
 

@@ -34,6 +34,9 @@ use crate::msg::{
     ValidationError, WaveFieldJson, WaveRecordJson,
 };
 
+mod simulated;
+pub use simulated::{ship_state_json, write_voyage};
+
 /// Topic of the ship-state channel.
 pub const SHIP_STATE_TOPIC: &str = "/ship_state";
 /// Topic of the wave-field channel.

@@ -1,0 +1,203 @@
+//! The learning commands: `train`, `evaluate`, `study` and `bench model`, each parsing its
+//! arguments, calling [`crate::workflow`] / [`crate::study`] / [`crate::model`] with a progress
+//! bar, and printing the outcome.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// Training file (TOML: [data], [train], [ensemble], [baseline]).
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Directory of training voyages (.mcap); a seeded share is held out for validation.
+    #[arg(long)]
+    pub voyages: PathBuf,
+    /// Model directory to write (weights.safetensors + model.json).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Continue from OUT/checkpoint.
+    #[arg(long)]
+    pub resume: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct EvaluateArgs {
+    /// Model directory.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Held-out voyages to evaluate on.
+    #[arg(long)]
+    pub voyages: PathBuf,
+    /// The model's training voyages, to fit the linear FIR baseline on (skipped when absent).
+    #[arg(long)]
+    pub train_voyages: Option<PathBuf>,
+    /// Report directory (report.json, SVG figures).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// MC-dropout ensemble members.
+    #[arg(long, default_value_t = 32)]
+    pub members: usize,
+    /// Seed of the ensemble's dropout masks.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// FIR baseline taps (0.5 s each).
+    #[arg(long, default_value_t = 40)]
+    pub baseline_lags: usize,
+}
+
+pub fn train(a: TrainArgs) -> Result<()> {
+    use crate::workflow::{TrainFile, train_model};
+    let file = TrainFile::load(&a.config)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let ckpt = a.out.join("checkpoint");
+    let pb = ProgressBar::new(file.train.epochs as u64);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "train [{elapsed_precise}] {wide_bar} epoch {pos}/{len} {msg} (eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let command: Vec<String> = std::env::args().collect();
+    let (files, fitted, split) = train_model(
+        &a.voyages,
+        &file,
+        Some(&ckpt),
+        a.resume,
+        &command.join(" "),
+        &mut |e| {
+            pb.set_position(e.epoch as u64);
+            pb.set_message(format!(
+                "loss {:.4} val {}",
+                e.train_loss,
+                e.val_loss.map_or("-".into(), |v| format!("{v:.4}"))
+            ));
+            tracing::debug!(epoch = e.epoch, loss = e.train_loss, val = ?e.val_loss, "epoch");
+        },
+    )?;
+    pb.finish_and_clear();
+    crate::model::dir::save(&a.out, &files)?;
+    println!(
+        "model written to {}: {} fit + {} validation voyages, {} epochs (best {} with validation loss {:.4}{}), {:.0} s",
+        a.out.display(),
+        split.train.runs,
+        split.val.runs,
+        fitted.epochs_run,
+        fitted.best_epoch,
+        fitted.best_loss,
+        if fitted.stopped_early {
+            ", stopped early"
+        } else {
+            ""
+        },
+        fitted.seconds
+    );
+    Ok(())
+}
+
+pub fn evaluate(a: EvaluateArgs) -> Result<()> {
+    use crate::workflow::{EnsembleConfig, baseline_predictions, dofs, predict_voyages};
+    let model = crate::model::dir::load(&a.model)?;
+    let voyages = crate::train::dataset::load_voyages(&[&a.voyages])?;
+    let ensemble = EnsembleConfig {
+        members: a.members,
+        seed: a.seed,
+    };
+    let started = Instant::now();
+    let preds = predict_voyages(&model, &voyages, &ensemble)?;
+    let predict_s = started.elapsed().as_secs_f64();
+    let baseline = match &a.train_voyages {
+        Some(dir) => {
+            let train = crate::train::dataset::load_voyages(&[dir])?;
+            let config = crate::eval::baseline::FirConfig {
+                lags: a.baseline_lags,
+                ..Default::default()
+            };
+            Some(baseline_predictions(&model, &train, &voyages, &config)?)
+        }
+        None => None,
+    };
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let report = crate::eval::evaluate(&preds, &dofs(&model.meta), baseline.as_deref(), &a.out)?;
+    println!(
+        "{} voyages, {} members, predicted in {predict_s:.1} s; report in {}",
+        preds.len(),
+        a.members,
+        a.out.display()
+    );
+    println!("{}", report.summary_table());
+    Ok(())
+}
+
+pub fn study(config: &Path, out: &Path) -> Result<()> {
+    use crate::study::{Observer, Progress, StudyConfig};
+    struct Bar(ProgressBar);
+    impl Observer for Bar {
+        fn progress(&mut self, p: Progress) {
+            self.0.set_length(p.total);
+            self.0.set_position(p.done);
+            self.0.set_message(p.message);
+        }
+        fn line(&mut self, line: String) {
+            // A hidden bar (not a terminal, e.g. under nohup) prints nothing: log to stderr.
+            if self.0.is_hidden() {
+                eprintln!("[{:.0} s] {line}", self.0.elapsed().as_secs_f64());
+            } else {
+                self.0.println(line);
+            }
+        }
+    }
+    let cfg = StudyConfig::load(config)?;
+    let pb = ProgressBar::new(1);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "study [{elapsed_precise}] {wide_bar} {percent} % (eta {eta}) {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut bar = Bar(pb);
+    let o = crate::study::run(&cfg, config, out, &mut bar)?;
+    bar.0.finish_and_clear();
+    println!(
+        "study in {}: {} models trained, {} evaluated from saved models, {} skipped (done before); {:.0} s; report {}",
+        out.display(),
+        o.trained,
+        o.evaluated,
+        o.skipped,
+        o.seconds,
+        out.join("report.md").display()
+    );
+    Ok(())
+}
+
+pub fn bench_model() -> Result<()> {
+    let cfg = crate::model::bench::BenchConfig::default();
+    let f = crate::model::bench::run(&cfg)?;
+    println!("LSTM benchmark ({} threads, {}):", f.threads, f.isa);
+    println!(
+        "  training step B {} × T {} (3×{}, {} probes): {:.3} s ({:.0} sequence-steps/s, {:.1} GFLOP, {:.1} GFLOP/s; forward alone {:.3} s)",
+        cfg.batch,
+        cfg.steps,
+        cfg.spec.hidden,
+        cfg.spec.input,
+        f.train_step_seconds,
+        f.train_sequence_steps_per_second,
+        f.train_step_gflop,
+        f.train_gflops,
+        f.train_forward_seconds
+    );
+    println!(
+        "  MC ensemble, {} members: {:.2} ms per tick ({:.0} ticks/s, {:.0} member-steps/s)",
+        cfg.members, f.ensemble_step_ms, f.ensemble_steps_per_second, f.member_steps_per_second
+    );
+    println!(
+        "  deterministic: {:.0} ticks/s",
+        f.deterministic_steps_per_second
+    );
+    println!("{}", serde_json::to_string(&f)?);
+    Ok(())
+}

@@ -1,0 +1,275 @@
+//! The `shipcast` command line: argument parsing and each subcommand's I/O (files, progress
+//! bars, printing). No physics here: each subcommand parses its arguments, calls one library
+//! function and prints what it returns. One file per command family: [`sim`] (simulate,
+//! inspect, hull, validate), [`learn`] (train, evaluate, study), [`live`] (serve, replay,
+//! watch), [`demo`], [`reconstruct`] (reconstruct-check); the benchmarks dispatch to each.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::vessel::scenario::Scenario;
+
+mod demo;
+mod learn;
+mod live;
+mod reconstruct;
+mod sim;
+
+/// shipcast — real-time 6-DoF ship motion forecasting in waves (Silva & Maki's LSTM method).
+///
+/// A 6-DoF DTMB 5415 simulator that writes voyages (MCAP), training and evaluation of the LSTM,
+/// the paper's study, and the real-time daemon over iceoryx2. Start with `shipcast simulate`
+/// (the paper's course-keeping scenario), `shipcast inspect voyages/course-keeping-0000.mcap`,
+/// then `shipcast serve`, `shipcast watch` and `shipcast replay voyages/course-keeping-0000.mcap`
+/// in three terminals (docs/serve.md).
+#[derive(Debug, Parser)]
+#[command(name = "shipcast", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate voyages of a scenario (one MCAP file per run, all cores, progress bar).
+    ///
+    /// Examples:
+    ///   shipcast simulate                                   # 10 course-keeping runs → voyages/
+    ///   shipcast simulate --scenario config/scenarios/turning-circle.toml --runs 640 --seed 1 --out data/tc
+    ///   shipcast simulate --builtin roll-decay --runs 1
+    #[command(verbatim_doc_comment)]
+    Simulate(sim::SimulateArgs),
+    /// Print a voyage's channels, duration and the statistics of each degree of freedom.
+    Inspect {
+        /// The voyage (.mcap).
+        file: PathBuf,
+    },
+    /// Hull geometry: import a mesh into a section table.
+    #[command(subcommand)]
+    Hull(sim::HullCommand),
+    /// Run the simulator's validation (calm speed, decays, turning circle, a batch of SS7
+    /// seeds) and write the figures and plots of docs/simulator.md.
+    Validate(sim::ValidateArgs),
+    /// Train an LSTM on voyages (split, estimated frame, probes, scalers, Adam; progress bar).
+    ///
+    /// Example:
+    ///   shipcast train --config config/train/course-keeping.toml --voyages data/ck --out models/ck
+    /// Checkpoints go to OUT/checkpoint; `--resume` continues from there exactly.
+    #[command(verbatim_doc_comment)]
+    Train(learn::TrainArgs),
+    /// Evaluate a model on voyages: the paper's L2 and L∞ per DoF, best/worst time histories
+    /// with ± 5σ, PDFs, the linear FIR baseline beside it, uncertainty coverage (report.json +
+    /// SVG).
+    ///
+    /// Example:
+    ///   shipcast evaluate --model models/ck --voyages data/ck-val --train-voyages data/ck --out reports/ck
+    #[command(verbatim_doc_comment)]
+    Evaluate(learn::EvaluateArgs),
+    /// The paper's convergence study: training runs × probes on the estimated frame, the
+    /// actual frame beside it, the FIR baseline, all on the same held-out voyages; resumable
+    /// (finished models in OUT/data are skipped); writes OUT/report.md, OUT/study.json and
+    /// OUT/figures/.
+    ///
+    /// Example:
+    ///   RAYON_NUM_THREADS=1 shipcast study --config config/study/cpu.toml --out docs/study
+    Study {
+        /// Study file (TOML), e.g. config/study/paper.toml.
+        #[arg(long)]
+        config: PathBuf,
+        /// Study directory (report, figures; voyages and models under its data directory).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Benchmarks. `shipcast bench simulate` prints the simulator's real-time factor per core;
+    /// `shipcast bench model` the LSTM's training and MC-dropout inference throughput;
+    /// `shipcast bench tick` the daemon's tick compute against the machine's sgemm rate.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+    /// The forecasting daemon: subscribes to ship_state and wave_field over iceoryx2, ticks the
+    /// MC-dropout LSTM every 0.5 s of data time, publishes forecast and status, records MCAP.
+    ///
+    /// Examples:
+    ///   shipcast serve                                      # bundled course-keeping model
+    ///   shipcast serve --config config/shipcast.toml
+    ///   shipcast serve --clock lockstep --ticks 100 --record-dir /tmp/rec
+    /// Stop with SIGTERM or Ctrl-C: the tick finishes, the recording is closed, exit 0.
+    #[command(verbatim_doc_comment)]
+    Serve(live::ServeArgs),
+    /// The product in one command: simulates a voyage, starts the daemon (bundled model) and
+    /// the ship publishing live over iceoryx2 as separate processes, and shows the forecasts
+    /// (the next 60 s of heave, roll and pitch with their ± 2σ band, the running skill) as
+    /// they arrive. The daemon records MCAP into RECORD_DIR; Ctrl-C stops everything cleanly.
+    ///
+    /// Examples:
+    ///   shipcast demo                                       # 30 min of SS7, real time
+    ///   shipcast demo --speed 10 --duration 600             # ten times faster
+    ///   shipcast demo --builtin turning-circle --speed 4
+    #[command(verbatim_doc_comment)]
+    Demo(demo::DemoArgs),
+    /// Publish a voyage's ship states and wave fields over iceoryx2 (as the onboard sensors
+    /// would), for `shipcast serve` to forecast from.
+    ///
+    /// Example: shipcast replay voyages/course-keeping-0000.mcap --speed 10
+    #[command(verbatim_doc_comment)]
+    Replay(live::ReplayArgs),
+    /// Subscribe to the daemon's forecasts and print them (a line per tick, or JSON lines).
+    ///
+    /// Example: shipcast watch --count 10
+    #[command(verbatim_doc_comment)]
+    Watch(live::WatchArgs),
+    /// Check wave reconstruction on simulated SS7 seas: correlation and RMS error against
+    /// prediction time inside/outside the prediction zone (SVG + skill.json), and the cost
+    /// of one reconstruction (release build: `cargo run --release -- reconstruct-check`).
+    ReconstructCheck {
+        /// Where the SVG plots and skill.json go.
+        #[arg(long, default_value = "docs/reconstruction")]
+        out: PathBuf,
+        /// Seeds of the realised seas (three windows each).
+        #[arg(long, default_value_t = 32)]
+        seeds: u64,
+        /// Instead: forecast skill against horizon, true field vs the field reconstructed from
+        /// the voyage's sensor (voyages of config/scenarios/course-keeping-sensor.toml, the
+        /// bundled course-keeping model, the daemon's defaults): SVG + skill.json in --out
+        /// (use docs/reconstruction-skill), the table on stdout.
+        #[arg(long)]
+        forecast_skill: bool,
+        /// With --forecast-skill: voyages simulated (seeds 100, 101, …).
+        #[arg(long, default_value_t = 4)]
+        voyages: u64,
+        /// With --forecast-skill: length of each voyage (s).
+        #[arg(long, default_value_t = 600.0)]
+        duration: f64,
+        /// With --forecast-skill: the scenario whose voyages carry the sensor.
+        #[arg(long, default_value = "config/scenarios/course-keeping-sensor.toml")]
+        scenario: PathBuf,
+        /// With --forecast-skill: the model directory.
+        #[arg(long, default_value = "config/models/course-keeping")]
+        model: PathBuf,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// The LSTM (3×250, 27 probes): training step B 8 × T 720 (forward + backward + Adam) and
+    /// MC-dropout ensemble inference (32 members over 720 ticks).
+    Model,
+    /// The daemon's tick compute (3×250 LSTM, 27 probes) over ensemble sizes and horizons:
+    /// p50/p99, FLOPs per tick, achieved GFLOP/s, beside the machine's sgemm rate.
+    Tick {
+        /// Ensemble sizes N.
+        #[arg(long, value_delimiter = ',', default_values_t = [16, 32, 64])]
+        members: Vec<usize>,
+        /// Horizons H (steps of 0.5 s).
+        #[arg(long, value_delimiter = ',', default_values_t = [60, 120, 240])]
+        horizons: Vec<usize>,
+        /// Timed ticks per cell.
+        #[arg(long, default_value_t = 40)]
+        ticks: usize,
+        /// Also measure the warm-up (ticks until a cold start agrees with a warm state to 1 %
+        /// of the output std) of the bundled models on these voyages.
+        #[arg(long)]
+        warmup_voyages: Vec<PathBuf>,
+    },
+    /// Real-time factor of the simulator on the course-keeping scenario, per core and in all.
+    Simulate {
+        /// Runs to time (360 s each, plus the pre-roll).
+        #[arg(long, default_value_t = 8)]
+        runs: u64,
+    },
+}
+
+/// Entry point of the binary.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    // Colours only on a terminal: logs to a file or the journal stay plain text.
+    use std::io::IsTerminal;
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .init();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", describe(&e));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The error and its causes on one line, each cause once (library errors already carry their
+/// causes in their messages).
+fn describe(e: &anyhow::Error) -> String {
+    let mut msg = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !msg.contains(&c) {
+            msg.push_str(": ");
+            msg.push_str(&c);
+        }
+    }
+    msg
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Simulate(a) => sim::simulate(a),
+        Command::Inspect { file } => sim::inspect(&file),
+        Command::Hull(sim::HullCommand::Import { stl, out, stations }) => {
+            sim::hull_import(&stl, &out, stations)
+        }
+        Command::Validate(a) => sim::validate(a),
+        Command::Bench(BenchCommand::Simulate { runs }) => sim::bench_simulate(runs),
+        Command::ReconstructCheck {
+            out,
+            forecast_skill: true,
+            voyages,
+            duration,
+            scenario,
+            model,
+            ..
+        } => reconstruct::forecast_skill(&scenario, &model, &out, voyages, duration),
+        Command::ReconstructCheck { out, seeds, .. } => reconstruct::check(&out, seeds),
+        Command::Bench(BenchCommand::Model) => learn::bench_model(),
+        Command::Bench(BenchCommand::Tick {
+            members,
+            horizons,
+            ticks,
+            warmup_voyages,
+        }) => live::bench_tick(&members, &horizons, ticks, &warmup_voyages),
+        Command::Train(a) => learn::train(a),
+        Command::Evaluate(a) => learn::evaluate(a),
+        Command::Serve(a) => live::serve(a),
+        Command::Demo(a) => demo::demo(a),
+        Command::Replay(a) => live::replay(a),
+        Command::Watch(a) => live::watch(a),
+        Command::Study { config, out } => learn::study(&config, &out),
+    }
+}
+
+fn load_scenario(path: Option<&Path>, builtin: Option<&str>) -> Result<Scenario> {
+    Ok(match (path, builtin) {
+        (Some(p), _) => Scenario::load(p)?,
+        (None, Some(name)) => Scenario::builtin(name)?,
+        (None, None) => Scenario::builtin("course-keeping")?,
+    })
+}
+
+fn progress(len: u64, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec}, eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    pb.set_message(what.to_owned());
+    pb
+}

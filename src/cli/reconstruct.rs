@@ -1,0 +1,44 @@
+//! `shipcast reconstruct-check`: the reconstruction's skill on simulated seas
+//! ([`crate::eval::reconstruction::check`]), or with `--forecast-skill` the daemon's forecast
+//! skill from the true against the reconstructed field ([`crate::daemon::skill::report`]).
+
+use std::path::Path;
+
+use anyhow::Result;
+
+/// The reconstruction check: summary lines on stdout, files in `out`.
+pub fn check(out: &Path, seeds: u64) -> Result<()> {
+    crate::eval::reconstruction::check(out, seeds, &mut |line| println!("{line}"))
+}
+
+/// The forecast-skill report of `--forecast-skill`: the table and the zone's figures on stdout.
+pub fn forecast_skill(
+    scenario: &Path,
+    model: &Path,
+    out: &Path,
+    voyages: u64,
+    duration: f64,
+) -> Result<()> {
+    let r = crate::daemon::skill::report(scenario, model, out, voyages, duration)?;
+    println!(
+        "skill / correlation of the ensemble mean by horizon:\n{}",
+        r.markdown
+    );
+    let rep = &r.report;
+    for (i, v) in rep.valid_steps.iter().enumerate() {
+        println!(
+            "{}: valid_steps max {}, nowcast inside the zone {:.0} %; {} reconstructions, {} failed",
+            rep.sums[i + 1].0,
+            v.iter().max().copied().unwrap_or(0),
+            100.0 * rep.nowcast_inside[i],
+            rep.reconstructions[i],
+            rep.reconstruction_failures[i],
+        );
+    }
+    println!(
+        "{} forecasts per field; wrote {}",
+        rep.forecasts,
+        out.display()
+    );
+    Ok(())
+}

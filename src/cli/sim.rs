@@ -1,0 +1,283 @@
+//! The simulator's commands: `simulate`, `inspect`, `hull import`, `validate` and
+//! `bench simulate`, each parsing its arguments, calling [`crate::vessel`] / [`crate::voyage`]
+//! and printing what they return.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+use indicatif::ParallelProgressIterator;
+use rayon::prelude::*;
+
+use super::{describe, load_scenario, progress};
+use crate::vessel::scenario::Scenario;
+use crate::vessel::{hull, plots, validation};
+use crate::voyage;
+
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Scenario file (TOML). Default: the built-in course-keeping scenario.
+    #[arg(long, conflicts_with = "builtin")]
+    pub scenario: Option<PathBuf>,
+    /// A built-in scenario: course-keeping, turning-circle, roll-decay, calm-turning-circle.
+    #[arg(long)]
+    pub builtin: Option<String>,
+    /// Number of runs (each its own random sea).
+    #[arg(long, default_value_t = 10)]
+    pub runs: u64,
+    /// First run index (to extend a set: runs first-run .. first-run + runs).
+    #[arg(long, default_value_t = 0)]
+    pub first_run: u64,
+    /// Study seed; run i uses the sea seeded by SplitMix64(seed, i).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output directory (created).
+    #[arg(long, default_value = "voyages")]
+    pub out: PathBuf,
+    /// Do not fail when runs diverge (capsize in the hard SS7 turn): report and skip them.
+    #[arg(long)]
+    pub skip_diverged: bool,
+    /// Recorded duration, s (default: the scenario's `duration`).
+    #[arg(long)]
+    pub duration: Option<f64>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum HullCommand {
+    /// Slice an STL mesh into a section table (TOML) for the simulator.
+    ///
+    /// Example: shipcast hull import ../shared/data/hulls/dtmb5415.stl --out config/hulls/dtmb5415.toml
+    Import {
+        /// The mesh (ASCII or binary STL, metres, x forward from AP, z up from baseline).
+        stl: PathBuf,
+        /// Output section table.
+        #[arg(long)]
+        out: PathBuf,
+        /// Number of stations (equally spaced over the hull's length; the simulator needs
+        /// equal spacing).
+        #[arg(long, default_value_t = 81)]
+        stations: usize,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// Where the SVG plots and validation.json go.
+    #[arg(long, default_value = "docs/simulator")]
+    pub out: PathBuf,
+    /// SS7 course-keeping seeds to run as the stability batch (the issue asks for 1000).
+    #[arg(long, default_value_t = 1000)]
+    pub seeds: u64,
+    /// SS7 turning-circle seeds to run (capsize rate of the hard turn in SS7).
+    #[arg(long, default_value_t = 200)]
+    pub turning_seeds: u64,
+}
+
+pub fn simulate(a: SimulateArgs) -> Result<()> {
+    let mut scenario = load_scenario(a.scenario.as_deref(), a.builtin.as_deref())?;
+    if let Some(d) = a.duration {
+        if !(d.is_finite() && d > 0.0) {
+            bail!("--duration {d}: must be a positive number of seconds");
+        }
+        scenario.config.duration = d;
+    }
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("creating output directory {}", a.out.display()))?;
+    let name = scenario.config.name.clone();
+    tracing::info!(
+        scenario = %name,
+        origin = %scenario.origin.display(),
+        runs = a.runs,
+        seed = a.seed,
+        rps = scenario.simulator.model().rps,
+        "simulating"
+    );
+    let started = Instant::now();
+    let runs: Vec<u64> = (a.first_run..a.first_run + a.runs).collect();
+    let pb = progress(runs.len() as u64, &format!("simulate {name}"));
+    let results: Vec<Result<PathBuf>> = runs
+        .par_iter()
+        .progress_with(pb.clone())
+        .map(|&i| {
+            let path = a.out.join(format!("{name}-{i:04}.mcap"));
+            let run = scenario.run(a.seed, i)?;
+            voyage::write_voyage(&path, &scenario, a.seed, i, &run)?;
+            Ok(path)
+        })
+        .collect();
+    pb.finish_and_clear();
+    let (mut failed, mut diverged) = (0, 0);
+    for r in &results {
+        if let Err(e) = r {
+            let capsized = e
+                .downcast_ref::<crate::vessel::scenario::ScenarioError>()
+                .is_some_and(validation::is_divergence);
+            if capsized && a.skip_diverged {
+                diverged += 1;
+                eprintln!("skipped: {}", describe(e));
+            } else {
+                failed += 1;
+                eprintln!("error: {}", describe(e));
+            }
+        }
+    }
+    let written = a.runs - failed - diverged;
+    let simulated = written as f64 * (scenario.config.duration + scenario.config.preroll);
+    let secs = started.elapsed().as_secs_f64();
+    if diverged > 0 {
+        println!("{diverged} runs diverged (capsize) and were skipped");
+    }
+    println!(
+        "{} voyages of {name} in {} ({:.1} s, {:.0}× real time on {} threads)",
+        written,
+        a.out.display(),
+        secs,
+        simulated / secs,
+        rayon::current_num_threads()
+    );
+    if failed > 0 {
+        bail!("{failed} of {} runs failed", a.runs);
+    }
+    Ok(())
+}
+
+pub fn inspect(file: &Path) -> Result<()> {
+    let v = voyage::Voyage::read(file)?;
+    let st = v.stats();
+    println!("{}", file.display());
+    println!(
+        "  kind {}, written by shipcast {}",
+        v.metadata.kind, v.metadata.writer_version
+    );
+    if let Some(sc) = &v.metadata.scenario {
+        println!("  scenario {} (seed {}, run {})", sc.name, sc.seed, sc.run);
+    }
+    for name in v.metadata.extra.keys() {
+        println!("  metadata record {name}");
+    }
+    println!(
+        "  duration {:.1} s ({:.1} … {:.1} s)",
+        st.duration, st.start, st.end
+    );
+    for (topic, count) in &st.channels {
+        println!("  channel {topic:<12} {count:>6} messages");
+    }
+    if let Some(w) = v.wave_fields.first() {
+        println!("  wave field: {} components", w.components.len());
+    }
+    println!(
+        "  {:<8} {:>12} {:>12} {:>12} {:>12}  unit",
+        "dof", "min", "max", "mean", "std"
+    );
+    for d in &st.dofs {
+        println!(
+            "  {:<8} {:>12.4} {:>12.4} {:>12.4} {:>12.4}  {}",
+            d.name, d.min, d.max, d.mean, d.std, d.unit
+        );
+    }
+    Ok(())
+}
+
+pub fn hull_import(stl: &Path, out: &Path, stations: usize) -> Result<()> {
+    let options = hull::ImportOptions {
+        stations,
+        ..Default::default()
+    };
+    let table = hull::import_stl_to_file(stl, out, &options)?;
+    println!(
+        "{} sections from {} written to {}",
+        table.sections.len(),
+        stl.display(),
+        out.display()
+    );
+    Ok(())
+}
+
+pub fn bench_simulate(runs: u64) -> Result<()> {
+    let scenario = Scenario::builtin("course-keeping")?;
+    let per_run = scenario.config.duration + scenario.config.preroll;
+    // One core: runs in sequence.
+    let t = Instant::now();
+    for i in 0..runs {
+        scenario.run(1, i)?;
+    }
+    let one = t.elapsed().as_secs_f64();
+    // All cores.
+    let t = Instant::now();
+    (0..runs)
+        .into_par_iter()
+        .map(|i| scenario.run(1, i).map(|_| ()))
+        .collect::<Result<Vec<()>, _>>()?;
+    let all = t.elapsed().as_secs_f64();
+    let threads = rayon::current_num_threads();
+    let simulated = runs as f64 * per_run;
+    let comps = scenario
+        .config
+        .sea
+        .as_ref()
+        .map(|s| s.components)
+        .unwrap_or(0);
+    println!(
+        "simulator benchmark: course-keeping, {comps} wave components, step {} s, {} strips",
+        scenario.config.step,
+        scenario.simulator.model().strips()
+    );
+    println!("  {runs} runs × {per_run:.0} s simulated (360 s recorded + pre-roll)");
+    println!(
+        "  one core : {:.2} s/run, real-time factor {:.0}×",
+        one / runs as f64,
+        simulated / one
+    );
+    println!(
+        "  {threads} threads: real-time factor {:.0}× in all ({:.0}× per core, parallel efficiency {:.0} %)",
+        simulated / all,
+        simulated / all / threads as f64,
+        100.0 * one / all / threads as f64
+    );
+    let full = 1640.0 * per_run / (simulated / all);
+    println!(
+        "  the paper's dataset (640 + 1000 runs) would take {:.1} min here",
+        full / 60.0
+    );
+    Ok(())
+}
+
+pub fn validate(a: ValidateArgs) -> Result<()> {
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let (report, runs) = validation::report()?;
+    println!("{}", serde_json::to_string_pretty(&report)?);
+    plots::write_validation_plots(&a.out, &runs)?;
+    let cks = Scenario::builtin("course-keeping")?;
+    // One SS7 time history for the page.
+    let run = cks.run(1, 0)?;
+    plots::write_six_dof_plot(
+        &a.out.join("ss7-course-keeping.svg"),
+        &run.samples,
+        "SS7 course-keeping, run 0 (seed 1)",
+        false,
+    )?;
+    let tc = Scenario::builtin("turning-circle")?.run(1, 0)?;
+    plots::write_six_dof_plot(
+        &a.out.join("ss7-turning-circle.svg"),
+        &tc.samples,
+        "SS7 turning circle, run 0 (seed 1)",
+        true,
+    )?;
+    let pb = progress(a.seeds, "SS7 course-keeping seeds");
+    let batch = validation::batch(&cks, 1, a.seeds, &|| pb.inc(1));
+    pb.finish_and_clear();
+    println!("{}", serde_json::to_string_pretty(&batch)?);
+    let tcs = Scenario::builtin("turning-circle")?;
+    let pb = progress(a.turning_seeds, "SS7 turning-circle seeds");
+    let turning = validation::batch(&tcs, 1, a.turning_seeds, &|| pb.inc(1));
+    pb.finish_and_clear();
+    println!("{}", serde_json::to_string_pretty(&turning)?);
+    let json =
+        serde_json::json!({ "calm": report, "ss7_batch": batch, "ss7_turning_batch": turning });
+    std::fs::write(
+        a.out.join("validation.json"),
+        serde_json::to_string_pretty(&json)?,
+    )?;
+    Ok(())
+}

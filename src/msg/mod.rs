@@ -1,0 +1,34 @@
+//! Message types shared by every binary: iceoryx2 payloads and their JSON twins for MCAP.
+//!
+//! Each message exists twice. The payload ([`ShipState`], [`WaveField`], [`Forecast`], [`WaveRecord`]) is `#[repr(C)]`,
+//! `ZeroCopySend`, fixed-size and carries an explicit, versioned `type_name` so that every
+//! process (and the Python bindings, which match on type name, size and alignment only) agree on
+//! it in shared memory. The JSON twin ([`ShipStateJson`], [`WaveFieldJson`]) is what a voyage
+//! (MCAP) stores, described by a JSON Schema per channel ([`SHIP_STATE_SCHEMA`],
+//! [`WAVE_FIELD_SCHEMA`], the files in `schemas/`). There is one conversion each way between a
+//! payload and its twin, and one between [`WaveFieldJson`] and [`crate::waves::WaveField`].
+//!
+//! The twins validate themselves ([`ShipStateJson::validate`], [`WaveFieldJson::validate`]) with
+//! errors naming the field ("roll is NaN", "components[3].omega = -1 is not positive").
+//! This module owns no I/O: publishing is the daemon's, MCAP is [`crate::voyage`]'s.
+//!
+//! Conventions (`docs/voyage-format.md`): SI units, radians; earth frame right-handed with z up,
+//! body frame x forward, y to port, z up; `t` is data time in seconds.
+//!
+//! One file per message type: [`ship_state`], [`wave_field`], [`wave_record`], [`forecast`];
+//! [`check`] holds the errors and the field checks they share.
+
+mod check;
+mod forecast;
+mod ship_state;
+mod wave_field;
+mod wave_record;
+
+pub use check::{ConversionError, ValidationError};
+pub use forecast::*;
+pub use ship_state::*;
+pub use wave_field::*;
+pub use wave_record::*;
+
+#[cfg(test)]
+mod tests;

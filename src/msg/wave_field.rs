@@ -1,0 +1,382 @@
+//! A phase-resolved sea: the `/wave_field` payload ([`WaveField`]) and its JSON twin
+//! ([`WaveFieldJson`]), with one conversion each way, one to [`crate::waves::WaveField`] and the
+//! twin's validation.
+
+use iceoryx2::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::check::{ConversionError, ValidationError, check_time, f64_or_null, finite, positive};
+use crate::waves;
+
+/// Version of the wave-field message this build reads and writes.
+pub const WAVE_FIELD_VERSION: u32 = 1;
+/// Most components a wave-field message holds (payload array length; JSON `maxItems`).
+pub const MAX_WAVE_COMPONENTS: usize = 512;
+/// JSON Schema (draft 2020-12) of the `/wave_field` channel's messages ([`WaveFieldJson`]).
+pub const WAVE_FIELD_SCHEMA: &str = include_str!("../../schemas/wave_field.schema.json");
+/// Schema name of [`WAVE_FIELD_SCHEMA`].
+pub const WAVE_FIELD_SCHEMA_NAME: &str = "shipcast.WaveField.v1";
+
+/// `depth_kind` of a [`WaveField`] payload: deep water, `k = ω² / g`.
+pub const DEPTH_DEEP: u32 = 0;
+/// `depth_kind` of a [`WaveField`] payload: finite depth `depth_h`, `ω² = g k tanh(k h)`.
+pub const DEPTH_FINITE: u32 = 1;
+/// One regular component in a [`WaveField`] payload; same meaning as [`waves::Component`].
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("shipcast::WaveComponent.v1")]
+#[repr(C)]
+pub struct WaveComponent {
+    /// Amplitude `a` (m).
+    pub amplitude: f64,
+    /// Angular frequency `ω` (rad/s).
+    pub omega: f64,
+    /// Wavenumber `|k|` (rad/m).
+    pub k: f64,
+    /// Direction of travel `θ` (rad), earth frame, counter-clockwise from earth x.
+    pub direction: f64,
+    /// Phase `φ` (rad) at data time 0 and the earth origin.
+    pub phase: f64,
+}
+
+impl WaveComponent {
+    /// A zero component (fills the unused slots of a payload).
+    pub const ZERO: Self = Self {
+        amplitude: 0.0,
+        omega: 0.0,
+        k: 0.0,
+        direction: 0.0,
+        phase: 0.0,
+    };
+}
+
+/// A phase-resolved sea in effect from data time `t` (iceoryx2 payload, about 20 KiB).
+///
+/// The elevation is `Σ a cos(ω t' − k (x cos θ + y sin θ) + φ)` over the first `count`
+/// components, `t'` the absolute data time. `depth_kind` is [`DEPTH_DEEP`] or [`DEPTH_FINITE`]
+/// (then `depth_h` is the depth in m; for deep water it is 0). The display parameters `hs`,
+/// `tp`, `heading` are NaN when unknown. Slots past `count` are zero.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("shipcast::WaveField.v1")]
+#[repr(C)]
+pub struct WaveField {
+    /// Message format version, [`WAVE_FIELD_VERSION`].
+    pub version: u32,
+    /// Wavenumber rule: [`DEPTH_DEEP`] or [`DEPTH_FINITE`].
+    pub depth_kind: u32,
+    /// Sequence number of the publisher.
+    pub seq: u64,
+    /// Data time from which this field is in effect (s).
+    pub t: f64,
+    /// Water depth (m) when `depth_kind` is [`DEPTH_FINITE`], else 0.
+    pub depth_h: f64,
+    /// Display only: significant wave height (m), NaN when unknown.
+    pub hs: f64,
+    /// Display only: peak period (s), NaN when unknown.
+    pub tp: f64,
+    /// Display only: wave heading (rad) relative to the nominal course, where the waves come
+    /// from, positive toward starboard (0 head seas, π following); NaN when unknown.
+    pub heading: f64,
+    /// Number of valid entries in `components` (at most [`MAX_WAVE_COMPONENTS`]).
+    pub count: u32,
+    /// Padding, zero.
+    pub reserved: u32,
+    /// The components; the first `count` are valid.
+    pub components: [WaveComponent; MAX_WAVE_COMPONENTS],
+}
+
+impl Default for WaveField {
+    /// A calm deep sea: no components, display parameters unknown.
+    fn default() -> Self {
+        Self {
+            version: WAVE_FIELD_VERSION,
+            depth_kind: DEPTH_DEEP,
+            seq: 0,
+            t: 0.0,
+            depth_h: 0.0,
+            hs: f64::NAN,
+            tp: f64::NAN,
+            heading: f64::NAN,
+            count: 0,
+            reserved: 0,
+            components: [WaveComponent::ZERO; MAX_WAVE_COMPONENTS],
+        }
+    }
+}
+
+impl WaveField {
+    /// The valid components (the first `count`, clamped to [`MAX_WAVE_COMPONENTS`]).
+    pub fn components(&self) -> &[WaveComponent] {
+        let n = (self.count as usize).min(MAX_WAVE_COMPONENTS);
+        &self.components[..n]
+    }
+
+    /// Checks a received payload: the header (`count`, `depth_kind`) and then everything
+    /// [`WaveFieldJson::validate`] checks. Call it on data from shared memory before use.
+    pub fn validate(&self) -> Result<(), ValidationError> {
+        if self.count as usize > MAX_WAVE_COMPONENTS {
+            return Err(ValidationError::TooManyComponents {
+                count: self.count as usize,
+                max: MAX_WAVE_COMPONENTS,
+            });
+        }
+        if self.depth_kind != DEPTH_DEEP && self.depth_kind != DEPTH_FINITE {
+            return Err(ValidationError::UnknownDepthKind(self.depth_kind));
+        }
+        WaveFieldJson::from(self).validate()
+    }
+
+    /// Overwrites `self` with `json` in place (for a loaned shared-memory sample, without a
+    /// 20 KiB copy on the stack). Fails, leaving `self` unchanged, on an unknown version or too
+    /// many components.
+    pub fn fill_from(&mut self, json: &WaveFieldJson) -> Result<(), ConversionError> {
+        if json.version != WAVE_FIELD_VERSION {
+            return Err(ConversionError::UnknownVersion {
+                message: "wave_field",
+                found: json.version,
+                supported: WAVE_FIELD_VERSION,
+            });
+        }
+        if json.components.len() > MAX_WAVE_COMPONENTS {
+            return Err(ConversionError::TooManyComponents {
+                count: json.components.len(),
+                max: MAX_WAVE_COMPONENTS,
+            });
+        }
+        self.version = json.version;
+        self.seq = json.seq;
+        self.t = json.t;
+        (self.depth_kind, self.depth_h) = match json.depth {
+            DepthJson::Deep => (DEPTH_DEEP, 0.0),
+            DepthJson::Finite { h } => (DEPTH_FINITE, h),
+        };
+        self.hs = json.hs.unwrap_or(f64::NAN);
+        self.tp = json.tp.unwrap_or(f64::NAN);
+        self.heading = json.heading.unwrap_or(f64::NAN);
+        self.count = json.components.len() as u32;
+        self.reserved = 0;
+        for (slot, c) in self.components.iter_mut().zip(
+            json.components
+                .iter()
+                .map(|c| WaveComponent {
+                    amplitude: c.amplitude,
+                    omega: c.omega,
+                    k: c.k,
+                    direction: c.direction,
+                    phase: c.phase,
+                })
+                .chain(std::iter::repeat(WaveComponent::ZERO)),
+        ) {
+            *slot = c;
+        }
+        Ok(())
+    }
+}
+
+/// Wavenumber rule in a [`WaveFieldJson`]: `{"kind": "deep"}` or `{"kind": "finite", "h": 30}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DepthJson {
+    /// Deep water: `k = ω² / g`.
+    Deep,
+    /// Finite depth `h` (m): `ω² = g k tanh(k h)`.
+    Finite {
+        #[serde(deserialize_with = "f64_or_null")]
+        h: f64,
+    },
+}
+
+/// One component of a [`WaveFieldJson`]; same meaning as [`waves::Component`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaveComponentJson {
+    /// Amplitude `a` (m).
+    #[serde(deserialize_with = "f64_or_null")]
+    pub amplitude: f64,
+    /// Angular frequency `ω` (rad/s).
+    #[serde(deserialize_with = "f64_or_null")]
+    pub omega: f64,
+    /// Wavenumber `|k|` (rad/m).
+    #[serde(deserialize_with = "f64_or_null")]
+    pub k: f64,
+    /// Direction of travel `θ` (rad), earth frame.
+    #[serde(deserialize_with = "f64_or_null")]
+    pub direction: f64,
+    /// Phase `φ` (rad) at data time 0 and the earth origin.
+    #[serde(deserialize_with = "f64_or_null")]
+    pub phase: f64,
+}
+
+/// JSON twin of [`WaveField`]: a `/wave_field` message in a voyage ([`WAVE_FIELD_SCHEMA`]).
+///
+/// The display parameters are `None` (absent in JSON) when unknown.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaveFieldJson {
+    /// Message format version, [`WAVE_FIELD_VERSION`].
+    pub version: u32,
+    /// Sequence number.
+    pub seq: u64,
+    /// Data time from which this field is in effect (s).
+    #[serde(deserialize_with = "f64_or_null")]
+    pub t: f64,
+    /// Wavenumber rule.
+    pub depth: DepthJson,
+    /// The components (at most [`MAX_WAVE_COMPONENTS`]).
+    pub components: Vec<WaveComponentJson>,
+    /// Display only: significant wave height (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hs: Option<f64>,
+    /// Display only: peak period (s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tp: Option<f64>,
+    /// Display only: wave heading (rad) relative to the nominal course, positive toward
+    /// starboard (0 head seas, π following).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading: Option<f64>,
+}
+
+impl WaveFieldJson {
+    /// The twin of a [`waves::WaveField`] in effect from data time `t` (s), display parameters
+    /// unknown (set `hs`, `tp`, `heading` afterwards if the spectrum is known).
+    pub fn from_field(field: &waves::WaveField, seq: u64, t: f64) -> Self {
+        Self {
+            version: WAVE_FIELD_VERSION,
+            seq,
+            t,
+            depth: match field.depth {
+                waves::Depth::Deep => DepthJson::Deep,
+                waves::Depth::Finite { h } => DepthJson::Finite { h },
+            },
+            components: field
+                .components
+                .iter()
+                .map(|c| WaveComponentJson {
+                    amplitude: c.amplitude,
+                    omega: c.omega,
+                    k: c.k,
+                    direction: c.direction,
+                    phase: c.phase,
+                })
+                .collect(),
+            hs: None,
+            tp: None,
+            heading: None,
+        }
+    }
+
+    /// The seaway this message describes (drops `t`, `seq` and the display parameters).
+    pub fn to_field(&self) -> waves::WaveField {
+        waves::WaveField::from(self)
+    }
+
+    /// Checks the version, the component count, and that every number is finite, amplitudes,
+    /// frequencies, wavenumbers, the depth and the display `hs`, `tp` positive, `t` not
+    /// negative. The error names the field: "components[3].omega = -1 is not positive".
+    pub fn validate(&self) -> Result<(), ValidationError> {
+        if self.version != WAVE_FIELD_VERSION {
+            return Err(ValidationError::UnknownVersion {
+                found: self.version,
+                supported: WAVE_FIELD_VERSION,
+            });
+        }
+        check_time(self.t)?;
+        if let DepthJson::Finite { h } = self.depth {
+            positive("depth.h", h)?;
+        }
+        if self.components.len() > MAX_WAVE_COMPONENTS {
+            return Err(ValidationError::TooManyComponents {
+                count: self.components.len(),
+                max: MAX_WAVE_COMPONENTS,
+            });
+        }
+        for (i, c) in self.components.iter().enumerate() {
+            // Field names are built only on error: a field may hold 512 components.
+            let name = |f: &'static str| move || format!("components[{i}].{f}");
+            positive(name("amplitude"), c.amplitude)?;
+            positive(name("omega"), c.omega)?;
+            positive(name("k"), c.k)?;
+            finite(name("direction"), c.direction)?;
+            finite(name("phase"), c.phase)?;
+        }
+        if let Some(hs) = self.hs {
+            positive("hs", hs)?;
+        }
+        if let Some(tp) = self.tp {
+            positive("tp", tp)?;
+        }
+        if let Some(heading) = self.heading {
+            finite("heading", heading)?;
+        }
+        Ok(())
+    }
+}
+
+impl From<&WaveFieldJson> for waves::WaveField {
+    fn from(w: &WaveFieldJson) -> Self {
+        Self {
+            depth: match w.depth {
+                DepthJson::Deep => waves::Depth::Deep,
+                DepthJson::Finite { h } => waves::Depth::Finite { h },
+            },
+            components: w
+                .components
+                .iter()
+                .map(|c| waves::Component {
+                    amplitude: c.amplitude,
+                    omega: c.omega,
+                    k: c.k,
+                    direction: c.direction,
+                    phase: c.phase,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// `Some(x)` for a finite display value, `None` for the NaN ("unknown") convention.
+fn display(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+impl From<&WaveField> for WaveFieldJson {
+    /// Infallible: the first `count` components (clamped to [`MAX_WAVE_COMPONENTS`]); an
+    /// unknown `depth_kind` reads as deep and non-finite display values as unknown. Call
+    /// [`WaveField::validate`] on a received payload to catch those.
+    fn from(w: &WaveField) -> Self {
+        Self {
+            version: w.version,
+            seq: w.seq,
+            t: w.t,
+            depth: if w.depth_kind == DEPTH_FINITE {
+                DepthJson::Finite { h: w.depth_h }
+            } else {
+                DepthJson::Deep
+            },
+            components: w
+                .components()
+                .iter()
+                .map(|c| WaveComponentJson {
+                    amplitude: c.amplitude,
+                    omega: c.omega,
+                    k: c.k,
+                    direction: c.direction,
+                    phase: c.phase,
+                })
+                .collect(),
+            hs: display(w.hs),
+            tp: display(w.tp),
+            heading: display(w.heading),
+        }
+    }
+}
+
+impl TryFrom<&WaveFieldJson> for WaveField {
+    type Error = ConversionError;
+
+    /// Fails on an unknown version or more than [`MAX_WAVE_COMPONENTS`] components.
+    fn try_from(json: &WaveFieldJson) -> Result<Self, ConversionError> {
+        let mut out = WaveField::default();
+        out.fill_from(json)?;
+        Ok(out)
+    }
+}
