@@ -1,7 +1,7 @@
 //! The offline workflows, one place each: train a model from a directory of voyages (split,
 //! estimated frame, probes, scalers, fit, model directory) and predict voyages with a model
-//! (the same inputs the daemon will use, then MC dropout) for evaluation. The CLI and, later,
-//! the study call these; they do no printing (progress goes through callbacks).
+//! (the same inputs the daemon uses, then MC dropout) for evaluation. The CLI and the study
+//! call these; they do no printing (progress goes through callbacks).
 
 use std::path::{Path, PathBuf};
 

@@ -28,6 +28,7 @@
 //! to the caller's callback (the CLI draws one progress bar for the whole study).
 
 mod cache;
+mod claims;
 mod plan;
 pub mod report;
 mod run;
