@@ -242,9 +242,7 @@ pub fn check(out: &Path, seeds: u64, say: &mut dyn FnMut(String)) -> Result<()> 
         .with_context(|| format!("writing {}", json_path.display()))?;
     // Cost of one reconstruction per update.
     let field = realise(&sea, 0.0, 1)?;
-    say(format!(
-        "reconstruction cost per update (median of 21 runs, this build):"
-    ));
+    say("reconstruction cost per update (median of 21 runs, this build):".to_string());
     for window_s in [60.0, 120.0] {
         for rate in [2.0, 4.0] {
             for points in [1usize, 3] {

@@ -5,9 +5,42 @@
 use std::fmt::Write as _;
 
 use super::StudyConfig;
-use super::report::{Claim, Verdict, View};
+use serde::Serialize;
+
+use super::view::View;
 use crate::eval::plots::short;
 use crate::frame::FrameMode;
+
+/// A verdict on one claim.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    Holds,
+    DoesNotHold,
+    CannotTell,
+}
+
+impl Verdict {
+    pub(super) fn text(self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::DoesNotHold => "does not hold",
+            Verdict::CannotTell => "cannot tell",
+        }
+    }
+}
+
+/// One row of the claims table.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Claim {
+    /// The paper's claim, in PAPER.md's words.
+    pub claim: String,
+    /// How the verdict is decided from the numbers.
+    pub rule: String,
+    pub verdict: Verdict,
+    /// The numbers.
+    pub evidence: String,
+}
 
 pub(super) fn median(mut v: Vec<f64>) -> f64 {
     v.retain(|x| x.is_finite());

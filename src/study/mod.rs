@@ -28,11 +28,12 @@
 //! to the caller's callback (the CLI draws one progress bar for the whole study).
 
 mod cache;
-mod claims;
+pub mod claims;
 mod plan;
 pub mod report;
 mod run;
 mod stats;
+mod view;
 
 pub use cache::ensure_voyages;
 pub use plan::*;

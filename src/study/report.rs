@@ -16,6 +16,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use super::claims::Claim;
+use super::view::View;
 use super::{ModelEntry, StudyConfig, StudyError, io, write_json};
 use crate::eval::plots::{display_unit, short};
 use crate::frame::FrameMode;
@@ -28,37 +30,6 @@ pub const REPORT_VERSION: u32 = 1;
 const COLOURS: [&str; 6] = [
     "#d62728", "#ff7f0e", "#2ca02c", "#1f77b4", "#9467bd", "#8c564b",
 ];
-
-/// A verdict on one claim.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Verdict {
-    Holds,
-    DoesNotHold,
-    CannotTell,
-}
-
-impl Verdict {
-    pub(super) fn text(self) -> &'static str {
-        match self {
-            Verdict::Holds => "holds",
-            Verdict::DoesNotHold => "does not hold",
-            Verdict::CannotTell => "cannot tell",
-        }
-    }
-}
-
-/// One row of the claims table.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Claim {
-    /// The paper's claim, in PAPER.md's words.
-    pub claim: String,
-    /// How the verdict is decided from the numbers.
-    pub rule: String,
-    pub verdict: Verdict,
-    /// The numbers.
-    pub evidence: String,
-}
 
 /// `study.json`.
 #[derive(Debug, Serialize)]
@@ -73,45 +44,6 @@ struct StudyJson<'a> {
     models: &'a [ModelEntry],
     claims: &'a [Claim],
     figures: Vec<String>,
-}
-
-/// The entries of one scenario, looked up by frame, probes and runs.
-pub(super) struct View<'a> {
-    pub(super) name: String,
-    pub(super) entries: Vec<&'a ModelEntry>,
-}
-
-impl<'a> View<'a> {
-    pub(super) fn get(
-        &self,
-        frame: FrameMode,
-        probes: usize,
-        runs: usize,
-    ) -> Option<&'a ModelEntry> {
-        self.entries
-            .iter()
-            .copied()
-            .find(|e| e.frame == frame && e.probes == probes && e.runs == runs)
-    }
-
-    pub(super) fn dofs(&self) -> Option<&'a crate::eval::Dofs> {
-        self.entries.first().map(|e| &e.dofs)
-    }
-
-    /// Median L2 of DoF `d` (LSTM, or FIR with `fir`).
-    pub(super) fn l2(
-        &self,
-        frame: FrameMode,
-        probes: usize,
-        runs: usize,
-        d: usize,
-        fir: bool,
-    ) -> Option<f64> {
-        self.get(frame, probes, runs).and_then(|e| {
-            let v = if fir { &e.fir } else { &e.lstm };
-            v.get(d).map(|x| x.l2.median)
-        })
-    }
 }
 
 fn scenario_names(entries: &[ModelEntry]) -> Vec<String> {
