@@ -2,7 +2,7 @@
 //! independent Python `mcap` reader read back with the right counts and values; `inspect`
 //! prints them; bad input fails with a message that names what was wrong.
 //!
-//! Needs `python3` with `pip install -r scripts/mcap_reader/requirements.txt` (CI installs it).
+//! Needs `python3` with the `mcap` reader: `scripts/test` sets it up in `.venv/`.
 
 use std::path::Path;
 use std::process::Command;
@@ -51,7 +51,7 @@ fn simulate_writes_voyages_that_an_independent_reader_reads() {
             .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/mcap_reader/read_voyage.py"))
             .arg(&path)
             .output()
-            .expect("python3 (pip install -r scripts/mcap_reader/requirements.txt)");
+            .expect("python3 with the mcap reader (run the tests through scripts/test)");
         let stderr = String::from_utf8_lossy(&py.stderr);
         assert!(py.status.success(), "read_voyage.py failed: {stderr}");
         let j: serde_json::Value = serde_json::from_slice(&py.stdout).unwrap();

@@ -1,7 +1,7 @@
 //! The independent Python client (`clients/python/shipcast_client.py`, the iceoryx2 PyPI
 //! bindings) against the real daemon: its ctypes payloads have the Rust layout, and it receives
 //! every forecast of a replayed voyage with the values the daemon recorded, bit for bit (f64 →
-//! Python `repr` in JSON → f64). Needs `pip install -r clients/python/requirements.txt`.
+//! Python `repr` in JSON → f64). Needs the `iceoryx2` bindings: `scripts/test` sets them up in `.venv/`.
 
 use std::io::Read;
 use std::mem::{align_of, offset_of, size_of};
@@ -30,7 +30,7 @@ fn the_python_payloads_have_the_rust_layout() {
     let out = python(&["--layout"]).output().unwrap();
     assert!(
         out.status.success(),
-        "shipcast_client.py --layout failed (pip install -r clients/python/requirements.txt?): {}",
+        "shipcast_client.py --layout failed (the iceoryx2 bindings: run the tests through scripts/test): {}",
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();

@@ -2,8 +2,8 @@
 //! (`scripts/mcap_reader/read_voyage.py`) reads a voyage written by [`VoyageWriter`] and the
 //! counts, times and fields it reports must be what was written.
 //!
-//! Needs `python3` with `pip install -r scripts/mcap_reader/requirements.txt`; without them the
-//! tests FAIL (with that instruction), they do not skip.
+//! Needs `python3` with the `mcap` package, which `scripts/test` (the README's test command)
+//! sets up in `.venv/`; without it the tests FAIL (saying so), they do not skip.
 
 use std::path::Path;
 use std::process::Command;
@@ -24,8 +24,8 @@ fn python_reader(file: &Path) -> (i32, Value, String) {
         .output()
         .unwrap_or_else(|e| {
             panic!(
-                "cannot run python3 ({e}): the independent MCAP reader needs Python 3 and \
-                 `pip install -r scripts/mcap_reader/requirements.txt`"
+                "cannot run python3 ({e}): the independent MCAP reader needs Python 3 \
+                 with `mcap`: run the tests through scripts/test"
             )
         });
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
@@ -33,8 +33,8 @@ fn python_reader(file: &Path) -> (i32, Value, String) {
     assert_ne!(
         code,
         2,
-        "{} could not run (missing `mcap` package? run `pip install -r \
-         scripts/mcap_reader/requirements.txt`): {stderr}",
+        "{} could not run (missing `mcap` package? run the tests \
+         through scripts/test): {stderr}",
         script.display()
     );
     let json = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
