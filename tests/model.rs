@@ -1,11 +1,13 @@
 //! Integration tests of the model: PyTorch parity on the committed fixture
 //! (`tests/data/parity`, made by `scripts/torch_parity/make_fixture.py`), the MC dropout
-//! ensemble's determinism and consistency, and weights round trips.
+//! ensemble's determinism and consistency, its members against a plain f64 LSTM written out
+//! here (production-size PyTorch parity with MC dropout: tests/parity.rs), and weights round
+//! trips.
 
 use std::path::PathBuf;
 
 use shipcast::model::ensemble::{self, EnsembleState, Mode, Prepared};
-use shipcast::model::lstm::Network;
+use shipcast::model::lstm::{Network, fill_dropout_mask};
 use shipcast::model::{Spec, Weights, read_safetensors};
 
 fn fixture() -> PathBuf {
@@ -137,14 +139,123 @@ fn state_clone_and_serde_continue_identically() {
         assert_eq!(a, b);
         assert_eq!(a, c);
     }
-    // Stepping tick by tick equals predict_sequence (same code path, same masks).
-    let mut st = EnsembleState::new(&spec, 4, 11, Mode::MonteCarlo).unwrap();
-    let pred = ensemble::predict_sequence(&p, &x, steps, 4, 11, Mode::MonteCarlo).unwrap();
+}
+
+/// A plain f64 LSTM (PyTorch's equations written out, no shared kernels): `x` `[steps ×
+/// input]`, per-member dropout factors from `masks(step, layer, member)`; the members' outputs
+/// `[steps × members × outputs]`. Layer 1 is computed per member too (it is common only as an
+/// optimisation of the ensemble).
+fn reference_members(
+    w: &Weights,
+    x: &[f32],
+    steps: usize,
+    members: usize,
+    mut masks: impl FnMut(usize, usize, usize) -> Vec<f32>,
+) -> Vec<f64> {
+    let s = w.spec;
+    let hid = s.hidden;
+    let sig = |v: f64| 1.0 / (1.0 + (-v).exp());
+    let mut h = vec![vec![vec![0f64; hid]; s.layers]; members];
+    let mut c = h.clone();
+    let mut out = Vec::with_capacity(steps * members * s.outputs);
+    for t in 0..steps {
+        let mut inputs: Vec<Vec<f64>> = (0..members)
+            .map(|_| {
+                x[t * s.input..(t + 1) * s.input]
+                    .iter()
+                    .map(|&v| v as f64)
+                    .collect()
+            })
+            .collect();
+        for k in 0..s.layers {
+            let lw = &w.layers[k];
+            let width = s.layer_input(k);
+            for m in 0..members {
+                let gate = |row: usize| -> f64 {
+                    let mut a = lw.b_ih[row] as f64 + lw.b_hh[row] as f64;
+                    for j in 0..width {
+                        a += lw.w_ih[row * width + j] as f64 * inputs[m][j];
+                    }
+                    for j in 0..hid {
+                        a += lw.w_hh[row * hid + j] as f64 * h[m][k][j];
+                    }
+                    a
+                };
+                let pre: Vec<f64> = (0..4 * hid).map(gate).collect();
+                for j in 0..hid {
+                    let (i, f) = (sig(pre[j]), sig(pre[hid + j]));
+                    let (g, o) = (pre[2 * hid + j].tanh(), sig(pre[3 * hid + j]));
+                    c[m][k][j] = f * c[m][k][j] + i * g;
+                    h[m][k][j] = o * c[m][k][j].tanh();
+                }
+            }
+            for (m, inp) in inputs.iter_mut().enumerate() {
+                let f = masks(t, k, m);
+                *inp = h[m][k].iter().zip(&f).map(|(v, f)| v * *f as f64).collect();
+            }
+        }
+        for inp in &inputs {
+            for d in 0..s.outputs {
+                let mut a = w.head_b[d] as f64;
+                for j in 0..hid {
+                    a += w.head_w[d * hid + j] as f64 * inp[j];
+                }
+                out.push(a);
+            }
+        }
+    }
+    out
+}
+
+/// `ensemble::step`'s members against [`reference_members`] with the masks drawn the way the
+/// ensemble documents it (each member's own generator `member_rng(seed, m)`, a fresh mask per
+/// step and layer, members in order within a layer), and `predict_sequence`'s mean and std
+/// against the reference members' statistics. (The production-size check against PyTorch is
+/// tests/parity.rs.)
+#[test]
+fn members_equal_a_plain_f64_lstm_with_the_same_masks() {
+    let (spec, w, x, steps) = small();
+    let p = Prepared::new(&w);
+    let (n, o, k) = (4, spec.outputs, spec.input);
+    let mut rngs: Vec<_> = (0..n).map(|m| ensemble::member_rng(11, m)).collect();
+    let reference = reference_members(&w, &x, steps, n, |_, _, m| {
+        let mut f = vec![0f32; spec.hidden];
+        fill_dropout_mask(&mut rngs[m], spec.dropout, &mut f);
+        f
+    });
+    let close = |a: f32, b: f64| (a as f64 - b).abs() <= 1e-5 * (1.0 + b.abs());
+    let mut st = EnsembleState::new(&spec, n, 11, Mode::MonteCarlo).unwrap();
     for t in 0..steps {
         let y = ensemble::step(&mut st, &p, &x[t * k..(t + 1) * k]).unwrap();
-        let mean0 = (0..4).map(|m| y[m * spec.outputs]).sum::<f32>() / 4.0;
-        assert_eq!(mean0, pred.mean[t * spec.outputs]);
+        for (i, &v) in y.iter().enumerate() {
+            let r = reference[t * n * o + i];
+            assert!(
+                close(v, r),
+                "step {t} member {} output {}: {v} vs {r}",
+                i / o,
+                i % o
+            );
+        }
     }
+    let pred = ensemble::predict_sequence(&p, &x, steps, n, 11, Mode::MonteCarlo).unwrap();
+    for t in 0..steps {
+        for d in 0..o {
+            let col: Vec<f64> = (0..n).map(|m| reference[(t * n + m) * o + d]).collect();
+            let mu = col.iter().sum::<f64>() / n as f64;
+            let sd = (col.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / n as f64).sqrt();
+            let (gm, gs) = (pred.mean[t * o + d], pred.std[t * o + d]);
+            assert!(close(gm, mu), "step {t} output {d}: mean {gm} vs {mu}");
+            assert!(close(gs, sd), "step {t} output {d}: std {gs} vs {sd}");
+        }
+    }
+    // The reference is sensitive to the masks: other masks give other members.
+    let other = reference_members(&w, &x, steps, n, |_, _, _| vec![1.0; spec.hidden]);
+    assert!(
+        other
+            .iter()
+            .zip(&reference)
+            .any(|(a, b)| (a - b).abs() > 1e-3)
+    );
 }
 
 #[test]
