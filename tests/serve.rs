@@ -95,7 +95,18 @@ fn serve_forecasts_a_replayed_voyage_for_a_separate_subscriber() {
         assert_eq!((f.members, f.horizon), (members, horizon as u32));
         f.validate().unwrap();
         assert_eq!(f.dofs.len(), 6);
-        assert!(f.dofs.iter().all(|d| d.std.iter().all(|s| *s >= 0.0)));
+        // MC dropout (p = 0.1, N = 8): the members differ, so every spread is positive and
+        // finite (a deterministic or collapsed ensemble gives 0, a broken one NaN).
+        for d in &f.dofs {
+            assert_eq!(d.std.len(), horizon as usize, "tick {i} {}", d.name);
+            assert!(
+                d.nowcast_std > 0.0 && d.std.iter().all(|s| s.is_finite() && *s > 0.0),
+                "tick {i} {}: nowcast std {}, std {:?}",
+                d.name,
+                d.nowcast_std,
+                d.std
+            );
+        }
     }
     // Warm-up is flagged at the start (90 s = 180 ticks by default) and counts down.
     assert!(received[0].quality.contains(&"warming_up".to_owned()));
