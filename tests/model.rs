@@ -141,6 +141,11 @@ fn state_clone_and_serde_continue_identically() {
     }
 }
 
+fn dot(w: &[f32], x: &[f64]) -> f64 {
+    assert_eq!(w.len(), x.len());
+    w.iter().zip(x).map(|(a, b)| *a as f64 * b).sum()
+}
+
 /// A plain f64 LSTM (PyTorch's equations written out, no shared kernels): `x` `[steps ×
 /// input]`, per-member dropout factors from `masks(step, layer, member)`; the members' outputs
 /// `[steps × members × outputs]`. Layer 1 is computed per member too (it is common only as an
@@ -172,14 +177,10 @@ fn reference_members(
             let width = s.layer_input(k);
             for m in 0..members {
                 let gate = |row: usize| -> f64 {
-                    let mut a = lw.b_ih[row] as f64 + lw.b_hh[row] as f64;
-                    for j in 0..width {
-                        a += lw.w_ih[row * width + j] as f64 * inputs[m][j];
-                    }
-                    for j in 0..hid {
-                        a += lw.w_hh[row * hid + j] as f64 * h[m][k][j];
-                    }
-                    a
+                    lw.b_ih[row] as f64
+                        + lw.b_hh[row] as f64
+                        + dot(&lw.w_ih[row * width..(row + 1) * width], &inputs[m])
+                        + dot(&lw.w_hh[row * hid..(row + 1) * hid], &h[m][k])
                 };
                 let pre: Vec<f64> = (0..4 * hid).map(gate).collect();
                 for j in 0..hid {
@@ -196,11 +197,7 @@ fn reference_members(
         }
         for inp in &inputs {
             for d in 0..s.outputs {
-                let mut a = w.head_b[d] as f64;
-                for j in 0..hid {
-                    a += w.head_w[d * hid + j] as f64 * inp[j];
-                }
-                out.push(a);
+                out.push(w.head_b[d] as f64 + dot(&w.head_w[d * hid..(d + 1) * hid], inp));
             }
         }
     }

@@ -314,6 +314,11 @@ fn nowcast_matches_pytorch() {
         &f64s(&pred.std),
         &std[..m.warm * o],
     ));
+    // The check sees the masks: another seed's members are far from PyTorch's.
+    let mut other = EnsembleState::new(&s, n, m.seed + 1, Mode::MonteCarlo).unwrap();
+    let y = ensemble::step(&mut other, &p, &x[..k]).unwrap();
+    let (_, rel, _) = diff(&f64s(&y), &members[..n * o]);
+    assert!(rel > 1e3 * TOL, "other masks, same members? ({rel:.3e})");
     summary(&format!("nowcast N = {n}, {} steps", m.warm), &figs);
 }
 
