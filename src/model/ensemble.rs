@@ -18,7 +18,7 @@ pub use super::kernels::fused::Split;
 use super::kernels::{self, fused};
 use super::lstm::fill_dropout_mask;
 use super::{ModelError, Spec, Weights};
-use crate::train::dataset::Scaler;
+use crate::features::Scaler;
 
 /// Weights laid out for stepping: transposed so the products are row × matrix.
 #[derive(Debug, Clone)]
