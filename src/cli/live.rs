@@ -305,6 +305,25 @@ pub fn bench_tick(
             100.0 * c.budget_share
         );
     }
+    for c in &b.closed {
+        println!(
+            "closed loop N {:>3} H {:>3} layer 1 {:<10}: p50 {:7.1} ms, p99 {:7.1} ms, {:.2} GFLOP, {:.1} GFLOP/s, p99 {:.0}% of 0.5 s",
+            c.members,
+            c.horizon,
+            if c.per_member { "per member" } else { "shared" },
+            c.p50_ms,
+            c.p99_ms,
+            c.gflop,
+            c.gflops,
+            100.0 * c.budget_share
+        );
+    }
+    for c in &b.splits {
+        println!(
+            "rollout alone N {:>3} H {:>3}, cores split {:<5}: p50 {:7.1} ms ({} runs)",
+            c.members, c.horizon, c.split, c.p50_ms, c.runs
+        );
+    }
     println!(
         "reconstruction per update ([reconstruction] defaults, one sensor moving at 20 kn, SS7; own thread):"
     );

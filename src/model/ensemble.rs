@@ -686,6 +686,7 @@ pub struct MemberPrediction {
 /// [`run`] and [`rollout`] (per step: layer 1, 2, …, each member from its own generator), so
 /// with a feed that returns precomputed inputs it equals [`rollout`] (shared) and [`run`] on a
 /// clone (per member, all rows equal) up to float summation order (tested to 1e-5).
+#[allow(clippy::type_complexity)] // the signature issue 12 builds on, spelled out
 pub fn rollout_closed(
     state: &EnsembleState,
     w: &Prepared,

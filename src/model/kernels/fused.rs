@@ -308,6 +308,7 @@ unsafe fn run_generic<const L: usize, const MR: usize, const FMA: bool>(
 
 /// The portable micro-kernel (arrays the compiler vectorises).
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // lanes u of four gate arrays at once
 unsafe fn block_generic<const L: usize, const MR: usize, const FMA: bool>(
     a: &Args,
     row: usize,
@@ -438,6 +439,7 @@ mod avx512 {
 
     #[inline]
     #[target_feature(enable = "avx512f,fma")]
+    #[allow(clippy::needless_range_loop)] // gate g of accumulators and weights together
     unsafe fn block<const MR: usize>(a: &Args, row: usize, p: usize) {
         // SAFETY: the caller guarantees rows row..row+MR and panel p are inside the buffers.
         unsafe {
@@ -531,6 +533,7 @@ mod avx512 {
 mod tests {
     use super::*;
 
+    #[allow(clippy::too_many_arguments)]
     fn reference(
         w_ih: &[f32],
         w_hh: &[f32],
