@@ -12,7 +12,11 @@
 //! track, because for the nowcast the anchored frame at each step *is* the live pose at that
 //! step (τ = 0 in [`anchored`]) — so training and evaluating with `Anchored` see exactly the
 //! inputs the daemon computes for its nowcast. Only the forecast ahead of now (τ > 0) uses the
-//! estimated frame's mean motion ([`anchored`], [`anchored_path`]).
+//! mean motion: the daemon's tick ([`crate::daemon::tick`]) measures the live ship's own
+//! [`mean_motion`] and moves it on with [`mean_motion_path`], the manoeuvre's phase matched on
+//! the estimated frame's [`MotionProfile`] — nothing is indexed by the time since the daemon
+//! started. [`anchored`] and [`anchored_path`] (the estimated frame's mean motion at a given
+//! voyage time, turned into the live heading) are the earlier form, kept for comparison.
 
 use serde::{Deserialize, Serialize};
 
@@ -303,6 +307,250 @@ pub fn anchored_path(
     out.extend((0..steps).map(|h| anchored(estimated, live, t_now, h as f64 * dt)));
 }
 
+/// A ship's motion in its own axes: surge `u` and sway `v` velocity (m/s, body x forward, y to
+/// port) and yaw rate `r` (rad/s, counter-clockwise).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Motion {
+    pub u: f64,
+    pub v: f64,
+    pub r: f64,
+}
+
+impl std::ops::Add for Motion {
+    type Output = Motion;
+    fn add(self, o: Motion) -> Motion {
+        Motion {
+            u: self.u + o.u,
+            v: self.v + o.v,
+            r: self.r + o.r,
+        }
+    }
+}
+
+impl std::ops::Sub for Motion {
+    type Output = Motion;
+    fn sub(self, o: Motion) -> Motion {
+        Motion {
+            u: self.u - o.u,
+            v: self.v - o.v,
+            r: self.r - o.r,
+        }
+    }
+}
+
+/// `sin(a)/a`, 1 at 0.
+fn sinc(a: f64) -> f64 {
+    if a.abs() < 1e-6 {
+        1.0 - a * a / 6.0
+    } else {
+        a.sin() / a
+    }
+}
+
+/// The pose `tau` seconds after `pose` for a ship holding `m` (constant body velocities and
+/// yaw rate): an exact circular arc (a straight line for `r = 0`). The chord of the arc is the
+/// body velocity turned into the mid heading `ψ + r τ / 2`, times `τ sinc(r τ / 2)`.
+pub fn advance(pose: Pose, m: Motion, tau: f64) -> Pose {
+    let half = 0.5 * m.r * tau;
+    let k = tau * sinc(half);
+    let (s, c) = (pose.yaw + half).sin_cos();
+    Pose {
+        x: pose.x + k * (c * m.u - s * m.v),
+        y: pose.y + k * (s * m.u + c * m.v),
+        yaw: pose.yaw + m.r * tau,
+    }
+}
+
+/// The constant motion that takes `a` to `b` in `tau` seconds along a circular arc (the inverse
+/// of [`advance`]: `advance(a, chord_motion(a, b, τ), τ) == b`).
+pub fn chord_motion(a: Pose, b: Pose, tau: f64) -> Motion {
+    let r = (b.yaw - a.yaw) / tau;
+    chord_motion_with_rate(a.yaw, b.x - a.x, b.y - a.y, r, tau)
+}
+
+/// The body velocities that move a ship at heading `yaw0` turning at `r` by `(dx, dy)` in `tau`.
+fn chord_motion_with_rate(yaw0: f64, dx: f64, dy: f64, r: f64, tau: f64) -> Motion {
+    let half = 0.5 * r * tau;
+    let k = tau * sinc(half);
+    let (s, c) = (yaw0 + half).sin_cos();
+    Motion {
+        u: (c * dx + s * dy) / k,
+        v: (-s * dx + c * dy) / k,
+        r,
+    }
+}
+
+/// The mean motion of a ship over a window of its poses `(t, pose)` (time ascending, at least
+/// two distinct times): the yaw rate is the least-squares slope of yaw against time (the
+/// wave-induced yaw oscillation averages out instead of entering through the end points), the
+/// body velocities those of the constant-turn arc from the first to the last position with the
+/// fitted heading. Returns the motion and the fitted heading at the last time (the ship's mean
+/// heading now, free of the wave-induced oscillation). `None` for fewer than two distinct times.
+pub fn mean_motion(window: &[(f64, Pose)]) -> Option<(Motion, f64)> {
+    let (first, last) = (window.first()?, window.last()?);
+    let span = last.0 - first.0;
+    if !(span > 0.0) {
+        return None;
+    }
+    let n = window.len() as f64;
+    let tm = window.iter().map(|w| w.0).sum::<f64>() / n;
+    let ym = window.iter().map(|w| w.1.yaw).sum::<f64>() / n;
+    let (mut sty, mut stt) = (0.0, 0.0);
+    for (t, p) in window {
+        sty += (t - tm) * (p.yaw - ym);
+        stt += (t - tm) * (t - tm);
+    }
+    let r = if stt > 0.0 { sty / stt } else { 0.0 };
+    let yaw_first = ym + r * (first.0 - tm);
+    let m = chord_motion_with_rate(
+        yaw_first,
+        last.1.x - first.1.x,
+        last.1.y - first.1.y,
+        r,
+        span,
+    );
+    Some((m, ym + r * (last.0 - tm)))
+}
+
+/// A track's mean motion against time: at each pose of the track the [`mean_motion`] over the
+/// window of `window_s` seconds centred on it (shortened at the ends), so that the wave-induced
+/// oscillation left in a mean of few runs does not enter. Beyond the ends the end values hold: a
+/// ship keeps its last speed and turn rate (a circle, not the straight line that linear
+/// extrapolation of x, y and yaw would give).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct MotionProfile {
+    pub dt: f64,
+    pub motion: Vec<Motion>,
+}
+
+impl MotionProfile {
+    /// The profile of `track` with windows of `window_s` seconds.
+    pub fn of(track: &Track, window_s: f64) -> Self {
+        let n = track.len();
+        let half = ((0.5 * window_s / track.dt).round() as usize).max(1);
+        let motion = (0..n)
+            .map(|i| {
+                let (a, b) = (i.saturating_sub(half), (i + half).min(n.saturating_sub(1)));
+                let w: Vec<(f64, Pose)> = (a..=b)
+                    .map(|j| (j as f64 * track.dt, track.poses[j]))
+                    .collect();
+                mean_motion(&w).map(|m| m.0).unwrap_or_default()
+            })
+            .collect();
+        Self {
+            dt: track.dt,
+            motion,
+        }
+    }
+
+    /// The motion at `t` (s since the track's start), linearly interpolated; the end values
+    /// beyond the ends.
+    pub fn at(&self, t: f64) -> Motion {
+        let n = self.motion.len();
+        if n == 0 {
+            return Motion::default();
+        }
+        let s = (t / self.dt).clamp(0.0, (n - 1) as f64);
+        let i = (s.floor() as usize).min(n - 1);
+        let j = (i + 1).min(n - 1);
+        let w = s - i as f64;
+        let (a, b) = (self.motion[i], self.motion[j]);
+        Motion {
+            u: a.u + w * (b.u - a.u),
+            v: a.v + w * (b.v - a.v),
+            r: a.r + w * (b.r - a.r),
+        }
+    }
+
+    /// The manoeuvre's phase that matches a live ship's mean motion `live`: the time on the
+    /// profile whose speed and yaw rate are nearest, each scaled by its spread over the profile
+    /// (for a turning circle, the yaw rate builds up and the speed falls: the phase says how
+    /// far into the turn the ship is, whenever the daemon started). A steady profile (course
+    /// keeping) has no phase to find; any time then gives the same (constant) motion. The
+    /// earliest of equally near times wins.
+    pub fn phase(&self, live: Motion) -> f64 {
+        let n = self.motion.len();
+        if n < 2 {
+            return 0.0;
+        }
+        let spread = |f: fn(&Motion) -> f64| {
+            let m = self.motion.iter().map(f).sum::<f64>() / n as f64;
+            let var = self.motion.iter().map(|x| (f(x) - m).powi(2)).sum::<f64>() / n as f64;
+            var.sqrt().max(1e-9)
+        };
+        let (su, sr) = (spread(|m| m.u), spread(|m| m.r));
+        let mut best = (f64::INFINITY, 0usize);
+        for (i, m) in self.motion.iter().enumerate() {
+            let d = ((m.u - live.u) / su).powi(2) + ((m.r - live.r) / sr).powi(2);
+            if d < best.0 {
+                best = (d, i);
+            }
+        }
+        best.1 as f64 * self.dt
+    }
+}
+
+/// The mean-motion frame ahead of a live ship at `t + h dt`, `h = 0..steps`, into `out`
+/// (cleared first): `h = 0` is the `live` pose itself (the nowcast's frame); ahead, the path
+/// starts from the live position with the ship's mean heading `mean_yaw` and integrates, step
+/// by step along arcs, the live mean motion `live_motion` changed as the manoeuvre's
+/// `profile` changes from the matched `phase` on (`profile.at(phase + τ) − profile.at(phase)`;
+/// nothing for a steady manoeuvre). Nothing depends on when the daemon started.
+#[allow(clippy::too_many_arguments)]
+pub fn mean_motion_path(
+    profile: &MotionProfile,
+    phase: f64,
+    live: Pose,
+    mean_yaw: f64,
+    live_motion: Motion,
+    dt: f64,
+    steps: usize,
+    out: &mut Vec<Pose>,
+) {
+    out.clear();
+    if steps == 0 {
+        return;
+    }
+    out.push(live);
+    let base = profile.at(phase);
+    let mut pose = Pose {
+        yaw: mean_yaw,
+        ..live
+    };
+    for h in 1..steps {
+        let mid = phase + (h as f64 - 0.5) * dt;
+        let m = live_motion + (profile.at(mid) - base);
+        pose = advance(pose, m, dt);
+        out.push(pose);
+    }
+}
+
+/// The phase on the estimated frame `estimated` nearest the live position (s since its start):
+/// where along the paper's mean track a ship at `(x, y)` is (projected onto the nearest
+/// segment). Used for [`FrameMode::Estimated`], whose probes follow the mean track itself.
+pub fn nearest_time(estimated: &Track, x: f64, y: f64) -> f64 {
+    let p = &estimated.poses;
+    if p.len() < 2 {
+        return 0.0;
+    }
+    let mut best = (f64::INFINITY, 0.0);
+    for (i, w) in p.windows(2).enumerate() {
+        let (ax, ay, bx, by) = (w[0].x, w[0].y, w[1].x, w[1].y);
+        let (ex, ey) = (bx - ax, by - ay);
+        let l2 = ex * ex + ey * ey;
+        let s = if l2 > 0.0 {
+            (((x - ax) * ex + (y - ay) * ey) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let d = (ax + s * ex - x).powi(2) + (ay + s * ey - y).powi(2);
+        if d < best.0 {
+            best = (d, (i as f64 + s) * estimated.dt);
+        }
+    }
+    best.1
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -579,5 +827,162 @@ mod tests {
             serde_json::to_string(&FrameMode::Anchored).unwrap(),
             format!("\"{}\"", FrameMode::Anchored.as_str())
         );
+    }
+
+    fn circle(rad: f64, r: f64, dt: f64, n: usize, t0: f64) -> Vec<(f64, Pose)> {
+        (0..n)
+            .map(|i| {
+                let t = t0 + i as f64 * dt;
+                (
+                    t,
+                    Pose {
+                        x: rad * (r * t).sin(),
+                        y: rad * (1.0 - (r * t).cos()),
+                        yaw: r * t,
+                    },
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn advance_follows_a_circle_and_chord_motion_inverts_it() {
+        // Radius 300 m at 0.05 rad/s: surge 15 m/s, no sway. From any pose on the circle,
+        // advancing by τ lands on the circle τ later.
+        let m = Motion {
+            u: 15.0,
+            v: 0.0,
+            r: 0.05,
+        };
+        let c = circle(300.0, 0.05, 0.5, 200, 0.0);
+        for (i, j) in [(0, 1), (3, 40), (10, 199)] {
+            let tau = c[j].0 - c[i].0;
+            assert!(close(advance(c[i].1, m, tau), c[j].1, 1e-9), "{i} {j}");
+            let back = chord_motion(c[i].1, c[j].1, tau);
+            assert!((back.u - 15.0).abs() < 1e-9 && back.v.abs() < 1e-9);
+            assert!((back.r - 0.05).abs() < 1e-12);
+        }
+        // Straight with sway: heading +y, 10 m/s surge and 1 m/s to port move (−1, 10) per s.
+        let p = advance(
+            Pose {
+                x: 0.0,
+                y: 0.0,
+                yaw: FRAC_PI_2,
+            },
+            Motion {
+                u: 10.0,
+                v: 1.0,
+                r: 0.0,
+            },
+            2.0,
+        );
+        assert!(
+            close(
+                p,
+                Pose {
+                    x: -2.0,
+                    y: 20.0,
+                    yaw: FRAC_PI_2
+                },
+                1e-12
+            ),
+            "{p:?}"
+        );
+    }
+
+    #[test]
+    fn mean_motion_averages_the_yaw_oscillation_out() {
+        // 10 m/s along x with yaw oscillating ±2° at 10 s period about 0 over exactly three
+        // periods: the fitted yaw rate is nearly 0, the surge nearly 10 m/s; the mean heading
+        // is nearly 0 whatever the phase of the oscillation at the end.
+        let w: Vec<(f64, Pose)> = (0..=60)
+            .map(|i| {
+                let t = 0.5 * i as f64;
+                (
+                    t,
+                    Pose {
+                        x: 10.0 * t,
+                        y: 0.0,
+                        yaw: 2f64.to_radians() * (2.0 * PI * t / 10.0).sin(),
+                    },
+                )
+            })
+            .collect();
+        let (m, yaw) = mean_motion(&w).unwrap();
+        assert!(m.r.abs() < 2e-3, "{m:?}");
+        assert!((m.u - 10.0).abs() < 0.05 && m.v.abs() < 0.2, "{m:?}");
+        assert!(yaw.abs() < 0.03, "{yaw}");
+        // On an exact circle it is the circle's motion.
+        let (m, yaw) = mean_motion(&circle(300.0, 0.05, 0.5, 61, 17.0)).unwrap();
+        assert!((m.u - 15.0).abs() < 1e-9 && m.v.abs() < 1e-9 && (m.r - 0.05).abs() < 1e-12);
+        assert!((yaw - 0.05 * 47.0).abs() < 1e-9);
+        assert!(mean_motion(&w[..1]).is_none());
+    }
+
+    #[test]
+    fn the_profile_finds_the_phase_of_a_turn_and_holds_its_end() {
+        // A turn whose rate builds up linearly from 0 to 0.04 rad/s over 40 s, then holds, at a
+        // constant 8 m/s: the phase of a ship turning at 0.02 rad/s is ≈ 20 s into the turn.
+        let dt = 0.5;
+        let mut p = Pose::default();
+        let rate = |t: f64| 0.04 * (t / 40.0).min(1.0);
+        let mut poses = vec![p];
+        for i in 0..400 {
+            let t = (i as f64 + 0.5) * dt;
+            p = advance(
+                p,
+                Motion {
+                    u: 8.0,
+                    v: 0.0,
+                    r: rate(t),
+                },
+                dt,
+            );
+            poses.push(p);
+        }
+        let track = Track::new(dt, poses).unwrap();
+        let prof = MotionProfile::of(&track, 5.0);
+        let ph = prof.phase(Motion {
+            u: 8.0,
+            v: 0.0,
+            r: 0.02,
+        });
+        assert!((ph - 20.0).abs() < 1.5, "{ph}");
+        assert!((prof.at(150.0).r - 0.04).abs() < 1e-6);
+        // Beyond the end the last motion holds (a circle, not a line).
+        assert_eq!(prof.at(1e4), *prof.motion.last().unwrap());
+        // The mean-motion path from a live ship 20 s into the turn (its own heading 1.0 rad)
+        // turns at the growing rate: after 20 s its yaw has grown by ≈ ∫ r = 0.6 rad.
+        let live = Pose {
+            x: 5.0,
+            y: 7.0,
+            yaw: 1.0,
+        };
+        let mut out = Vec::new();
+        mean_motion_path(
+            &prof,
+            ph,
+            live,
+            1.0,
+            Motion {
+                u: 8.0,
+                v: 0.0,
+                r: 0.02,
+            },
+            dt,
+            41,
+            &mut out,
+        );
+        assert_eq!(out.len(), 41);
+        assert_eq!(out[0], live);
+        assert!((out[40].yaw - 1.6).abs() < 0.03, "{}", out[40].yaw);
+    }
+
+    #[test]
+    fn nearest_time_projects_onto_the_mean_track() {
+        let e = line(0.5, 20, 0.0, 10.0, 0.0, 0.0);
+        assert!((nearest_time(&e, 23.0, 4.0) - 2.3).abs() < 1e-12);
+        assert_eq!(nearest_time(&e, -50.0, 0.0), 0.0);
+        assert!((nearest_time(&e, 1e3, 0.0) - 9.5).abs() < 1e-12);
     }
 }

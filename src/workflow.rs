@@ -301,6 +301,7 @@ pub fn train_on(
                 "epoch": e.epoch, "train_loss": e.train_loss, "val_loss": e.val_loss, "seconds": e.seconds
             })).collect::<Vec<_>>(),
         }),
+        calibration: None,
     };
     let files = ModelFiles {
         meta,

@@ -53,6 +53,7 @@ QUALITY_FLAGS = (
     ("stale_wave_field", 1 << 2),
     ("degraded", 1 << 3),
     ("outside_prediction_zone", 1 << 4),
+    ("uncalibrated_sigma", 1 << 5),
 )
 
 #: ``Status`` rejection counters, by index.

@@ -192,6 +192,7 @@ pub fn synthetic_model(probes: usize) -> Result<Model, ModelError> {
         scenario: "bench".into(),
         training_voyages_hash: String::new(),
         training: serde_json::Value::Null,
+        calibration: None,
     };
     Ok(Model::from_files(&ModelFiles { meta, weights }, [0; 16]))
 }

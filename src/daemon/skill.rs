@@ -271,7 +271,7 @@ pub fn add_voyage(
             }
             // Whether the nowcast was inside: the zone at the probes now.
             if let Some(zone) = &field.zone {
-                let live = tick::pose_at(model, &sample, state.start.unwrap_or(t), t);
+                let live = tick::live_frame(model, &state.track, &sample, t).pose;
                 if tick::valid_steps(Some(zone), &model.meta.probes, &[live, live], &[t, t]) == 1 {
                     inside_now[k - 1] += 1;
                 }

@@ -3,12 +3,15 @@
 //! [`step`] is a function of (state, inputs, model, settings) with no clock, no I/O and no
 //! global generator: the dropout masks come from the members' generators inside the
 //! [`TickState`]. Every tick at data time `t` it
-//! 1. places the frame: the ship's pose at `t` (the latest accepted ship state, dead reckoned
-//!    with the estimated frame's mean motion when it is older than `t`) and, over the horizon,
-//!    the model's frame mode: *estimated* (the paper's mean track from the voyage start, the
-//!    first tick) or *anchored* (the live pose predicted ahead with the mean motion,
-//!    [`frame::anchored_path`]; a model trained on the *actual* frame runs anchored too, the
-//!    actual future track being unknown);
+//! 1. places the frame from the live ship alone, never from when the daemon started: the ship's
+//!    mean motion over the last [`MOTION_WINDOW_S`] of accepted ship states ([`LiveFrame`]:
+//!    surge, sway, yaw rate, mean heading, and the manoeuvre's phase on the estimated frame
+//!    matched by speed and yaw rate), the pose at `t` (the latest ship state, dead reckoned
+//!    with that motion when older than `t`) and, over the horizon, the model's frame mode:
+//!    *estimated* (the paper's mean track from the phase nearest the live position) or
+//!    *anchored* (the live pose moved on with the live mean motion, changed as the estimated
+//!    frame's motion changes from the matched phase on: [`frame::mean_motion_path`]; a model
+//!    trained on the *actual* frame runs anchored too, the actual future track being unknown);
 //! 2. evaluates the wave field at the probes now and at `t + h dt`, `h = 1..=H`, along it;
 //! 3. steps the live ensemble once with the nowcast input, then rolls a copy forward H steps;
 //! 4. writes the nowcast and per DoF and step the mean and std in SI units, with the quality
@@ -19,12 +22,13 @@
 //! probe sampling, standardisation and ensemble step, so a replayed voyage gives the offline
 //! nowcasts bit for bit.
 
+use std::collections::VecDeque;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::frame::{self, FrameMode, Pose};
+use crate::frame::{self, FrameMode, Motion, MotionProfile, Pose};
 use crate::model::ModelError;
 use crate::model::dir::{self, META_FILE, ModelFiles, ModelMeta, WEIGHTS_FILE};
 use crate::model::ensemble::{self, EnsembleState, Mode, Prediction, Prepared};
@@ -43,7 +47,15 @@ pub struct Model {
     pub prepared: Prepared,
     /// First 16 bytes of SHA-256 over `model.json` then `weights.safetensors`.
     pub id: [u8; 16],
+    /// The estimated frame's mean motion against time (windows of [`MOTION_WINDOW_S`]).
+    pub profile: MotionProfile,
 }
+
+/// The window (s of data time) over which the live ship's mean motion is measured: long enough
+/// to average several wave encounters out of the surge, sway and yaw, short against a turn's
+/// build-up, and shorter than the default warm-up (90 s), so that after the warm-up no
+/// forecast depends on when the daemon started.
+pub const MOTION_WINDOW_S: f64 = 30.0;
 
 impl Model {
     /// Loads and validates a model directory.
@@ -68,6 +80,7 @@ impl Model {
             meta: files.meta.clone(),
             prepared: Prepared::new(&files.weights),
             id,
+            profile: MotionProfile::of(&files.meta.estimated_frame, MOTION_WINDOW_S),
         }
     }
 
@@ -175,13 +188,18 @@ pub struct TickInputs<'a> {
     pub degraded: bool,
 }
 
-/// The daemon's state between ticks: the live ensemble and where the voyage started.
+/// The daemon's state between ticks: the live ensemble and the ship's recent track.
 /// Serialisable (keyframes: a restarted daemon resumes warm).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TickState {
     pub ensemble: EnsembleState,
-    /// Data time of the first tick since the (re)start: the frame's origin in time.
+    /// Data time of the first tick since the (re)start. Only informative: no frame depends on
+    /// it (the frame comes from the live ship, [`LiveFrame`]).
     pub start: Option<f64>,
+    /// The accepted ship states of the last [`MOTION_WINDOW_S`] (time ascending, distinct
+    /// times): the live ship's mean motion. Absent in keyframes written before it existed.
+    #[serde(default)]
+    pub track: VecDeque<ShipSample>,
     /// Ticks stepped since the (re)start.
     pub ticks: u64,
     /// Forecasts issued since the daemon started (the forecast's `seq`; kept on restart).
@@ -199,6 +217,7 @@ impl TickState {
                 settings.mode(),
             )?,
             start: None,
+            track: VecDeque::new(),
             ticks: 0,
             issued: 0,
         })
@@ -214,28 +233,95 @@ impl TickState {
     }
 }
 
-/// The ship's pose at data time `t` from the sample `ship` (`ship.t ≤ t`): the sample itself
-/// when it is at `t`, else dead reckoned with the estimated frame's mean motion.
-pub fn pose_at(model: &Model, ship: &ShipSample, start: f64, t: f64) -> Pose {
-    let tau = t - ship.t;
-    if tau <= 0.0 {
-        ship.pose
-    } else {
-        frame::anchored(&model.meta.estimated_frame, ship.pose, ship.t - start, tau)
+/// Where the live ship is and how it moves, from its recent track alone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiveFrame {
+    /// The pose at the tick's time (dead reckoned when the ship state is older).
+    pub pose: Pose,
+    /// The mean motion over the last [`MOTION_WINDOW_S`].
+    pub motion: Motion,
+    /// The mean heading at the tick's time (rad): the yaw without its wave-induced oscillation.
+    pub mean_yaw: f64,
+    /// The manoeuvre's phase on the estimated frame (s since its start) matched by the live
+    /// speed and yaw rate ([`MotionProfile::phase`]).
+    pub phase: f64,
+    /// The mean motion was measured (false: fewer than two ship states yet; the estimated
+    /// frame's initial motion stands in, during the warm-up).
+    pub measured: bool,
+}
+
+impl TickState {
+    /// Adds an accepted ship state to the track (a repeat of the last one is not added) and
+    /// drops what falls out of the window.
+    pub fn observe(&mut self, ship: &ShipSample) {
+        if self.track.back().is_none_or(|b| ship.t > b.t) {
+            self.track.push_back(*ship);
+        }
+        while self
+            .track
+            .front()
+            .is_some_and(|f| f.t < ship.t - MOTION_WINDOW_S - 1e-9)
+        {
+            self.track.pop_front();
+        }
     }
 }
 
-/// The frame at `t + h dt`, `h = 0..=horizon`, for the model's frame mode.
-pub fn frame_path(model: &Model, live: Pose, start: f64, t: f64, horizon: usize) -> Vec<Pose> {
+/// The live frame at data time `t` from the ship's recent `track` and its latest state `ship`
+/// (`ship.t ≤ t`).
+pub fn live_frame(model: &Model, track: &VecDeque<ShipSample>, ship: &ShipSample, t: f64) -> LiveFrame {
+    let window: Vec<(f64, Pose)> = track
+        .iter()
+        .filter(|s| s.t <= ship.t)
+        .map(|s| (s.t, s.pose))
+        .collect();
+    let (motion, mean_yaw, measured) = match frame::mean_motion(&window) {
+        Some((m, yaw)) => (m, yaw, true),
+        None => (model.profile.at(0.0), ship.pose.yaw, false),
+    };
+    let phase = if measured {
+        model.profile.phase(motion)
+    } else {
+        0.0
+    };
+    let tau = t - ship.t;
+    let (pose, mean_yaw) = if tau > 0.0 {
+        (frame::advance(ship.pose, motion, tau), mean_yaw + motion.r * tau)
+    } else {
+        (ship.pose, mean_yaw)
+    };
+    LiveFrame {
+        pose,
+        motion,
+        mean_yaw,
+        phase,
+        measured,
+    }
+}
+
+/// The frame at `t + h dt`, `h = 0..=horizon`, for the model's frame mode, from the live frame.
+pub fn frame_path(model: &Model, live: &LiveFrame, horizon: usize) -> Vec<Pose> {
     let est = &model.meta.estimated_frame;
     let dt = model.dt();
     match model.meta.frame_mode {
-        FrameMode::Estimated => (0..=horizon)
-            .map(|h| est.pose_at(t - start + h as f64 * dt))
-            .collect(),
+        FrameMode::Estimated => {
+            let t0 = frame::nearest_time(est, live.pose.x, live.pose.y);
+            (0..=horizon)
+                .map(|h| est.pose_at(t0 + h as f64 * dt))
+                .collect()
+        }
         FrameMode::Actual | FrameMode::Anchored => {
             let mut out = Vec::with_capacity(horizon + 1);
-            frame::anchored_path(est, live, t - start, dt, horizon + 1, &mut out);
+            frame::mean_motion_path(
+                &model.profile,
+                live.phase,
+                live.pose,
+                live.mean_yaw,
+                live.motion,
+                dt,
+                horizon + 1,
+                &mut out,
+            );
             out
         }
     }
@@ -269,6 +355,56 @@ pub fn valid_steps(
     }
 }
 
+/// The standardised probe inputs `[step][probe]` along `path` at `times`.
+fn probe_inputs(
+    model: &Model,
+    field: &waves::WaveField,
+    path: &[Pose],
+    times: &[f64],
+) -> Result<Vec<f32>, ModelError> {
+    let raw = probes::elevations(field, &model.meta.probes, path, times)
+        .map_err(|e| ModelError::Input(format!("probes: {e}")))?;
+    Ok(model.meta.scaler_x.apply_f32(&raw))
+}
+
+/// Applies the model's σ calibration, if it has one, to `std` (`[step][dof]`, physical units)
+/// whose first step is lead `first_lead` (0: the nowcast, 1: the first step ahead).
+pub fn calibrate(model: &Model, first_lead: usize, std: &mut [f64]) {
+    let Some(c) = &model.meta.calibration else {
+        return;
+    };
+    for (i, row) in std.chunks_mut(FORECAST_DOFS).enumerate() {
+        for (d, v) in row.iter_mut().enumerate() {
+            *v *= c.scale(d, first_lead + i);
+        }
+    }
+}
+
+/// The forecast ahead (mean and published σ `[step][dof]`, steps `1..=H` with `H =
+/// path.len() − 1`) that the state left by [`step`] at data time `t` gives along another frame
+/// `path` (`path[0]`, the nowcast's frame, is not used): what the evaluation compares the
+/// daemon's frame with (the voyage's true future track, the frame of the daemon's start). The
+/// live state is not changed.
+pub fn ahead_on_path(
+    state: &TickState,
+    model: &Model,
+    field: &waves::WaveField,
+    t: f64,
+    path: &[Pose],
+) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
+    let h = path.len().saturating_sub(1);
+    if h == 0 {
+        return Ok((vec![], vec![]));
+    }
+    let times: Vec<f64> = (0..=h).map(|i| t + i as f64 * model.dt()).collect();
+    let x = probe_inputs(model, field, path, &times)?;
+    let k = model.meta.probes.len();
+    let ahead = ensemble::rollout(&state.ensemble, &model.prepared, &x[k..], h)?;
+    let (mean, mut std) = ensemble::to_physical(&ahead, &model.meta.scaler_y)?;
+    calibrate(model, 1, &mut std);
+    Ok((mean, std))
+}
+
 /// Runs one tick: steps `state` and writes the forecast into `out` (every field set).
 pub fn step(
     state: &mut TickState,
@@ -278,15 +414,14 @@ pub fn step(
     out: &mut Forecast,
 ) -> Result<(), ModelError> {
     let t = inputs.t;
-    let start = *state.start.get_or_insert(t);
-    let live = pose_at(model, inputs.ship, start, t);
+    state.start.get_or_insert(t);
+    state.observe(inputs.ship);
+    let live = live_frame(model, &state.track, inputs.ship, t);
     let h = settings.horizon;
-    let path = frame_path(model, live, start, t, h);
+    let path = frame_path(model, &live, h);
     let times: Vec<f64> = (0..=h).map(|i| t + i as f64 * model.dt()).collect();
     let layout = &model.meta.probes;
-    let raw = probes::elevations(&inputs.field.field, layout, &path, &times)
-        .map_err(|e| ModelError::Input(format!("probes: {e}")))?;
-    let x = model.meta.scaler_x.apply_f32(&raw);
+    let x = probe_inputs(model, &inputs.field.field, &path, &times)?;
     let k = layout.len();
 
     let now = ensemble::run(&mut state.ensemble, &model.prepared, &x[..k], 1)?;
@@ -303,10 +438,15 @@ pub fn step(
     state.ticks += 1;
     state.issued += 1;
     let scaler = &model.meta.scaler_y;
-    let (now_mean, now_std) = ensemble::to_physical(&now, scaler)?;
-    let (mean, std) = ensemble::to_physical(&ahead, scaler)?;
+    let (now_mean, mut now_std) = ensemble::to_physical(&now, scaler)?;
+    let (mean, mut std) = ensemble::to_physical(&ahead, scaler)?;
+    calibrate(model, 0, &mut now_std);
+    calibrate(model, 1, &mut std);
 
     let mut q = 0;
+    if model.meta.calibration.is_none() {
+        q |= quality::UNCALIBRATED_SIGMA;
+    }
     if state.ticks <= settings.warmup_ticks {
         q |= quality::WARMING_UP;
     }

@@ -1,7 +1,9 @@
 //! The model directory: `weights.safetensors` (f32, PyTorch's names and layout) and
 //! `model.json` (architecture, outputs and their names and units, probe layout, frame mode and
 //! estimated frame, scalers, scenario, a hash of the training voyages, free training info and a
-//! format version). Loading validates all of it and names what is wrong and where.
+//! format version), and optionally the σ calibration by lead time ([`Calibration`], written by
+//! `shipcast calibrate`). Loading validates all of it and names what is wrong and where; a
+//! model without calibration loads and says so (`calibration` absent).
 //!
 //! Owns the format only; the contents come from `train` (scalers, datasets), `probes` and
 //! `frame`.
@@ -46,6 +48,71 @@ pub struct ModelMeta {
     /// Free training record: epochs run, seed, learning rate, seconds, command line, …
     #[serde(default)]
     pub training: serde_json::Value,
+    /// The ensemble σ's correction by DoF and lead (`shipcast calibrate`); absent: the
+    /// published σ is the raw MC-dropout spread.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calibration: Option<Calibration>,
+}
+
+/// The correction of the ensemble's σ by DoF and lead time, fitted on calibration voyages kept
+/// apart from training and evaluation: the published σ at lead `h` (0 the nowcast) of DoF `d`
+/// is the MC-dropout σ times `scale[d][h]` (the last lead's scale beyond the fitted horizon).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Calibration {
+    /// How the scale was fitted: `conformal_q95` (the 95 % quantile of |z| / 2, z the
+    /// normalised error, so that ±2σ holds 95 %) or `rms` (the RMS of z, so that z has unit
+    /// variance).
+    pub method: String,
+    /// Hash of the calibration voyages ([`crate::train::dataset::voyages_hash`]).
+    pub voyages_hash: String,
+    /// Calibration voyages and scored forecasts.
+    pub voyages: usize,
+    pub forecasts: u64,
+    /// Ensemble members, the model's dt (s) and the horizon frame the scale was fitted with.
+    pub members: usize,
+    pub dt: f64,
+    #[serde(default)]
+    pub frame: String,
+    /// Data time skipped at each voyage's start (the warm-up, s).
+    pub warmup_s: f64,
+    /// `[dof][lead]`, lead `0..=H`: the σ scale (> 0).
+    pub scale: Vec<Vec<f64>>,
+    /// Free record: seeds, command line, the other method's scales, …
+    #[serde(default)]
+    pub info: serde_json::Value,
+}
+
+impl Calibration {
+    /// The scale for DoF `d` at lead `h` steps (0 the nowcast); 1 for an unknown DoF.
+    pub fn scale(&self, d: usize, h: usize) -> f64 {
+        self.scale
+            .get(d)
+            .and_then(|row| row.get(h).or(row.last()))
+            .copied()
+            .unwrap_or(1.0)
+    }
+
+    fn validate(&self, outputs: usize) -> Result<(), String> {
+        if self.scale.len() != outputs {
+            return Err(format!(
+                "{META_FILE}: calibration.scale has {} rows, spec.outputs is {outputs}",
+                self.scale.len()
+            ));
+        }
+        for (d, row) in self.scale.iter().enumerate() {
+            if row.is_empty() {
+                return Err(format!("{META_FILE}: calibration.scale[{d}] is empty"));
+            }
+            if let Some(h) = row.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(format!(
+                    "{META_FILE}: calibration.scale[{d}][{h}] is {}, expected finite and > 0",
+                    row[h]
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// A whole model directory in memory.
@@ -144,6 +211,9 @@ impl ModelMeta {
         if self.training_voyages_hash.is_empty() {
             return Err(format!("{META_FILE}: training_voyages_hash is empty"));
         }
+        if let Some(c) = &self.calibration {
+            c.validate(s.outputs)?;
+        }
         Ok(())
     }
 }
@@ -234,6 +304,7 @@ mod tests {
             scenario: "course-keeping".into(),
             training_voyages_hash: "abc123".into(),
             training: serde_json::json!({"epochs": 3}),
+            calibration: None,
         };
         let weights = Weights::init(&spec, 1).unwrap();
         ModelFiles { meta, weights }
@@ -281,6 +352,41 @@ mod tests {
         let s = sample();
         save(d.path(), &s).unwrap();
         assert_eq!(load(d.path()).unwrap(), s);
+    }
+
+    #[test]
+    fn calibration_round_trips_and_is_checked() {
+        let d = tempfile::tempdir().unwrap();
+        let mut s = sample();
+        // Absent: loads, and says so.
+        save(d.path(), &s).unwrap();
+        assert!(load(d.path()).unwrap().meta.calibration.is_none());
+        let text = std::fs::read_to_string(d.path().join(META_FILE)).unwrap();
+        assert!(!text.contains("calibration"), "{text}");
+        let c = Calibration {
+            method: "conformal_q95".into(),
+            voyages_hash: "feed".into(),
+            voyages: 2,
+            forecasts: 10,
+            members: 4,
+            dt: 0.5,
+            frame: "mean_motion".into(),
+            warmup_s: 90.0,
+            scale: vec![vec![1.0, 2.0, 3.0]; 6],
+            info: serde_json::Value::Null,
+        };
+        assert_eq!(c.scale(1, 0), 1.0);
+        assert_eq!(c.scale(1, 2), 3.0);
+        assert_eq!(c.scale(1, 99), 3.0);
+        assert_eq!(c.scale(9, 0), 1.0);
+        s.meta.calibration = Some(c);
+        save(d.path(), &s).unwrap();
+        assert_eq!(load(d.path()).unwrap(), s);
+        let e = load_err(|p| {
+            save(p, &s).unwrap();
+            edit_meta(p, |v| v["calibration"]["scale"][4][1] = (-1.0).into())
+        });
+        assert!(e.contains("calibration.scale[4][1] is -1"), "{e}");
     }
 
     #[test]

@@ -46,13 +46,19 @@ pub mod quality {
     /// Part of the horizon lies outside the wave field's prediction zone (steps past
     /// `valid_steps`).
     pub const OUTSIDE_PREDICTION_ZONE: u32 = 1 << 4;
+    /// The published σ is the raw MC-dropout spread: the model has no `calibration` block
+    /// (`shipcast calibrate`), and that spread under-covers the truth ahead of the nowcast.
+    /// Clear: σ is calibrated by DoF and lead so that ±2σ holds the truth about 95 % of the
+    /// time on the calibration voyages.
+    pub const UNCALIBRATED_SIGMA: u32 = 1 << 5;
     /// Every flag, with its name (for logs and the JSON twin).
-    pub const NAMES: [(u32, &str); 5] = [
+    pub const NAMES: [(u32, &str); 6] = [
         (WARMING_UP, "warming_up"),
         (STALE_SHIP_STATE, "stale_ship_state"),
         (STALE_WAVE_FIELD, "stale_wave_field"),
         (DEGRADED, "degraded"),
         (OUTSIDE_PREDICTION_ZONE, "outside_prediction_zone"),
+        (UNCALIBRATED_SIGMA, "uncalibrated_sigma"),
     ];
 
     /// The names of the bits set in `bits`.

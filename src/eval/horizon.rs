@@ -1,0 +1,914 @@
+//! Horizon skill: `shipcast evaluate --horizon` and `shipcast calibrate`.
+//!
+//! Drives the daemon's own tick ([`tick::step`]) over held-out voyages exactly as
+//! `serve --clock lockstep` does — one tick per ship state, the voyage's true sea as the
+//! received wave field, no IPC — and scores every scored forecast against the realised motion,
+//! per DoF and lead `h = 0..=H` (0 the nowcast): skill `1 − MSE/var`, correlation, RMS error,
+//! the CRPS of the published Gaussian (mean, σ), and the share of the truth inside ±1σ and ±2σ.
+//! The first [`HorizonOptions::warmup_s`] of each voyage (the daemon's warm-up) are not scored.
+//! Beside it at the same leads:
+//! - *persistence*: the nowcast's mean held over the horizon (a point forecast: its CRPS is the
+//!   absolute error);
+//! - *mean-motion frame*: the daemon's mean-motion frame ([`tick::frame_path`]) when the daemon
+//!   runs another frame (otherwise the main scores are the mean-motion frame's);
+//! - *true-track frame*: the probes along the voyage's realised future track — no frame
+//!   estimator can do better, so it bounds what any frame can reach with this network;
+//! - *start-anchored frame*: the frame before issue 12 (the estimated frame's mean motion
+//!   indexed by the time since the daemon — here the voyage — started, [`frame::anchored_path`]).
+//!
+//! The scoring ([`Acc`]) is plain arithmetic on numbers, unit-tested on hand-made inputs.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::daemon::tick::{
+    self, FieldSample, Model, ShipSample, TickInputs, TickSettings, TickState,
+};
+use crate::frame::{self, Pose};
+use crate::model::ModelError;
+use crate::msg::{FORECAST_DOFS, Forecast, ShipStateJson};
+use crate::waves::WaveField;
+
+/// Running sums for one (DoF, lead): enough for every score.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Acc {
+    pub n: u64,
+    /// Σ (μ − y)², Σ y, Σ y², Σ μ, Σ μ², Σ μ y.
+    pub e2: f64,
+    pub y: f64,
+    pub y2: f64,
+    pub p: f64,
+    pub p2: f64,
+    pub py: f64,
+    /// Σ CRPS of N(μ, σ²) at y.
+    pub crps: f64,
+    /// Truths with |y − μ| ≤ σ and ≤ 2σ.
+    pub in1: u64,
+    pub in2: u64,
+}
+
+impl Acc {
+    /// Adds one forecast (mean `mu`, published σ `sigma` ≥ 0) of the realised value `y`.
+    pub fn add(&mut self, mu: f64, sigma: f64, y: f64) {
+        self.n += 1;
+        let e = mu - y;
+        self.e2 += e * e;
+        self.y += y;
+        self.y2 += y * y;
+        self.p += mu;
+        self.p2 += mu * mu;
+        self.py += mu * y;
+        self.crps += gaussian_crps(mu, sigma, y);
+        if e.abs() <= sigma {
+            self.in1 += 1;
+        }
+        if e.abs() <= 2.0 * sigma {
+            self.in2 += 1;
+        }
+    }
+
+    fn n(&self) -> f64 {
+        self.n as f64
+    }
+
+    /// Variance of the realised values (population).
+    pub fn var_truth(&self) -> f64 {
+        let n = self.n();
+        (self.y2 / n - (self.y / n).powi(2)).max(0.0)
+    }
+
+    /// `1 − MSE / var(y)`: 1 perfect, 0 no better than the realised mean.
+    pub fn skill(&self) -> f64 {
+        1.0 - self.mse() / self.var_truth()
+    }
+
+    pub fn mse(&self) -> f64 {
+        self.e2 / self.n()
+    }
+
+    pub fn rmse(&self) -> f64 {
+        self.mse().sqrt()
+    }
+
+    /// Pearson correlation of the mean with the realised value.
+    pub fn correlation(&self) -> f64 {
+        let n = self.n();
+        let cov = self.py / n - (self.p / n) * (self.y / n);
+        let vp = (self.p2 / n - (self.p / n).powi(2)).max(0.0);
+        cov / (vp * self.var_truth()).sqrt()
+    }
+
+    /// Mean CRPS (the DoF's unit).
+    pub fn crps(&self) -> f64 {
+        self.crps / self.n()
+    }
+
+    /// Share inside ±1σ and ±2σ.
+    pub fn within_1sigma(&self) -> f64 {
+        self.in1 as f64 / self.n()
+    }
+
+    pub fn within_2sigma(&self) -> f64 {
+        self.in2 as f64 / self.n()
+    }
+}
+
+/// The error function, |error| < 1.2e-7 (Numerical Recipes' `erfcc`, Chebyshev fit).
+pub fn erf(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let r = t
+        * (-z * z - 1.265_512_23
+            + t * (1.000_023_68
+                + t * (0.374_091_96
+                    + t * (0.096_784_18
+                        + t * (-0.186_288_06
+                            + t * (0.278_868_07
+                                + t * (-1.135_203_98
+                                    + t * (1.488_515_87
+                                        + t * (-0.822_152_23 + t * 0.170_872_77)))))))))
+            .exp();
+    if x >= 0.0 { 1.0 - r } else { r - 1.0 }
+}
+
+/// CRPS of the Gaussian N(μ, σ²) at `y` (Gneiting & Raftery 2007):
+/// `σ [z (2Φ(z) − 1) + 2φ(z) − 1/√π]`, `z = (y − μ)/σ`; `|y − μ|` for σ = 0 (a point forecast).
+pub fn gaussian_crps(mu: f64, sigma: f64, y: f64) -> f64 {
+    if !(sigma > 0.0) {
+        return (y - mu).abs();
+    }
+    let z = (y - mu) / sigma;
+    let pdf = (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let cdf2m1 = erf(z / std::f64::consts::SQRT_2);
+    sigma * (z * cdf2m1 + 2.0 * pdf - 1.0 / std::f64::consts::PI.sqrt())
+}
+
+/// Scores `[dof][lead]`, lead `0..=H`.
+pub type Scores = Vec<Vec<Acc>>;
+
+fn empty(horizon: usize) -> Scores {
+    vec![vec![Acc::default(); horizon + 1]; FORECAST_DOFS]
+}
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct HorizonOptions {
+    /// As `[ensemble]`: members, horizon, seed, warm-up ticks (the daemon's settings).
+    pub settings: TickSettings,
+    /// Data time not scored at each voyage's start (s): the warm-up.
+    pub warmup_s: f64,
+    /// A forecast is scored every this many ticks (the ticks between still step the LSTM, as
+    /// the daemon does, at horizon 0).
+    pub score_every: usize,
+    /// Also score the true-track and the start-anchored frames (two more rollouts per scored
+    /// tick).
+    pub baselines: bool,
+    /// Keep the normalised errors `(y − μ)/σ_raw` per DoF and lead (for `calibrate`).
+    pub keep_z: bool,
+}
+
+/// Scores over voyages.
+#[derive(Debug, Clone, Serialize)]
+pub struct HorizonReport {
+    pub dt: f64,
+    pub horizon: usize,
+    pub members: usize,
+    pub dof_names: Vec<String>,
+    pub dof_units: Vec<String>,
+    /// The daemon's frame.
+    pub frame: String,
+    /// Whether the published σ is calibrated (the model has a calibration block).
+    pub calibrated: bool,
+    pub warmup_s: f64,
+    pub voyages: usize,
+    pub forecasts: u64,
+    /// The published forecast.
+    pub main: Scores,
+    /// The same means with the raw MC-dropout σ (the calibration undone).
+    pub raw: Scores,
+    pub persistence: Scores,
+    pub true_track: Option<Scores>,
+    pub start_anchored: Option<Scores>,
+    /// With [`HorizonOptions::keep_z`]: `[dof][lead]` normalised errors with the raw σ.
+    #[serde(skip)]
+    pub z: Vec<Vec<Vec<f64>>>,
+    /// Seconds spent ticking.
+    pub seconds: f64,
+}
+
+impl HorizonReport {
+    pub fn new(model: &Model, opts: &HorizonOptions) -> Self {
+        let h = opts.settings.horizon;
+        Self {
+            dt: model.dt(),
+            horizon: h,
+            members: opts.settings.members,
+            dof_names: model.meta.dof_names.clone(),
+            dof_units: model.meta.dof_units.clone(),
+            frame: "mean_motion".into(),
+            calibrated: model.meta.calibration.is_some(),
+            warmup_s: opts.warmup_s,
+            voyages: 0,
+            forecasts: 0,
+            main: empty(h),
+            raw: empty(h),
+            persistence: empty(h),
+            true_track: opts.baselines.then(|| empty(h)),
+            start_anchored: opts.baselines.then(|| empty(h)),
+            z: if opts.keep_z {
+                vec![vec![Vec::new(); h + 1]; FORECAST_DOFS]
+            } else {
+                Vec::new()
+            },
+            seconds: 0.0,
+        }
+    }
+
+    /// Lead times (s), `0..=H`.
+    pub fn leads_s(&self) -> Vec<f64> {
+        (0..=self.horizon).map(|h| h as f64 * self.dt).collect()
+    }
+}
+
+fn sample(s: &ShipStateJson) -> ShipSample {
+    ShipSample {
+        t: s.t,
+        pose: Pose {
+            x: s.x,
+            y: s.y,
+            yaw: s.yaw,
+        },
+    }
+}
+
+/// Adds one voyage to `report`: the daemon's tick started at `states[0]`, ticking once per
+/// ship state with `field` as the received wave field; forecasts are scored from data time
+/// `score_from` (default: the first state's time plus the warm-up) while the truth reaches
+/// the horizon.
+pub fn add_voyage(
+    report: &mut HorizonReport,
+    model: &Model,
+    opts: &HorizonOptions,
+    states: &[ShipStateJson],
+    field: &WaveField,
+    score_from: Option<f64>,
+) -> Result<(), ModelError> {
+    let started = std::time::Instant::now();
+    let Some(first) = states.first() else {
+        return Ok(());
+    };
+    let h = opts.settings.horizon;
+    let dt = model.dt();
+    let outputs = model.meta.outputs;
+    let labels: Vec<[f64; FORECAST_DOFS]> = states.iter().map(|s| outputs.label(s)).collect();
+    let mut quiet = opts.settings.clone();
+    quiet.horizon = 0;
+    let truth = FieldSample {
+        t: first.t,
+        field: field.clone(),
+        zone: None,
+    };
+    let from = score_from.unwrap_or(first.t + opts.warmup_s);
+    let mut state = TickState::new(model, &opts.settings)?;
+    let mut out = Box::<Forecast>::default();
+    let scale = |d: usize, lead: usize| {
+        model
+            .meta
+            .calibration
+            .as_ref()
+            .map_or(1.0, |c| c.scale(d, lead))
+    };
+    let mut candidates = 0usize;
+    for (i, s) in states.iter().enumerate() {
+        let t = s.t;
+        let score = i + h < states.len() && t >= from - 1e-9 && {
+            candidates += 1;
+            (candidates - 1).is_multiple_of(opts.score_every.max(1))
+        };
+        let ship = sample(s);
+        let inputs = TickInputs {
+            t,
+            ship: &ship,
+            field: &truth,
+            degraded: false,
+        };
+        let settings = if score { &opts.settings } else { &quiet };
+        tick::step(&mut state, &inputs, model, settings, &mut out)?;
+        if !score {
+            continue;
+        }
+        report.forecasts += 1;
+        let truth_at = |lead: usize, d: usize| labels[i + lead][d];
+        for d in 0..FORECAST_DOFS {
+            let (m0, s0) = (out.nowcast_mean[d], out.nowcast_std[d]);
+            for lead in 0..=h {
+                let (m, sd) = if lead == 0 {
+                    (m0, s0)
+                } else {
+                    (out.mean[d][lead - 1], out.std[d][lead - 1])
+                };
+                let y = truth_at(lead, d);
+                report.main[d][lead].add(m, sd, y);
+                let raw = sd / scale(d, lead);
+                report.raw[d][lead].add(m, raw, y);
+                report.persistence[d][lead].add(m0, 0.0, y);
+                if let Some(z) = report.z.get_mut(d) {
+                    z[lead].push((y - m) / raw.max(1e-12));
+                }
+            }
+        }
+        if !opts.baselines {
+            continue;
+        }
+        let true_path: Vec<Pose> = states[i..=i + h].iter().map(|s| sample(s).pose).collect();
+        let mut start_path = Vec::with_capacity(h + 1);
+        frame::anchored_path(
+            &model.meta.estimated_frame,
+            ship.pose,
+            t - first.t,
+            dt,
+            h + 1,
+            &mut start_path,
+        );
+        for (path, scores) in [
+            (&true_path, report.true_track.as_mut()),
+            (&start_path, report.start_anchored.as_mut()),
+        ] {
+            let Some(scores) = scores else { continue };
+            let (mean, std) = tick::ahead_on_path(&state, model, field, t, path)?;
+            for (d, row) in scores.iter_mut().enumerate() {
+                row[0].add(out.nowcast_mean[d], out.nowcast_std[d], truth_at(0, d));
+                for lead in 1..=h {
+                    let k = (lead - 1) * FORECAST_DOFS + d;
+                    row[lead].add(mean[k], std[k], truth_at(lead, d));
+                }
+            }
+        }
+    }
+    report.voyages += 1;
+    report.seconds += started.elapsed().as_secs_f64();
+    Ok(())
+}
+
+/// Scores `model` over `voyages` (each ticked from its first ship state with its own true sea).
+pub fn run(
+    model: &Model,
+    voyages: &[crate::train::dataset::VoyageData],
+    opts: &HorizonOptions,
+) -> Result<HorizonReport, ModelError> {
+    let mut report = HorizonReport::new(model, opts);
+    for v in voyages {
+        add_voyage(&mut report, model, opts, &v.states, &v.field, None)?;
+        tracing::info!(
+            voyage = %v.name,
+            forecasts = report.forecasts,
+            seconds = report.seconds,
+            "voyage scored"
+        );
+    }
+    Ok(report)
+}
+
+/// The calibration block from a report run with [`HorizonOptions::keep_z`] on calibration
+/// voyages (hash `voyages_hash`): both methods' scales are fitted, `method`'s is applied and
+/// the other's kept in `info` for comparison.
+pub fn calibration(
+    report: &HorizonReport,
+    method: CalibrationMethod,
+    voyages_hash: String,
+    info: serde_json::Value,
+) -> crate::model::dir::Calibration {
+    let other = match method {
+        CalibrationMethod::ConformalQ95 => CalibrationMethod::Rms,
+        CalibrationMethod::Rms => CalibrationMethod::ConformalQ95,
+    };
+    let mut info = match info {
+        serde_json::Value::Object(m) => m,
+        serde_json::Value::Null => serde_json::Map::new(),
+        v => serde_json::Map::from_iter([("note".to_owned(), v)]),
+    };
+    info.insert(
+        format!("scale_{}", other.as_str()),
+        serde_json::json!(fit_calibration(&report.z, other)),
+    );
+    crate::model::dir::Calibration {
+        method: method.as_str().into(),
+        voyages_hash,
+        voyages: report.voyages,
+        forecasts: report.forecasts,
+        members: report.members,
+        dt: report.dt,
+        frame: report.frame.clone(),
+        warmup_s: report.warmup_s,
+        scale: fit_calibration(&report.z, method),
+        info: info.into(),
+    }
+}
+
+/// The per-DoF metric rows of `scores` as `horizon.json` holds them.
+fn rows(scores: &Scores, names: &[String], full: bool) -> serde_json::Value {
+    let mut m = serde_json::Map::new();
+    for (d, name) in names.iter().enumerate() {
+        let col = |f: fn(&Acc) -> f64| -> Vec<f64> { scores[d].iter().map(f).collect() };
+        let mut o = serde_json::Map::new();
+        o.insert("skill".into(), serde_json::json!(col(Acc::skill)));
+        o.insert("crps".into(), serde_json::json!(col(Acc::crps)));
+        if full {
+            o.insert("correlation".into(), serde_json::json!(col(Acc::correlation)));
+            o.insert("rmse".into(), serde_json::json!(col(Acc::rmse)));
+            o.insert(
+                "within_1sigma".into(),
+                serde_json::json!(col(Acc::within_1sigma)),
+            );
+            o.insert(
+                "within_2sigma".into(),
+                serde_json::json!(col(Acc::within_2sigma)),
+            );
+        }
+        m.insert(name.clone(), o.into());
+    }
+    m.into()
+}
+
+/// `horizon.json` (the shape of issue 12, more keys beside it).
+pub fn to_json(r: &HorizonReport) -> serde_json::Value {
+    let mut baselines = serde_json::Map::new();
+    baselines.insert(
+        "persistence".into(),
+        rows(&r.persistence, &r.dof_names, false),
+    );
+    // The daemon runs the mean-motion frame: its scores are the main ones.
+    baselines.insert(
+        "mean_motion_frame".into(),
+        rows(&r.main, &r.dof_names, true),
+    );
+    if let Some(s) = &r.true_track {
+        baselines.insert("true_track_frame".into(), rows(s, &r.dof_names, true));
+    }
+    if let Some(s) = &r.start_anchored {
+        baselines.insert("start_anchored_frame".into(), rows(s, &r.dof_names, true));
+    }
+    serde_json::json!({
+        "leads_s": r.leads_s(),
+        "dofs": rows(&r.main, &r.dof_names, true),
+        "baselines": baselines,
+        "raw_sigma": rows(&r.raw, &r.dof_names, true),
+        "dof_units": r.dof_units,
+        "frame": r.frame,
+        "calibrated": r.calibrated,
+        "warmup_excluded_s": r.warmup_s,
+        "members": r.members,
+        "horizon_steps": r.horizon,
+        "dt_s": r.dt,
+        "voyages": r.voyages,
+        "forecasts": r.forecasts,
+        "seconds": r.seconds,
+    })
+}
+
+/// Leads (s) of the Markdown table.
+pub const TABLE_LEADS_S: [f64; 7] = [0.0, 5.0, 10.0, 20.0, 30.0, 45.0, 60.0];
+
+/// The Markdown table: per DoF, skill, ±2σ coverage (published; raw in brackets) and CRPS
+/// against persistence's, at [`TABLE_LEADS_S`].
+pub fn markdown(r: &HorizonReport) -> String {
+    let steps: Vec<usize> = TABLE_LEADS_S
+        .iter()
+        .map(|l| (l / r.dt).round() as usize)
+        .filter(|&h| h <= r.horizon)
+        .collect();
+    let mut md = format!(
+        "{} voyages, {} forecasts, N = {}, H = {} ({:.0} s), first {:.0} s of each voyage (warm-up) not scored; frame {}; σ {}.\n\n",
+        r.voyages,
+        r.forecasts,
+        r.members,
+        r.horizon,
+        r.horizon as f64 * r.dt,
+        r.warmup_s,
+        r.frame,
+        if r.calibrated {
+            "calibrated (raw MC dropout in brackets)"
+        } else {
+            "raw MC dropout (no calibration)"
+        }
+    );
+    md.push_str("| DoF | metric |");
+    for &h in &steps {
+        md.push_str(&format!(" {:.0} s |", h as f64 * r.dt));
+    }
+    md.push_str("\n| --- | --- |");
+    md.push_str(&" ---: |".repeat(steps.len()));
+    md.push('\n');
+    for (d, name) in r.dof_names.iter().enumerate() {
+        let mut line = |label: &str, f: &dyn Fn(usize) -> String| {
+            md.push_str(&format!("| {name} | {label} |"));
+            for &h in &steps {
+                md.push_str(&format!(" {} |", f(h)));
+            }
+            md.push('\n');
+        };
+        line("skill", &|h| format!("{:.2}", r.main[d][h].skill()));
+        if let Some(t) = &r.true_track {
+            line("skill, true-track frame", &|h| format!("{:.2}", t[d][h].skill()));
+        }
+        if let Some(t) = &r.start_anchored {
+            line("skill, start-anchored frame", &|h| {
+                format!("{:.2}", t[d][h].skill())
+            });
+        }
+        line("skill, persistence", &|h| {
+            format!("{:.2}", r.persistence[d][h].skill())
+        });
+        line("inside ±2σ", &|h| {
+            if r.calibrated {
+                format!(
+                    "{:.0} % ({:.0} %)",
+                    100.0 * r.main[d][h].within_2sigma(),
+                    100.0 * r.raw[d][h].within_2sigma()
+                )
+            } else {
+                format!("{:.0} %", 100.0 * r.main[d][h].within_2sigma())
+            }
+        });
+        line("CRPS / persistence's", &|h| {
+            format!(
+                "{:.3} / {:.3}",
+                r.main[d][h].crps(),
+                r.persistence[d][h].crps()
+            )
+        });
+    }
+    md
+}
+
+/// Writes `horizon.json`, `horizon.md`, `skill.svg` (skill against lead, with the baselines)
+/// and `coverage.svg` (share inside ±1σ and ±2σ against lead, published and raw) into `out`.
+pub fn write(r: &HorizonReport, out: &Path) -> anyhow::Result<()> {
+    use anyhow::Context;
+
+    use crate::plot::{Chart, Series, XAxis, charts};
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let json = to_json(r);
+    let p = out.join("horizon.json");
+    std::fs::write(&p, serde_json::to_string_pretty(&json)? + "\n")
+        .with_context(|| format!("writing {}", p.display()))?;
+    let md = markdown(r);
+    let p = out.join("horizon.md");
+    std::fs::write(&p, &md).with_context(|| format!("writing {}", p.display()))?;
+    let leads = r.leads_s();
+    let col = |s: &Scores, d: usize, f: fn(&Acc) -> f64| -> Vec<f64> {
+        s[d].iter()
+            .map(f)
+            // Skill below −1 is not drawn: it would squash the rest of the chart.
+            .map(|v| if v < -1.0 { f64::NAN } else { v })
+            .collect()
+    };
+    let mut sources: Vec<(&str, &Scores, &str)> = vec![
+        ("daemon (mean-motion frame)", &r.main, "#1f77b4"),
+        ("persistence", &r.persistence, "#7f7f7f"),
+    ];
+    if let Some(t) = &r.true_track {
+        sources.push(("true future track as frame (bound)", t, "#2ca02c"));
+    }
+    if let Some(t) = &r.start_anchored {
+        sources.push(("frame anchored at the start (before)", t, "#d62728"));
+    }
+    let skill: Vec<Vec<Vec<f64>>> = (0..FORECAST_DOFS)
+        .map(|d| {
+            sources
+                .iter()
+                .map(|(_, s, _)| col(s, d, Acc::skill))
+                .collect()
+        })
+        .collect();
+    let notes: Vec<String> = r.dof_names.clone();
+    let list: Vec<Chart> = skill
+        .iter()
+        .zip(&notes)
+        .map(|(ys, note)| Chart {
+            ylabel: "skill 1 − MSE/var (-)",
+            xlabel: "lead (s)",
+            note,
+            series: ys
+                .iter()
+                .zip(&sources)
+                .map(|(y, (label, _, color))| Series {
+                    label,
+                    x: &leads,
+                    y,
+                    color,
+                })
+                .collect(),
+            ..Chart::default()
+        })
+        .collect();
+    let title = format!(
+        "Forecast skill vs lead, {} voyages, {} forecasts, N = {}, warm-up {:.0} s excluded; skill < −1 not drawn",
+        r.voyages, r.forecasts, r.members, r.warmup_s
+    );
+    let p = out.join("skill.svg");
+    std::fs::write(&p, charts(&title, XAxis::Shared, &list))
+        .with_context(|| format!("writing {}", p.display()))?;
+    let nominal1 = vec![0.6827; leads.len()];
+    let nominal2 = vec![0.9545; leads.len()];
+    let cov: Vec<[Vec<f64>; 4]> = (0..FORECAST_DOFS)
+        .map(|d| {
+            [
+                col(&r.main, d, Acc::within_2sigma),
+                col(&r.main, d, Acc::within_1sigma),
+                col(&r.raw, d, Acc::within_2sigma),
+                col(&r.raw, d, Acc::within_1sigma),
+            ]
+        })
+        .collect();
+    let published = if r.calibrated {
+        "calibrated"
+    } else {
+        "published (raw)"
+    };
+    let l2 = format!("±2σ, {published}");
+    let l1 = format!("±1σ, {published}");
+    let list: Vec<Chart> = cov
+        .iter()
+        .zip(&notes)
+        .map(|(c, note)| {
+            let mut series = vec![
+                Series {
+                    label: &l2,
+                    x: &leads,
+                    y: &c[0],
+                    color: "#1f77b4",
+                },
+                Series {
+                    label: &l1,
+                    x: &leads,
+                    y: &c[1],
+                    color: "#17becf",
+                },
+            ];
+            if r.calibrated {
+                series.push(Series {
+                    label: "±2σ, raw MC dropout",
+                    x: &leads,
+                    y: &c[2],
+                    color: "#d62728",
+                });
+                series.push(Series {
+                    label: "±1σ, raw MC dropout",
+                    x: &leads,
+                    y: &c[3],
+                    color: "#ff9896",
+                });
+            }
+            series.push(Series {
+                label: "nominal 95.4 %",
+                x: &leads,
+                y: &nominal2,
+                color: "black",
+            });
+            series.push(Series {
+                label: "nominal 68.3 %",
+                x: &leads,
+                y: &nominal1,
+                color: "#7f7f7f",
+            });
+            Chart {
+                ylabel: "share inside (-)",
+                xlabel: "lead (s)",
+                note,
+                series,
+                ..Chart::default()
+            }
+        })
+        .collect();
+    let title = format!(
+        "Reliability: share of the truth inside the forecast's ±1σ and ±2σ vs lead, {} forecasts",
+        r.forecasts
+    );
+    let p = out.join("coverage.svg");
+    std::fs::write(&p, charts(&title, XAxis::Shared, &list))
+        .with_context(|| format!("writing {}", p.display()))?;
+    Ok(())
+}
+
+/// What `evaluate --horizon` and `calibrate` run: the daemon's defaults unless given.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    pub members: usize,
+    pub horizon: usize,
+    pub seed: u64,
+    /// Data time not scored at each voyage's start (s); also the tick's warm-up.
+    pub warmup_s: f64,
+    pub score_every: usize,
+    pub baselines: bool,
+}
+
+impl RunConfig {
+    /// The daemon's `[ensemble]` defaults (N = 16, H = 120, warm-up 90 s), every 4th tick
+    /// scored, baselines on.
+    pub fn daemon_defaults() -> Self {
+        let e = crate::daemon::config::EnsembleSection::default();
+        Self {
+            members: e.members,
+            horizon: e.horizon,
+            seed: e.seed,
+            warmup_s: e.warmup_s,
+            score_every: 4,
+            baselines: true,
+        }
+    }
+
+    /// The options for `model`, as the daemon's [`crate::daemon::config::ServeConfig`] would
+    /// set them.
+    pub fn options(&self, model: &Model, keep_z: bool) -> HorizonOptions {
+        let mut serve = crate::daemon::config::ServeConfig::default();
+        serve.ensemble.members = self.members;
+        serve.ensemble.horizon = self.horizon;
+        serve.ensemble.seed = self.seed;
+        serve.ensemble.warmup_s = self.warmup_s;
+        HorizonOptions {
+            settings: serve.tick_settings(model.dt()),
+            warmup_s: self.warmup_s,
+            score_every: self.score_every,
+            baselines: self.baselines,
+            keep_z,
+        }
+    }
+}
+
+/// `shipcast evaluate --horizon`: scores the model in `model_dir` on the voyages in `voyages`
+/// and writes the report into `out`; returns the Markdown table.
+pub fn evaluate_dir(
+    model_dir: &Path,
+    voyages: &Path,
+    out: &Path,
+    cfg: &RunConfig,
+) -> anyhow::Result<String> {
+    use anyhow::Context;
+    let model = Model::load(model_dir).with_context(|| model_dir.display().to_string())?;
+    let data = crate::train::dataset::load_voyages(&[voyages])?;
+    let opts = cfg.options(&model, false);
+    opts.settings
+        .check(&model)
+        .map_err(|(k, m)| anyhow::anyhow!("{k}: {m}"))?;
+    let report = run(&model, &data, &opts)?;
+    write(&report, out)?;
+    Ok(markdown(&report))
+}
+
+/// `shipcast calibrate`: fits the σ calibration of the model in `model_dir` on the
+/// calibration voyages in `voyages` with `method` and writes it into its `model.json` (only
+/// that file is rewritten; the weights stay byte for byte). Returns the block.
+pub fn calibrate_dir(
+    model_dir: &Path,
+    voyages: &Path,
+    cfg: &RunConfig,
+    method: CalibrationMethod,
+    info: serde_json::Value,
+) -> anyhow::Result<crate::model::dir::Calibration> {
+    use anyhow::Context;
+    let files = crate::model::dir::load(model_dir)?;
+    let model = Model::from_files(&files, [0; 16]);
+    let data = crate::train::dataset::load_voyages(&[voyages])?;
+    let hash = crate::train::dataset::voyages_hash(&[voyages])?;
+    if hash == files.meta.training_voyages_hash {
+        anyhow::bail!(
+            "the calibration voyages are the model's training voyages: calibrate on voyages kept apart"
+        );
+    }
+    let mut cfg = cfg.clone();
+    cfg.baselines = false;
+    let opts = cfg.options(&model, true);
+    let report = run(&model, &data, &opts)?;
+    let block = calibration(&report, method, hash, info);
+    let mut meta = files.meta;
+    meta.calibration = Some(block.clone());
+    meta.validate().map_err(|e| anyhow::anyhow!(e))?;
+    let path = model_dir.join(crate::model::dir::META_FILE);
+    std::fs::write(&path, serde_json::to_string_pretty(&meta)? + "\n")
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(block)
+}
+
+/// How [`fit_calibration`] turns normalised errors into a σ scale.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CalibrationMethod {
+    /// The 95 % quantile of |z| over 2: ±2σ then holds 95 % of the calibration errors
+    /// whatever the errors' shape (split conformal prediction).
+    ConformalQ95,
+    /// The RMS of z: unit variance; ±2σ holds 95 % only for Gaussian errors.
+    Rms,
+}
+
+impl CalibrationMethod {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            CalibrationMethod::ConformalQ95 => "conformal_q95",
+            CalibrationMethod::Rms => "rms",
+        }
+    }
+}
+
+/// The σ scale `[dof][lead]` from normalised errors `z[dof][lead]`. The conformal quantile is
+/// the `⌈(n + 1) 0.95⌉`-th smallest |z| (finite-sample valid); a lead with no errors gets 1.
+pub fn fit_calibration(z: &[Vec<Vec<f64>>], method: CalibrationMethod) -> Vec<Vec<f64>> {
+    z.iter()
+        .map(|per_lead| {
+            per_lead
+                .iter()
+                .map(|zs| {
+                    let zs: Vec<f64> = zs.iter().copied().filter(|v| v.is_finite()).collect();
+                    if zs.is_empty() {
+                        return 1.0;
+                    }
+                    let s = match method {
+                        CalibrationMethod::Rms => {
+                            (zs.iter().map(|v| v * v).sum::<f64>() / zs.len() as f64).sqrt()
+                        }
+                        CalibrationMethod::ConformalQ95 => {
+                            let mut a: Vec<f64> = zs.iter().map(|v| v.abs()).collect();
+                            a.sort_by(f64::total_cmp);
+                            let n = a.len();
+                            let k = ((n as f64 + 1.0) * 0.95).ceil() as usize;
+                            a[k.clamp(1, n) - 1] / 2.0
+                        }
+                    };
+                    s.max(1e-6)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scores_of_a_hand_made_forecast() {
+        // Truth 1, 2, 3, 4; mean 1, 2, 3, 6 (error 0, 0, 0, 2): MSE = 1, var(y) = 1.25, skill
+        // = 0.2; σ = 1: |e| ≤ σ for 3 of 4, ≤ 2σ for 4 of 4.
+        let mut a = Acc::default();
+        for (m, y) in [(1.0, 1.0), (2.0, 2.0), (3.0, 3.0), (6.0, 4.0)] {
+            a.add(m, 1.0, y);
+        }
+        assert!((a.mse() - 1.0).abs() < 1e-12);
+        assert!((a.rmse() - 1.0).abs() < 1e-12);
+        assert!((a.var_truth() - 1.25).abs() < 1e-12);
+        assert!((a.skill() - 0.2).abs() < 1e-12);
+        assert_eq!(a.within_1sigma(), 0.75);
+        assert_eq!(a.within_2sigma(), 1.0);
+        // Correlation of (1, 2, 3, 6) with (1, 2, 3, 4): cov 2.25 / sqrt(3.5 · 1.25).
+        let want = 2.25 / (3.5f64 * 1.25).sqrt();
+        assert!((a.correlation() - want).abs() < 1e-12, "{}", a.correlation());
+        // A perfect forecast scores 1 and a constant one at the truth's mean 0.
+        let mut p = Acc::default();
+        let mut c = Acc::default();
+        for y in [1.0, -1.0, 2.0, 0.5] {
+            p.add(y, 0.0, y);
+            c.add(0.625, 0.0, y);
+        }
+        assert_eq!(p.skill(), 1.0);
+        assert!(c.skill().abs() < 1e-12);
+    }
+
+    #[test]
+    fn gaussian_crps_known_values() {
+        // At the mean: σ (2φ(0) − 1/√π) = σ (√2 − 1)/√π.
+        let want = (2f64.sqrt() - 1.0) / std::f64::consts::PI.sqrt();
+        assert!((gaussian_crps(0.0, 1.0, 0.0) - want).abs() < 1e-7);
+        assert!((gaussian_crps(3.0, 2.0, 3.0) - 2.0 * want).abs() < 1e-7);
+        // One σ off: 1 (2Φ(1) − 1) + 2φ(1) − 1/√π = 0.682689 + 0.483941 − 0.564190.
+        let want = 0.682_689_49 + 2.0 * 0.241_970_72 - 0.564_189_58;
+        assert!((gaussian_crps(0.0, 1.0, 1.0) - want).abs() < 1e-6);
+        // σ = 0 is the absolute error; far off, CRPS → |e| − σ/√π.
+        assert_eq!(gaussian_crps(1.0, 0.0, -2.0), 3.0);
+        let far = gaussian_crps(0.0, 1.0, 30.0);
+        assert!((far - (30.0 - 1.0 / std::f64::consts::PI.sqrt())).abs() < 1e-6);
+        assert!((erf(0.5) - 0.520_499_88).abs() < 2e-7);
+        assert!((erf(-1.5) + 0.966_105_15).abs() < 2e-7);
+    }
+
+    #[test]
+    fn calibration_scales_by_quantile_or_rms() {
+        // 19 errors |z| = 1..19 (both signs) and one of 100: the ⌈21 · 0.95⌉ = 20th smallest
+        // |z| is 100 → scale 50; RMS is sqrt((Σ k², k = 1..19, + 100²) / 20).
+        let mut zs: Vec<f64> = (1..=19)
+            .map(|k| if k % 2 == 0 { k as f64 } else { -(k as f64) })
+            .collect();
+        zs.push(100.0);
+        let z = vec![vec![zs.clone(), vec![]]];
+        let q = fit_calibration(&z, CalibrationMethod::ConformalQ95);
+        assert_eq!(q, vec![vec![50.0, 1.0]]);
+        let r = fit_calibration(&z, CalibrationMethod::Rms);
+        let want = ((2470.0 + 10_000.0) / 20.0f64).sqrt();
+        assert!((r[0][0] - want).abs() < 1e-12);
+        // With 39 values 1..=39 the 38th smallest, 38, gives 19.
+        let z = vec![vec![(1..=39).map(f64::from).collect::<Vec<f64>>()]];
+        assert_eq!(
+            fit_calibration(&z, CalibrationMethod::ConformalQ95),
+            vec![vec![19.0]]
+        );
+    }
+}

@@ -1,0 +1,101 @@
+//! Issue 12: no forecast depends on when the daemon started. The daemon's tick started
+//! mid-turn (turning-circle model) or mid-voyage (course-keeping model) must score, after its
+//! warm-up, within 10 % of a tick started at the voyage's beginning, on the same forecasts.
+
+use std::path::Path;
+
+use shipcast::daemon::tick::{Model, TickSettings};
+use shipcast::eval::horizon::{self, Acc, HorizonOptions, HorizonReport};
+use shipcast::msg::{SHIP_STATE_VERSION, ShipStateJson, validity};
+use shipcast::vessel::scenario::Scenario;
+
+fn states(run: &shipcast::vessel::sim::Run) -> Vec<ShipStateJson> {
+    run.samples
+        .iter()
+        .enumerate()
+        .map(|(i, s)| ShipStateJson {
+            version: SHIP_STATE_VERSION,
+            seq: i as u64,
+            t: s.t,
+            x: s.x,
+            y: s.y,
+            z: s.z,
+            roll: s.roll,
+            pitch: s.pitch,
+            yaw: s.yaw,
+            u: s.u,
+            v: s.v,
+            w: s.w,
+            p: s.p,
+            q: s.q,
+            r: s.r,
+            rudder: s.rudder,
+            validity: validity::ALL,
+        })
+        .collect()
+}
+
+/// Mean squared error summed over the leads, per DoF.
+fn mse(scores: &[Vec<Acc>]) -> Vec<f64> {
+    scores
+        .iter()
+        .map(|row| row.iter().map(Acc::mse).sum::<f64>() / row.len() as f64)
+        .collect()
+}
+
+fn start_independence(model_dir: &str, scenario: &str, late_start_s: f64, warmup_s: f64) {
+    let model = Model::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(model_dir)).unwrap();
+    let mut sc = Scenario::builtin(scenario).unwrap();
+    sc.config.duration = late_start_s + warmup_s + 60.0;
+    let run = sc.run(9001, 0).unwrap();
+    let st = states(&run);
+    let settings = TickSettings {
+        members: 4,
+        horizon: 40,
+        seed: 3,
+        monte_carlo: true,
+        warmup_ticks: (warmup_s / 0.5) as u64,
+        ship_state_max_age: 1.0,
+        wave_field_max_age: 0.0,
+    };
+    let opts = HorizonOptions {
+        settings,
+        warmup_s,
+        score_every: 4,
+        baselines: false,
+        keep_z: false,
+    };
+    // Both scored from the late start plus the warm-up.
+    let from = late_start_s + warmup_s;
+    let mut early = HorizonReport::new(&model, &opts);
+    horizon::add_voyage(&mut early, &model, &opts, &st, &run.field, Some(from)).unwrap();
+    let k = st.iter().position(|s| s.t >= late_start_s).unwrap();
+    let mut late = HorizonReport::new(&model, &opts);
+    horizon::add_voyage(&mut late, &model, &opts, &st[k..], &run.field, Some(from)).unwrap();
+    assert_eq!(early.forecasts, late.forecasts);
+    assert!(early.forecasts >= 5, "{}", early.forecasts);
+    let (a, b) = (mse(&early.main), mse(&late.main));
+    for d in 0..a.len() {
+        let rel = (b[d] - a[d]).abs() / a[d];
+        assert!(
+            rel <= 0.10,
+            "{model_dir}: {}: MSE started at 0 s {:.4e}, at {late_start_s} s {:.4e} ({:.1} %)",
+            model.meta.dof_names[d],
+            a[d],
+            b[d],
+            100.0 * rel
+        );
+    }
+}
+
+#[test]
+fn a_tick_started_mid_turn_scores_like_one_started_at_the_turn() {
+    // The rudder is put over at t = 0: 40 s in, the ship is well into the turn.
+    // The turning model forgets its start-up state in 102–146 s (docs/serve.md): 150 s.
+    start_independence("config/models/turning-circle", "turning-circle", 40.0, 150.0);
+}
+
+#[test]
+fn a_tick_started_mid_voyage_scores_like_one_started_at_the_beginning() {
+    start_independence("config/models/course-keeping", "course-keeping", 50.0, 90.0);
+}
