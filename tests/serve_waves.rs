@@ -183,7 +183,6 @@ fn a_voyage_with_only_ship_states_and_wave_records_is_forecast_from_the_reconstr
     // reconstruction of a window ending before the tick), over the model's frame path.
     let model = Model::load(Path::new(MODEL)).unwrap();
     let layout = &model.meta.probes;
-    let start = 0.0; // the first tick (t = 0), the frame's origin
     let mut short = 0;
     for f in &r.forecasts {
         let (_, rec) = expected
@@ -200,8 +199,22 @@ fn a_voyage_with_only_ship_states_and_wave_records_is_forecast_from_the_reconstr
                 yaw: s.yaw,
             },
         };
-        let live = tick::pose_at(&model, &ship, start, f.t);
-        let path = tick::frame_path(&model, live, start, f.t, HORIZON);
+        // The daemon's track: the ship states of the last MOTION_WINDOW_S.
+        let track: std::collections::VecDeque<ShipSample> = r
+            .ship_states
+            .iter()
+            .filter(|x| x.t <= f.t && x.t >= f.t - tick::MOTION_WINDOW_S - 1e-9)
+            .map(|x| ShipSample {
+                t: x.t,
+                pose: Pose {
+                    x: x.x,
+                    y: x.y,
+                    yaw: x.yaw,
+                },
+            })
+            .collect();
+        let live = tick::live_frame(&model, &track, &ship, f.t);
+        let path = tick::frame_path(&model, &live, HORIZON);
         let times: Vec<f64> = (0..=HORIZON).map(|h| f.t + h as f64 * 0.5).collect();
         let valid = tick::valid_steps(Some(&rec.zone), layout, &path, &times);
         assert_eq!(f.valid_steps as usize, valid, "t = {}", f.t);
