@@ -25,6 +25,7 @@ pub mod horizon;
 pub mod metrics;
 pub mod pdf;
 pub mod plots;
+pub mod reconstruction;
 pub mod report;
 
 use std::path::PathBuf;
