@@ -39,15 +39,115 @@ pub struct EvaluateArgs {
     /// Report directory (report.json, SVG figures).
     #[arg(long)]
     pub out: PathBuf,
-    /// MC-dropout ensemble members.
-    #[arg(long, default_value_t = 32)]
-    pub members: usize,
-    /// Seed of the ensemble's dropout masks.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    /// MC-dropout ensemble members (default 32; with --horizon the daemon's 16).
+    #[arg(long)]
+    pub members: Option<usize>,
+    /// Seed of the ensemble's dropout masks (default 1; with --horizon the daemon's 0).
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// FIR baseline taps (0.5 s each).
     #[arg(long, default_value_t = 40)]
     pub baseline_lags: usize,
+    /// Instead of the paper's metrics: the forecast's skill and calibration against lead time,
+    /// the daemon's own tick driven over the voyages as `serve --clock lockstep` does
+    /// (horizon.json, horizon.md, skill.svg, coverage.svg in --out; docs/horizon.md).
+    #[arg(long)]
+    pub horizon: bool,
+    #[command(flatten)]
+    pub run: HorizonArgs,
+}
+
+/// The tick settings of `evaluate --horizon` and `calibrate` (the daemon's defaults).
+#[derive(Debug, Args)]
+pub struct HorizonArgs {
+    /// Horizon H (steps of the model's dt).
+    #[arg(long, default_value_t = 120)]
+    pub horizon_steps: usize,
+    /// Data time not scored at each voyage's start, also the tick's warm-up (s).
+    #[arg(long, default_value_t = 90.0)]
+    pub warmup_s: f64,
+    /// Score every this many ticks (the ticks between still step the LSTM).
+    #[arg(long, default_value_t = 4)]
+    pub score_every: usize,
+    /// Skip the true-track and start-anchored frames (two rollouts less per scored tick).
+    #[arg(long)]
+    pub no_baselines: bool,
+}
+
+impl HorizonArgs {
+    fn config(&self, members: Option<usize>, seed: Option<u64>) -> crate::eval::horizon::RunConfig {
+        let d = crate::eval::horizon::RunConfig::daemon_defaults();
+        crate::eval::horizon::RunConfig {
+            members: members.unwrap_or(d.members),
+            horizon: self.horizon_steps,
+            seed: seed.unwrap_or(d.seed),
+            warmup_s: self.warmup_s,
+            score_every: self.score_every,
+            baselines: !self.no_baselines,
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// Model directory (its model.json gets the `calibration` block).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Calibration voyages: kept apart from the training and the evaluation voyages.
+    #[arg(long)]
+    pub voyages: PathBuf,
+    /// MC-dropout ensemble members (the daemon's 16).
+    #[arg(long)]
+    pub members: Option<usize>,
+    /// Seed of the dropout masks (the daemon's 0).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// `conformal` (the 95 % quantile of |z|/2: ±2σ holds 95 %) or `rms` (unit variance of z).
+    #[arg(long, default_value = "conformal")]
+    pub method: String,
+    /// A note kept in the block (e.g. how the voyages were made: scenario and seeds).
+    #[arg(long, default_value = "")]
+    pub note: String,
+    #[command(flatten)]
+    pub run: HorizonArgs,
+}
+
+pub fn calibrate(a: CalibrateArgs) -> Result<()> {
+    use crate::eval::horizon::{CalibrationMethod, calibrate_dir};
+    let method = match a.method.as_str() {
+        "conformal" | "conformal_q95" => CalibrationMethod::ConformalQ95,
+        "rms" => CalibrationMethod::Rms,
+        m => anyhow::bail!("--method {m}: expected conformal or rms"),
+    };
+    let cfg = a.run.config(a.members, a.seed);
+    let started = Instant::now();
+    let info = serde_json::json!({
+        "note": a.note,
+        "voyages_dir": a.voyages.display().to_string(),
+        "score_every": cfg.score_every,
+        "horizon": cfg.horizon,
+        "seed": cfg.seed,
+    });
+    let c = calibrate_dir(&a.model, &a.voyages, &cfg, method, info)?;
+    println!(
+        "calibrated {} ({}) on {} voyages, {} forecasts, N = {}, in {:.0} s",
+        a.model.display(),
+        c.method,
+        c.voyages,
+        c.forecasts,
+        c.members,
+        started.elapsed().as_secs_f64()
+    );
+    let leads = [0usize, 10, 20, 60, 120];
+    for (d, row) in c.scale.iter().enumerate() {
+        let cells: Vec<String> = leads
+            .iter()
+            .filter(|&&h| h < row.len())
+            .map(|&h| format!("+{:.0} s ×{:.2}", h as f64 * c.dt, row[h]))
+            .collect();
+        println!("  σ scale DoF {d}: {}", cells.join("  "));
+    }
+    Ok(())
 }
 
 pub fn train(a: TrainArgs) -> Result<()> {
@@ -101,11 +201,23 @@ pub fn train(a: TrainArgs) -> Result<()> {
 
 pub fn evaluate(a: EvaluateArgs) -> Result<()> {
     use crate::workflow::{EnsembleConfig, baseline_predictions, dofs, predict_voyages};
+    if a.horizon {
+        let cfg = a.run.config(a.members, a.seed);
+        let started = Instant::now();
+        let md = crate::eval::horizon::evaluate_dir(&a.model, &a.voyages, &a.out, &cfg)?;
+        println!("{md}");
+        println!(
+            "horizon report in {} ({:.0} s)",
+            a.out.display(),
+            started.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
     let model = crate::model::dir::load(&a.model)?;
     let voyages = crate::train::dataset::load_voyages(&[&a.voyages])?;
     let ensemble = EnsembleConfig {
-        members: a.members,
-        seed: a.seed,
+        members: a.members.unwrap_or(32),
+        seed: a.seed.unwrap_or(1),
     };
     let started = Instant::now();
     let preds = predict_voyages(&model, &voyages, &ensemble)?;
@@ -126,7 +238,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
     println!(
         "{} voyages, {} members, predicted in {predict_s:.1} s; report in {}",
         preds.len(),
-        a.members,
+        ensemble.members,
         a.out.display()
     );
     println!("{}", report.summary_table());

@@ -67,8 +67,18 @@ pub enum Command {
     ///
     /// Example:
     ///   shipcast evaluate --model models/ck --voyages data/ck-val --train-voyages data/ck --out reports/ck
+    ///   shipcast evaluate --horizon --model config/models/course-keeping --voyages data/ck-test --out reports/ck-horizon
     #[command(verbatim_doc_comment)]
     Evaluate(learn::EvaluateArgs),
+    /// Calibrate a model's σ by DoF and lead on calibration voyages (kept apart from training
+    /// and evaluation): the daemon's tick over them, the normalised errors' 95 % quantile per
+    /// DoF and lead; written into the model's model.json as its `calibration` block, which
+    /// serve, evaluate and the demo apply.
+    ///
+    /// Example:
+    ///   shipcast calibrate --model config/models/course-keeping --voyages data/ck-cal
+    #[command(verbatim_doc_comment)]
+    Calibrate(learn::CalibrateArgs),
     /// The paper's convergence study: training runs × probes on the estimated frame, the
     /// actual frame beside it, the FIR baseline, all on the same held-out voyages; resumable
     /// (finished models in OUT/data are skipped); writes OUT/report.md, OUT/study.json and
@@ -246,6 +256,7 @@ fn run(cli: Cli) -> Result<()> {
         }) => live::bench_tick(&members, &horizons, ticks, &warmup_voyages),
         Command::Train(a) => learn::train(a),
         Command::Evaluate(a) => learn::evaluate(a),
+        Command::Calibrate(a) => learn::calibrate(a),
         Command::Serve(a) => live::serve(a),
         Command::Demo(a) => demo::demo(a),
         Command::Replay(a) => live::replay(a),

@@ -277,8 +277,13 @@ pub fn render(
         }
     }
     out.push_str(&format!(
-        "\n skill over the last {:.0} s (RMS error · 1 − MSE/var · inside ±2σ):\n",
-        skill.window_s()
+        "\n skill over the last {:.0} s (RMS error · 1 − MSE/var · inside ±2σ, {}):\n",
+        skill.window_s(),
+        if f.quality & quality::UNCALIBRATED_SIGMA == 0 {
+            "σ calibrated by lead"
+        } else {
+            "σ uncalibrated: raw MC dropout"
+        }
     ));
     out.push_str(&format!("{:>14}", ""));
     for lead in LEADS_S {

@@ -859,8 +859,8 @@ mod tests {
         assert!((a.skill() - 0.2).abs() < 1e-12);
         assert_eq!(a.within_1sigma(), 0.75);
         assert_eq!(a.within_2sigma(), 1.0);
-        // Correlation of (1, 2, 3, 6) with (1, 2, 3, 4): cov 2.25 / sqrt(3.5 · 1.25).
-        let want = 2.25 / (3.5f64 * 1.25).sqrt();
+        // Correlation of (1, 2, 3, 6) with (1, 2, 3, 4): cov 2 / sqrt(3.5 · 1.25).
+        let want = 2.0 / (3.5f64 * 1.25).sqrt();
         assert!((a.correlation() - want).abs() < 1e-12, "{}", a.correlation());
         // A perfect forecast scores 1 and a constant one at the truth's mean 0.
         let mut p = Acc::default();
