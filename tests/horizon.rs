@@ -50,10 +50,14 @@ fn start_independence(model_dir: &str, scenario: &str, late_start_s: f64, warmup
     let run = sc.run(9001, 0).unwrap();
     let st = states(&run);
     let settings = TickSettings {
-        members: 4,
+        members: 1,
         horizon: 40,
         seed: 3,
-        monte_carlo: true,
+        // The deterministic network: with MC dropout the members' masks at a given data time
+        // depend on how many ticks their generators have run (a seeded stream, by design), and
+        // four members' sampling noise would hide what is tested here — the frame and the
+        // LSTM state.
+        monte_carlo: false,
         warmup_ticks: (warmup_s / 0.5) as u64,
         ship_state_max_age: 1.0,
         wave_field_max_age: 0.0,
@@ -92,7 +96,12 @@ fn start_independence(model_dir: &str, scenario: &str, late_start_s: f64, warmup
 fn a_tick_started_mid_turn_scores_like_one_started_at_the_turn() {
     // The rudder is put over at t = 0: 40 s in, the ship is well into the turn.
     // The turning model forgets its start-up state in 102–146 s (docs/serve.md): 150 s.
-    start_independence("config/models/turning-circle", "turning-circle", 40.0, 150.0);
+    start_independence(
+        "config/models/turning-circle",
+        "turning-circle",
+        40.0,
+        150.0,
+    );
 }
 
 #[test]

@@ -269,7 +269,12 @@ impl TickState {
 
 /// The live frame at data time `t` from the ship's recent `track` and its latest state `ship`
 /// (`ship.t ≤ t`).
-pub fn live_frame(model: &Model, track: &VecDeque<ShipSample>, ship: &ShipSample, t: f64) -> LiveFrame {
+pub fn live_frame(
+    model: &Model,
+    track: &VecDeque<ShipSample>,
+    ship: &ShipSample,
+    t: f64,
+) -> LiveFrame {
     let window: Vec<(f64, Pose)> = track
         .iter()
         .filter(|s| s.t <= ship.t)
@@ -286,7 +291,10 @@ pub fn live_frame(model: &Model, track: &VecDeque<ShipSample>, ship: &ShipSample
     };
     let tau = t - ship.t;
     let (pose, mean_yaw) = if tau > 0.0 {
-        (frame::advance(ship.pose, motion, tau), mean_yaw + motion.r * tau)
+        (
+            frame::advance(ship.pose, motion, tau),
+            mean_yaw + motion.r * tau,
+        )
     } else {
         (ship.pose, mean_yaw)
     };

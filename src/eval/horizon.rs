@@ -415,7 +415,10 @@ fn rows(scores: &Scores, names: &[String], full: bool) -> serde_json::Value {
         o.insert("skill".into(), serde_json::json!(col(Acc::skill)));
         o.insert("crps".into(), serde_json::json!(col(Acc::crps)));
         if full {
-            o.insert("correlation".into(), serde_json::json!(col(Acc::correlation)));
+            o.insert(
+                "correlation".into(),
+                serde_json::json!(col(Acc::correlation)),
+            );
             o.insert("rmse".into(), serde_json::json!(col(Acc::rmse)));
             o.insert(
                 "within_1sigma".into(),
@@ -510,7 +513,9 @@ pub fn markdown(r: &HorizonReport) -> String {
         };
         line("skill", &|h| format!("{:.2}", r.main[d][h].skill()));
         if let Some(t) = &r.true_track {
-            line("skill, true-track frame", &|h| format!("{:.2}", t[d][h].skill()));
+            line("skill, true-track frame", &|h| {
+                format!("{:.2}", t[d][h].skill())
+            });
         }
         if let Some(t) = &r.start_anchored {
             line("skill, start-anchored frame", &|h| {
@@ -861,7 +866,11 @@ mod tests {
         assert_eq!(a.within_2sigma(), 1.0);
         // Correlation of (1, 2, 3, 6) with (1, 2, 3, 4): cov 2 / sqrt(3.5 · 1.25).
         let want = 2.0 / (3.5f64 * 1.25).sqrt();
-        assert!((a.correlation() - want).abs() < 1e-12, "{}", a.correlation());
+        assert!(
+            (a.correlation() - want).abs() < 1e-12,
+            "{}",
+            a.correlation()
+        );
         // A perfect forecast scores 1 and a constant one at the truth's mean 0.
         let mut p = Acc::default();
         let mut c = Acc::default();
