@@ -389,7 +389,7 @@ fn chord_motion_with_rate(yaw0: f64, dx: f64, dy: f64, r: f64, tau: f64) -> Moti
 pub fn mean_motion(window: &[(f64, Pose)]) -> Option<(Motion, f64)> {
     let (first, last) = (window.first()?, window.last()?);
     let span = last.0 - first.0;
-    if !(span > 0.0) {
+    if span.is_nan() || span <= 0.0 {
         return None;
     }
     let n = window.len() as f64;

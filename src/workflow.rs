@@ -359,7 +359,14 @@ pub fn predict_voyages(
                 ensemble.seed,
                 Mode::MonteCarlo,
             )?;
-            let (mean, sd) = to_physical(&p, &model.meta.scaler_y)?;
+            let (mean, mut sd) = to_physical(&p, &model.meta.scaler_y)?;
+            // The nowcast's σ calibration (lead 0), as the daemon publishes it.
+            if let Some(c) = &model.meta.calibration {
+                let o = model.meta.spec.outputs;
+                for (i, v) in sd.iter_mut().enumerate() {
+                    *v *= c.scale(i % o, 0);
+                }
+            }
             Ok(VoyagePrediction {
                 name: voyages[m].name.clone(),
                 t: voyages[m].times.clone(),

@@ -135,7 +135,7 @@ pub fn erf(x: f64) -> f64 {
 /// CRPS of the Gaussian N(μ, σ²) at `y` (Gneiting & Raftery 2007):
 /// `σ [z (2Φ(z) − 1) + 2φ(z) − 1/√π]`, `z = (y − μ)/σ`; `|y − μ|` for σ = 0 (a point forecast).
 pub fn gaussian_crps(mu: f64, sigma: f64, y: f64) -> f64 {
-    if !(sigma > 0.0) {
+    if sigma.is_nan() || sigma <= 0.0 {
         return (y - mu).abs();
     }
     let z = (y - mu) / sigma;
@@ -339,9 +339,9 @@ pub fn add_voyage(
             let (mean, std) = tick::ahead_on_path(&state, model, field, t, path)?;
             for (d, row) in scores.iter_mut().enumerate() {
                 row[0].add(out.nowcast_mean[d], out.nowcast_std[d], truth_at(0, d));
-                for lead in 1..=h {
+                for (lead, cell) in row.iter_mut().enumerate().skip(1) {
                     let k = (lead - 1) * FORECAST_DOFS + d;
-                    row[lead].add(mean[k], std[k], truth_at(lead, d));
+                    cell.add(mean[k], std[k], truth_at(lead, d));
                 }
             }
         }
