@@ -442,6 +442,24 @@ impl ServeConfig {
                 Err((key, format!("{v} must be a number ≥ 0")))
             }
         }
+        // Upper bounds: "positive" is not enough, a duration past ~1.8e19 s panics
+        // `Duration::from_secs_f64` and a day-long tick setting is a typo, not a choice.
+        fn at_most(
+            key: &'static str,
+            v: f64,
+            max: f64,
+            unit: &str,
+        ) -> Result<(), (&'static str, String)> {
+            if v <= max {
+                Ok(())
+            } else {
+                Err((
+                    key,
+                    format!("{v} {unit} is above the limit of {max} {unit}"),
+                ))
+            }
+        }
+        const DAY: f64 = 86_400.0;
         let e = &self.ensemble;
         if !(1..=4096).contains(&e.members) {
             return Err((
@@ -456,16 +474,26 @@ impl ServeConfig {
             ));
         }
         non_negative("ensemble.warmup_s", e.warmup_s)?;
-        positive(
+        at_most("ensemble.warmup_s", e.warmup_s, DAY, "s")?;
+        let i = &self.inputs;
+        positive("inputs.ship_state_max_age_s", i.ship_state_max_age_s)?;
+        at_most(
             "inputs.ship_state_max_age_s",
-            self.inputs.ship_state_max_age_s,
+            i.ship_state_max_age_s,
+            3600.0,
+            "s",
         )?;
-        non_negative(
+        non_negative("inputs.wave_field_max_age_s", i.wave_field_max_age_s)?;
+        at_most(
             "inputs.wave_field_max_age_s",
-            self.inputs.wave_field_max_age_s,
+            i.wave_field_max_age_s,
+            30.0 * DAY,
+            "s",
         )?;
-        positive("inputs.max_time_jump_s", self.inputs.max_time_jump_s)?;
+        positive("inputs.max_time_jump_s", i.max_time_jump_s)?;
+        at_most("inputs.max_time_jump_s", i.max_time_jump_s, DAY, "s")?;
         non_negative("clock.live_latency_s", self.clock.live_latency_s)?;
+        at_most("clock.live_latency_s", self.clock.live_latency_s, 60.0, "s")?;
         let p = &self.services.prefix;
         if p.is_empty() || p.len() > 200 || !p.is_ascii() || p.contains(char::is_whitespace) {
             return Err((
@@ -491,8 +519,11 @@ impl ServeConfig {
             ));
         }
         positive("recording.rotate_mb", r.rotate_mb)?;
+        at_most("recording.rotate_mb", r.rotate_mb, 1e7, "MB")?;
         positive("recording.rotate_s", r.rotate_s)?;
+        at_most("recording.rotate_s", r.rotate_s, 365.0 * DAY, "s")?;
         non_negative("recording.keep_mb", r.keep_mb)?;
+        at_most("recording.keep_mb", r.keep_mb, 1e12, "MB")?;
         if r.keep_mb > 0.0 && r.keep_mb < r.rotate_mb {
             return Err((
                 "recording.keep_mb",
@@ -502,8 +533,11 @@ impl ServeConfig {
                 ),
             ));
         }
-        if r.queue == 0 {
-            return Err(("recording.queue", "must be at least 1".to_owned()));
+        if r.queue == 0 || r.queue > 1 << 20 {
+            return Err((
+                "recording.queue",
+                format!("{} is not in 1..={}", r.queue, 1 << 20),
+            ));
         }
         if r.prefix.is_empty() || r.prefix.contains('/') {
             return Err((
@@ -512,7 +546,9 @@ impl ServeConfig {
             ));
         }
         positive("log.throttle_s", self.log.throttle_s)?;
+        at_most("log.throttle_s", self.log.throttle_s, DAY, "s")?;
         non_negative("log.summary_s", self.log.summary_s)?;
+        at_most("log.summary_s", self.log.summary_s, DAY, "s")?;
         if self.foxglove.host.trim().is_empty() {
             return Err(("foxglove.host", "must name an address".to_owned()));
         }
@@ -584,6 +620,35 @@ mod tests {
                 .keep_mb,
             0.0
         );
+    }
+
+    /// Values that are "positive" but absurd are refused with the key named, never reach a
+    /// `Duration::from_secs_f64` panic (1e30 s, inf).
+    #[test]
+    fn absurd_values_are_refused_naming_the_key() {
+        for (section, key) in [
+            ("inputs", "ship_state_max_age_s"),
+            ("inputs", "wave_field_max_age_s"),
+            ("inputs", "max_time_jump_s"),
+            ("clock", "live_latency_s"),
+            ("ensemble", "warmup_s"),
+            ("log", "throttle_s"),
+            ("log", "summary_s"),
+            ("recording", "rotate_s"),
+            ("recording", "rotate_mb"),
+        ] {
+            for v in ["1e30", "inf", "1.8e19"] {
+                let e = parse(&format!("[{section}]\n{key} = {v}\n")).unwrap_err();
+                assert!(
+                    e.contains(&format!("{section}.{key}")),
+                    "{section}.{key} = {v}: {e}"
+                );
+            }
+        }
+        let e = parse("[recording]\nqueue = 100000000000\n").unwrap_err();
+        assert!(e.contains("recording.queue"), "{e}");
+        // The defaults' neighbourhood still parses.
+        parse("[inputs]\nship_state_max_age_s = 3600\n[log]\nthrottle_s = 86400\n").unwrap();
     }
 
     #[test]

@@ -30,6 +30,12 @@ use crate::waves;
 /// Consecutive mutually consistent time outliers after which the gate follows them.
 pub const RESYNC_AFTER: u32 = 4;
 
+/// Publishers whose `seq` the gate remembers, over all streams: the least recently heard of
+/// is forgotten beyond this (iceoryx2 allows 4 publishers per service; restarted publishers
+/// get new ids, so without a bound the map would grow for as long as the daemon runs). A
+/// forgotten publisher that comes back starts its own count again, like a new one.
+pub const MAX_TRACKED_PUBLISHERS: usize = 64;
+
 /// Why a message was rejected; the discriminant indexes [`msg::REJECT_REASONS`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Reject {
@@ -96,7 +102,11 @@ pub enum Accepted {
 pub struct Gate {
     /// Largest accepted distance in data time from the latest ship state (s).
     pub max_time_jump: f64,
-    last_seq: BTreeMap<(Stream, u128), u64>,
+    /// Per stream and publisher: the last accepted `seq` and when (a counter of accepted
+    /// messages) the publisher was last heard of.
+    last_seq: BTreeMap<(Stream, u128), (u64, u64)>,
+    /// Messages accepted: the clock of `last_seq`.
+    heard: u64,
     last_ship_t: Option<f64>,
     last_ship_publisher: Option<u128>,
     outliers: Option<(f64, u32)>,
@@ -127,6 +137,29 @@ impl Gate {
         std::mem::take(&mut self.rejected_since)
     }
 
+    /// Publishers whose `seq` is remembered now (at most [`MAX_TRACKED_PUBLISHERS`]).
+    pub fn tracked_publishers(&self) -> usize {
+        self.last_seq.len()
+    }
+
+    /// Remembers `seq` as the last accepted of `publisher` on `stream`, forgetting the least
+    /// recently heard publisher when the map is full.
+    fn note_seq(&mut self, stream: Stream, publisher: u128, seq: u64) {
+        self.heard += 1;
+        let key = (stream, publisher);
+        if !self.last_seq.contains_key(&key)
+            && self.last_seq.len() >= MAX_TRACKED_PUBLISHERS
+            && let Some(oldest) = self
+                .last_seq
+                .iter()
+                .min_by_key(|(_, (_, heard))| *heard)
+                .map(|(k, _)| *k)
+        {
+            self.last_seq.remove(&oldest);
+        }
+        self.last_seq.insert(key, (seq, self.heard));
+    }
+
     /// Data time of the latest accepted ship state.
     pub fn latest_ship_t(&self) -> Option<f64> {
         self.last_ship_t
@@ -153,11 +186,11 @@ impl Gate {
     }
 
     fn check_seq(&self, stream: Stream, publisher: u128, seq: u64) -> Result<(), Rejection> {
-        match self.last_seq.get(&(stream, publisher)) {
-            Some(&last) if seq == last => {
+        match self.last_seq.get(&(stream, publisher)).map(|(s, _)| *s) {
+            Some(last) if seq == last => {
                 Err(reject(Reject::SeqRepeated, format!("seq {seq} repeated")))
             }
-            Some(&last) if seq < last => Err(reject(
+            Some(last) if seq < last => Err(reject(
                 Reject::SeqBackwards,
                 format!("seq {seq} after {last}"),
             )),
@@ -213,7 +246,7 @@ impl Gate {
         self.outliers = None;
         self.last_ship_t = Some(m.t);
         self.last_ship_publisher = Some(publisher);
-        self.last_seq.insert((Stream::ShipState, publisher), m.seq);
+        self.note_seq(Stream::ShipState, publisher, m.seq);
         if verdict == Accepted::Resync {
             // A new time line: other publishers' sequence counts no longer apply.
             self.last_seq
@@ -273,7 +306,7 @@ impl Gate {
                 ),
             ));
         }
-        self.last_seq.insert((Stream::WaveField, publisher), m.seq);
+        self.note_seq(Stream::WaveField, publisher, m.seq);
         Ok(WaveFieldJson::from(m).to_field())
     }
 
@@ -326,7 +359,7 @@ impl Gate {
                 ),
             ));
         }
-        self.last_seq.insert((Stream::WaveRecord, publisher), m.seq);
+        self.note_seq(Stream::WaveRecord, publisher, m.seq);
         Ok(WaveRecordJson::from(m))
     }
 }
@@ -396,7 +429,7 @@ mod tests {
         assert_eq!(g.ship_state(&state(6, 1.0), 1), Ok(Accepted::InLine));
         let counts = g.ship_state;
         assert_eq!(counts.accepted, 3);
-        assert_eq!(counts.rejected, [1, 1, 1, 1, 2, 0, 0, 0]);
+        assert_eq!(counts.rejected, [1, 1, 1, 1, 2, 0, 0, 0, 0]);
         assert_eq!(g.take_rejected(), 6);
         assert_eq!(g.take_rejected(), 0);
 
@@ -428,7 +461,7 @@ mod tests {
             Reject::TimeOutlier
         );
         assert_eq!(g.wave_field.accepted, 1);
-        assert_eq!(g.wave_field.rejected, [0, 0, 1, 0, 1, 1, 1, 1]);
+        assert_eq!(g.wave_field.rejected, [0, 0, 1, 0, 1, 1, 1, 1, 0]);
     }
 
     fn record(seq: u64, t: f64, n: usize) -> WaveRecord {
@@ -489,7 +522,7 @@ mod tests {
         assert_eq!(w(&mut g, record(2, 60.0, 2)), Reject::TimeOutlier);
         assert!(g.wave_record(&record(3, 11.0, 2), 3).is_ok());
         assert_eq!(g.wave_record.accepted, 3);
-        assert_eq!(g.wave_record.rejected, [1, 1, 1, 1, 1, 0, 1, 1]);
+        assert_eq!(g.wave_record.rejected, [1, 1, 1, 1, 1, 0, 1, 1, 0]);
         assert_eq!(g.take_rejected(), 7);
     }
 
@@ -522,6 +555,25 @@ mod tests {
         assert_eq!(
             g.ship_state(&state(RESYNC_AFTER as u64, RESYNC_AFTER as f64 * 0.5), 1),
             Ok(Accepted::Resync)
+        );
+    }
+
+    /// Restarted publishers (new ids) by the thousand: the sequence map stays bounded, and
+    /// the publishers heard of recently still have their `seq` checked.
+    #[test]
+    fn the_sequence_map_is_bounded() {
+        let mut g = Gate::new(5.0);
+        for p in 0..10_000u128 {
+            let t = p as f64 * 0.01;
+            g.ship_state(&state(0, t), p).unwrap();
+            g.wave_record(&record(0, t, 1), p).unwrap();
+            assert!(g.tracked_publishers() <= MAX_TRACKED_PUBLISHERS);
+        }
+        assert_eq!(g.tracked_publishers(), MAX_TRACKED_PUBLISHERS);
+        // The latest publisher is remembered: its repeat is still caught.
+        assert_eq!(
+            g.ship_state(&state(0, 100.5), 9_999).unwrap_err().reason,
+            Reject::SeqRepeated
         );
     }
 

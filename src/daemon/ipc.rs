@@ -240,19 +240,25 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
 
 impl<T: Debug + ZeroCopySend + Default + 'static> Sender<T> {
     /// Loans a default sample, lets `fill` write it in shared memory (no copy of large
-    /// payloads on the stack), sends it and wakes the receivers.
-    pub fn send_with(&self, fill: impl FnOnce(&mut T)) -> Result<(), IpcError> {
+    /// payloads on the stack) and, only if `fill` returns true, sends it and wakes the
+    /// receivers. A sample `fill` declines (a failed tick, a forecast that fails its check) is
+    /// returned to the pool unsent: receivers never see a half-written or default payload.
+    /// Returns whether it was sent.
+    pub fn send_with(&self, fill: impl FnOnce(&mut T) -> bool) -> Result<bool, IpcError> {
         let mut sample = self
             .publisher
             .loan()
             .map_err(|e| fail(format!("loaning a sample on {:?}", self.name))(&e))?;
-        fill(sample.payload_mut());
+        if !fill(sample.payload_mut()) {
+            drop(sample);
+            return Ok(false);
+        }
         sample
             .send()
             .map_err(|e| fail(format!("sending on {:?}", self.name))(&e))?;
         self.notifier
             .notify()
-            .map(|_| ())
+            .map(|_| true)
             .map_err(|e| fail(format!("notifying on {:?}", self.name))(&e))
     }
 }
@@ -296,5 +302,40 @@ impl<T: Debug + ZeroCopySend + 'static> Stream<T> {
             CallbackProgression::Continue
         });
         dead
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msg::Forecast;
+
+    /// A declined sample (a failed tick) never reaches a subscriber; a filled one does.
+    #[test]
+    fn send_with_sends_only_what_fill_accepts() {
+        let node = node("shipcast-ipc-unit").unwrap();
+        let name = format!("shipcast-unit-{}/forecast", std::process::id());
+        let stream = stream::<Forecast>(&node, &name, Direction::Output).unwrap();
+        let rx = stream.receiver().unwrap();
+        let tx = stream.sender().unwrap();
+        let declined = tx
+            .send_with(|f| {
+                f.seq = 41;
+                false
+            })
+            .unwrap();
+        assert!(!declined);
+        let mut got = Vec::new();
+        rx.drain(|f, _| got.push(f.seq)).unwrap();
+        assert!(got.is_empty(), "a declined sample was sent: {got:?}");
+        assert!(
+            tx.send_with(|f| {
+                f.seq = 42;
+                true
+            })
+            .unwrap()
+        );
+        rx.drain(|f, _| got.push(f.seq)).unwrap();
+        assert_eq!(got, [42]);
     }
 }

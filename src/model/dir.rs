@@ -123,9 +123,9 @@ impl ModelMeta {
         check_scaler(&self.scaler_x, k, "scaler_x", "probe")?;
         check_scaler(&self.scaler_y, s.outputs, "scaler_y", "output")?;
         let f = &self.estimated_frame;
-        if !(f.dt.is_finite() && f.dt > 0.0) {
+        if !(f.dt.is_finite() && f.dt > 0.0 && f.dt <= 3600.0) {
             return Err(format!(
-                "{META_FILE}: estimated_frame.dt is {}, expected > 0",
+                "{META_FILE}: estimated_frame.dt is {}, expected in (0, 3600] s",
                 f.dt
             ));
         }
