@@ -93,3 +93,56 @@ fn ctrl_c_stops_the_demo_and_leaves_a_clean_recording() {
     assert!(v.forecasts.len() >= 4, "{} forecasts", v.forecasts.len());
     python_reads(&files[0]);
 }
+
+/// A closed terminal: SIGHUP to the whole process group (tmux kill-session), or to the demo
+/// alone. Either way the daemon closes its recording and nothing is left running.
+#[test]
+fn sighup_stops_the_demo_and_leaves_a_clean_recording() {
+    let _serial = serial();
+    for (case, to_group) in [("group", true), ("alone", false)] {
+        let dir = tempfile::tempdir().unwrap();
+        let rec = dir.path().join("rec");
+        let mut child = demo(&prefix(&format!("demo-hup-{case}")), &rec, "600", "1")
+            .process_group(0)
+            .spawn()
+            .unwrap();
+        let serve_log = rec.join("demo/serve.log");
+        wait_for(
+            || std::fs::read_to_string(&serve_log).is_ok_and(|l| l.contains("recording to")),
+            "the daemon's first recording",
+        );
+        std::thread::sleep(Duration::from_secs(3));
+        if to_group {
+            signal_group(&child, libc::SIGHUP);
+        } else {
+            signal(&child, libc::SIGHUP);
+        }
+        let status = wait(&mut child, Duration::from_secs(20), "demo", &serve_log);
+        let out = child.wait_with_output().unwrap();
+        assert!(
+            status.success(),
+            "{case}: demo after SIGHUP: {status}\n{}\n{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        // The daemon stopped itself (SIGHUP) or was stopped by the demo (SIGTERM), cleanly.
+        wait_for(
+            || std::fs::read_to_string(&serve_log).is_ok_and(|l| l.contains("recorded ")),
+            "the daemon's closed recording",
+        );
+        let log = std::fs::read_to_string(&serve_log).unwrap();
+        assert!(
+            log.contains("stopping (SIGHUP)") || log.contains("stopping (SIGTERM)"),
+            "{case}: {log}"
+        );
+        let files = recordings(&rec);
+        assert_eq!(files.len(), 1, "{files:?}");
+        let v = Voyage::read(&files[0]).unwrap();
+        assert!(
+            v.forecasts.len() >= 4,
+            "{case}: {} forecasts",
+            v.forecasts.len()
+        );
+        python_reads(&files[0]);
+    }
+}

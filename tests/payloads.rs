@@ -69,13 +69,15 @@ fn tables() -> String {
         ticks: "uint64_t", d; forecasts: "uint64_t", d; late_ticks: "uint64_t", d;
         resyncs: "uint64_t", d; dead_nodes: "uint64_t", d; ship_state_age: "double", d;
         wave_field_age: "double", d; ship_state_accepted: "uint64_t", d;
-        wave_field_accepted: "uint64_t", d; ship_state_rejected: "uint64_t[8]", 64;
-        wave_field_rejected: "uint64_t[8]", 64; tick_compute: "double", d;
+        wave_field_accepted: "uint64_t", d; ship_state_rejected: "uint64_t[9]", 72;
+        wave_field_rejected: "uint64_t[9]", 72; tick_compute: "double", d;
         tick_compute_p99: "double", d; recorder: "uint32_t", 4; members: "uint32_t", 4;
         recorded: "uint64_t", d; record_dropped: "uint64_t", d; record_files: "uint64_t", d;
-        wave_record_accepted: "uint64_t", d; wave_record_rejected: "uint64_t[8]", 64;
+        wave_record_accepted: "uint64_t", d; wave_record_rejected: "uint64_t[9]", 72;
         reconstructions: "uint64_t", d; reconstruction_failures: "uint64_t", d;
-        reconstruction_compute: "double", d);
+        reconstruction_compute: "double", d; tick_failures: "uint64_t", d;
+        forecasts_withheld: "uint64_t", d; ship_state_pose_invalid: "uint64_t", d;
+        record_errors: "uint64_t", d);
     let sample =
         fields!(WaveSample; t: "double", d; x: "double", d; y: "double", d; eta: "double", d);
     let record = fields!(WaveRecord;
@@ -107,7 +109,7 @@ fn tables() -> String {
             &fc,
         ),
         table(
-            "shipcast::Status.v2",
+            "shipcast::Status.v3",
             size_of::<Status>(),
             align_of::<Status>(),
             &st,

@@ -71,7 +71,7 @@ fn the_python_payloads_have_the_rust_layout() {
     );
     check!(
         Status,
-        "shipcast::Status.v2",
+        "shipcast::Status.v3",
         [
             version,
             quality,
@@ -100,6 +100,10 @@ fn the_python_payloads_have_the_rust_layout() {
             reconstructions,
             reconstruction_failures,
             reconstruction_compute,
+            tick_failures,
+            forecasts_withheld,
+            ship_state_pose_invalid,
+            record_errors,
         ]
     );
 }

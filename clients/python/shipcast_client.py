@@ -41,10 +41,10 @@ import iceoryx2 as iox2
 # ---------------------------------------------------------------------------------------------
 
 FORECAST_VERSION = 1
-STATUS_VERSION = 1
+STATUS_VERSION = 3
 FORECAST_DOFS = 6
 MAX_HORIZON = 256
-REJECT_REASON_COUNT = 8
+REJECT_REASON_COUNT = 9
 
 #: Bits of ``Forecast.quality`` by name, in bit order. Zero is a good forecast.
 QUALITY_FLAGS = (
@@ -65,6 +65,7 @@ REJECT_REASONS = (
     "no_components",
     "too_many_components",
     "invalid",
+    "out_of_range",
 )
 
 #: ``Status.recorder``, by value.
@@ -125,7 +126,7 @@ class Forecast(ctypes.Structure):
 
 
 class Status(ctypes.Structure):
-    """``shipcast::Status.v2``: the daemon's health after a tick, 368 bytes, alignment 8.
+    """``shipcast::Status.v3``: the daemon's health after a tick, 424 bytes, alignment 8.
 
     Ages are seconds of data time since the latest accepted input (NaN before the first);
     compute times are seconds of wall time.
@@ -159,20 +160,24 @@ class Status(ctypes.Structure):
         ("reconstructions", ctypes.c_uint64),
         ("reconstruction_failures", ctypes.c_uint64),
         ("reconstruction_compute", ctypes.c_double),
+        ("tick_failures", ctypes.c_uint64),
+        ("forecasts_withheld", ctypes.c_uint64),
+        ("ship_state_pose_invalid", ctypes.c_uint64),
+        ("record_errors", ctypes.c_uint64),
     ]
 
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name the Rust side registers (``#[type_name(...)]``)."""
-        return "shipcast::Status.v2"
+        return "shipcast::Status.v3"
 
 
 # The documented sizes (docs/payloads.md). A mismatch would make iceoryx2 refuse the service;
 # failing here says why.
 assert ctypes.sizeof(Forecast) == 24_744 and ctypes.alignment(Forecast) == 8
-assert ctypes.sizeof(Status) == 368 and ctypes.alignment(Status) == 8
+assert ctypes.sizeof(Status) == 424 and ctypes.alignment(Status) == 8
 assert Forecast.mean.offset == 168 and Forecast.std.offset == 12_456
-assert Status.record_files.offset == 264 and Status.reconstruction_compute.offset == 360
+assert Status.record_files.offset == 280 and Status.record_errors.offset == 416
 
 
 def layout() -> dict:
@@ -259,6 +264,10 @@ def status_to_dict(s: Status) -> dict:
         "reconstructions": s.reconstructions,
         "reconstruction_failures": s.reconstruction_failures,
         "reconstruction_compute": s.reconstruction_compute,
+        "tick_failures": s.tick_failures,
+        "forecasts_withheld": s.forecasts_withheld,
+        "ship_state_pose_invalid": s.ship_state_pose_invalid,
+        "record_errors": s.record_errors,
     }
 
 

@@ -170,6 +170,9 @@ pub fn demo(a: DemoArgs) -> Result<()> {
     if !(a.speed.is_finite() && a.speed > 0.0) {
         bail!("--speed {}: must be a positive factor", a.speed);
     }
+    // A closed terminal (SIGHUP to the demo or its process group) stops the demo as Ctrl-C
+    // does: the children get SIGTERM and the recording is closed.
+    crate::daemon::runtime::catch_sighup();
     let started = SystemTime::now();
     let dir = a.record_dir.join("demo");
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -232,19 +235,25 @@ pub fn demo(a: DemoArgs) -> Result<()> {
         })
         .unwrap_or_default();
     recorded.sort();
-    println!(
+    // The terminal may be gone (SIGHUP): write what we can, never panic on it.
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(
+        out,
         "\n{} forecasts received{}. Recorded (open in Foxglove, or `shipcast inspect`):",
         view.forecasts,
-        if view.interrupted {
+        if crate::daemon::runtime::hangup_requested() {
+            " (stopped by SIGHUP)"
+        } else if view.interrupted {
             " (stopped by Ctrl-C)"
         } else {
             " (the voyage ended)"
         }
     );
     for f in &recorded {
-        println!("  {}", f.display());
+        let _ = writeln!(out, "  {}", f.display());
     }
-    println!(
+    let _ = writeln!(
+        out,
         "Logs: {} and {}; the ship's voyage: {}",
         dir.join("serve.log").display(),
         dir.join("ship.log").display(),
@@ -315,6 +324,10 @@ fn watch_while_the_ship_sails(
     let mut failure: Option<anyhow::Error> = None;
     let mut out = std::io::stdout().lock();
     let result = waitset.wait_and_process(|_| {
+        if crate::daemon::runtime::hangup_requested() {
+            seen.interrupted = true;
+            return CallbackProgression::Stop;
+        }
         let step = states
             .drain(|s, _| {
                 skill.add_state(s);
@@ -385,7 +398,7 @@ fn watch_while_the_ship_sails(
             }
         }
     });
-    seen.interrupted = matches!(
+    seen.interrupted |= matches!(
         result,
         Ok(iceoryx2::waitset::WaitSetRunResult::TerminationRequest
             | iceoryx2::waitset::WaitSetRunResult::Interrupt)

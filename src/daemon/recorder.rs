@@ -12,7 +12,12 @@
 //! file opens (start and rotations), the oldest finished recordings of that name pattern in the
 //! directory are deleted until those left total at most `keep_bytes` ([`enforce_retention`];
 //! other files are never touched).
-//! Write errors stop the recording (state `failed`) but never the daemon.
+//! A write error (disk full, an I/O error) never stops the daemon: the file is closed as far as
+//! it goes (readable to its last flush, `shipcast recover`), the error counted
+//! ([`RecorderStats::errors`]), the state set `failed`, and every [`RETRY_AFTER`] a new file is
+//! tried; meanwhile messages are dropped and counted ([`RecorderStats::dropped`]). Recording
+//! resumes (state `ok`) as soon as a file opens and takes writes again. An invalid message (the
+//! writer's own check) is dropped and counted, and logged.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -91,9 +96,15 @@ pub struct RecorderConfig {
 pub struct RecorderStats {
     pub state: AtomicU32,
     pub written: AtomicU64,
+    /// Messages not written: the queue full (live mode), the recorder failing, invalid.
     pub dropped: AtomicU64,
     pub files: AtomicU64,
+    /// Write failures (each one closes the file; a new one is tried after [`RETRY_AFTER`]).
+    pub errors: AtomicU64,
 }
+
+/// Wall time after a write failure before the recorder tries a new file.
+pub const RETRY_AFTER: Duration = Duration::from_secs(1);
 
 /// The tick thread's handle on the recorder.
 pub struct Recorder {
@@ -136,9 +147,6 @@ impl Recorder {
     /// Queues an item; never blocks in live mode (a full queue drops and counts).
     pub fn record(&self, item: Item) {
         let Some(tx) = &self.tx else { return };
-        if self.stats.state.load(Ordering::Relaxed) == RECORDER_FAILED {
-            return;
-        }
         let sent = if self.block {
             tx.send(item).is_ok()
         } else {
@@ -197,6 +205,8 @@ struct Writer {
     files: Vec<PathBuf>,
     /// The wave field in effect: every new file starts with it, so each file is a voyage.
     field: Option<Box<WaveFieldJson>>,
+    /// After a write failure: no file is tried before this instant; items are dropped.
+    failed_until: Option<Instant>,
 }
 
 struct Open {
@@ -217,6 +227,7 @@ impl Writer {
             stamp: utc_stamp(SystemTime::now()),
             files: Vec::new(),
             field: None,
+            failed_until: None,
         }
     }
 
@@ -224,27 +235,55 @@ impl Writer {
         loop {
             match rx.recv_timeout(self.config.flush_interval / 2) {
                 Ok(item) => {
-                    if let Err(e) = self.write(item) {
-                        tracing::error!("recorder stopped: {e}");
-                        self.stats.state.store(RECORDER_FAILED, Ordering::Relaxed);
-                        self.close();
-                        // Drain and drop the rest so the tick thread never waits on us.
-                        for _ in rx.iter() {
+                    if self
+                        .failed_until
+                        .is_some_and(|until| Instant::now() < until)
+                    {
+                        // Failing: drop (and count), but keep the field in effect for the
+                        // next file.
+                        if let Item::WaveField(m) = &item {
+                            self.field = Some(m.clone());
+                        }
+                        if !matches!(item, Item::Rotate) {
                             self.stats.dropped.fetch_add(1, Ordering::Relaxed);
                         }
-                        return self.files;
+                    } else if let Err(e) = self.write(item) {
+                        self.failed(&e, true);
                     }
                 }
                 Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => break,
             }
             if let Err(e) = self.flush_if_due() {
-                tracing::error!("recorder flush failed: {e}");
-                self.stats.state.store(RECORDER_FAILED, Ordering::Relaxed);
+                self.failed(&e, false);
             }
         }
         self.close();
         self.files
+    }
+
+    /// A write failed (`lost`: the message in hand with it): count it, close the file as far
+    /// as it goes, try again after [`RETRY_AFTER`].
+    fn failed(&mut self, e: &WriteError, lost: bool) {
+        let n = self.stats.errors.fetch_add(1, Ordering::Relaxed) + 1;
+        if lost {
+            self.stats.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+        self.stats.state.store(RECORDER_FAILED, Ordering::Relaxed);
+        tracing::error!(
+            "recording failed ({n} failures so far): {e}; the file is closed as far as it goes, a new one is tried in {} s, messages meanwhile are dropped and counted",
+            RETRY_AFTER.as_secs_f64()
+        );
+        if let Some(f) = self.file.take() {
+            let path = f.writer.path().to_path_buf();
+            if let Err(e) = f.writer.finish() {
+                tracing::warn!(
+                    "closing {} after the failure: {e} (`shipcast recover` reads it to its last flush)",
+                    path.display()
+                );
+            }
+        }
+        self.failed_until = Some(Instant::now() + RETRY_AFTER);
     }
 
     fn flush_if_due(&mut self) -> Result<(), WriteError> {
@@ -279,6 +318,10 @@ impl Writer {
         let mut writer = VoyageWriter::create(&path, &self.config.metadata)?;
         if let Some(field) = &self.field {
             writer.write_wave_field(field)?;
+        }
+        if self.failed_until.take().is_some() {
+            tracing::info!("recording resumes in {}", path.display());
+            self.stats.state.store(RECORDER_OK, Ordering::Relaxed);
         }
         tracing::info!("recording to {}", path.display());
         if self.config.keep_bytes > 0 {
@@ -324,12 +367,16 @@ impl Writer {
                 self.close();
                 self.write_once(&item)
             }
-            // An invalid message is not a recorder failure: count it as dropped.
-            Err(WriteError {
-                kind: WriteErrorKind::Invalid { .. },
-                ..
-            }) => {
+            // An invalid message is not a recorder failure: count it as dropped, and say so
+            // (the daemon checks its forecasts before publishing, so this is a bug upstream).
+            Err(
+                e @ WriteError {
+                    kind: WriteErrorKind::Invalid { .. } | WriteErrorKind::TimeOutOfRange { .. },
+                    ..
+                },
+            ) => {
                 self.stats.dropped.fetch_add(1, Ordering::Relaxed);
+                tracing::warn!("not recorded: {e}");
                 Ok(())
             }
             other => other,

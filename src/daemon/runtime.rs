@@ -7,7 +7,16 @@
 //! and the status and queues everything for the [`Recorder`]. With `[reconstruction]` on, the
 //! [`Reconstructor`] thread turns the wave records into the field (submitted at a tick, taken
 //! at the next). SIGTERM and SIGINT (caught by
-//! iceoryx2) end the wait after the current tick; the recording is then finished cleanly.
+//! iceoryx2) and SIGHUP (a closed terminal) end the wait after the current tick; the
+//! recording is then finished cleanly.
+//!
+//! Nothing unchecked is published: a tick that fails is skipped (counted in
+//! `Status::tick_failures`, logged, the ensemble restarted), and every forecast passes
+//! [`check_forecast`] before it is sent (else `Status::forecasts_withheld`, logged, the ensemble
+//! restarted); the recording holds exactly what was published. A ship state whose `validity`
+//! lacks the position or the yaw is accepted but not used as the pose (the latest valid pose is
+//! dead reckoned, flagged stale once old). A wave field in effect from a later time than the
+//! latest ship state is held until the data clock reaches it, never used early.
 //! Logging: a `tick` span per tick at DEBUG, warnings throttled per kind, an INFO summary line
 //! every `log.summary_s`.
 
@@ -30,7 +39,7 @@ use super::tick::{self, FieldSample, Model, ShipSample, TickInputs, TickSettings
 use crate::frame::Pose;
 use crate::msg::{
     Forecast, ForecastJson, STATUS_VERSION, ShipState, ShipStateJson, Status, StatusJson,
-    WaveField, WaveFieldJson, WaveRecord,
+    WaveField, WaveFieldJson, WaveRecord, validity,
 };
 
 /// How long `serve` runs.
@@ -58,6 +67,97 @@ const SHIP_RING: usize = 64;
 const COMPUTE_WINDOW: usize = 240;
 /// Most ticks run in one wake (a long gap in live mode is not ticked through one by one).
 const MAX_TICKS_PER_WAKE: u32 = 40;
+
+/// Largest magnitude of a published forecast's mean and std per DoF name, in SI units: far
+/// beyond any ship's motion (a runaway or overflowing network, not a rough sea).
+pub const OUTPUT_BOUNDS: [(&str, f64); 7] = [
+    ("u", 50.0),
+    ("v", 50.0),
+    ("heave", 50.0),
+    ("roll", std::f64::consts::PI),
+    ("pitch", std::f64::consts::PI),
+    ("yaw", 1000.0),
+    ("yaw_rate", 10.0),
+];
+
+/// The daemon's check of its own output before publishing: [`ForecastJson::validate`]
+/// (version, finite numbers, lengths), every std ≥ 0, every mean and std within
+/// [`OUTPUT_BOUNDS`]. The error names the value.
+pub fn check_forecast(f: &ForecastJson) -> Result<(), String> {
+    f.validate().map_err(|e| e.to_string())?;
+    for d in &f.dofs {
+        let bound = OUTPUT_BOUNDS
+            .iter()
+            .find(|(n, _)| *n == d.name)
+            .map_or(f64::MAX, |(_, b)| *b);
+        let values = std::iter::once(("nowcast_mean", 0, d.nowcast_mean))
+            .chain(std::iter::once(("nowcast_std", 0, d.nowcast_std)))
+            .chain(d.mean.iter().enumerate().map(|(i, &v)| ("mean", i, v)))
+            .chain(d.std.iter().enumerate().map(|(i, &v)| ("std", i, v)));
+        for (what, i, v) in values {
+            if what.ends_with("std") && v < 0.0 {
+                return Err(format!("{} {what}[{i}] = {v} is negative", d.name));
+            }
+            if v.abs() > bound {
+                return Err(format!(
+                    "{} {what}[{i}] = {v} {} is beyond ±{bound}",
+                    d.name, d.unit
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `SHIPCAST_FAULT_TICKS`: a comma-separated list of tick numbers (1 = the first tick) that
+/// fail as if the model had returned an error. A test hook for the failed-tick path
+/// (`tests/reliability.rs`); unset in production.
+pub const FAULT_TICKS_ENV: &str = "SHIPCAST_FAULT_TICKS";
+
+fn fault_ticks() -> Vec<u64> {
+    std::env::var(FAULT_TICKS_ENV)
+        .map(|v| v.split(',').filter_map(|n| n.trim().parse().ok()).collect())
+        .unwrap_or_default()
+}
+
+/// Why a tick published nothing.
+enum TickProblem {
+    Failed(String),
+    Withheld(String),
+}
+
+/// Set by the SIGHUP handler (the daemon's terminal closed): report "SIGHUP", not "SIGTERM".
+static HANGUP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+extern "C" fn on_sighup(_: libc::c_int) {
+    HANGUP.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+/// Whether SIGHUP arrived since [`catch_sighup`].
+pub fn hangup_requested() -> bool {
+    HANGUP.load(std::sync::atomic::Ordering::SeqCst)
+}
+
+/// SIGHUP (a closed terminal, tmux kill-session) would kill the process with the recording
+/// unfinished (iceoryx2 catches SIGINT and SIGTERM only): catch it instead; the loop sees
+/// [`hangup_requested`] at its next wake (at most dt/5 later) and stops as for SIGTERM. The
+/// demo does the same and stops its children with SIGTERM.
+pub fn catch_sighup() {
+    // SAFETY: installs a handler that only touches an atomic and calls kill(2).
+    unsafe {
+        let mut action: libc::sigaction = std::mem::zeroed();
+        action.sa_sigaction = on_sighup as extern "C" fn(libc::c_int) as libc::sighandler_t;
+        action.sa_flags = libc::SA_RESTART;
+        libc::sigemptyset(&mut action.sa_mask);
+        libc::sigaction(libc::SIGHUP, &action, std::ptr::null_mut());
+    }
+}
+
+/// A wall-clock duration from a configuration value in seconds; the error names the key
+/// (`Duration::from_secs_f64` panics on a value past ~1.8e19 s).
+fn seconds(key: &str, s: f64) -> anyhow::Result<Duration> {
+    Duration::try_from_secs_f64(s).map_err(|e| anyhow::anyhow!("{key} = {s} s: {e}"))
+}
 
 /// Logs a warning of a kind at most once per interval, with the count suppressed since.
 struct Throttle {
@@ -92,8 +192,15 @@ struct Daemon {
     settings: TickSettings,
     state: TickState,
     gate: Gate,
-    ships: VecDeque<(ShipSample, Instant)>,
+    /// Accepted ship states with a valid pose (position and yaw), newest last.
+    ships: VecDeque<ShipSample>,
+    /// The latest accepted ship state's data time and arrival (the data clock), valid pose or
+    /// not.
+    latest: Option<(f64, Instant)>,
     field: Option<FieldSample>,
+    /// Accepted fields in effect from later than the latest ship state, oldest first: taken
+    /// into use when a tick reaches their time.
+    pending_fields: VecDeque<(FieldSample, Box<WaveFieldJson>)>,
     next_due: Option<f64>,
     forecast_out: Sender<Forecast>,
     status_out: Sender<Status>,
@@ -108,6 +215,7 @@ struct Daemon {
     last_summary: Instant,
     limits: RunLimits,
     notify: Notifier,
+    fault_ticks: Vec<u64>,
     done: bool,
     error: Option<anyhow::Error>,
 }
@@ -131,6 +239,7 @@ fn run(
     config_text: String,
     limits: RunLimits,
 ) -> anyhow::Result<ServeSummary> {
+    catch_sighup();
     let model = Model::load(&config.model.dir)
         .with_context(|| format!("model.dir = {}", config.model.dir.display()))?;
     let settings = config.tick_settings(model.dt());
@@ -158,7 +267,7 @@ fn run(
         Recorder::start(RecorderConfig {
             dir: r.dir.clone(),
             prefix: r.prefix.clone(),
-            flush_interval: Duration::from_secs_f64(r.flush_interval_s),
+            flush_interval: seconds("recording.flush_interval_s", r.flush_interval_s)?,
             rotate_bytes: (r.rotate_mb * 1e6) as u64,
             rotate_s: r.rotate_s,
             keep_bytes: (r.keep_mb * 1e6) as u64,
@@ -202,7 +311,10 @@ fn run(
     let waitset = WaitSetBuilder::new()
         .create::<Svc>()
         .map_err(|e| anyhow::anyhow!("iceoryx2: creating the WaitSet: {e:?}"))?;
-    let deadline = Duration::from_secs_f64(config.inputs.ship_state_max_age_s.max(0.05));
+    let deadline = seconds(
+        "inputs.ship_state_max_age_s",
+        config.inputs.ship_state_max_age_s.max(0.05),
+    )?;
     let ship_guard = waitset
         .attach_deadline(&ship_in.listener, deadline)
         .map_err(|e| anyhow::anyhow!("iceoryx2: attaching ship_state: {e:?}"))?;
@@ -213,14 +325,16 @@ fn run(
         .attach_notification(&record_in.listener)
         .map_err(|e| anyhow::anyhow!("iceoryx2: attaching wave_record: {e:?}"))?;
     let _interval = waitset
-        .attach_interval(Duration::from_secs_f64(dt / 5.0))
+        .attach_interval(seconds("model.json estimated_frame.dt / 5", dt / 5.0)?)
         .map_err(|e| anyhow::anyhow!("iceoryx2: attaching the clock: {e:?}"))?;
 
     let mut d = Daemon {
         state: TickState::new(&model, &settings)?,
         gate: Gate::new(config.inputs.max_time_jump_s),
         ships: VecDeque::with_capacity(SHIP_RING),
+        latest: None,
         field: None,
+        pending_fields: VecDeque::new(),
         next_due: None,
         forecast_out,
         status_out,
@@ -228,7 +342,7 @@ fn run(
         live,
         recon,
         throttle: Throttle {
-            every: Duration::from_secs_f64(config.log.throttle_s),
+            every: seconds("log.throttle_s", config.log.throttle_s)?,
             seen: BTreeMap::new(),
         },
         status: Status {
@@ -240,6 +354,7 @@ fn run(
         last_summary: Instant::now(),
         limits,
         notify: Notifier::from_env(),
+        fault_ticks: fault_ticks(),
         done: false,
         error: None,
         config,
@@ -264,9 +379,12 @@ fn run(
                 &wave_stream.cleanup_dead_nodes(),
                 &record_stream.cleanup_dead_nodes(),
             ]);
-            let since = d.ships.back().map(|(_, at)| at.elapsed());
+            let since = d.latest.map(|(_, at)| at.elapsed());
             let (kind, line) = systemd::status_line(&d.status, &names.prefix, since);
             d.notify.housekeeping(kind, &line, Instant::now());
+        }
+        if hangup_requested() {
+            d.done = true;
         }
         if d.done {
             CallbackProgression::Stop
@@ -275,6 +393,7 @@ fn run(
         }
     });
     let stopped_by = match result {
+        Ok(_) if hangup_requested() => "SIGHUP",
         Ok(WaitSetRunResult::TerminationRequest) => "SIGTERM",
         Ok(WaitSetRunResult::Interrupt) => "SIGINT",
         Ok(_) if d.error.is_some() => "error",
@@ -285,7 +404,24 @@ fn run(
         }
     }
     .to_owned();
-    tracing::info!("stopping ({stopped_by}) after {} ticks", d.status.ticks);
+    let s = &d.status;
+    tracing::info!(
+        forecasts = s.forecasts,
+        tick_failures = s.tick_failures,
+        forecasts_withheld = s.forecasts_withheld,
+        record_errors = d
+            .recorder
+            .stats
+            .errors
+            .load(std::sync::atomic::Ordering::Relaxed),
+        record_dropped = d
+            .recorder
+            .stats
+            .dropped
+            .load(std::sync::atomic::Ordering::Relaxed),
+        "stopping ({stopped_by}) after {} ticks",
+        s.ticks
+    );
     d.notify.stopping(&stopped_by);
     let summary = ServeSummary {
         ticks: d.status.ticks,
@@ -360,9 +496,9 @@ impl Daemon {
             }
         }
         if self.config.clock.mode == ClockMode::Live
-            && let Some((last, at)) = self.ships.back()
+            && let Some((last, at)) = self.latest
         {
-            let data_now = last.t + at.elapsed().as_secs_f64();
+            let data_now = last + at.elapsed().as_secs_f64();
             self.run_due(Some(data_now - self.config.clock.live_latency_s));
         }
     }
@@ -423,26 +559,57 @@ impl Daemon {
             }
             return;
         }
+        let newest = self
+            .pending_fields
+            .back()
+            .map(|(f, _)| &f.field)
+            .or(self.field.as_ref().map(|f| &f.field));
         match verdict {
-            Ok(field) if self.field.as_ref().is_some_and(|f| f.field == field) => {
+            Ok(field) if newest == Some(&field) => {
                 // The same sea again (a restarted publisher, a periodic re-send): nothing new.
                 tracing::debug!(seq = m.seq, t = m.t, "wave field unchanged");
             }
             Ok(field) => {
-                tracing::info!(
-                    seq = m.seq,
-                    t = m.t,
-                    components = m.count,
-                    "wave field accepted"
-                );
-                self.out(Item::WaveField(Box::new(WaveFieldJson::from(m))));
-                self.field = Some(FieldSample {
+                let sample = FieldSample {
                     t: m.t,
                     field,
                     zone: None,
-                });
+                };
+                let json = Box::new(WaveFieldJson::from(m));
+                if self.gate.latest_ship_t().is_some_and(|t| m.t > t + 1e-9) {
+                    // In effect from later than the data clock: held until a tick reaches it.
+                    tracing::debug!(seq = m.seq, t = m.t, "wave field held until its time");
+                    self.pending_fields.push_back((sample, json));
+                } else {
+                    self.take_field(sample, json);
+                }
             }
             Err(r) => self.on_rejected("wave_field", r),
+        }
+    }
+
+    /// A received field takes effect: recorded, used from this tick on.
+    fn take_field(&mut self, field: FieldSample, json: Box<WaveFieldJson>) {
+        tracing::info!(
+            seq = json.seq,
+            t = json.t,
+            components = json.components.len(),
+            "wave field accepted"
+        );
+        self.out(Item::WaveField(json));
+        self.field = Some(field);
+    }
+
+    /// Takes into use the held fields in effect by data time `t`.
+    fn take_due_fields(&mut self, t: f64) {
+        while self
+            .pending_fields
+            .front()
+            .is_some_and(|(f, _)| f.t <= t + 1e-9)
+        {
+            if let Some((f, json)) = self.pending_fields.pop_front() {
+                self.take_field(f, json);
+            }
         }
     }
 
@@ -460,6 +627,7 @@ impl Daemon {
                         return false;
                     }
                     self.ships.clear();
+                    self.pending_fields.clear();
                     self.next_due = None;
                     if let Some(r) = &mut self.recon {
                         r.feed.restart();
@@ -467,20 +635,31 @@ impl Daemon {
                     self.status.resyncs += 1;
                     self.recorder.rotate();
                 }
-                if self.ships.len() == SHIP_RING {
-                    self.ships.pop_front();
-                }
-                self.ships.push_back((
-                    ShipSample {
+                self.latest = Some((m.t, Instant::now()));
+                const POSE: u32 = validity::POSITION_XY | validity::YAW;
+                if m.validity & POSE == POSE {
+                    if self.ships.len() == SHIP_RING {
+                        self.ships.pop_front();
+                    }
+                    self.ships.push_back(ShipSample {
                         t: m.t,
                         pose: Pose {
                             x: m.x,
                             y: m.y,
                             yaw: m.yaw,
                         },
-                    },
-                    Instant::now(),
-                ));
+                    });
+                } else {
+                    // docs/voyage-format.md: values whose bit is clear must be ignored. The
+                    // latest valid pose is dead reckoned instead (stale once old).
+                    self.status.ship_state_pose_invalid += 1;
+                    self.throttle.warn("pose_invalid", || {
+                        format!(
+                            "ship state t = {} s has no valid position or yaw (validity {:#x}): the latest valid pose is dead reckoned",
+                            m.t, m.validity
+                        )
+                    });
+                }
                 self.next_due.get_or_insert(m.t);
                 self.out(Item::ShipState(ShipStateJson::from(m)));
                 true
@@ -516,50 +695,64 @@ impl Daemon {
 
     fn tick(&mut self, t: f64) {
         let _span = tracing::debug_span!("tick", t).entered();
-        let Some(ship) = self
-            .ships
-            .iter()
-            .rev()
-            .find(|(s, _)| s.t <= t + 1e-9)
-            .map(|(s, _)| *s)
-        else {
-            return;
-        };
+        self.take_due_fields(t);
         self.reconstruction(t);
         self.status.ticks += 1;
         self.status.t = t;
-        self.status.ship_state_age = t - ship.t;
+        let ship = self.ships.iter().rev().find(|s| s.t <= t + 1e-9).copied();
+        self.status.ship_state_age = ship.map_or(f64::NAN, |s| t - s.t);
         self.status.wave_field_age = self.field.as_ref().map_or(f64::NAN, |f| t - f.t);
         let degraded = self.gate.take_rejected() > 0;
         let mut published = None;
-        if let Some(field) = &self.field {
-            let inputs = TickInputs {
-                t,
-                ship: &ship,
-                field,
-                degraded,
-            };
-            let (state, model, settings) = (&mut self.state, &self.model, &self.settings);
-            let started = Instant::now();
-            let mut outcome = Ok(());
-            let sent = self.forecast_out.send_with(|f| {
-                outcome = tick::step(state, &inputs, model, settings, f);
-                if outcome.is_ok() {
-                    published = Some((ForecastJson::from(&*f), f.quality));
+        match (&self.field, &ship) {
+            (Some(field), Some(ship)) => {
+                let inputs = TickInputs {
+                    t,
+                    ship,
+                    field,
+                    degraded,
+                };
+                let (state, model, settings) = (&mut self.state, &self.model, &self.settings);
+                let injected = self.fault_ticks.contains(&self.status.ticks);
+                let started = Instant::now();
+                let mut outcome = Err(TickProblem::Failed(String::new()));
+                // Only a forecast that passed its check is sent; a declined sample goes back
+                // to the pool unsent.
+                let sent = self.forecast_out.send_with(|f| {
+                    outcome = if injected {
+                        Err(TickProblem::Failed(format!(
+                            "injected fault ({FAULT_TICKS_ENV})"
+                        )))
+                    } else {
+                        match tick::step(state, &inputs, model, settings, f) {
+                            Err(e) => Err(TickProblem::Failed(e.to_string())),
+                            Ok(()) => {
+                                let json = ForecastJson::from(&*f);
+                                match check_forecast(&json) {
+                                    Ok(()) => Ok((json, f.quality)),
+                                    Err(why) => Err(TickProblem::Withheld(why)),
+                                }
+                            }
+                        }
+                    };
+                    outcome.is_ok()
+                });
+                let secs = started.elapsed().as_secs_f64();
+                if let Err(e) = sent {
+                    self.throttle.warn("publish", || e.to_string());
                 }
-            });
-            let secs = started.elapsed().as_secs_f64();
-            if let Err(e) = outcome {
-                self.fail(e.into());
-                return;
+                match outcome {
+                    Ok(p) => published = Some(p),
+                    Err(problem) => self.on_tick_problem(t, problem),
+                }
+                self.note_compute(secs);
             }
-            if let Err(e) = sent {
-                self.throttle.warn("publish", || e.to_string());
-            }
-            self.note_compute(secs);
-        } else {
-            self.throttle
-                .warn("no_field", || "no wave field yet: no forecast".to_owned());
+            (None, _) => self
+                .throttle
+                .warn("no_field", || "no wave field yet: no forecast".to_owned()),
+            (_, None) => self.throttle.warn("no_pose", || {
+                "no ship state with a valid pose yet: no forecast".to_owned()
+            }),
         }
         if let Some((json, q)) = published {
             self.status.forecasts += 1;
@@ -570,6 +763,30 @@ impl Daemon {
         self.notify.tick_done();
         if self.limits.ticks.is_some_and(|n| self.status.ticks >= n) {
             self.done = true;
+        }
+    }
+
+    /// A tick that published nothing: counted, logged, and the ensemble restarted (its state
+    /// may be half-stepped or have produced the bad values); the daemon goes on.
+    fn on_tick_problem(&mut self, t: f64, problem: TickProblem) {
+        let (kind, what) = match &problem {
+            TickProblem::Failed(e) => {
+                self.status.tick_failures += 1;
+                ("tick_failed", format!("tick t = {t} s failed: {e}"))
+            }
+            TickProblem::Withheld(why) => {
+                self.status.forecasts_withheld += 1;
+                (
+                    "forecast_withheld",
+                    format!("forecast t = {t} s withheld (not published): {why}"),
+                )
+            }
+        };
+        self.throttle.warn(kind, || {
+            format!("{what}; the ensemble restarts (warming up again)")
+        });
+        if let Err(e) = self.state.restart(&self.model, &self.settings) {
+            self.fail(e.into());
         }
     }
 
@@ -608,6 +825,7 @@ impl Daemon {
         s.recorded = st.written.load(std::sync::atomic::Ordering::Relaxed);
         s.record_dropped = st.dropped.load(std::sync::atomic::Ordering::Relaxed);
         s.record_files = st.files.load(std::sync::atomic::Ordering::Relaxed);
+        s.record_errors = st.errors.load(std::sync::atomic::Ordering::Relaxed);
         let status = *s;
         if let Err(e) = self.status_out.send(&status) {
             self.throttle.warn("publish", || e.to_string());

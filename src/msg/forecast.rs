@@ -17,7 +17,7 @@ use super::{ConversionError, ValidationError};
 /// Version of the forecast message this build writes.
 pub const FORECAST_VERSION: u32 = 1;
 /// Version of the status message this build writes.
-pub const STATUS_VERSION: u32 = 2;
+pub const STATUS_VERSION: u32 = 3;
 /// DoFs in a forecast.
 pub const FORECAST_DOFS: usize = 6;
 /// Most horizon steps a forecast holds (payload array length).
@@ -29,7 +29,7 @@ pub const STATUS_SCHEMA: &str = include_str!("../../schemas/status.schema.json")
 /// Schema name of [`FORECAST_SCHEMA`].
 pub const FORECAST_SCHEMA_NAME: &str = "shipcast.Forecast.v1";
 /// Schema name of [`STATUS_SCHEMA`].
-pub const STATUS_SCHEMA_NAME: &str = "shipcast.Status.v2";
+pub const STATUS_SCHEMA_NAME: &str = "shipcast.Status.v3";
 
 /// Bits of [`Forecast::quality`]. Zero means a good forecast.
 pub mod quality {
@@ -152,7 +152,7 @@ impl Default for Forecast {
 
 /// Reasons an input message is rejected, counted per reason in [`Status`] (index = the
 /// reason's position in [`REJECT_REASONS`]).
-pub const REJECT_REASONS: [&str; 8] = [
+pub const REJECT_REASONS: [&str; 9] = [
     "not_finite",
     "unknown_version",
     "seq_repeated",
@@ -161,6 +161,7 @@ pub const REJECT_REASONS: [&str; 8] = [
     "no_components",
     "too_many_components",
     "invalid",
+    "out_of_range",
 ];
 /// Number of [`REJECT_REASONS`].
 pub const REJECT_REASON_COUNT: usize = REJECT_REASONS.len();
@@ -177,7 +178,7 @@ pub const RECORDER_FAILED: u32 = 2;
 ///
 /// Ages are in seconds of data time since the latest accepted message (NaN before the first).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("shipcast::Status.v2")]
+#[type_name("shipcast::Status.v3")]
 #[repr(C)]
 pub struct Status {
     /// [`STATUS_VERSION`].
@@ -234,6 +235,18 @@ pub struct Status {
     pub reconstruction_failures: u64,
     /// Compute time of the latest reconstruction (s, wall clock, on its own thread).
     pub reconstruction_compute: f64,
+    /// Ticks that failed (an error of the model or its inputs): skipped, logged, nothing
+    /// published.
+    pub tick_failures: u64,
+    /// Forecasts computed but not published because they failed the daemon's output check
+    /// (not finite, negative std, outside physical bounds); logged.
+    pub forecasts_withheld: u64,
+    /// Accepted ship states whose `validity` has no position or no yaw: not used as the pose
+    /// (the latest valid pose is dead reckoned instead).
+    pub ship_state_pose_invalid: u64,
+    /// Recorder write failures (disk full, I/O error); the recorder retries, the messages
+    /// meanwhile are counted in `record_dropped`.
+    pub record_errors: u64,
 }
 
 impl Default for Status {
@@ -266,6 +279,10 @@ impl Default for Status {
             reconstructions: 0,
             reconstruction_failures: 0,
             reconstruction_compute: 0.0,
+            tick_failures: 0,
+            forecasts_withheld: 0,
+            ship_state_pose_invalid: 0,
+            record_errors: 0,
         }
     }
 }
@@ -534,6 +551,10 @@ pub struct StatusJson {
     pub reconstructions: u64,
     pub reconstruction_failures: u64,
     pub reconstruction_compute: f64,
+    pub tick_failures: u64,
+    pub forecasts_withheld: u64,
+    pub ship_state_pose_invalid: u64,
+    pub record_errors: u64,
 }
 
 const RECORDER_STATES: [&str; 3] = ["off", "ok", "failed"];
@@ -573,6 +594,10 @@ impl From<&Status> for StatusJson {
             reconstructions: s.reconstructions,
             reconstruction_failures: s.reconstruction_failures,
             reconstruction_compute: s.reconstruction_compute,
+            tick_failures: s.tick_failures,
+            forecasts_withheld: s.forecasts_withheld,
+            ship_state_pose_invalid: s.ship_state_pose_invalid,
+            record_errors: s.record_errors,
         }
     }
 }
@@ -649,6 +674,10 @@ impl TryFrom<&StatusJson> for Status {
             reconstructions: j.reconstructions,
             reconstruction_failures: j.reconstruction_failures,
             reconstruction_compute: j.reconstruction_compute,
+            tick_failures: j.tick_failures,
+            forecasts_withheld: j.forecasts_withheld,
+            ship_state_pose_invalid: j.ship_state_pose_invalid,
+            record_errors: j.record_errors,
         })
     }
 }
@@ -737,6 +766,6 @@ mod tests {
         // docs/payloads.md gives these sizes to clients in other languages.
         assert_eq!(std::mem::size_of::<Forecast>(), 24_744);
         assert_eq!(std::mem::align_of::<Forecast>(), 8);
-        assert_eq!(std::mem::size_of::<Status>(), 368);
+        assert_eq!(std::mem::size_of::<Status>(), 424);
     }
 }

@@ -1,0 +1,469 @@
+//! Issue 14: no bad forecast ever published, no panic on any input, a recording that survives
+//! the ways the daemon can stop. Real `shipcast` processes over real iceoryx2, as in
+//! `tests/serve.rs`; each test uses its own prefix and they run one at a time ([`serial`]).
+
+use std::io::Read;
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use shipcast::daemon::ipc::{self, Direction, Names, Sender};
+use shipcast::msg::{self, ForecastJson, ShipState, StatusJson, WaveField, WaveFieldJson};
+use shipcast::vessel::scenario::Scenario;
+use shipcast::voyage::{ReadOptions, Voyage};
+
+mod common;
+use common::*;
+
+/// `shipcast ARGS` with extra environment variables, stderr to `log`.
+fn spawn_env(args: &[&str], env: &[(&str, &str)], log: &Path) -> Child {
+    Command::new(BIN)
+        .args(args)
+        .env("RUST_LOG", "shipcast=info")
+        .envs(env.iter().copied())
+        .stdout(Stdio::piped())
+        .stderr(std::fs::File::create(log).unwrap())
+        .spawn()
+        .unwrap()
+}
+
+fn serve_args<'a>(p: &'a str, clock: &'a str, ticks: &'a str, rec: &'a Path) -> Vec<&'a str> {
+    let mut v = vec![
+        "serve",
+        "--model",
+        MODEL,
+        "--prefix",
+        p,
+        "--clock",
+        clock,
+        "--members",
+        "4",
+        "--horizon",
+        "4",
+        "--record-dir",
+        rec.to_str().unwrap(),
+    ];
+    if !ticks.is_empty() {
+        v.extend(["--ticks", ticks]);
+    }
+    v
+}
+
+/// `shipcast watch --json` for `count` forecasts; returns the child and a thread that yields
+/// its output.
+fn spawn_watch(
+    p: &str,
+    count: usize,
+    timeout_s: f64,
+    log: &Path,
+) -> (Child, std::thread::JoinHandle<String>) {
+    let mut watch = spawn(
+        &[
+            "watch",
+            "--prefix",
+            p,
+            "--count",
+            &count.to_string(),
+            "--json",
+            "--timeout",
+            &timeout_s.to_string(),
+        ],
+        log,
+    );
+    wait_for(
+        || std::fs::read_to_string(log).is_ok_and(|l| l.contains("watching")),
+        "the watcher's subscription",
+    );
+    let mut out = watch.stdout.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        out.read_to_string(&mut s).unwrap();
+        s
+    });
+    (watch, reader)
+}
+
+fn parse_forecasts(lines: &str) -> Vec<ForecastJson> {
+    lines
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+fn read_all(files: &[PathBuf]) -> (Vec<ForecastJson>, Vec<StatusJson>) {
+    let (mut f, mut s) = (Vec::new(), Vec::new());
+    for file in files {
+        let v = Voyage::read(file).unwrap();
+        f.extend(v.forecasts);
+        s.extend(v.statuses);
+    }
+    (f, s)
+}
+
+/// The test process as the ship: a publisher of ship states and wave fields on prefix `p`,
+/// once the daemon has subscribed.
+struct Ship {
+    _node: iceoryx2::node::Node<ipc::Svc>,
+    ships: Sender<ShipState>,
+    waves: Sender<WaveField>,
+}
+
+impl Ship {
+    fn new(p: &str) -> Self {
+        let node = ipc::node("shipcast-test-ship").unwrap();
+        let names = Names::new(p);
+        let s = ipc::stream::<ShipState>(&node, &names.ship_state(), Direction::Input).unwrap();
+        let w = ipc::stream::<WaveField>(&node, &names.wave_field(), Direction::Input).unwrap();
+        let t0 = Instant::now();
+        while s.subscribers() == 0 || w.subscribers() == 0 {
+            assert!(t0.elapsed() < Duration::from_secs(60), "no daemon");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        Self {
+            ships: s.sender().unwrap(),
+            waves: w.sender().unwrap(),
+            _node: node,
+        }
+    }
+}
+
+fn field(seed: u64, t: f64) -> WaveField {
+    let mut sc = Scenario::builtin("course-keeping").unwrap();
+    sc.config.duration = 10.0;
+    let f = sc.field(seed, 0).unwrap();
+    WaveField::try_from(&WaveFieldJson::from_field(&f, seed, t)).unwrap()
+}
+
+fn state(seq: u64, t: f64) -> ShipState {
+    ShipState {
+        seq,
+        t,
+        x: 10.0 * t,
+        u: 10.0,
+        validity: msg::validity::ALL,
+        ..ShipState::default()
+    }
+}
+
+/// Paced well below what the daemon consumes (its buffer holds 16 samples).
+fn pace() {
+    std::thread::sleep(Duration::from_millis(25));
+}
+
+#[test]
+fn a_failed_tick_is_skipped_counted_and_publishes_nothing() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let path = voyage(dir.path());
+    let rec = dir.path().join("rec");
+    let p = prefix("tickfail");
+    let serve_log = dir.path().join("serve.log");
+    let ticks = 12;
+    let mut serve = spawn_env(
+        &serve_args(&p, "lockstep", "12", &rec),
+        &[("SHIPCAST_FAULT_TICKS", "3,4,9")],
+        &serve_log,
+    );
+    wait_listening(&serve_log);
+    let (mut watch, out) = spawn_watch(&p, ticks - 3, 60.0, &dir.path().join("watch.log"));
+    let replay_log = dir.path().join("replay.log");
+    let mut replay = spawn_replay(&path, &p, "max", None, &replay_log);
+    let status = wait(&mut serve, Duration::from_secs(60), "serve", &serve_log);
+    let log = std::fs::read_to_string(&serve_log).unwrap();
+    assert!(
+        status.success(),
+        "serve must go on after failed ticks: {log}"
+    );
+    let _ = wait(&mut watch, Duration::from_secs(30), "watch", &serve_log);
+    let _ = replay.kill();
+    let _ = replay.wait();
+    let received = parse_forecasts(&out.join().unwrap());
+    // Published: the 9 good ticks, never a default (seq 0 / t 0 / all zero) forecast.
+    assert_eq!(received.len(), ticks - 3);
+    let times: Vec<f64> = received.iter().map(|f| f.t).collect();
+    assert_eq!(
+        times,
+        [0.0, 0.5, 2.0, 2.5, 3.0, 3.5, 4.5, 5.0, 5.5],
+        "ticks 3, 4 and 9 (t = 1, 1.5, 4 s) publish nothing"
+    );
+    assert!(
+        received
+            .iter()
+            .all(|f| f.validate().is_ok() && f.members == 4)
+    );
+    let seqs: Vec<u64> = received.iter().map(|f| f.seq).collect();
+    assert!(seqs.windows(2).all(|w| w[1] > w[0]), "{seqs:?}");
+    // Counted and logged; the recording holds exactly what was published.
+    let (forecasts, statuses) = read_all(&recordings(&rec));
+    assert_eq!(forecasts, received);
+    let last = statuses.last().unwrap();
+    assert_eq!(last.ticks, ticks as u64);
+    assert_eq!(last.tick_failures, 3);
+    assert_eq!(last.forecasts, ticks as u64 - 3);
+    assert!(log.contains("tick t = 1 s failed"), "{log}");
+}
+
+/// A model whose output scale is absurd (a corrupt or mistrained scaler): every forecast it
+/// makes is beyond physical bounds, so none is published or recorded; all are counted.
+#[test]
+fn forecasts_failing_the_output_check_are_withheld() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let path = voyage(dir.path());
+    let model = dir.path().join("model");
+    std::fs::create_dir(&model).unwrap();
+    std::fs::copy(
+        Path::new(MODEL).join("weights.safetensors"),
+        model.join("weights.safetensors"),
+    )
+    .unwrap();
+    let mut meta: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(Path::new(MODEL).join("model.json")).unwrap(),
+    )
+    .unwrap();
+    for s in meta["scaler_y"]["std"].as_array_mut().unwrap() {
+        *s = serde_json::json!(s.as_f64().unwrap() * 1e6);
+    }
+    std::fs::write(model.join("model.json"), meta.to_string()).unwrap();
+    let rec = dir.path().join("rec");
+    let p = prefix("withheld");
+    let serve_log = dir.path().join("serve.log");
+    let mut args = serve_args(&p, "lockstep", "8", &rec);
+    args[2] = model.to_str().unwrap();
+    let mut serve = spawn_env(&args, &[], &serve_log);
+    wait_listening(&serve_log);
+    let (mut watch, out) = spawn_watch(&p, 1, 5.0, &dir.path().join("watch.log"));
+    let replay_log = dir.path().join("replay.log");
+    let mut replay = spawn_replay(&path, &p, "max", None, &replay_log);
+    let status = wait(&mut serve, Duration::from_secs(60), "serve", &serve_log);
+    let log = std::fs::read_to_string(&serve_log).unwrap();
+    assert!(status.success(), "{log}");
+    let _ = wait(&mut watch, Duration::from_secs(30), "watch", &serve_log);
+    let _ = replay.kill();
+    let _ = replay.wait();
+    let received = parse_forecasts(&out.join().unwrap());
+    assert!(received.is_empty(), "published: {:?}", received[0].dofs[2]);
+    let (forecasts, statuses) = read_all(&recordings(&rec));
+    assert!(forecasts.is_empty());
+    let last = statuses.last().unwrap();
+    assert_eq!(
+        (last.ticks, last.forecasts, last.forecasts_withheld),
+        (8, 0, 8)
+    );
+    assert!(log.contains("withheld (not published)"), "{log}");
+}
+
+/// `validity` without the position bits: the state is accepted (and recorded) but its x, y
+/// are not the pose; the last valid pose is dead reckoned and the forecasts say stale.
+#[test]
+fn a_ship_state_without_a_valid_pose_is_not_used_as_the_pose() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let p = prefix("validity");
+    let serve_log = dir.path().join("serve.log");
+    let mut serve = spawn_env(&serve_args(&p, "lockstep", "12", &rec), &[], &serve_log);
+    wait_listening(&serve_log);
+    let ship = Ship::new(&p);
+    ship.waves.send(&field(3, 0.0)).unwrap();
+    pace();
+    for i in 0..14u64 {
+        let t = i as f64 * 0.5;
+        let mut s = state(i, t);
+        if (4..10).contains(&i) {
+            // A GNSS outage: position and yaw flagged invalid, the numbers are garbage.
+            s.validity = msg::validity::ALL & !(msg::validity::POSITION_XY | msg::validity::YAW);
+            s.x = 1e6;
+            s.yaw = 3.0;
+        }
+        ship.ships.send(&s).unwrap();
+        pace();
+    }
+    let status = wait(&mut serve, Duration::from_secs(60), "serve", &serve_log);
+    assert!(status.success());
+    let (forecasts, statuses) = read_all(&recordings(&rec));
+    assert_eq!(forecasts.len(), 12);
+    let stale: Vec<bool> = forecasts
+        .iter()
+        .map(|f| f.quality.iter().any(|q| q == "stale_ship_state"))
+        .collect();
+    // Invalid from t = 2 s; stale once the valid pose (t = 1.5 s) is older than 0.75 s.
+    assert_eq!(
+        stale,
+        [
+            false, false, false, false, false, true, true, true, true, true, false, false
+        ],
+        "{:?}",
+        forecasts
+            .iter()
+            .map(|f| (f.t, &f.quality))
+            .collect::<Vec<_>>()
+    );
+    let last = statuses.last().unwrap();
+    assert_eq!(last.ship_state_pose_invalid, 6);
+    assert_eq!(last.ship_state_accepted, 12);
+    let age: Vec<f64> = statuses.iter().map(|s| s.ship_state_age.unwrap()).collect();
+    assert_eq!(
+        age[7], 2.0,
+        "the pose used at t = 3.5 s is the one of t = 1.5 s"
+    );
+}
+
+/// A field in effect from later than the data clock is held until a tick reaches its time:
+/// never used (nor recorded) before it.
+#[test]
+fn a_wave_field_from_the_future_is_not_used_before_its_time() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let p = prefix("future");
+    let serve_log = dir.path().join("serve.log");
+    let mut serve = spawn_env(&serve_args(&p, "lockstep", "12", &rec), &[], &serve_log);
+    wait_listening(&serve_log);
+    let ship = Ship::new(&p);
+    ship.waves.send(&field(3, 0.0)).unwrap();
+    pace();
+    for i in 0..14u64 {
+        let t = i as f64 * 0.5;
+        if i == 2 {
+            // At t = 1 s, a field in effect from t = 4 s (within max_time_jump_s).
+            ship.waves.send(&field(4, 4.0)).unwrap();
+            pace();
+        }
+        ship.ships.send(&state(i, t)).unwrap();
+        pace();
+    }
+    let status = wait(&mut serve, Duration::from_secs(60), "serve", &serve_log);
+    assert!(status.success());
+    let files = recordings(&rec);
+    let v = Voyage::read(&files[0]).unwrap();
+    let ages: Vec<(f64, f64)> = v
+        .statuses
+        .iter()
+        .map(|s| (s.t, s.wave_field_age.unwrap()))
+        .collect();
+    for (t, age) in &ages {
+        let in_effect = if *t >= 4.0 { 4.0 } else { 0.0 };
+        assert_eq!(*age, t - in_effect, "at t = {t}: {ages:?}");
+    }
+    assert_eq!(v.wave_fields.len(), 2);
+    assert_eq!(v.wave_fields[1].t, 4.0);
+    assert_eq!(v.statuses.last().unwrap().wave_field_accepted, 2);
+}
+
+/// SIGHUP (the terminal closed): the daemon stops as for SIGTERM, the recording closed.
+#[test]
+fn sighup_closes_the_recording_cleanly() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let path = voyage(dir.path());
+    let rec = dir.path().join("rec");
+    let p = prefix("hup");
+    let serve_log = dir.path().join("serve.log");
+    let mut serve = spawn_env(&serve_args(&p, "live", "", &rec), &[], &serve_log);
+    wait_listening(&serve_log);
+    let replay_log = dir.path().join("replay.log");
+    let mut replay = spawn_replay(&path, &p, "2", None, &replay_log);
+    std::thread::sleep(Duration::from_secs(3));
+    let hup = Instant::now();
+    signal(&serve, libc::SIGHUP);
+    let status = wait(
+        &mut serve,
+        Duration::from_secs(10),
+        "serve after SIGHUP",
+        &serve_log,
+    );
+    let exit_s = hup.elapsed().as_secs_f64();
+    let _ = replay.kill();
+    let _ = replay.wait();
+    let log = std::fs::read_to_string(&serve_log).unwrap();
+    assert!(status.success(), "serve exit {status:?}: {log}");
+    assert!(log.contains("stopping (SIGHUP)"), "{log}");
+    eprintln!("serve exited {exit_s:.2} s after SIGHUP");
+    assert!(exit_s < 2.0);
+    let files = recordings(&rec);
+    let v = Voyage::read(&files[0]).unwrap(); // strict: closed cleanly
+    assert!(v.forecasts.len() >= 4);
+    python_reads(&files[0]);
+}
+
+/// A full disk: the daemon's file size limited with RLIMIT_FSIZE (writes past it fail with
+/// EFBIG, as on a full file system). Forecasts go on every tick, the failures and the drops
+/// are counted in the status, and recording resumes in a new file.
+#[test]
+fn a_full_disk_never_stops_the_forecasts_and_recording_resumes() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let path = voyage(dir.path());
+    let rec = dir.path().join("rec");
+    let cfg = dir.path().join("serve.toml");
+    std::fs::write(&cfg, "[recording]\nflush_interval_s = 0.2\n").unwrap();
+    let p = prefix("full");
+    let serve_log = dir.path().join("serve.log");
+    let ticks = 100;
+    let mut args = serve_args(&p, "lockstep", "100", &rec);
+    args.extend(["--config", cfg.to_str().unwrap()]);
+    const LIMIT: u64 = 48 * 1024;
+    let mut cmd = Command::new(BIN);
+    cmd.args(&args)
+        .env("RUST_LOG", "shipcast=warn")
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&serve_log).unwrap());
+    // SAFETY: async-signal-safe calls only, between fork and exec.
+    unsafe {
+        cmd.pre_exec(|| {
+            let lim = libc::rlimit {
+                rlim_cur: LIMIT,
+                rlim_max: LIMIT,
+            };
+            libc::setrlimit(libc::RLIMIT_FSIZE, &lim);
+            // A write past the limit fails with EFBIG instead of killing the process.
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            Ok(())
+        });
+    }
+    let mut serve = cmd.spawn().unwrap();
+    // warn level: wait for the services instead of the INFO "listening on" line.
+    let node = ipc::node("shipcast-test-probe").unwrap();
+    let ship_stream =
+        ipc::stream::<ShipState>(&node, &Names::new(&p).ship_state(), Direction::Input).unwrap();
+    wait_for(
+        || ship_stream.subscribers() > 0,
+        "the daemon's subscription",
+    );
+    let (mut watch, out) = spawn_watch(&p, ticks, 60.0, &dir.path().join("watch.log"));
+    let replay_log = dir.path().join("replay.log");
+    let mut replay = spawn_replay(&path, &p, "10", None, &replay_log);
+    let status = wait(&mut serve, Duration::from_secs(90), "serve", &serve_log);
+    let log = std::fs::read_to_string(&serve_log).unwrap();
+    assert!(status.success(), "{log}");
+    let _ = wait(&mut watch, Duration::from_secs(30), "watch", &serve_log);
+    let _ = replay.kill();
+    let _ = replay.wait();
+    // Every tick's forecast was published.
+    assert_eq!(parse_forecasts(&out.join().unwrap()).len(), ticks);
+    assert!(log.contains("recording failed"), "{log}");
+    // Several files, each at most the limit, each readable to its last flush; the later ones
+    // carry statuses that count the failures and the drops.
+    let files = recordings(&rec);
+    assert!(files.len() >= 2, "{files:?}: {log}");
+    let mut errors = 0;
+    let mut dropped = 0;
+    let mut recorded_forecasts = 0;
+    for f in &files {
+        assert!(f.metadata().unwrap().len() <= LIMIT);
+        let v = Voyage::read_with(f, ReadOptions { recover: true }).unwrap();
+        recorded_forecasts += v.forecasts.len();
+        for s in &v.statuses {
+            errors = errors.max(s.record_errors);
+            dropped = dropped.max(s.record_dropped);
+            assert_eq!(s.forecasts, s.ticks, "forecasts go on");
+        }
+    }
+    assert!(
+        errors >= 1 && dropped >= 1,
+        "errors {errors}, dropped {dropped}"
+    );
+    assert!(recorded_forecasts > 0 && recorded_forecasts < ticks);
+}
