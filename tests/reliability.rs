@@ -3,7 +3,6 @@
 //! `tests/serve.rs`; each test uses its own prefix and they run one at a time ([`serial`]).
 
 use std::io::Read;
-use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -388,53 +387,71 @@ fn sighup_closes_the_recording_cleanly() {
     python_reads(&files[0]);
 }
 
-/// A full disk: the daemon's file size limited with RLIMIT_FSIZE (writes past it fail with
-/// EFBIG, as on a full file system). Forecasts go on every tick, the failures and the drops
-/// are counted in the status, and recording resumes in a new file.
+/// A small file system (tmpfs) for the recordings, unmounted on drop.
+struct SmallDisk(PathBuf);
+
+impl SmallDisk {
+    /// `None` when not root (mounting needs it); as root a failure to mount is an error.
+    fn mount(dir: &Path, bytes: u64) -> Option<Self> {
+        // SAFETY: geteuid has no preconditions.
+        if unsafe { libc::geteuid() } != 0 {
+            eprintln!("not root: cannot mount a small tmpfs, the full-disk test is skipped");
+            return None;
+        }
+        std::fs::create_dir_all(dir).unwrap();
+        let out = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={bytes}")])
+            .arg("tmpfs")
+            .arg(dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "mount tmpfs: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        Some(Self(dir.to_path_buf()))
+    }
+}
+
+impl Drop for SmallDisk {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+/// A full disk (a 1 MB tmpfs, nearly filled): forecasts go on every tick, the write failures
+/// and the drops are counted in the status, and recording resumes in a new file once space
+/// returns.
 #[test]
 fn a_full_disk_never_stops_the_forecasts_and_recording_resumes() {
     let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let path = voyage(dir.path());
     let rec = dir.path().join("rec");
+    let Some(_disk) = SmallDisk::mount(&rec, 1 << 20) else {
+        return;
+    };
+    let filler = rec.join("filler");
+    std::fs::write(&filler, vec![1u8; (1 << 20) - 48 * 1024]).unwrap();
     let cfg = dir.path().join("serve.toml");
-    std::fs::write(&cfg, "[recording]\nflush_interval_s = 0.2\n").unwrap();
+    std::fs::write(&cfg, "[recording]\nflush_interval_s = 0.2\nkeep_mb = 0\n").unwrap();
     let p = prefix("full");
     let serve_log = dir.path().join("serve.log");
     let ticks = 100;
     let mut args = serve_args(&p, "lockstep", "100", &rec);
     args.extend(["--config", cfg.to_str().unwrap()]);
-    const LIMIT: u64 = 48 * 1024;
-    let mut cmd = Command::new(BIN);
-    cmd.args(&args)
-        .env("RUST_LOG", "shipcast=warn")
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&serve_log).unwrap());
-    // SAFETY: async-signal-safe calls only, between fork and exec.
-    unsafe {
-        cmd.pre_exec(|| {
-            let lim = libc::rlimit {
-                rlim_cur: LIMIT,
-                rlim_max: LIMIT,
-            };
-            libc::setrlimit(libc::RLIMIT_FSIZE, &lim);
-            // A write past the limit fails with EFBIG instead of killing the process.
-            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
-            Ok(())
-        });
-    }
-    let mut serve = cmd.spawn().unwrap();
-    // warn level: wait for the services instead of the INFO "listening on" line.
-    let node = ipc::node("shipcast-test-probe").unwrap();
-    let ship_stream =
-        ipc::stream::<ShipState>(&node, &Names::new(&p).ship_state(), Direction::Input).unwrap();
-    wait_for(
-        || ship_stream.subscribers() > 0,
-        "the daemon's subscription",
-    );
+    let mut serve = spawn_env(&args, &[], &serve_log);
+    wait_listening(&serve_log);
     let (mut watch, out) = spawn_watch(&p, ticks, 60.0, &dir.path().join("watch.log"));
     let replay_log = dir.path().join("replay.log");
     let mut replay = spawn_replay(&path, &p, "10", None, &replay_log);
+    wait_for(
+        || std::fs::read_to_string(&serve_log).is_ok_and(|l| l.contains("recording failed")),
+        "a recording failure on the full disk",
+    );
+    // Space returns.
+    std::fs::remove_file(&filler).unwrap();
     let status = wait(&mut serve, Duration::from_secs(90), "serve", &serve_log);
     let log = std::fs::read_to_string(&serve_log).unwrap();
     assert!(status.success(), "{log}");
@@ -443,16 +460,13 @@ fn a_full_disk_never_stops_the_forecasts_and_recording_resumes() {
     let _ = replay.wait();
     // Every tick's forecast was published.
     assert_eq!(parse_forecasts(&out.join().unwrap()).len(), ticks);
-    assert!(log.contains("recording failed"), "{log}");
-    // Several files, each at most the limit, each readable to its last flush; the later ones
-    // carry statuses that count the failures and the drops.
+    assert!(log.contains("recording resumes"), "{log}");
+    // The file that failed reads to its last flush; the one after it is complete and its
+    // statuses count the failure and the drops.
     let files = recordings(&rec);
     assert!(files.len() >= 2, "{files:?}: {log}");
-    let mut errors = 0;
-    let mut dropped = 0;
-    let mut recorded_forecasts = 0;
+    let (mut errors, mut dropped, mut recorded_forecasts) = (0, 0, 0);
     for f in &files {
-        assert!(f.metadata().unwrap().len() <= LIMIT);
         let v = Voyage::read_with(f, ReadOptions { recover: true }).unwrap();
         recorded_forecasts += v.forecasts.len();
         for s in &v.statuses {
@@ -461,9 +475,9 @@ fn a_full_disk_never_stops_the_forecasts_and_recording_resumes() {
             assert_eq!(s.forecasts, s.ticks, "forecasts go on");
         }
     }
-    assert!(
-        errors >= 1 && dropped >= 1,
-        "errors {errors}, dropped {dropped}"
-    );
+    let last = Voyage::read(files.last().unwrap()).unwrap();
+    assert!(!last.forecasts.is_empty(), "recording resumed");
+    assert!(errors >= 1 && dropped >= 1, "errors {errors}, dropped {dropped}");
     assert!(recorded_forecasts > 0 && recorded_forecasts < ticks);
+    python_reads(files.last().unwrap());
 }
