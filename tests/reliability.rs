@@ -477,7 +477,10 @@ fn a_full_disk_never_stops_the_forecasts_and_recording_resumes() {
     }
     let last = Voyage::read(files.last().unwrap()).unwrap();
     assert!(!last.forecasts.is_empty(), "recording resumed");
-    assert!(errors >= 1 && dropped >= 1, "errors {errors}, dropped {dropped}");
+    assert!(
+        errors >= 1 && dropped >= 1,
+        "errors {errors}, dropped {dropped}"
+    );
     assert!(recorded_forecasts > 0 && recorded_forecasts < ticks);
     python_reads(files.last().unwrap());
 }

@@ -23,18 +23,33 @@ pub enum Speed {
     Max,
 }
 
+/// Slowest and fastest replay factors (`--speed`): beyond them a wall-clock wait overflows
+/// (`1e-300`) or the pacing means nothing (use `max`).
+pub const SPEED_RANGE: (f64, f64) = (1e-3, 1e4);
+
 impl std::str::FromStr for Speed {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         if s == "max" {
             return Ok(Speed::Max);
         }
+        let (lo, hi) = SPEED_RANGE;
         match s.parse::<f64>() {
-            Ok(f) if f.is_finite() && f > 0.0 => Ok(Speed::Factor(f)),
+            Ok(f) if (lo..=hi).contains(&f) => Ok(Speed::Factor(f)),
             _ => Err(format!(
-                "speed {s:?}: expected a positive factor (1, 10, …) or \"max\""
+                "speed {s:?}: expected a factor from {lo} to {hi} (1, 10, …) or \"max\""
             )),
         }
+    }
+}
+
+/// A command-line duration in seconds (`--wait`, `--timeout`): finite, 0 to one day, else an
+/// error naming the flag (`Duration::from_secs_f64` panics on `inf`).
+pub fn seconds_arg(flag: &str, s: f64) -> Result<std::time::Duration, String> {
+    if (0.0..=86_400.0).contains(&s) {
+        Ok(std::time::Duration::from_secs_f64(s))
+    } else {
+        Err(format!("{flag} {s}: expected 0 to 86400 seconds"))
     }
 }
 
@@ -166,7 +181,9 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
     summary.span = (t0, t0);
     for s in &states {
         if let Speed::Factor(f) = options.speed {
-            let due = Duration::from_secs_f64(((s.t - t0) / f).max(0.0));
+            // Saturating: a voyage far longer than any wait is paced as "never".
+            let due =
+                Duration::try_from_secs_f64(((s.t - t0) / f).max(0.0)).unwrap_or(Duration::MAX);
             let now = wall0.elapsed();
             if due > now && node.wait(due - now).is_err() {
                 summary.interrupted = true;
@@ -299,4 +316,26 @@ pub fn watch(
         );
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `replay --speed 1e-300` would overflow the pacing wait, `--wait inf` the Duration:
+    /// refused with the flag named.
+    #[test]
+    fn speeds_and_waits_are_bounded() {
+        assert_eq!("max".parse::<Speed>(), Ok(Speed::Max));
+        assert_eq!("2.5".parse::<Speed>(), Ok(Speed::Factor(2.5)));
+        for bad in ["1e-300", "0", "-1", "inf", "NaN", "1e9", "fast"] {
+            let e = bad.parse::<Speed>().unwrap_err();
+            assert!(e.contains("speed") && e.contains(bad), "{bad}: {e}");
+        }
+        assert!(seconds_arg("--wait", 30.0).is_ok());
+        for bad in [f64::INFINITY, f64::NAN, -1.0, 1e30] {
+            let e = seconds_arg("--wait", bad).unwrap_err();
+            assert!(e.contains("--wait"), "{e}");
+        }
+    }
 }
