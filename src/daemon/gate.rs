@@ -47,6 +47,7 @@ pub enum Reject {
     NoComponents = 5,
     TooManyComponents = 6,
     Invalid = 7,
+    OutOfRange = 8,
 }
 
 impl Reject {
@@ -62,6 +63,7 @@ impl Reject {
             ValidationError::TooManyComponents { .. } | ValidationError::TooManySamples { .. } => {
                 Reject::TooManyComponents
             }
+            ValidationError::OutOfRange { .. } => Reject::OutOfRange,
             _ => Reject::Invalid,
         }
     }
@@ -577,6 +579,79 @@ mod tests {
         );
     }
 
+    /// Finite but physically absurd inputs (the issue's 1e38 m wave, a roll of 4 rad, a
+    /// direction in degrees): rejected as `out_of_range`, the detail naming field and bounds.
+    #[test]
+    fn out_of_range_inputs_are_rejected_with_a_named_reason() {
+        let mut g = Gate::new(5.0);
+        g.ship_state(&state(0, 0.0), 1).unwrap();
+        let ship = |g: &mut Gate, seq: u64, f: &dyn Fn(&mut ShipState)| {
+            let mut m = state(seq, seq as f64 * 0.5);
+            f(&mut m);
+            g.ship_state(&m, 1).unwrap_err()
+        };
+        for (i, (what, f)) in [
+            (
+                "roll",
+                &(|m: &mut ShipState| m.roll = 4.0) as &dyn Fn(&mut ShipState),
+            ),
+            ("u", &|m: &mut ShipState| m.u = 1000.0),
+            ("x", &|m: &mut ShipState| m.x = 1e9),
+            ("r", &|m: &mut ShipState| m.r = -50.0),
+            ("z", &|m: &mut ShipState| m.z = 1e30),
+            ("t", &|m: &mut ShipState| m.t = 1e12),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let r = ship(&mut g, i as u64 + 1, f);
+            assert_eq!(r.reason, Reject::OutOfRange, "{what}: {r:?}");
+            assert!(
+                r.detail.starts_with(what) && r.detail.contains("bounds"),
+                "{}",
+                r.detail
+            );
+        }
+        assert_eq!(g.ship_state.rejected[Reject::OutOfRange as usize], 6);
+
+        let wave = |g: &mut Gate, seq: u64, f: &dyn Fn(&mut WaveField)| {
+            let mut m = field(seq, 3);
+            f(&mut m);
+            g.wave_field(&m, 2).map(|_| ()).unwrap_err()
+        };
+        for (i, (what, f)) in [
+            (
+                "amplitude",
+                &(|m: &mut WaveField| m.components[1].amplitude = 1e38) as &dyn Fn(&mut WaveField),
+            ),
+            ("omega", &|m: &mut WaveField| m.components[0].omega = 100.0),
+            ("k", &|m: &mut WaveField| m.components[0].k = 1e3),
+            ("direction", &|m: &mut WaveField| {
+                m.components[2].direction = 135.0
+            }),
+            ("phase", &|m: &mut WaveField| m.components[2].phase = 1e9),
+            ("steepness", &|m: &mut WaveField| {
+                m.components[0].amplitude = 20.0
+            }),
+            ("tp", &|m: &mut WaveField| m.tp = 600.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let r = wave(&mut g, i as u64, f);
+            assert_eq!(r.reason, Reject::OutOfRange, "{what}: {r:?}");
+            assert!(r.detail.contains(what), "{what}: {}", r.detail);
+        }
+        assert_eq!(g.wave_field.rejected[Reject::OutOfRange as usize], 7);
+        assert!(g.wave_field(&field(0, 3), 2).is_ok());
+
+        let mut r = record(0, 1.0, 2);
+        r.samples[1].eta = 100.0;
+        let e = g.wave_record(&r, 3).unwrap_err();
+        assert_eq!(e.reason, Reject::OutOfRange);
+        assert!(e.detail.contains("eta"), "{}", e.detail);
+    }
+
     fn any_f64() -> impl Strategy<Value = f64> {
         prop_oneof![
             -1e6..1e6f64,
@@ -633,6 +708,52 @@ mod tests {
             }
             let c = g.wave_field;
             prop_assert_eq!(c.accepted + c.rejected.iter().sum::<u64>(), msgs.len() as u64);
+        }
+
+        /// Ship states with one value finite but beyond its bound: every one rejected as
+        /// `out_of_range` with the value's name, and counted.
+        #[test]
+        fn out_of_range_ship_states(cases in proptest::collection::vec(
+            (0usize..13, 1.0f64..1e300, any::<bool>()), 1..40)) {
+            let mut g = Gate::new(5.0);
+            for (n, (dof, scale, negative)) in cases.iter().enumerate() {
+                let mut j = ShipStateJson::from(state(n as u64, n as f64 * 0.5));
+                let bound = msg::SHIP_STATE_BOUNDS[*dof];
+                let v = bound * (1.0 + 1e-9) * scale * if *negative { -1.0 } else { 1.0 };
+                let mut values = j.dofs();
+                values[*dof] = v;
+                [j.x, j.y, j.z, j.roll, j.pitch, j.yaw, j.u, j.v, j.w, j.p, j.q, j.r, j.rudder] = values;
+                let m = ShipState::try_from(&j).unwrap();
+                let e = g.ship_state(&m, 1).unwrap_err();
+                prop_assert_eq!(e.reason, Reject::OutOfRange);
+                prop_assert!(e.detail.starts_with(msg::SHIP_STATE_DOFS[*dof]), "{}", e.detail);
+            }
+            prop_assert_eq!(g.ship_state.rejected[Reject::OutOfRange as usize], cases.len() as u64);
+            prop_assert_eq!(g.ship_state.accepted, 0);
+        }
+
+        /// Wave fields with one component's amplitude, frequency, wavenumber or direction
+        /// beyond its bound: all rejected as `out_of_range` and counted; the gate goes on
+        /// accepting a good field afterwards.
+        #[test]
+        fn out_of_range_wave_fields(cases in proptest::collection::vec(
+            (0usize..4, 0usize..3, 1.0f64..1e300), 1..40)) {
+            let mut g = Gate::new(5.0);
+            for (n, (what, comp, scale)) in cases.iter().enumerate() {
+                let mut m = field(n as u64, 3);
+                let c = &mut m.components[*comp];
+                match what {
+                    0 => c.amplitude = msg::MAX_AMPLITUDE * (1.0 + 1e-9) * scale,
+                    1 => c.omega = msg::MAX_OMEGA * (1.0 + 1e-9) * scale,
+                    2 => c.k = msg::MAX_K * (1.0 + 1e-9) * scale,
+                    _ => c.direction = -msg::MAX_DIRECTION * (1.0 + 1e-9) * scale,
+                }
+                let e = g.wave_field(&m, 1).map(|_| ()).unwrap_err();
+                prop_assert_eq!(e.reason, Reject::OutOfRange, "{}", e.detail);
+                prop_assert!(e.detail.contains(&format!("components[{comp}]")), "{}", e.detail);
+            }
+            prop_assert_eq!(g.wave_field.rejected[Reject::OutOfRange as usize], cases.len() as u64);
+            prop_assert!(g.wave_field(&field(cases.len() as u64, 3), 1).is_ok());
         }
     }
 }

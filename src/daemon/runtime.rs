@@ -537,7 +537,19 @@ impl Daemon {
             self.throttle
                 .warn("reconstruction", || format!("reconstruction failed: {e}"));
         }
-        if let Some((field, json)) = polled.field {
+        // A reconstruction is checked like a received field (physical bounds): a fit gone
+        // wild (huge opposite amplitudes) is a failure and the previous field stays.
+        let polled_field = match polled.field {
+            Some((_, json)) if let Err(e) = json.validate() => {
+                self.status.reconstruction_failures += 1;
+                self.throttle.warn("reconstruction", || {
+                    format!("reconstructed field rejected: {e}")
+                });
+                None
+            }
+            other => other,
+        };
+        if let Some((field, json)) = polled_field {
             tracing::debug!(
                 t = field.t,
                 components = field.field.components.len(),

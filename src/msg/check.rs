@@ -39,7 +39,26 @@ pub enum ValidationError {
         previous: f64,
         batch_t: f64,
     },
+    /// A finite number outside its physical bounds (`docs/serve.md`, "Input bounds"): an
+    /// amplitude of 1e38 m, a roll of 4 rad, a speed of 1000 m/s.
+    #[error("{field} = {value} {unit} is outside its physical bounds [{min}, {max}] {unit}")]
+    OutOfRange {
+        field: String,
+        value: f64,
+        min: f64,
+        max: f64,
+        unit: &'static str,
+    },
 }
+
+/// Largest data time accepted (s): 1e10 s, year 2286 as Unix time; MCAP's `log_time` in ns
+/// holds up to 1.8e10 s.
+pub const MAX_T: f64 = 1e10;
+/// Largest earth position accepted (m): 1e8 m, 2.5 times round the Earth.
+pub const MAX_POSITION: f64 = 1e8;
+/// Largest angle (rad) accepted for a direction or heading: a full turn either way (an angle in
+/// degrees sent as radians is caught).
+pub const MAX_DIRECTION: f64 = std::f64::consts::TAU;
 
 /// Why a JSON twin does not convert to its payload.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -106,7 +125,31 @@ pub(super) fn check_time(t: f64) -> Result<(), ValidationError> {
     if t < 0.0 {
         return Err(ValidationError::NegativeTime(t));
     }
-    Ok(())
+    within("t", t, 0.0, MAX_T, "s")
+}
+
+/// `value` in `[min, max]` (and finite); the error names the field, the bounds and the unit.
+pub(super) fn within(
+    field: impl FieldName,
+    value: f64,
+    min: f64,
+    max: f64,
+    unit: &'static str,
+) -> Result<(), ValidationError> {
+    if !value.is_finite() {
+        return finite(field, value);
+    }
+    if (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(ValidationError::OutOfRange {
+            field: field.name(),
+            value,
+            min,
+            max,
+            unit,
+        })
+    }
 }
 
 /// Reads a JSON number, or `null` as NaN (serde_json writes NaN and ±inf as `null`), so that

@@ -24,7 +24,7 @@ mod ship_state;
 mod wave_field;
 mod wave_record;
 
-pub use check::{ConversionError, ValidationError};
+pub use check::{ConversionError, MAX_DIRECTION, MAX_POSITION, MAX_T, ValidationError};
 pub use forecast::*;
 pub use ship_state::*;
 pub use wave_field::*;

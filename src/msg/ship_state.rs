@@ -4,7 +4,9 @@
 use iceoryx2::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::check::{ConversionError, ValidationError, check_time, f64_or_null, finite};
+use super::check::{
+    ConversionError, MAX_POSITION, ValidationError, check_time, f64_or_null, finite, within,
+};
 
 /// Version of the ship-state message this build reads and writes.
 pub const SHIP_STATE_VERSION: u32 = 1;
@@ -168,6 +170,26 @@ pub const SHIP_STATE_DOF_UNITS: [&str; 13] = [
     "m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "rad",
 ];
 
+/// Physical bounds (largest magnitude) of [`SHIP_STATE_DOFS`], in the same order and units:
+/// positions within [`MAX_POSITION`], heave 100 m, roll and pitch ±π/2 (a ship past 90° has
+/// capsized), yaw ±1e6 rad (unwrapped headings of a long turning voyage), speeds 50 m/s
+/// (97 kn), rates 10 rad/s, rudder ±π/2.
+pub const SHIP_STATE_BOUNDS: [f64; 13] = [
+    MAX_POSITION,
+    MAX_POSITION,
+    100.0,
+    std::f64::consts::FRAC_PI_2,
+    std::f64::consts::FRAC_PI_2,
+    1e6,
+    50.0,
+    50.0,
+    50.0,
+    10.0,
+    10.0,
+    10.0,
+    std::f64::consts::FRAC_PI_2,
+];
+
 impl ShipStateJson {
     /// The values of [`SHIP_STATE_DOFS`], in the same order.
     pub fn dofs(&self) -> [f64; 13] {
@@ -198,8 +220,13 @@ impl ShipStateJson {
             });
         }
         check_time(self.t)?;
-        for (name, value) in SHIP_STATE_DOFS.into_iter().zip(self.dofs()) {
+        let dofs = self.dofs();
+        for (name, value) in SHIP_STATE_DOFS.into_iter().zip(dofs) {
             finite(name, value)?;
+        }
+        for i in 0..dofs.len() {
+            let b = SHIP_STATE_BOUNDS[i];
+            within(SHIP_STATE_DOFS[i], dofs[i], -b, b, SHIP_STATE_DOF_UNITS[i])?;
         }
         Ok(())
     }

@@ -74,6 +74,8 @@ prop_compose! {
         v in proptest::array::uniform13(any_finite()),
         validity in any::<u32>(),
     ) -> ShipState {
+        // Within the physical bounds (`%` keeps the sign and the low mantissa bits).
+        let v: [f64; 13] = std::array::from_fn(|i| v[i] % SHIP_STATE_BOUNDS[i]);
         ShipState {
             version: SHIP_STATE_VERSION, validity, seq, t,
             x: v[0], y: v[1], z: v[2], roll: v[3], pitch: v[4], yaw: v[5],
@@ -84,9 +86,11 @@ prop_compose! {
 
 prop_compose! {
     fn component()(
-        amplitude in 1e-6..20.0f64, omega in 1e-3..10.0f64, k in 1e-4..10.0f64,
+        // Within the physical bounds: steepness a k < 0.4, 512 of them under 3 m Hs.
+        amplitude in 1e-6..0.04f64, omega in 1e-2..10.0f64, k in 1e-4..10.0f64,
         direction in any_finite(), phase in any_finite(),
     ) -> WaveComponentJson {
+        let (direction, phase) = (direction % MAX_DIRECTION, phase % MAX_PHASE);
         WaveComponentJson { amplitude, omega, k, direction, phase }
     }
 }
@@ -101,6 +105,7 @@ prop_compose! {
         tp in proptest::option::of(0.5..30.0f64),
         heading in proptest::option::of(any_finite()),
     ) -> WaveFieldJson {
+        let heading = heading.map(|h| h % MAX_DIRECTION);
         WaveFieldJson { version: WAVE_FIELD_VERSION, seq, t, depth, components, hs, tp, heading }
     }
 }

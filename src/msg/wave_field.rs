@@ -5,7 +5,39 @@
 use iceoryx2::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::check::{ConversionError, ValidationError, check_time, f64_or_null, finite, positive};
+use super::check::{
+    ConversionError, MAX_DIRECTION, ValidationError, check_time, f64_or_null, finite, positive,
+    within,
+};
+
+/// Physical bounds of a wave field, checked by [`WaveFieldJson::validate`] (and so by the
+/// daemon's gate, `out_of_range`):
+/// - a component's amplitude at most [`MAX_AMPLITUDE`], its steepness `a k` at most
+///   [`MAX_STEEPNESS`] (linear waves break near `H/L = 1/7`), the field's significant height
+///   `4 √(Σ a² / 2)` at most [`MAX_HS`];
+/// - frequencies in [[`MIN_OMEGA`], [`MAX_OMEGA`]] (periods 0.3 s to 628 s), wavenumbers at
+///   most [`MAX_K`] (deep water at `MAX_OMEGA`);
+/// - directions and the display heading within ±[`MAX_DIRECTION`], phases within
+///   ±[`MAX_PHASE`];
+/// - depth at most [`MAX_DEPTH`], display `hs` at most [`MAX_HS`], `tp` at most [`MAX_TP`].
+pub const MAX_AMPLITUDE: f64 = 30.0;
+/// Largest component steepness `a k` (-).
+pub const MAX_STEEPNESS: f64 = 0.45;
+/// Largest significant wave height of a field and of the display `hs` (m).
+pub const MAX_HS: f64 = 30.0;
+/// Lowest component frequency (rad/s).
+pub const MIN_OMEGA: f64 = 0.01;
+/// Highest component frequency (rad/s).
+pub const MAX_OMEGA: f64 = 20.0;
+/// Largest wavenumber (rad/m).
+pub const MAX_K: f64 = 50.0;
+/// Largest phase magnitude (rad): phases may carry a publisher's `ω t₀`; beyond this `cos`
+/// loses precision.
+pub const MAX_PHASE: f64 = 1e6;
+/// Deepest water (m).
+pub const MAX_DEPTH: f64 = 11_000.0;
+/// Longest display peak period (s).
+pub const MAX_TP: f64 = 60.0;
 use crate::waves;
 
 /// Version of the wave-field message this build reads and writes.
@@ -282,6 +314,7 @@ impl WaveFieldJson {
         check_time(self.t)?;
         if let DepthJson::Finite { h } = self.depth {
             positive("depth.h", h)?;
+            within("depth.h", h, 0.0, MAX_DEPTH, "m")?;
         }
         if self.components.len() > MAX_WAVE_COMPONENTS {
             return Err(ValidationError::TooManyComponents {
@@ -297,15 +330,40 @@ impl WaveFieldJson {
             positive(name("k"), c.k)?;
             finite(name("direction"), c.direction)?;
             finite(name("phase"), c.phase)?;
+            within(name("amplitude"), c.amplitude, 0.0, MAX_AMPLITUDE, "m")?;
+            within(name("omega"), c.omega, MIN_OMEGA, MAX_OMEGA, "rad/s")?;
+            within(name("k"), c.k, 0.0, MAX_K, "rad/m")?;
+            within(
+                name("steepness a k"),
+                c.amplitude * c.k,
+                0.0,
+                MAX_STEEPNESS,
+                "-",
+            )?;
+            let d = MAX_DIRECTION;
+            within(name("direction"), c.direction, -d, d, "rad")?;
+            within(name("phase"), c.phase, -MAX_PHASE, MAX_PHASE, "rad")?;
         }
+        let hs = 4.0
+            * (self
+                .components
+                .iter()
+                .map(|c| c.amplitude.powi(2))
+                .sum::<f64>()
+                / 2.0)
+                .sqrt();
+        within("significant height 4 √(Σ a² / 2)", hs, 0.0, MAX_HS, "m")?;
         if let Some(hs) = self.hs {
             positive("hs", hs)?;
+            within("hs", hs, 0.0, MAX_HS, "m")?;
         }
         if let Some(tp) = self.tp {
             positive("tp", tp)?;
+            within("tp", tp, 0.0, MAX_TP, "s")?;
         }
         if let Some(heading) = self.heading {
             finite("heading", heading)?;
+            within("heading", heading, -MAX_DIRECTION, MAX_DIRECTION, "rad")?;
         }
         Ok(())
     }

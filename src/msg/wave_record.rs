@@ -15,7 +15,12 @@ use std::collections::VecDeque;
 use iceoryx2::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::check::{ConversionError, ValidationError, check_time, f64_or_null, finite};
+use super::check::{
+    ConversionError, MAX_POSITION, ValidationError, check_time, f64_or_null, finite, within,
+};
+
+/// Largest elevation magnitude of a wave-record sample (m): the crest of a 30 m wave.
+pub const MAX_ETA: f64 = 30.0;
 use crate::waves;
 
 /// Version of the wave-record message this build reads and writes.
@@ -158,6 +163,9 @@ impl WaveRecordJson {
             finite(name("x"), s.x)?;
             finite(name("y"), s.y)?;
             finite(name("eta"), s.eta)?;
+            within(name("x"), s.x, -MAX_POSITION, MAX_POSITION, "m")?;
+            within(name("y"), s.y, -MAX_POSITION, MAX_POSITION, "m")?;
+            within(name("eta"), s.eta, -MAX_ETA, MAX_ETA, "m")?;
             if s.t < 0.0 || s.t <= previous || s.t > self.t {
                 return Err(ValidationError::SampleTime {
                     index: i,
