@@ -484,3 +484,128 @@ fn a_full_disk_never_stops_the_forecasts_and_recording_resumes() {
     assert!(recorded_forecasts > 0 && recorded_forecasts < ticks);
     python_reads(files.last().unwrap());
 }
+
+/// kill -9 of a real daemon mid-recording: `inspect` refuses the unfinished file and suggests
+/// `recover`; `recover` writes a complete file (strict reader, Python mcap reader) with every
+/// message up to the last flush and says how many it kept.
+#[test]
+fn a_killed_daemon_s_recording_is_recovered_to_its_last_flush() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let path = voyage(dir.path());
+    let rec = dir.path().join("rec");
+    let p = prefix("recover");
+    let serve_log = dir.path().join("serve.log");
+    let mut serve = spawn_env(&serve_args(&p, "live", "", &rec), &[], &serve_log);
+    wait_listening(&serve_log);
+    let replay_log = dir.path().join("replay.log");
+    let mut replay = spawn_replay(&path, &p, "4", None, &replay_log);
+    std::thread::sleep(Duration::from_secs(4));
+    signal(&serve, libc::SIGKILL);
+    let _ = serve.wait();
+    let _ = replay.kill();
+    let _ = replay.wait();
+    let files = recordings(&rec);
+    assert_eq!(files.len(), 1, "{files:?}");
+    let file = &files[0];
+
+    let inspect = Command::new(BIN).arg("inspect").arg(file).output().unwrap();
+    let err = String::from_utf8_lossy(&inspect.stderr);
+    assert!(!inspect.status.success());
+    assert!(
+        err.contains("unfinished or damaged") && err.contains("shipcast recover"),
+        "{err}"
+    );
+    let out = dir.path().join("fixed.mcap");
+    let r = Command::new(BIN)
+        .arg("recover")
+        .arg(file)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        r.status.success(),
+        "{said}{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let partial = Voyage::read_with(file, ReadOptions { recover: true }).unwrap();
+    let fixed = Voyage::read(&out).unwrap(); // strict: complete
+    assert_eq!(fixed.forecasts, partial.forecasts);
+    assert_eq!(fixed.ship_states, partial.ship_states);
+    assert_eq!(fixed.statuses, partial.statuses);
+    assert_eq!(fixed.metadata, partial.metadata);
+    let total = fixed.forecasts.len()
+        + fixed.ship_states.len()
+        + fixed.statuses.len()
+        + fixed.wave_fields.len();
+    assert!(said.contains(&format!("kept {total} messages")), "{said}");
+    // At most the flush interval (1 s of wall time = 4 s of data at speed 4) plus a tick lost.
+    let last_ship = fixed.ship_states.last().unwrap().t;
+    eprintln!(
+        "recovered {total} messages up to t = {last_ship} s of ~{:.1} s replayed",
+        4.0 * 4.0
+    );
+    assert!(fixed.forecasts.len() >= 8, "{said}");
+    python_reads(&out);
+    // The strict Python reader also accepts nothing less than a complete file: the input is
+    // left untouched.
+    assert!(Voyage::read(file).is_err());
+}
+
+/// Absurd command-line and configuration values: an error naming the flag or key, never a
+/// panic.
+#[test]
+fn absurd_durations_and_speeds_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| {
+        let o = Command::new(BIN)
+            .args(args)
+            .env("RUST_LOG", "warn")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+        err
+    };
+    let v = dir.path().join("none.mcap");
+    let v = v.to_str().unwrap();
+    assert!(run(&["replay", v, "--speed", "1e-300"]).contains("speed"));
+    let voyage = voyage(dir.path());
+    let voyage = voyage.to_str().unwrap();
+    let p = prefix("absurd");
+    let e = run(&["replay", voyage, "--prefix", &p, "--wait", "inf"]);
+    assert!(e.contains("--wait"), "{e}");
+    let e = run(&["watch", "--prefix", &p, "--timeout", "inf"]);
+    assert!(e.contains("--timeout"), "{e}");
+    for (key, toml) in [
+        (
+            "inputs.ship_state_max_age_s",
+            "[inputs]\nship_state_max_age_s = 1e30\n",
+        ),
+        ("log.throttle_s", "[log]\nthrottle_s = 1e30\n"),
+    ] {
+        let cfg = dir.path().join("c.toml");
+        std::fs::write(&cfg, toml).unwrap();
+        let e = run(&["serve", "--config", cfg.to_str().unwrap(), "--prefix", &p]);
+        assert!(e.contains(key), "{key}: {e}");
+    }
+    // A model whose estimated_frame.dt is absurd.
+    let model = dir.path().join("model");
+    std::fs::create_dir(&model).unwrap();
+    std::fs::copy(
+        Path::new(MODEL).join("weights.safetensors"),
+        model.join("weights.safetensors"),
+    )
+    .unwrap();
+    let mut meta: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(Path::new(MODEL).join("model.json")).unwrap(),
+    )
+    .unwrap();
+    meta["estimated_frame"]["dt"] = serde_json::json!(1e30);
+    std::fs::write(model.join("model.json"), meta.to_string()).unwrap();
+    let e = run(&["serve", "--model", model.to_str().unwrap(), "--prefix", &p]);
+    assert!(e.contains("estimated_frame.dt"), "{e}");
+}

@@ -3,7 +3,6 @@
 
 use std::io::Write;
 use std::path::PathBuf;
-use std::time::Duration;
 
 use anyhow::{Context, Result};
 use clap::Args;
@@ -187,7 +186,8 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
             prefix: a.prefix,
             speed: a.speed,
             from: a.from,
-            wait_for_subscriber: Duration::from_secs_f64(a.wait.max(0.0)),
+            wait_for_subscriber: clients::seconds_arg("--wait", a.wait.max(0.0))
+                .map_err(anyhow::Error::msg)?,
             node_name: "shipcast-replay".to_owned(),
             without: a.without,
         },
@@ -239,7 +239,7 @@ pub fn watch(a: WatchArgs) -> Result<()> {
         &a.prefix,
         "shipcast-watch",
         a.count,
-        Duration::from_secs_f64(a.timeout.max(0.1)),
+        clients::seconds_arg("--timeout", a.timeout.max(0.1)).map_err(anyhow::Error::msg)?,
         |f| {
             let line = if json {
                 serde_json::to_string(&crate::msg::ForecastJson::from(f)).unwrap_or_default()

@@ -48,6 +48,19 @@ pub enum Command {
         /// The voyage (.mcap).
         file: PathBuf,
     },
+    /// Write a complete copy of a voyage left unfinished (kill -9, a power cut, a full disk)
+    /// with every message up to the last complete record, and say how many were kept.
+    ///
+    /// Example:
+    ///   shipcast recover recordings/shipcast-20261215T120000Z-0001.mcap
+    #[command(verbatim_doc_comment)]
+    Recover {
+        /// The damaged voyage (.mcap); never modified.
+        file: PathBuf,
+        /// Where to write the complete copy. Default: FILE with `.recovered.mcap`.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Hull geometry: import a mesh into a section table.
     #[command(subcommand)]
     Hull(sim::HullCommand),
@@ -222,6 +235,7 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Simulate(a) => sim::simulate(a),
         Command::Inspect { file } => sim::inspect(&file),
+        Command::Recover { file, out } => sim::recover(&file, out.as_deref()),
         Command::Hull(sim::HullCommand::Import { stl, out, stations }) => {
             sim::hull_import(&stl, &out, stations)
         }

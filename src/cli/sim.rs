@@ -142,8 +142,31 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     Ok(())
 }
 
+/// `shipcast recover FILE [--out OUT]`: the complete copy of an unfinished voyage.
+pub fn recover(file: &Path, out: Option<&Path>) -> Result<()> {
+    let out = out.map_or_else(|| file.with_extension("recovered.mcap"), Path::to_path_buf);
+    let r = voyage::recover(file, &out)?;
+    println!("{r}");
+    Ok(())
+}
+
 pub fn inspect(file: &Path) -> Result<()> {
-    let v = voyage::Voyage::read(file)?;
+    let v = match voyage::Voyage::read(file) {
+        Ok(v) => v,
+        Err(e)
+            if matches!(
+                *e.kind,
+                voyage::ReadErrorKind::Truncated { .. } | voyage::ReadErrorKind::Corrupt { .. }
+            ) =>
+        {
+            anyhow::bail!(
+                "{e}\nThe file is unfinished or damaged: `shipcast recover {}` writes a complete \
+                 copy with every message up to the damage.",
+                file.display()
+            )
+        }
+        Err(e) => return Err(e.into()),
+    };
     let st = v.stats();
     println!("{}", file.display());
     println!(
