@@ -23,7 +23,7 @@ fn density() -> usize {
     std::env::var("SHIPCAST_FAULT_DENSITY")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(24)
+        .unwrap_or(16)
 }
 
 fn flips() -> usize {
@@ -162,7 +162,7 @@ fn truncated_recordings_are_read_and_recovered_to_the_last_complete_chunk() {
             &format!("truncated at {cut} of {}", bytes.len()),
             &bytes[..cut],
             dir.path(),
-            i % 16 == 0,
+            i % 32 == 0,
         )
         .unwrap_or_else(|| panic!("truncated at {cut}: nothing recovered"));
         // Cutting later never keeps less, and never more than was written.

@@ -65,6 +65,8 @@ pub struct ServeSummary {
 const SHIP_RING: usize = 64;
 /// Ticks over which the compute-time percentile is taken.
 const COMPUTE_WINDOW: usize = 240;
+/// Wave fields from the future held at most (each up to 512 components).
+const MAX_PENDING_FIELDS: usize = 16;
 /// Most ticks run in one wake (a long gap in live mode is not ticked through one by one).
 const MAX_TICKS_PER_WAKE: u32 = 40;
 
@@ -419,9 +421,9 @@ fn run(
             .stats
             .dropped
             .load(std::sync::atomic::Ordering::Relaxed),
-        "stopping ({stopped_by}) after {} ticks",
-        s.ticks
+        "counts at the stop"
     );
+    tracing::info!("stopping ({stopped_by}) after {} ticks", s.ticks);
     d.notify.stopping(&stopped_by);
     let summary = ServeSummary {
         ticks: d.status.ticks,
@@ -591,6 +593,13 @@ impl Daemon {
                 if self.gate.latest_ship_t().is_some_and(|t| m.t > t + 1e-9) {
                     // In effect from later than the data clock: held until a tick reaches it.
                     tracing::debug!(seq = m.seq, t = m.t, "wave field held until its time");
+                    if self.pending_fields.len() == MAX_PENDING_FIELDS {
+                        // A publisher far ahead of a silent ship: keep the newest few.
+                        self.pending_fields.pop_front();
+                        self.throttle.warn("pending_fields", || {
+                            format!("more than {MAX_PENDING_FIELDS} wave fields from the future held: the oldest is dropped")
+                        });
+                    }
                     self.pending_fields.push_back((sample, json));
                 } else {
                     self.take_field(sample, json);
