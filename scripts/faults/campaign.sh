@@ -35,7 +35,7 @@ run() {
     fi
   done
   printf '%-4s %6d runs %4d failed %8.1f s  (%s)\n' "$name" "$times" "$fail" \
-    "$(echo "$(date +%s.%N) - $t0" | bc)" "$*"
+    "$(awk -v a="$(date +%s.%N)" -v b="$t0" 'BEGIN { print a - b }')" "$*"
 }
 
 for item in "${items[@]}"; do
