@@ -30,6 +30,12 @@ use crate::waves;
 /// Consecutive mutually consistent time outliers after which the gate follows them.
 pub const RESYNC_AFTER: u32 = 4;
 
+/// Publishers whose `seq` the gate remembers, over all streams: the least recently heard of
+/// is forgotten beyond this (iceoryx2 allows 4 publishers per service; restarted publishers
+/// get new ids, so without a bound the map would grow for as long as the daemon runs). A
+/// forgotten publisher that comes back starts its own count again, like a new one.
+pub const MAX_TRACKED_PUBLISHERS: usize = 64;
+
 /// Why a message was rejected; the discriminant indexes [`msg::REJECT_REASONS`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Reject {
@@ -41,6 +47,7 @@ pub enum Reject {
     NoComponents = 5,
     TooManyComponents = 6,
     Invalid = 7,
+    OutOfRange = 8,
 }
 
 impl Reject {
@@ -56,6 +63,7 @@ impl Reject {
             ValidationError::TooManyComponents { .. } | ValidationError::TooManySamples { .. } => {
                 Reject::TooManyComponents
             }
+            ValidationError::OutOfRange { .. } => Reject::OutOfRange,
             _ => Reject::Invalid,
         }
     }
@@ -96,7 +104,11 @@ pub enum Accepted {
 pub struct Gate {
     /// Largest accepted distance in data time from the latest ship state (s).
     pub max_time_jump: f64,
-    last_seq: BTreeMap<(Stream, u128), u64>,
+    /// Per stream and publisher: the last accepted `seq` and when (a counter of accepted
+    /// messages) the publisher was last heard of.
+    last_seq: BTreeMap<(Stream, u128), (u64, u64)>,
+    /// Messages accepted: the clock of `last_seq`.
+    heard: u64,
     last_ship_t: Option<f64>,
     last_ship_publisher: Option<u128>,
     outliers: Option<(f64, u32)>,
@@ -127,6 +139,29 @@ impl Gate {
         std::mem::take(&mut self.rejected_since)
     }
 
+    /// Publishers whose `seq` is remembered now (at most [`MAX_TRACKED_PUBLISHERS`]).
+    pub fn tracked_publishers(&self) -> usize {
+        self.last_seq.len()
+    }
+
+    /// Remembers `seq` as the last accepted of `publisher` on `stream`, forgetting the least
+    /// recently heard publisher when the map is full.
+    fn note_seq(&mut self, stream: Stream, publisher: u128, seq: u64) {
+        self.heard += 1;
+        let key = (stream, publisher);
+        if !self.last_seq.contains_key(&key)
+            && self.last_seq.len() >= MAX_TRACKED_PUBLISHERS
+            && let Some(oldest) = self
+                .last_seq
+                .iter()
+                .min_by_key(|(_, (_, heard))| *heard)
+                .map(|(k, _)| *k)
+        {
+            self.last_seq.remove(&oldest);
+        }
+        self.last_seq.insert(key, (seq, self.heard));
+    }
+
     /// Data time of the latest accepted ship state.
     pub fn latest_ship_t(&self) -> Option<f64> {
         self.last_ship_t
@@ -153,11 +188,11 @@ impl Gate {
     }
 
     fn check_seq(&self, stream: Stream, publisher: u128, seq: u64) -> Result<(), Rejection> {
-        match self.last_seq.get(&(stream, publisher)) {
-            Some(&last) if seq == last => {
+        match self.last_seq.get(&(stream, publisher)).map(|(s, _)| *s) {
+            Some(last) if seq == last => {
                 Err(reject(Reject::SeqRepeated, format!("seq {seq} repeated")))
             }
-            Some(&last) if seq < last => Err(reject(
+            Some(last) if seq < last => Err(reject(
                 Reject::SeqBackwards,
                 format!("seq {seq} after {last}"),
             )),
@@ -213,7 +248,7 @@ impl Gate {
         self.outliers = None;
         self.last_ship_t = Some(m.t);
         self.last_ship_publisher = Some(publisher);
-        self.last_seq.insert((Stream::ShipState, publisher), m.seq);
+        self.note_seq(Stream::ShipState, publisher, m.seq);
         if verdict == Accepted::Resync {
             // A new time line: other publishers' sequence counts no longer apply.
             self.last_seq
@@ -273,7 +308,7 @@ impl Gate {
                 ),
             ));
         }
-        self.last_seq.insert((Stream::WaveField, publisher), m.seq);
+        self.note_seq(Stream::WaveField, publisher, m.seq);
         Ok(WaveFieldJson::from(m).to_field())
     }
 
@@ -326,7 +361,7 @@ impl Gate {
                 ),
             ));
         }
-        self.last_seq.insert((Stream::WaveRecord, publisher), m.seq);
+        self.note_seq(Stream::WaveRecord, publisher, m.seq);
         Ok(WaveRecordJson::from(m))
     }
 }
@@ -396,7 +431,7 @@ mod tests {
         assert_eq!(g.ship_state(&state(6, 1.0), 1), Ok(Accepted::InLine));
         let counts = g.ship_state;
         assert_eq!(counts.accepted, 3);
-        assert_eq!(counts.rejected, [1, 1, 1, 1, 2, 0, 0, 0]);
+        assert_eq!(counts.rejected, [1, 1, 1, 1, 2, 0, 0, 0, 0]);
         assert_eq!(g.take_rejected(), 6);
         assert_eq!(g.take_rejected(), 0);
 
@@ -428,7 +463,7 @@ mod tests {
             Reject::TimeOutlier
         );
         assert_eq!(g.wave_field.accepted, 1);
-        assert_eq!(g.wave_field.rejected, [0, 0, 1, 0, 1, 1, 1, 1]);
+        assert_eq!(g.wave_field.rejected, [0, 0, 1, 0, 1, 1, 1, 1, 0]);
     }
 
     fn record(seq: u64, t: f64, n: usize) -> WaveRecord {
@@ -489,7 +524,7 @@ mod tests {
         assert_eq!(w(&mut g, record(2, 60.0, 2)), Reject::TimeOutlier);
         assert!(g.wave_record(&record(3, 11.0, 2), 3).is_ok());
         assert_eq!(g.wave_record.accepted, 3);
-        assert_eq!(g.wave_record.rejected, [1, 1, 1, 1, 1, 0, 1, 1]);
+        assert_eq!(g.wave_record.rejected, [1, 1, 1, 1, 1, 0, 1, 1, 0]);
         assert_eq!(g.take_rejected(), 7);
     }
 
@@ -523,6 +558,98 @@ mod tests {
             g.ship_state(&state(RESYNC_AFTER as u64, RESYNC_AFTER as f64 * 0.5), 1),
             Ok(Accepted::Resync)
         );
+    }
+
+    /// Restarted publishers (new ids) by the thousand: the sequence map stays bounded, and
+    /// the publishers heard of recently still have their `seq` checked.
+    #[test]
+    fn the_sequence_map_is_bounded() {
+        let mut g = Gate::new(5.0);
+        for p in 0..10_000u128 {
+            let t = p as f64 * 0.01;
+            g.ship_state(&state(0, t), p).unwrap();
+            g.wave_record(&record(0, t, 1), p).unwrap();
+            assert!(g.tracked_publishers() <= MAX_TRACKED_PUBLISHERS);
+        }
+        assert_eq!(g.tracked_publishers(), MAX_TRACKED_PUBLISHERS);
+        // The latest publisher is remembered: its repeat is still caught.
+        assert_eq!(
+            g.ship_state(&state(0, 100.5), 9_999).unwrap_err().reason,
+            Reject::SeqRepeated
+        );
+    }
+
+    /// Finite but physically absurd inputs (the issue's 1e38 m wave, a roll of 4 rad, a
+    /// direction in degrees): rejected as `out_of_range`, the detail naming field and bounds.
+    #[test]
+    fn out_of_range_inputs_are_rejected_with_a_named_reason() {
+        let mut g = Gate::new(5.0);
+        g.ship_state(&state(0, 0.0), 1).unwrap();
+        let ship = |g: &mut Gate, seq: u64, f: &dyn Fn(&mut ShipState)| {
+            let mut m = state(seq, seq as f64 * 0.5);
+            f(&mut m);
+            g.ship_state(&m, 1).unwrap_err()
+        };
+        for (i, (what, f)) in [
+            (
+                "roll",
+                &(|m: &mut ShipState| m.roll = 4.0) as &dyn Fn(&mut ShipState),
+            ),
+            ("u", &|m: &mut ShipState| m.u = 1000.0),
+            ("x", &|m: &mut ShipState| m.x = 1e9),
+            ("r", &|m: &mut ShipState| m.r = -50.0),
+            ("z", &|m: &mut ShipState| m.z = 1e30),
+            ("t", &|m: &mut ShipState| m.t = 1e12),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let r = ship(&mut g, i as u64 + 1, f);
+            assert_eq!(r.reason, Reject::OutOfRange, "{what}: {r:?}");
+            assert!(
+                r.detail.starts_with(what) && r.detail.contains("bounds"),
+                "{}",
+                r.detail
+            );
+        }
+        assert_eq!(g.ship_state.rejected[Reject::OutOfRange as usize], 6);
+
+        let wave = |g: &mut Gate, seq: u64, f: &dyn Fn(&mut WaveField)| {
+            let mut m = field(seq, 3);
+            f(&mut m);
+            g.wave_field(&m, 2).map(|_| ()).unwrap_err()
+        };
+        for (i, (what, f)) in [
+            (
+                "amplitude",
+                &(|m: &mut WaveField| m.components[1].amplitude = 1e38) as &dyn Fn(&mut WaveField),
+            ),
+            ("omega", &|m: &mut WaveField| m.components[0].omega = 100.0),
+            ("k", &|m: &mut WaveField| m.components[0].k = 1e3),
+            ("direction", &|m: &mut WaveField| {
+                m.components[2].direction = 135.0
+            }),
+            ("phase", &|m: &mut WaveField| m.components[2].phase = 1e9),
+            ("steepness", &|m: &mut WaveField| {
+                m.components[0].amplitude = 20.0
+            }),
+            ("tp", &|m: &mut WaveField| m.tp = 600.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let r = wave(&mut g, i as u64, f);
+            assert_eq!(r.reason, Reject::OutOfRange, "{what}: {r:?}");
+            assert!(r.detail.contains(what), "{what}: {}", r.detail);
+        }
+        assert_eq!(g.wave_field.rejected[Reject::OutOfRange as usize], 7);
+        assert!(g.wave_field(&field(0, 3), 2).is_ok());
+
+        let mut r = record(0, 1.0, 2);
+        r.samples[1].eta = 100.0;
+        let e = g.wave_record(&r, 3).unwrap_err();
+        assert_eq!(e.reason, Reject::OutOfRange);
+        assert!(e.detail.contains("eta"), "{}", e.detail);
     }
 
     fn any_f64() -> impl Strategy<Value = f64> {
@@ -581,6 +708,52 @@ mod tests {
             }
             let c = g.wave_field;
             prop_assert_eq!(c.accepted + c.rejected.iter().sum::<u64>(), msgs.len() as u64);
+        }
+
+        /// Ship states with one value finite but beyond its bound: every one rejected as
+        /// `out_of_range` with the value's name, and counted.
+        #[test]
+        fn out_of_range_ship_states(cases in proptest::collection::vec(
+            (0usize..13, 1.0f64..1e300, any::<bool>()), 1..40)) {
+            let mut g = Gate::new(5.0);
+            for (n, (dof, scale, negative)) in cases.iter().enumerate() {
+                let mut j = ShipStateJson::from(state(n as u64, n as f64 * 0.5));
+                let bound = msg::SHIP_STATE_BOUNDS[*dof];
+                let v = bound * (1.0 + 1e-9) * scale * if *negative { -1.0 } else { 1.0 };
+                let mut values = j.dofs();
+                values[*dof] = v;
+                [j.x, j.y, j.z, j.roll, j.pitch, j.yaw, j.u, j.v, j.w, j.p, j.q, j.r, j.rudder] = values;
+                let m = ShipState::try_from(&j).unwrap();
+                let e = g.ship_state(&m, 1).unwrap_err();
+                prop_assert_eq!(e.reason, Reject::OutOfRange);
+                prop_assert!(e.detail.starts_with(msg::SHIP_STATE_DOFS[*dof]), "{}", e.detail);
+            }
+            prop_assert_eq!(g.ship_state.rejected[Reject::OutOfRange as usize], cases.len() as u64);
+            prop_assert_eq!(g.ship_state.accepted, 0);
+        }
+
+        /// Wave fields with one component's amplitude, frequency, wavenumber or direction
+        /// beyond its bound: all rejected as `out_of_range` and counted; the gate goes on
+        /// accepting a good field afterwards.
+        #[test]
+        fn out_of_range_wave_fields(cases in proptest::collection::vec(
+            (0usize..4, 0usize..3, 1.0f64..1e300), 1..40)) {
+            let mut g = Gate::new(5.0);
+            for (n, (what, comp, scale)) in cases.iter().enumerate() {
+                let mut m = field(n as u64, 3);
+                let c = &mut m.components[*comp];
+                match what {
+                    0 => c.amplitude = msg::MAX_AMPLITUDE * (1.0 + 1e-9) * scale,
+                    1 => c.omega = msg::MAX_OMEGA * (1.0 + 1e-9) * scale,
+                    2 => c.k = msg::MAX_K * (1.0 + 1e-9) * scale,
+                    _ => c.direction = -msg::MAX_DIRECTION * (1.0 + 1e-9) * scale,
+                }
+                let e = g.wave_field(&m, 1).map(|_| ()).unwrap_err();
+                prop_assert_eq!(e.reason, Reject::OutOfRange, "{}", e.detail);
+                prop_assert!(e.detail.contains(&format!("components[{comp}]")), "{}", e.detail);
+            }
+            prop_assert_eq!(g.wave_field.rejected[Reject::OutOfRange as usize], cases.len() as u64);
+            prop_assert!(g.wave_field(&field(cases.len() as u64, 3), 1).is_ok());
         }
     }
 }
