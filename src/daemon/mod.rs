@@ -12,6 +12,8 @@
 //! - [`clients`]: `replay` and `watch`, the daemon's counterparts as separate processes;
 //! - [`display`]: the terminal view of forecasts against the realised motion (pure);
 //! - [`foxglove`]: the live view, the recording's channels over the Foxglove WebSocket protocol;
+//! - [`output`]: the check of every forecast before it is published;
+//! - [`signals`]: SIGHUP stops the daemon and the demo cleanly;
 //! - [`skill`]: forecast skill with the true versus the reconstructed field (offline).
 //!
 //! The physics and the model never import iceoryx2 or MCAP; only `ipc`, `recorder` and
@@ -24,9 +26,11 @@ pub mod display;
 pub mod foxglove;
 pub mod gate;
 pub mod ipc;
+pub mod output;
 pub mod reconstructor;
 pub mod recorder;
 pub mod runtime;
+pub mod signals;
 pub mod skill;
 pub mod systemd;
 pub mod tick;

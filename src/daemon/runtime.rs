@@ -28,6 +28,9 @@ use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 
+pub use super::output::{OUTPUT_BOUNDS, check_forecast};
+pub use super::signals::{catch_sighup, hangup_requested};
+
 use super::config::{ClockMode, ServeConfig};
 use super::foxglove::LiveView;
 use super::gate::{Accepted, Gate, Rejection};
@@ -70,47 +73,6 @@ const MAX_PENDING_FIELDS: usize = 16;
 /// Most ticks run in one wake (a long gap in live mode is not ticked through one by one).
 const MAX_TICKS_PER_WAKE: u32 = 40;
 
-/// Largest magnitude of a published forecast's mean and std per DoF name, in SI units: far
-/// beyond any ship's motion (a runaway or overflowing network, not a rough sea).
-pub const OUTPUT_BOUNDS: [(&str, f64); 7] = [
-    ("u", 50.0),
-    ("v", 50.0),
-    ("heave", 50.0),
-    ("roll", std::f64::consts::PI),
-    ("pitch", std::f64::consts::PI),
-    ("yaw", 1000.0),
-    ("yaw_rate", 10.0),
-];
-
-/// The daemon's check of its own output before publishing: [`ForecastJson::validate`]
-/// (version, finite numbers, lengths), every std ≥ 0, every mean and std within
-/// [`OUTPUT_BOUNDS`]. The error names the value.
-pub fn check_forecast(f: &ForecastJson) -> Result<(), String> {
-    f.validate().map_err(|e| e.to_string())?;
-    for d in &f.dofs {
-        let bound = OUTPUT_BOUNDS
-            .iter()
-            .find(|(n, _)| *n == d.name)
-            .map_or(f64::MAX, |(_, b)| *b);
-        let values = std::iter::once(("nowcast_mean", 0, d.nowcast_mean))
-            .chain(std::iter::once(("nowcast_std", 0, d.nowcast_std)))
-            .chain(d.mean.iter().enumerate().map(|(i, &v)| ("mean", i, v)))
-            .chain(d.std.iter().enumerate().map(|(i, &v)| ("std", i, v)));
-        for (what, i, v) in values {
-            if what.ends_with("std") && v < 0.0 {
-                return Err(format!("{} {what}[{i}] = {v} is negative", d.name));
-            }
-            if v.abs() > bound {
-                return Err(format!(
-                    "{} {what}[{i}] = {v} {} is beyond ±{bound}",
-                    d.name, d.unit
-                ));
-            }
-        }
-    }
-    Ok(())
-}
-
 /// `SHIPCAST_FAULT_TICKS`: a comma-separated list of tick numbers (1 = the first tick) that
 /// fail as if the model had returned an error. A test hook for the failed-tick path
 /// (`tests/reliability.rs`); unset in production.
@@ -126,33 +88,6 @@ fn fault_ticks() -> Vec<u64> {
 enum TickProblem {
     Failed(String),
     Withheld(String),
-}
-
-/// Set by the SIGHUP handler (the daemon's terminal closed): report "SIGHUP", not "SIGTERM".
-static HANGUP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-extern "C" fn on_sighup(_: libc::c_int) {
-    HANGUP.store(true, std::sync::atomic::Ordering::SeqCst);
-}
-
-/// Whether SIGHUP arrived since [`catch_sighup`].
-pub fn hangup_requested() -> bool {
-    HANGUP.load(std::sync::atomic::Ordering::SeqCst)
-}
-
-/// SIGHUP (a closed terminal, tmux kill-session) would kill the process with the recording
-/// unfinished (iceoryx2 catches SIGINT and SIGTERM only): catch it instead; the loop sees
-/// [`hangup_requested`] at its next wake (at most dt/5 later) and stops as for SIGTERM. The
-/// demo does the same and stops its children with SIGTERM.
-pub fn catch_sighup() {
-    // SAFETY: installs a handler that only touches an atomic and calls kill(2).
-    unsafe {
-        let mut action: libc::sigaction = std::mem::zeroed();
-        action.sa_sigaction = on_sighup as extern "C" fn(libc::c_int) as libc::sighandler_t;
-        action.sa_flags = libc::SA_RESTART;
-        libc::sigemptyset(&mut action.sa_mask);
-        libc::sigaction(libc::SIGHUP, &action, std::ptr::null_mut());
-    }
 }
 
 /// A wall-clock duration from a configuration value in seconds; the error names the key

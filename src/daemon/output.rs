@@ -1,0 +1,46 @@
+//! The daemon's check of its own output before it publishes a forecast: the message's own
+//! validation and physical bounds per DoF. A forecast that fails is withheld and counted
+//! (`runtime`), so what clients receive and what is recorded are the same.
+
+use crate::msg::ForecastJson;
+
+/// Largest magnitude of a published forecast's mean and std per DoF name, in SI units: far
+/// beyond any ship's motion (a runaway or overflowing network, not a rough sea).
+pub const OUTPUT_BOUNDS: [(&str, f64); 7] = [
+    ("u", 50.0),
+    ("v", 50.0),
+    ("heave", 50.0),
+    ("roll", std::f64::consts::PI),
+    ("pitch", std::f64::consts::PI),
+    ("yaw", 1000.0),
+    ("yaw_rate", 10.0),
+];
+
+/// The daemon's check of its own output before publishing: [`ForecastJson::validate`]
+/// (version, finite numbers, lengths), every std ≥ 0, every mean and std within
+/// [`OUTPUT_BOUNDS`]. The error names the value.
+pub fn check_forecast(f: &ForecastJson) -> Result<(), String> {
+    f.validate().map_err(|e| e.to_string())?;
+    for d in &f.dofs {
+        let bound = OUTPUT_BOUNDS
+            .iter()
+            .find(|(n, _)| *n == d.name)
+            .map_or(f64::MAX, |(_, b)| *b);
+        let values = std::iter::once(("nowcast_mean", 0, d.nowcast_mean))
+            .chain(std::iter::once(("nowcast_std", 0, d.nowcast_std)))
+            .chain(d.mean.iter().enumerate().map(|(i, &v)| ("mean", i, v)))
+            .chain(d.std.iter().enumerate().map(|(i, &v)| ("std", i, v)));
+        for (what, i, v) in values {
+            if what.ends_with("std") && v < 0.0 {
+                return Err(format!("{} {what}[{i}] = {v} is negative", d.name));
+            }
+            if v.abs() > bound {
+                return Err(format!(
+                    "{} {what}[{i}] = {v} {} is beyond ±{bound}",
+                    d.name, d.unit
+                ));
+            }
+        }
+    }
+    Ok(())
+}
