@@ -6,32 +6,14 @@ use std::path::Path;
 
 use shipcast::daemon::tick::{Model, TickSettings};
 use shipcast::eval::horizon::{self, Acc, HorizonOptions, HorizonReport};
-use shipcast::msg::{SHIP_STATE_VERSION, ShipStateJson, validity};
+use shipcast::msg::ShipStateJson;
 use shipcast::vessel::scenario::Scenario;
 
 fn states(run: &shipcast::vessel::sim::Run) -> Vec<ShipStateJson> {
     run.samples
         .iter()
         .enumerate()
-        .map(|(i, s)| ShipStateJson {
-            version: SHIP_STATE_VERSION,
-            seq: i as u64,
-            t: s.t,
-            x: s.x,
-            y: s.y,
-            z: s.z,
-            roll: s.roll,
-            pitch: s.pitch,
-            yaw: s.yaw,
-            u: s.u,
-            v: s.v,
-            w: s.w,
-            p: s.p,
-            q: s.q,
-            r: s.r,
-            rudder: s.rudder,
-            validity: validity::ALL,
-        })
+        .map(|(i, s)| shipcast::voyage::ship_state_json(s, i as u64))
         .collect()
 }
 

@@ -1,7 +1,12 @@
 //! The voyage format: round trips, refusals, torn and damaged files, recovery.
 
 use super::*;
-use crate::msg::{DepthJson, ShipState, WaveComponentJson, WaveField, validity};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crate::msg::{
+    DepthJson, ShipState, ShipStateJson, WaveComponentJson, WaveField, WaveFieldJson, validity,
+};
 
 fn ship_state(seq: u64) -> ShipStateJson {
     let t = seq as f64 * SHIP_STATE_PERIOD;
