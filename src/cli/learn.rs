@@ -75,9 +75,13 @@ pub struct HorizonArgs {
 }
 
 impl HorizonArgs {
-    fn config(&self, members: Option<usize>, seed: Option<u64>) -> crate::eval::horizon::RunConfig {
-        let d = crate::eval::horizon::RunConfig::daemon_defaults();
-        crate::eval::horizon::RunConfig {
+    fn config(
+        &self,
+        members: Option<usize>,
+        seed: Option<u64>,
+    ) -> crate::daemon::horizon::RunConfig {
+        let d = crate::daemon::horizon::RunConfig::daemon_defaults();
+        crate::daemon::horizon::RunConfig {
             members: members.unwrap_or(d.members),
             horizon: self.horizon_steps,
             seed: seed.unwrap_or(d.seed),
@@ -113,7 +117,7 @@ pub struct CalibrateArgs {
 }
 
 pub fn calibrate(a: CalibrateArgs) -> Result<()> {
-    use crate::eval::horizon::{CalibrationMethod, calibrate_dir};
+    use crate::daemon::horizon::{CalibrationMethod, calibrate_dir};
     let method = match a.method.as_str() {
         "conformal" | "conformal_q95" => CalibrationMethod::ConformalQ95,
         "rms" => CalibrationMethod::Rms,
@@ -204,7 +208,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
     if a.horizon {
         let cfg = a.run.config(a.members, a.seed);
         let started = Instant::now();
-        let md = crate::eval::horizon::evaluate_dir(&a.model, &a.voyages, &a.out, &cfg)?;
+        let md = crate::daemon::horizon::evaluate_dir(&a.model, &a.voyages, &a.out, &cfg)?;
         println!("{md}");
         println!(
             "horizon report in {} ({:.0} s)",

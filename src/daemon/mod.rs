@@ -12,6 +12,8 @@
 //! - [`clients`]: `replay` and `watch`, the daemon's counterparts as separate processes;
 //! - [`display`]: the terminal view of forecasts against the realised motion (pure);
 //! - [`foxglove`]: the live view, the recording's channels over the Foxglove WebSocket protocol;
+//! - [`horizon`]: the forecast's skill and calibration by lead time, the tick driven over
+//!   voyages as `serve --clock lockstep` drives it (`evaluate --horizon`, `calibrate`);
 //! - [`output`]: the check of every forecast before it is published;
 //! - [`signals`]: SIGHUP stops the daemon and the demo cleanly;
 //! - [`skill`]: forecast skill with the true versus the reconstructed field (offline).
@@ -25,6 +27,7 @@ pub mod config;
 pub mod display;
 pub mod foxglove;
 pub mod gate;
+pub mod horizon;
 pub mod ipc;
 pub mod output;
 pub mod reconstructor;

@@ -14,14 +14,11 @@
 //! - [`plots`]: the SVG figures (time histories of best/worst voyages with mean ± 5σ, PDFs and
 //!   their log-scale tails);
 //! - [`report`]: [`evaluate`], the [`Report`] written as `report.json`, and its Markdown table;
-//! - [`horizon`]: the forecast's skill and calibration by lead time, driving the daemon's tick
-//!   (`evaluate --horizon`, `calibrate`).
 //!
 //! Units are whatever the caller passes (SI: m, m/s, rad, rad/s) and are kept as they are in
 //! `report.json`; plots show angles in degrees (labelled).
 
 pub mod baseline;
-pub mod horizon;
 pub mod metrics;
 pub mod pdf;
 pub mod plots;

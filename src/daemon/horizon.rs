@@ -22,9 +22,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::daemon::tick::{
-    self, FieldSample, Model, ShipSample, TickInputs, TickSettings, TickState,
-};
+use super::tick::{self, FieldSample, Model, ShipSample, TickInputs, TickSettings, TickState};
 use crate::frame::{self, Pose};
 use crate::model::ModelError;
 use crate::msg::{FORECAST_DOFS, Forecast, ShipStateJson};
@@ -425,7 +423,7 @@ impl RunConfig {
     /// The daemon's `[ensemble]` defaults (N = 16, H = 120, warm-up 90 s), every 4th tick
     /// scored, baselines on.
     pub fn daemon_defaults() -> Self {
-        let e = crate::daemon::config::EnsembleSection::default();
+        let e = super::config::EnsembleSection::default();
         Self {
             members: e.members,
             horizon: e.horizon,
@@ -436,10 +434,10 @@ impl RunConfig {
         }
     }
 
-    /// The options for `model`, as the daemon's [`crate::daemon::config::ServeConfig`] would
+    /// The options for `model`, as the daemon's [`super::config::ServeConfig`] would
     /// set them.
     pub fn options(&self, model: &Model, keep_z: bool) -> HorizonOptions {
-        let mut serve = crate::daemon::config::ServeConfig::default();
+        let mut serve = super::config::ServeConfig::default();
         serve.ensemble.members = self.members;
         serve.ensemble.horizon = self.horizon;
         serve.ensemble.seed = self.seed;
