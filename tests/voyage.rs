@@ -414,13 +414,22 @@ fn recover_keeps_complete_chunks_of_a_torn_file() {
     }
     w.finish().unwrap();
     let bytes = std::fs::read(&path).unwrap();
-    // Cut in the middle: strict reading fails, recovery keeps a prefix in order.
-    let cut = bytes.len() / 2;
+    // Cut in the middle of the fourth chunk (found from the intact file's summary, so the cut
+    // stays inside the data however large the summary's schemas grow): strict reading fails,
+    // recovery keeps the first three chunks, in order.
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("summary");
+    let mut chunks: Vec<(u64, u64)> = summary
+        .chunk_indexes
+        .iter()
+        .map(|c| (c.chunk_start_offset, c.chunk_length))
+        .collect();
+    chunks.sort_unstable();
+    assert!(chunks.len() >= 6, "{chunks:?}");
+    let cut = (chunks[3].0 + chunks[3].1 / 2) as usize;
     assert!(read_bytes(&bytes[..cut], ReadOptions::default()).is_err());
     let v = read_bytes(&bytes[..cut], RECOVER).unwrap();
     let n = v.ship_states.len();
-    assert!(n > 0 && n < 60, "{n}");
-    assert_eq!(n % 10, 0, "whole chunks of 10 only: {n}");
+    assert_eq!(n, 30, "the three whole chunks before the cut");
     assert!(
         v.ship_states
             .iter()
