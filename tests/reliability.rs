@@ -365,19 +365,9 @@ fn sighup_closes_the_recording_cleanly() {
     let replay_log = dir.path().join("replay.log");
     let mut replay = spawn_replay(&path, &p, "2", None, &replay_log);
     std::thread::sleep(Duration::from_secs(3));
-    let hup = Instant::now();
-    signal(&serve, libc::SIGHUP);
-    let status = wait(
-        &mut serve,
-        Duration::from_secs(10),
-        "serve after SIGHUP",
-        &serve_log,
-    );
-    let exit_s = hup.elapsed().as_secs_f64();
+    let (exit_s, log) = stop(&mut serve, libc::SIGHUP, &serve_log);
     let _ = replay.kill();
     let _ = replay.wait();
-    let log = std::fs::read_to_string(&serve_log).unwrap();
-    assert!(status.success(), "serve exit {status:?}: {log}");
     assert!(log.contains("stopping (SIGHUP)"), "{log}");
     eprintln!("serve exited {exit_s:.2} s after SIGHUP");
     assert!(exit_s < 2.0);

@@ -282,17 +282,7 @@ fn a_killed_publisher_is_detected_and_its_restart_picked_up() {
     assert!(s2.success());
     std::thread::sleep(Duration::from_millis(500));
     // SIGTERM: the daemon finishes the tick, closes the recording and exits 0 promptly.
-    let term = Instant::now();
-    signal(&serve, libc::SIGTERM);
-    let status = wait(
-        &mut serve,
-        Duration::from_secs(10),
-        "serve after SIGTERM",
-        &serve_log,
-    );
-    let exit_s = term.elapsed().as_secs_f64();
-    let log = std::fs::read_to_string(&serve_log).unwrap();
-    assert!(status.success(), "serve exit {status:?}: {log}");
+    let (exit_s, log) = stop(&mut serve, libc::SIGTERM, &serve_log);
     eprintln!("serve exited {exit_s:.2} s after SIGTERM");
     assert!(exit_s < 2.0, "exit took {exit_s} s");
     assert!(

@@ -220,6 +220,19 @@ pub fn signal(child: &Child, sig: libc::c_int) {
     assert_eq!(r, 0, "kill({}, {sig})", child.id());
 }
 
+/// Sends `sig` to the daemon `serve` and waits (at most 10 s) for it to exit: the seconds it
+/// took and its log. Fails, showing the log, unless it exited 0.
+pub fn stop(serve: &mut Child, sig: libc::c_int, log: &Path) -> (f64, String) {
+    let t0 = Instant::now();
+    signal(serve, sig);
+    let what = format!("serve after signal {sig}");
+    let status = wait(serve, Duration::from_secs(10), &what, log);
+    let exit_s = t0.elapsed().as_secs_f64();
+    let text = std::fs::read_to_string(log).unwrap_or_default();
+    assert!(status.success(), "serve exit {status:?}: {text}");
+    (exit_s, text)
+}
+
 /// Sends `sig` to the child's process group (what a terminal's Ctrl-C does to a foreground job).
 pub fn signal_group(child: &Child, sig: libc::c_int) {
     // SAFETY: kill(2) on the process group our own child leads.
