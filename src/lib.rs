@@ -20,7 +20,7 @@
 //! | 2 | [`eval`] | metrics, the linear baseline, reports, the reconstruction's skill |
 //! | 3 | [`workflow`] | train and predict over voyage sets, as `train`/`evaluate` run them |
 //! | 3 | [`study`] | the paper's convergence study |
-//! | 3 | [`daemon`] | the real-time service: the pure tick, inputs, recording, IPC |
+//! | 3 | [`daemon`] | the real-time service: the pure tick and its horizon evaluation, inputs, recording, IPC |
 //! | 4 | [`cli`] | the command line: parse, call one library function, print |
 //!
 //! The physics never imports iceoryx2 or MCAP. See `../shared/DESIGN.md` for the architecture
