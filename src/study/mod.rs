@@ -39,8 +39,6 @@ pub use cache::ensure_voyages;
 pub use plan::*;
 pub use run::*;
 pub use stats::spearman;
-#[allow(unused_imports)] // the parts share their helpers through `use super::*`
-use {cache::*, plan::*, run::*, stats::*};
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -16,9 +16,10 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use super::cache::write_json;
 use super::claims::Claim;
 use super::view::View;
-use super::{ModelEntry, StudyConfig, StudyError, io, write_json};
+use super::{ModelEntry, StudyConfig, StudyError, io};
 use crate::eval::plots::{display_unit, short};
 use crate::frame::FrameMode;
 use crate::plot::{Band, Chart, Series, XAxis, YScale, charts};

@@ -1,6 +1,8 @@
 //! Running the study: each model obtained (trained, or reused from the cache) and evaluated
 //! beside the FIR baseline, the entries kept, the caller told of progress.
 
+use super::cache::{read_entry, sha, write_json};
+use super::stats::{finite, mean, std_of, tail_ratios};
 use super::*;
 
 /// The errors of one predictor on one DoF: median and 25/75 % quantiles over the validation

@@ -1,5 +1,6 @@
 //! The study's plan, statistics and cache on small hand-made inputs.
 
+use super::stats::ranks;
 use super::*;
 
 #[test]

@@ -31,8 +31,6 @@ pub use reader::*;
 pub use recover::*;
 pub use simulated::{ship_state_json, write_voyage};
 pub use writer::*;
-#[allow(unused_imports)] // the parts share their helpers through `use super::*`
-use {metadata::*, reader::*, recover::*, writer::*};
 
 /// Topic of the ship-state channel.
 pub const SHIP_STATE_TOPIC: &str = "/ship_state";

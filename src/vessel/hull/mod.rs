@@ -26,8 +26,6 @@ pub use clip::*;
 pub use import::*;
 pub use stl::*;
 pub use table::*;
-#[allow(unused_imports)] // the parts share their helpers through `use super::*`
-use {clip::*, import::*, stl::*, table::*};
 
 /// Most sections a table may hold (a cap against absurd input, far above any real table).
 pub const MAX_SECTIONS: usize = 10_000;
