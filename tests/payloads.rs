@@ -6,7 +6,8 @@
 use std::mem::{align_of, offset_of, size_of};
 
 use shipcast::msg::{
-    Forecast, ShipState, Status, WaveComponent, WaveField, WaveRecord, WaveSample,
+    Forecast, MAX_LIMITS, MAX_OPERATIONS, MAX_SAMPLES, NAME_BYTES, Operability, OperationSlot,
+    POINT_QUANTITIES, ShipState, Status, WaveComponent, WaveField, WaveRecord, WaveSample,
 };
 
 struct Field {
@@ -83,6 +84,27 @@ fn tables() -> String {
     let record = fields!(WaveRecord;
         version: "uint32_t", 4; count: "uint32_t", 4; seq: "uint64_t", d; t: "double", d;
         samples: "WaveSample[64]", 64 * size_of::<WaveSample>());
+    let (l, n, q) = (MAX_LIMITS, MAX_SAMPLES, POINT_QUANTITIES);
+    assert_eq!(
+        (l, n, q, NAME_BYTES, MAX_OPERATIONS),
+        (6, 257, 4, 32, 6),
+        "the C types below"
+    );
+    let slot = fields!(OperationSlot;
+        window_s: "double", d; probability_required: "double", d; quiet_now: "double", d;
+        next_start: "double", d; next_end: "double", d; next_probability: "double", d;
+        offset: "double[3]", 3 * d; limit_value: "double[6]", l * d;
+        name: "char[32]", NAME_BYTES; point: "char[32]", NAME_BYTES;
+        go_now: "uint32_t", 4; has_next: "uint32_t", 4; window: "uint32_t", 4;
+        starts: "uint32_t", 4; limits: "uint32_t", 4; reserved: "uint32_t", 4;
+        limit_quantity: "uint32_t[6]", l * 4; limit_measure: "uint32_t[6]", l * 4;
+        quiet: "double[257]", n * d; exceed: "float[6][257]", l * n * 4;
+        motion_mean: "float[4][257]", q * n * 4; motion_std: "float[4][257]", q * n * 4);
+    let op = fields!(Operability;
+        version: "uint32_t", 4; quality: "uint32_t", 4; seq: "uint64_t", d; t: "double", d;
+        dt: "double", d; samples: "uint32_t", 4; members: "uint32_t", 4;
+        operations: "uint32_t", 4; reserved: "uint32_t", 4; model_id: "uint8_t[16]", 16;
+        slots: "OperationSlot[6]", MAX_OPERATIONS * size_of::<OperationSlot>());
     [
         table(
             "shipcast::ShipState.v1",
@@ -113,6 +135,18 @@ fn tables() -> String {
             size_of::<Status>(),
             align_of::<Status>(),
             &st,
+        ),
+        table(
+            "shipcast::OperationSlot",
+            size_of::<OperationSlot>(),
+            align_of::<OperationSlot>(),
+            &slot,
+        ),
+        table(
+            "shipcast::Operability.v1",
+            size_of::<Operability>(),
+            align_of::<Operability>(),
+            &op,
         ),
         table(
             "shipcast::WaveSample.v1",

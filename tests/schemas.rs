@@ -263,8 +263,8 @@ fn every_channel_the_project_writes_parses_in_the_viewers() {
     let c = channels();
     assert_eq!(
         c.len(),
-        6,
-        "ship state, wave field, forecast, status, wave record, band"
+        7,
+        "ship state, wave field, forecast, status, operability, wave record, band"
     );
     for (topic, name, schema) in c {
         let types = parse_channel(
@@ -716,6 +716,45 @@ fn forecast(outputs: u32) -> msg::ForecastJson {
     msg::ForecastJson::from(&f)
 }
 
+/// Answers of two operations over 5 samples (window 2), as the daemon's step writes them.
+fn operability() -> msg::OperabilityJson {
+    let mut o = msg::Operability {
+        seq: 7,
+        t: 12.5,
+        dt: 0.5,
+        samples: 5,
+        members: 4,
+        operations: 2,
+        quality: quality::WARMING_UP,
+        model_id: [0xab; 16],
+        ..Default::default()
+    };
+    for (i, s) in o.slots[..2].iter_mut().enumerate() {
+        msg::put_name(&mut s.name, ["crane_lift", "helicopter_landing"][i]);
+        msg::put_name(&mut s.point, ["crane_tip", "helideck"][i]);
+        s.offset = [-55.0, 0.0, 4.5];
+        (s.window_s, s.window, s.starts) = (1.0, 2, 3);
+        s.probability_required = 0.75;
+        s.quiet[..3].copy_from_slice(&[0.5, 0.75, 1.0]);
+        s.quiet_now = 0.5;
+        s.limits = 2;
+        s.limit_quantity[..2].copy_from_slice(&[4, 1]);
+        s.limit_measure[..2].copy_from_slice(&[msg::MEASURE_RMS, msg::MEASURE_AMPLITUDE]);
+        s.limit_value[..2].copy_from_slice(&[2.5, 1.0]);
+        s.exceed[1][..5].copy_from_slice(&[0.5, 0.25, 0.0, 0.0, 0.0]);
+        for k in 0..msg::POINT_QUANTITIES {
+            for j in 0..5 {
+                s.motion_mean[k][j] = 0.25 * j as f32 - 0.5;
+                s.motion_std[k][j] = 0.125;
+            }
+        }
+    }
+    let s = &mut o.slots[1];
+    s.has_next = 1;
+    (s.next_start, s.next_end, s.next_probability) = (13.0, 14.5, 0.75);
+    msg::OperabilityJson::from(&o)
+}
+
 #[test]
 fn real_messages_of_every_channel_are_valid_and_bad_ones_are_not() {
     // Forecast: both output sets, every quality flag (the schema's enum is the flags' names).
@@ -806,6 +845,31 @@ fn real_messages_of_every_channel_are_valid_and_bad_ones_are_not() {
         }
     }
 
+    // Operability: real answers (with and without a next window) are valid and have no null;
+    // a probability above 1, an unknown quantity, a missing series and a null are not.
+    let o = operability();
+    o.validate().unwrap();
+    let v = serde_json::to_value(&o).unwrap();
+    assert_eq!(errors_of(msg::OPERABILITY_SCHEMA, &v), Vec::<String>::new());
+    assert!(!v.to_string().contains("null"));
+    assert!(v["operations"][0].get("next_window").is_none());
+    assert!(v["operations"][1].get("next_window").is_some());
+    let mut bad = v.clone();
+    bad["operations"][0]["quiet"][0] = json!(1.5);
+    bad["operations"][0]["limits"][0]["quantity"] = json!("heave_rate");
+    bad["operations"][1]["motion"][0]["std"][1] = json!(-0.5);
+    bad["operations"][1]["next_window"]["probability"] = Value::Null;
+    bad["operations"][1]
+        .as_object_mut()
+        .unwrap()
+        .remove("quiet");
+    assert_eq!(
+        errors_of(msg::OPERABILITY_SCHEMA, &bad).len(),
+        5,
+        "{:#?}",
+        errors_of(msg::OPERABILITY_SCHEMA, &bad)
+    );
+
     // Band: a real one (30 s of past, the forecast ahead) is valid and has no null.
     let f = forecast(0);
     let past: std::collections::VecDeque<(f64, [f64; 3])> = (0..60)
@@ -841,6 +905,31 @@ fn the_schemas_enums_are_the_codes_names() {
     }
     let outputs = f["properties"]["outputs"]["enum"].as_array().unwrap();
     assert_eq!(outputs, &[json!("course_keeping"), json!("turning")]);
+    // Operability: quantities, their units and the measures are the code's.
+    let o: Value = serde_json::from_str(msg::OPERABILITY_SCHEMA).unwrap();
+    let op = &o["properties"]["operations"]["items"]["properties"];
+    let limit = &op["limits"]["items"]["properties"];
+    let names: Vec<Value> = msg::QUANTITIES.iter().map(|(n, _)| json!(n)).collect();
+    assert_eq!(limit["quantity"]["enum"], json!(names));
+    let measures: Vec<Value> = msg::MEASURES.iter().map(|m| json!(m)).collect();
+    assert_eq!(limit["measure"]["enum"], json!(measures));
+    for (_, u) in msg::QUANTITIES {
+        assert!(
+            limit["unit"]["enum"]
+                .as_array()
+                .unwrap()
+                .contains(&json!(u))
+        );
+    }
+    let motion = &op["motion"]["items"]["properties"];
+    assert_eq!(
+        motion["quantity"]["enum"],
+        json!(names[..msg::POINT_QUANTITIES])
+    );
+    assert_eq!(
+        o["properties"]["quality"]["items"],
+        f["properties"]["quality"]["items"]
+    );
     // The three per-reason rejection tables are one table, with every reason.
     let table = &s["properties"]["ship_state_rejected"];
     let keys: Vec<&String> = table["properties"].as_object().unwrap().keys().collect();

@@ -1,6 +1,7 @@
 //! The live view: the daemon's channels served over the Foxglove WebSocket protocol (the
 //! `foxglove` crate), so a crew display (Foxglove, or any client of the protocol) sees the
-//! ship state, the wave field, the forecasts and the status as they happen.
+//! ship state, the wave field, the forecasts, the operability answers and the status as they
+//! happen.
 //!
 //! The channels are exactly those of a recording (`voyage::CHANNELS`: same topics, JSON
 //! messages, the same JSON Schemas), and `log_time` is the data time, as in a recording; so
@@ -168,6 +169,7 @@ impl LiveView {
             Item::WaveField(m) => serde_json::to_vec(m),
             Item::WaveRecord(m) => serde_json::to_vec(m),
             Item::Forecast(m) => serde_json::to_vec(m),
+            Item::Operability(m) => serde_json::to_vec(m),
             Item::Status(m) => serde_json::to_vec(m),
             Item::Rotate => return,
         };

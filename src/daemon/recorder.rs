@@ -27,8 +27,8 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime};
 
 use crate::msg::{
-    ForecastJson, RECORDER_FAILED, RECORDER_OFF, RECORDER_OK, ShipStateJson, StatusJson,
-    WaveFieldJson, WaveRecordJson,
+    ForecastJson, OperabilityJson, RECORDER_FAILED, RECORDER_OFF, RECORDER_OK, ShipStateJson,
+    StatusJson, WaveFieldJson, WaveRecordJson,
 };
 use crate::voyage::{VoyageKind, VoyageMetadata, VoyageWriter, WriteError, WriteErrorKind};
 
@@ -39,6 +39,7 @@ pub enum Item {
     WaveField(Box<WaveFieldJson>),
     WaveRecord(Box<WaveRecordJson>),
     Forecast(Box<ForecastJson>),
+    Operability(Box<OperabilityJson>),
     Status(Box<StatusJson>),
     /// Start a new file before the next message.
     Rotate,
@@ -48,14 +49,15 @@ impl Item {
     /// The channel the item goes to (none for [`Item::Rotate`]).
     pub fn topic(&self) -> Option<&'static str> {
         use crate::voyage::{
-            FORECAST_CHANNEL, SHIP_STATE_CHANNEL, STATUS_CHANNEL, WAVE_FIELD_CHANNEL,
-            WAVE_RECORD_CHANNEL,
+            FORECAST_CHANNEL, OPERABILITY_CHANNEL, SHIP_STATE_CHANNEL, STATUS_CHANNEL,
+            WAVE_FIELD_CHANNEL, WAVE_RECORD_CHANNEL,
         };
         match self {
             Item::ShipState(_) => Some(SHIP_STATE_CHANNEL.topic),
             Item::WaveField(_) => Some(WAVE_FIELD_CHANNEL.topic),
             Item::WaveRecord(_) => Some(WAVE_RECORD_CHANNEL.topic),
             Item::Forecast(_) => Some(FORECAST_CHANNEL.topic),
+            Item::Operability(_) => Some(OPERABILITY_CHANNEL.topic),
             Item::Status(_) => Some(STATUS_CHANNEL.topic),
             Item::Rotate => None,
         }
@@ -68,6 +70,7 @@ impl Item {
             Item::WaveField(m) => Some(m.t),
             Item::WaveRecord(m) => Some(m.t),
             Item::Forecast(m) => Some(m.t),
+            Item::Operability(m) => Some(m.t),
             Item::Status(m) => Some(m.t),
             Item::Rotate => None,
         }
@@ -411,6 +414,7 @@ impl Writer {
             Item::WaveField(_) => {}
             Item::WaveRecord(m) => f.writer.write_wave_record(m)?,
             Item::Forecast(m) => f.writer.write_forecast(m)?,
+            Item::Operability(m) => f.writer.write_operability(m)?,
             Item::Status(m) => f.writer.write_status(m)?,
             Item::Rotate => {}
         }

@@ -49,6 +49,10 @@ pub enum ValidationError {
         max: f64,
         unit: &'static str,
     },
+    /// A message's shape is not what its own counts say (an array of the wrong length, a
+    /// window that ends before it starts).
+    #[error("{field}: {reason}")]
+    Shape { field: String, reason: String },
 }
 
 /// Largest data time accepted (s): 1e10 s, year 2286 as Unix time; MCAP's `log_time` in ns
@@ -76,6 +80,14 @@ pub enum ConversionError {
     /// The twin holds more samples than the payload's fixed array.
     #[error("wave_record has {count} samples, a payload holds at most {max}")]
     TooManySamples { count: usize, max: usize },
+    /// The twin holds more of something than the payload's fixed capacity.
+    #[error("{message}: {what} = {count}, a payload holds at most {max}")]
+    Capacity {
+        message: &'static str,
+        what: String,
+        count: usize,
+        max: usize,
+    },
 }
 
 /// A field's name for an error message: a `&str`, or a closure that builds it only on error.

@@ -360,11 +360,13 @@ pub fn dof_units(outputs: u32) -> [&'static str; FORECAST_DOFS] {
     ["m/s", "m/s", "m", "rad", "rad", last]
 }
 
-fn hex(bytes: &[u8]) -> String {
+/// Lower-case hex of `bytes` (model identities).
+pub(super) fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-fn unhex(s: &str) -> Option<[u8; 16]> {
+/// The 16 bytes of 32 hex digits.
+pub(super) fn unhex(s: &str) -> Option<[u8; 16]> {
     if s.len() != 32 || !s.is_ascii() {
         return None;
     }

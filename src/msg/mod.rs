@@ -1,6 +1,7 @@
 //! Message types shared by every binary: iceoryx2 payloads and their JSON twins for MCAP.
 //!
-//! Each message exists twice. The payload ([`ShipState`], [`WaveField`], [`Forecast`], [`WaveRecord`]) is `#[repr(C)]`,
+//! Each message exists twice. The payload ([`ShipState`], [`WaveField`], [`Forecast`],
+//! [`Operability`], [`WaveRecord`]) is `#[repr(C)]`,
 //! `ZeroCopySend`, fixed-size and carries an explicit, versioned `type_name` so that every
 //! process (and the Python bindings, which match on type name, size and alignment only) agree on
 //! it in shared memory. The JSON twin ([`ShipStateJson`], [`WaveFieldJson`]) is what a voyage
@@ -15,17 +16,20 @@
 //! Conventions (`docs/voyage-format.md`): SI units, radians; earth frame right-handed with z up,
 //! body frame x forward, y to port, z up; `t` is data time in seconds.
 //!
-//! One file per message type: [`ship_state`], [`wave_field`], [`wave_record`], [`forecast`];
+//! One file per message type: [`ship_state`], [`wave_field`], [`wave_record`], [`forecast`],
+//! [`operability`];
 //! [`check`] holds the errors and the field checks they share.
 
 mod check;
 mod forecast;
+mod operability;
 mod ship_state;
 mod wave_field;
 mod wave_record;
 
 pub use check::{ConversionError, MAX_DIRECTION, MAX_POSITION, MAX_T, ValidationError};
 pub use forecast::*;
+pub use operability::*;
 pub use ship_state::*;
 pub use wave_field::*;
 pub use wave_record::*;

@@ -4,7 +4,8 @@
 //! "json"`) with a JSON Schema per channel (`encoding = "jsonschema"`), chunked, zstd, with
 //! the summary and indexes, so that Foxglove and the Python `mcap` package open it without
 //! plugins. Channels: [`SHIP_STATE_TOPIC`] every 0.5 s of data time, [`WAVE_FIELD_TOPIC`] at
-//! the start and whenever the sea changes (the whole component list). MCAP metadata records
+//! the start and whenever the sea changes (the whole component list); a daemon's recording adds
+//! [`FORECAST_TOPIC`], [`STATUS_TOPIC`] and [`OPERABILITY_TOPIC`]. MCAP metadata records
 //! hold what the voyage is ([`VoyageMetadata`]: record `shipcast`, the scenario, free-form
 //! records such as `config` or `model`). `log_time` is the data time `t` in nanoseconds, the
 //! MCAP `sequence` the message's `seq` (low 32 bits).
@@ -95,14 +96,23 @@ pub const STATUS_CHANNEL: ChannelSpec = ChannelSpec {
     schema_name: msg::STATUS_SCHEMA_NAME,
     schema: msg::STATUS_SCHEMA,
 };
+/// Topic of the daemon's operability channel.
+pub const OPERABILITY_TOPIC: &str = "/operability";
+/// The `/operability` channel (recordings of `shipcast serve`: one per forecast).
+pub const OPERABILITY_CHANNEL: ChannelSpec = ChannelSpec {
+    topic: OPERABILITY_TOPIC,
+    schema_name: msg::OPERABILITY_SCHEMA_NAME,
+    schema: msg::OPERABILITY_SCHEMA,
+};
 /// The channels every voyage (except a daemon's recording) has.
 pub const REQUIRED_CHANNELS: [&str; 2] = [SHIP_STATE_TOPIC, WAVE_FIELD_TOPIC];
 /// Every channel this build knows.
-pub const CHANNELS: [ChannelSpec; 4] = [
+pub const CHANNELS: [ChannelSpec; 5] = [
     SHIP_STATE_CHANNEL,
     WAVE_FIELD_CHANNEL,
     FORECAST_CHANNEL,
     STATUS_CHANNEL,
+    OPERABILITY_CHANNEL,
 ];
 
 /// The `/wave_record` channel.

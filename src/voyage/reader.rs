@@ -12,8 +12,8 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use crate::msg::{
-    ForecastJson, SHIP_STATE_DOF_UNITS, SHIP_STATE_DOFS, ShipStateJson, StatusJson,
-    ValidationError, WaveFieldJson, WaveRecordJson,
+    ForecastJson, OperabilityJson, SHIP_STATE_DOF_UNITS, SHIP_STATE_DOFS, ShipStateJson,
+    StatusJson, ValidationError, WaveFieldJson, WaveRecordJson,
 };
 
 use super::*;
@@ -42,6 +42,9 @@ pub struct Voyage {
     pub forecasts: Vec<ForecastJson>,
     /// `/status` messages (recordings of `shipcast serve`), time ascending.
     pub statuses: Vec<StatusJson>,
+    /// `/operability` messages (recordings of `shipcast serve`: one per forecast), time
+    /// ascending.
+    pub operabilities: Vec<OperabilityJson>,
     /// `/wave_record` batches, time ascending (empty when the voyage has no wave sensor).
     pub wave_records: Vec<WaveRecordJson>,
     /// Every channel in the file (known or not) with its message count, in channel-id order.
@@ -108,6 +111,7 @@ impl Voyage {
                     wave_fields: parts.wave_fields,
                     forecasts: parts.forecasts,
                     statuses: parts.statuses,
+                    operabilities: parts.operabilities,
                     wave_records: parts.wave_records,
                     channels: parts.channels,
                     damage: parts.damage,
@@ -363,6 +367,7 @@ pub(super) struct Parts {
     wave_fields: Vec<WaveFieldJson>,
     forecasts: Vec<ForecastJson>,
     statuses: Vec<StatusJson>,
+    operabilities: Vec<OperabilityJson>,
     wave_records: Vec<WaveRecordJson>,
     channels: Vec<ChannelInfo>,
     damage: Option<String>,
@@ -388,6 +393,7 @@ pub(super) struct Reader {
     wave_fields: Vec<WaveFieldJson>,
     forecasts: Vec<ForecastJson>,
     statuses: Vec<StatusJson>,
+    operabilities: Vec<OperabilityJson>,
     wave_records: Vec<WaveRecordJson>,
     summary_counts: Option<BTreeMap<u16, u64>>,
     messages: u64,
@@ -539,6 +545,13 @@ impl Reader {
                 self.forecasts.push(f);
                 key
             }
+            OPERABILITY_TOPIC => {
+                let o: OperabilityJson = parse_json(spec, data).map_err(fail)?;
+                o.validate().map_err(|e| fail(e.into()))?;
+                let key = (o.seq, o.t);
+                self.operabilities.push(o);
+                key
+            }
             WAVE_RECORD_TOPIC => {
                 let w: WaveRecordJson = parse_json(spec, data).map_err(fail)?;
                 w.validate().map_err(|e| fail(e.into()))?;
@@ -627,6 +640,7 @@ impl Reader {
             wave_fields: self.wave_fields,
             forecasts: self.forecasts,
             statuses: self.statuses,
+            operabilities: self.operabilities,
             wave_records: self.wave_records,
             channels: channels.into_iter().map(|(_, info)| info).collect(),
             damage,

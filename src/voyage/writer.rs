@@ -9,7 +9,8 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use crate::msg::{
-    ForecastJson, ShipStateJson, StatusJson, ValidationError, WaveFieldJson, WaveRecordJson,
+    ForecastJson, OperabilityJson, ShipStateJson, StatusJson, ValidationError, WaveFieldJson,
+    WaveRecordJson,
 };
 
 use super::*;
@@ -120,6 +121,13 @@ impl VoyageWriter {
             .validate()
             .map_err(|e| self.invalid(FORECAST_TOPIC, forecast.seq, e))?;
         self.write_message(&FORECAST_CHANNEL, forecast, forecast.seq, forecast.t)
+    }
+
+    /// Appends an `/operability` message (validated; ordered as for ship states).
+    pub fn write_operability(&mut self, o: &OperabilityJson) -> Result<(), WriteError> {
+        o.validate()
+            .map_err(|e| self.invalid(OPERABILITY_TOPIC, o.seq, e))?;
+        self.write_message(&OPERABILITY_CHANNEL, o, o.seq, o.t)
     }
 
     /// Appends a `/status` message (validated; ordered as for ship states).
