@@ -64,8 +64,18 @@ pub struct LimitExceedance {
     pub exceed: Vec<f64>,
 }
 
+/// The point quantities whose members' mean and spread an answer carries (the first
+/// [`crate::msg::POINT_QUANTITIES`] of [`Quantity::ALL`]: the point's own motion; roll, pitch
+/// and inclination are the ship's and the forecast's already).
+pub const POINT_QUANTITIES: [Quantity; crate::msg::POINT_QUANTITIES] = [
+    Quantity::VerticalDisplacement,
+    Quantity::VerticalVelocity,
+    Quantity::VerticalAcceleration,
+    Quantity::LateralAcceleration,
+];
+
 /// One operation's answer for one forecast.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct OperationAssessment {
     pub name: String,
     /// The window in samples (`window_s / dt`, rounded).
@@ -81,9 +91,25 @@ pub struct OperationAssessment {
     /// quiet over the whole stretch stays at the required probability; none in the horizon if
     /// `None`.
     pub next_window: Option<Window>,
+    /// Per [`POINT_QUANTITIES`] and sample: the members' mean of the point's motion.
+    pub motion_mean: [Vec<f64>; crate::msg::POINT_QUANTITIES],
+    /// The members' population standard deviation (the calibrated spread).
+    pub motion_std: [Vec<f64>; crate::msg::POINT_QUANTITIES],
 }
 
-/// Reusable work space of [`assess`].
+impl Default for LimitExceedance {
+    fn default() -> Self {
+        Self {
+            quantity: Quantity::Roll,
+            measure: Measure::Rms,
+            value: 0.0,
+            exceed: Vec::new(),
+        }
+    }
+}
+
+/// Reusable work space of [`assess`]: once warm (the first call at a configuration and
+/// horizon), [`assess_into`] allocates nothing.
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
     rows: Vec<[f64; 6]>,
@@ -93,31 +119,67 @@ pub struct Workspace {
     /// violating an RMS limit.
     bad_amp: Vec<Vec<u32>>,
     bad_rms: Vec<Vec<u32>>,
-    hits: Vec<Vec<f64>>,
     /// One member's violations: per sample (amplitude) and per window start (RMS).
     amp_bad: Vec<bool>,
     rms_bad: Vec<bool>,
 }
 
-/// Every operation of `config` over `traj` sampled at `diff.dt()`.
+/// Every operation of `config` over `traj` sampled at `diff.dt()` (allocates the answers; the
+/// daemon's tick uses [`assess_into`]).
 pub fn assess(
     config: &OperabilityConfig,
     traj: &Trajectories<'_>,
     diff: &Differentiator,
     ws: &mut Workspace,
 ) -> Vec<OperationAssessment> {
+    let mut out = Vec::new();
+    assess_into(config, traj, diff, ws, &mut out);
+    out
+}
+
+/// Clears `v` and fills it with `n` copies of `x`, in its own capacity.
+fn refill<T: Clone>(v: &mut Vec<T>, n: usize, x: T) {
+    v.clear();
+    v.resize(n, x);
+}
+
+/// [`assess`] into `out` (one answer per operation, in the configuration's order), reusing its
+/// vectors and the workspace's.
+pub fn assess_into(
+    config: &OperabilityConfig,
+    traj: &Trajectories<'_>,
+    diff: &Differentiator,
+    ws: &mut Workspace,
+    out: &mut Vec<OperationAssessment>,
+) {
     let dt = diff.dt();
     let (n, samples) = (traj.members, traj.samples);
-    let mut out = Vec::with_capacity(config.operations.len());
-    for (name, op) in &config.operations {
+    out.truncate(config.operations.len());
+    out.resize_with(config.operations.len(), OperationAssessment::default);
+    for ((name, op), a) in config.operations.iter().zip(out.iter_mut()) {
         let r = config.points[&op.point];
         let w = ((op.window_s / dt).round() as usize).max(1);
         let fits = samples > w;
         let starts = if fits { samples - w } else { 0 };
-        ws.bad_amp.resize(n, Vec::new());
-        ws.bad_rms.resize(n, Vec::new());
-        ws.hits.clear();
-        ws.hits.resize(op.limits.len(), vec![0.0; samples]);
+        ws.bad_amp.resize_with(n, Vec::new);
+        ws.bad_rms.resize_with(n, Vec::new);
+        a.limits.truncate(op.limits.len());
+        a.limits
+            .resize_with(op.limits.len(), LimitExceedance::default);
+        for (l, e) in op.limits.iter().zip(a.limits.iter_mut()) {
+            (e.quantity, e.measure, e.value) = (l.quantity, l.measure, l.value);
+            let len = match l.measure {
+                Measure::Amplitude => samples,
+                Measure::Rms => starts,
+            };
+            // Counts of members first, shares at the end.
+            refill(&mut e.exceed, len, 0.0);
+        }
+        // Sums and sums of squares first, mean and spread at the end.
+        for k in 0..POINT_QUANTITIES.len() {
+            refill(&mut a.motion_mean[k], samples, 0.0);
+            refill(&mut a.motion_std[k], samples, 0.0);
+        }
         for m in 0..n {
             ws.rows.clear();
             ws.rows.extend((0..samples).map(|s| {
@@ -134,19 +196,24 @@ pub fn assess(
                 &mut ws.scratch,
                 &mut ws.motion,
             );
+            for (k, q) in POINT_QUANTITIES.iter().enumerate() {
+                let series = q.series(&ws.motion);
+                for (s, &v) in series.iter().enumerate() {
+                    a.motion_mean[k][s] += v;
+                    a.motion_std[k][s] += v * v;
+                }
+            }
             let (amp_bad, rms_bad) = (&mut ws.amp_bad, &mut ws.rms_bad);
-            amp_bad.clear();
-            amp_bad.resize(samples, false);
-            rms_bad.clear();
-            rms_bad.resize(starts, false);
-            for (li, l) in op.limits.iter().enumerate() {
+            refill(amp_bad, samples, false);
+            refill(rms_bad, starts, false);
+            for (l, e) in op.limits.iter().zip(a.limits.iter_mut()) {
                 let q = l.quantity.series(&ws.motion);
                 match l.measure {
                     Measure::Amplitude => {
                         for s in 0..samples {
                             if q[s].abs() > l.value {
                                 amp_bad[s] = true;
-                                ws.hits[li][s] += 1.0;
+                                e.exceed[s] += 1.0;
                             }
                         }
                     }
@@ -160,7 +227,7 @@ pub fn assess(
                             let rms = (sum.max(0.0) / (w + 1) as f64).sqrt();
                             if rms > l.value {
                                 rms_bad[s] = true;
-                                ws.hits[li][s] += 1.0;
+                                e.exceed[s] += 1.0;
                             }
                         }
                     }
@@ -169,23 +236,36 @@ pub fn assess(
             prefix(amp_bad, &mut ws.bad_amp[m]);
             prefix(rms_bad, &mut ws.bad_rms[m]);
         }
-        let quiet_over = |a: usize, b: usize| -> f64 {
-            // Members with no amplitude violation in a..=b and no RMS window violation in
-            // starts a..=b − w.
+        let per = 1.0 / n.max(1) as f64;
+        for e in &mut a.limits {
+            for c in &mut e.exceed {
+                *c *= per;
+            }
+        }
+        for k in 0..POINT_QUANTITIES.len() {
+            for (mean, sq) in a.motion_mean[k].iter_mut().zip(a.motion_std[k].iter_mut()) {
+                *mean *= per;
+                *sq = (*sq * per - *mean * *mean).max(0.0).sqrt();
+            }
+        }
+        let quiet_over = |from: usize, to: usize| -> f64 {
+            // Members with no amplitude violation in from..=to and no RMS window violation in
+            // starts from..=to − w.
             let ok = (0..n)
                 .filter(|&m| {
-                    let amp = ws.bad_amp[m][b + 1] - ws.bad_amp[m][a];
-                    let rms = ws.bad_rms[m][b - w + 1] - ws.bad_rms[m][a];
+                    let amp = ws.bad_amp[m][to + 1] - ws.bad_amp[m][from];
+                    let rms = ws.bad_rms[m][to - w + 1] - ws.bad_rms[m][from];
                     amp == 0 && rms == 0
                 })
                 .count();
             ok as f64 / n as f64
         };
-        let quiet: Vec<f64> = (0..starts).map(|s| quiet_over(s, s + w)).collect();
+        a.quiet.clear();
+        a.quiet.extend((0..starts).map(|s| quiet_over(s, s + w)));
         let p = op.probability;
-        let next_window = quiet.iter().position(|&q| q >= p).map(|s| {
+        a.next_window = a.quiet.iter().position(|&q| q >= p).map(|s| {
             let mut end = s + w;
-            let mut prob = quiet[s];
+            let mut prob = a.quiet[s];
             while end + 1 < samples {
                 let q = quiet_over(s, end + 1);
                 if q < p {
@@ -200,34 +280,11 @@ pub fn assess(
                 probability: prob,
             }
         });
-        let limits = op
-            .limits
-            .iter()
-            .zip(&ws.hits)
-            .map(|(l, h)| {
-                let len = match l.measure {
-                    Measure::Amplitude => samples,
-                    Measure::Rms => starts,
-                };
-                LimitExceedance {
-                    quantity: l.quantity,
-                    measure: l.measure,
-                    value: l.value,
-                    exceed: h[..len].iter().map(|c| c / n as f64).collect(),
-                }
-            })
-            .collect();
-        out.push(OperationAssessment {
-            name: name.clone(),
-            window: w,
-            probability_required: p,
-            limits,
-            go_now: quiet.first().is_some_and(|&q| q >= p),
-            quiet,
-            next_window,
-        });
+        a.name.clone_from(name);
+        a.window = w;
+        a.probability_required = p;
+        a.go_now = a.quiet.first().is_some_and(|&q| q >= p);
     }
-    out
 }
 
 /// `out[i]` = number of `true` in `bad[..i]` (length `bad.len() + 1`).

@@ -39,27 +39,21 @@ impl Quantity {
         Quantity::Inclination,
     ];
 
-    /// The name in configs, payloads and reports.
+    /// The name in configs, payloads and reports (`msg::QUANTITIES`, whose code is the
+    /// position in [`Quantity::ALL`]).
     pub fn as_str(self) -> &'static str {
-        match self {
-            Quantity::VerticalDisplacement => "vertical_displacement",
-            Quantity::VerticalVelocity => "vertical_velocity",
-            Quantity::VerticalAcceleration => "vertical_acceleration",
-            Quantity::LateralAcceleration => "lateral_acceleration",
-            Quantity::Roll => "roll",
-            Quantity::Pitch => "pitch",
-            Quantity::Inclination => "inclination",
-        }
+        crate::msg::QUANTITIES[self.code() as usize].0
     }
 
     /// The unit of a limit's `value`.
     pub fn unit(self) -> &'static str {
-        match self {
-            Quantity::VerticalDisplacement => "m",
-            Quantity::VerticalVelocity => "m/s",
-            Quantity::VerticalAcceleration | Quantity::LateralAcceleration => "g",
-            Quantity::Roll | Quantity::Pitch | Quantity::Inclination => "deg",
-        }
+        crate::msg::QUANTITIES[self.code() as usize].1
+    }
+
+    /// The code in the `/operability` payload (its position in [`Quantity::ALL`] and in
+    /// `msg::QUANTITIES`).
+    pub fn code(self) -> u32 {
+        self as u32
     }
 
     /// The quantity's series in a point's motion.
@@ -85,6 +79,16 @@ pub enum Measure {
     /// The RMS of `q` over every window-long stretch (about zero, so a steady heel counts)
     /// `≤ value`.
     Rms,
+}
+
+impl Measure {
+    /// The code in the `/operability` payload (`msg::MEASURE_AMPLITUDE`, `msg::MEASURE_RMS`).
+    pub fn code(self) -> u32 {
+        match self {
+            Measure::Amplitude => crate::msg::MEASURE_AMPLITUDE,
+            Measure::Rms => crate::msg::MEASURE_RMS,
+        }
+    }
 }
 
 /// One limit of an operation.
@@ -154,10 +158,28 @@ impl OperabilityConfig {
     /// Checks every value; `horizon_s` is the forecast's horizon (a window must fit in it).
     /// Keys in errors are as written in the file (`operations.crane_lift.limits[1].value`).
     pub fn check(&self, horizon_s: f64) -> Result<(), ConfigError> {
+        use crate::msg::{MAX_LIMITS, MAX_OPERATIONS, NAME_BYTES};
         let err = |key: String, reason: String| Err(ConfigError { key, reason });
+        // What the `/operability` payload holds.
+        if self.operations.len() > MAX_OPERATIONS {
+            return err(
+                "operations".into(),
+                format!(
+                    "{} operations: /operability holds at most {MAX_OPERATIONS}",
+                    self.operations.len()
+                ),
+            );
+        }
+        let long = |name: &str| name.len() >= NAME_BYTES;
         for (name, r) in &self.points {
             if name.is_empty() {
                 return err("points".into(), "a point needs a name".into());
+            }
+            if long(name) {
+                return err(
+                    format!("points.{name}"),
+                    format!("the name is longer than {} bytes", NAME_BYTES - 1),
+                );
             }
             if let Some(i) = r.iter().position(|v| !v.is_finite() || v.abs() > 1000.0) {
                 return err(
@@ -176,6 +198,12 @@ impl OperabilityConfig {
         }
         for (name, op) in &self.operations {
             let key = |k: &str| format!("operations.{name}.{k}");
+            if long(name) {
+                return err(
+                    format!("operations.{name}"),
+                    format!("the name is longer than {} bytes", NAME_BYTES - 1),
+                );
+            }
             if !self.points.contains_key(&op.point) {
                 let known: Vec<&str> = self.points.keys().map(String::as_str).collect();
                 return err(
@@ -208,6 +236,15 @@ impl OperabilityConfig {
                 return err(
                     key("limits"),
                     "an operation needs at least one limit".into(),
+                );
+            }
+            if op.limits.len() > MAX_LIMITS {
+                return err(
+                    key("limits"),
+                    format!(
+                        "{} limits: /operability holds at most {MAX_LIMITS} per operation",
+                        op.limits.len()
+                    ),
                 );
             }
             for (i, l) in op.limits.iter().enumerate() {
