@@ -1,4 +1,15 @@
-//! The operability layer on the bundled model's real ensemble.
+//! The operability layer on the bundled model's real ensemble; its step allocates nothing once
+//! warm; and `/operability` end to end: a voyage replayed through a real `serve`, the answers to
+//! every tick received live by the Python iceoryx2 client and recorded, read back by the
+//! independent Python `mcap` reader. The end-to-end test needs the Python readers:
+//! `scripts/test --test operability` sets them up in `.venv/`.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::io::Read;
+use std::mem::{align_of, offset_of, size_of};
+use std::process::{Command, Stdio};
+use std::time::Duration;
 
 use shipcast::features::Outputs;
 use shipcast::model::dir;
@@ -7,6 +18,37 @@ use shipcast::operability::{Differentiator, PointMotion, point_motion};
 use shipcast::train::dataset::load_voyage;
 use shipcast::workflow::model_dataset;
 use std::path::Path;
+
+mod common;
+use common::*;
+
+/// Counts this thread's allocations (the tests run on threads of their own).
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(Cell::get)
+}
 
 fn rms(v: &[f64]) -> f64 {
     (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
@@ -197,4 +239,292 @@ limits = [{ quantity = "vertical_displacement", measure = "rms", value = 0.001, 
     assert_eq!(w["tn"].as_u64().unwrap(), forecasts * 21, "{w}");
     assert_eq!(never["next_windows"], 0);
     assert!(out.join("always.svg").exists() && out.join("operability.md").exists());
+}
+
+/// Members of a course-keeping ensemble: heave, roll and pitch sinusoids with a spread that
+/// grows with lead, phase `phase` (another tick's sea).
+fn synthetic_members(n: usize, samples: usize, phase: f64) -> Vec<f64> {
+    let mut y = vec![0.0; samples * n * 6];
+    for s in 0..samples {
+        let t = s as f64 * 0.5 + phase;
+        for m in 0..n {
+            let k = 1.0 + 0.02 * m as f64 * s as f64 / samples as f64;
+            let row = &mut y[(s * n + m) * 6..(s * n + m + 1) * 6];
+            row[0] = 10.0;
+            row[2] = 1.5 * k * (0.55 * t).sin();
+            row[3] = 0.04 * k * (0.4 * t + 0.3).sin();
+            row[4] = 0.015 * k * (0.55 * t + 1.0).cos();
+            row[5] = 0.01 * (0.3 * t).sin();
+        }
+    }
+    y
+}
+
+/// The daemon's operability step at the defaults (N = 16, H = 120, the default operations)
+/// allocates nothing once warm: the answers, the work space and the payload are reused.
+#[test]
+fn the_operability_step_allocates_nothing_per_tick() {
+    use shipcast::msg::Operability;
+    use shipcast::operability::{ForecastHead, OperabilityConfig, OperabilityStep, Trajectories};
+    let (n, samples) = (16, 121);
+    let ys: Vec<Vec<f64>> = (0..3)
+        .map(|k| synthetic_members(n, samples, 7.0 * k as f64))
+        .collect();
+    let mut step = OperabilityStep::new(OperabilityConfig::defaults(), 0.5).unwrap();
+    let mut out = Box::<Operability>::default();
+    let mut counts = Vec::new();
+    for (k, y) in ys.iter().enumerate() {
+        let traj = Trajectories {
+            members: n,
+            samples,
+            outputs: Outputs::CourseKeeping,
+            y,
+        };
+        let head = ForecastHead {
+            seq: k as u64,
+            t: 100.0 + k as f64 * 0.5,
+            dt: 0.5,
+            quality: 0,
+            members: n as u32,
+            model_id: [0; 16],
+        };
+        let before = allocations();
+        step.run(&traj, &head, &mut out);
+        counts.push(allocations() - before);
+        shipcast::msg::OperabilityJson::from(&*out)
+            .validate()
+            .unwrap();
+    }
+    assert!(
+        counts[0] > 0,
+        "the first tick warms the buffers up: {counts:?}"
+    );
+    assert_eq!(&counts[1..], [0, 0], "allocations per tick once warm");
+    // Negative control: the counter sees an allocation.
+    let before = allocations();
+    let v = std::hint::black_box(vec![1u8; 10]);
+    assert_eq!(allocations() - before, 1);
+    drop(v);
+}
+
+fn python_client(args: &[&str]) -> Command {
+    let mut c = Command::new("python3");
+    c.arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("clients/python/shipcast_client.py"))
+        .args(args);
+    c
+}
+
+/// The Python client's ctypes mirror of `/operability` has the Rust layout (iceoryx2 matches
+/// on type name, size and alignment only; the fields must agree too).
+#[test]
+fn the_python_operability_payload_has_the_rust_layout() {
+    use shipcast::msg::{Operability, OperationSlot};
+    let out = python_client(&["--layout"]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "shipcast_client.py --layout failed (the iceoryx2 bindings: run the tests through scripts/test): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    macro_rules! check {
+        ($t:ty, $name:literal, [$($f:ident),* $(,)?]) => {{
+            let l = &v[$name];
+            assert_eq!(l["size"], size_of::<$t>(), "{} size", $name);
+            assert_eq!(l["align"], align_of::<$t>(), "{} alignment", $name);
+            let fields = l["fields"].as_object().unwrap();
+            let rust = [$((stringify!($f), offset_of!($t, $f))),*];
+            assert_eq!(fields.len(), rust.len(), "{} field count", $name);
+            for (f, off) in rust {
+                assert_eq!(fields[f], off, "{}.{f} offset", $name);
+            }
+        }};
+    }
+    check!(
+        Operability,
+        "shipcast::Operability.v1",
+        [
+            version, quality, seq, t, dt, samples, members, operations, reserved, model_id, slots
+        ]
+    );
+    check!(
+        OperationSlot,
+        "shipcast::OperationSlot",
+        [
+            window_s,
+            probability_required,
+            quiet_now,
+            next_start,
+            next_end,
+            next_probability,
+            offset,
+            limit_value,
+            name,
+            point,
+            go_now,
+            has_next,
+            window,
+            starts,
+            limits,
+            reserved,
+            limit_quantity,
+            limit_measure,
+            quiet,
+            exceed,
+            motion_mean,
+            motion_std,
+        ]
+    );
+}
+
+/// A voyage replayed through a real `serve` (lockstep, N = 8, H = 80: the default operations'
+/// 20 and 30 s windows fit): `/operability` is published every tick — received live by the
+/// Python iceoryx2 client with the values the daemon recorded, bit for bit — and recorded once
+/// per forecast with the forecast's seq and time, each valid against its schema in the
+/// independent Python `mcap` reader.
+#[test]
+fn serve_publishes_and_records_operability_every_tick() {
+    use shipcast::msg::{OperabilityJson, QUANTITIES};
+    use shipcast::operability::OperabilityConfig;
+    use shipcast::voyage::Voyage;
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let path = voyage(dir.path());
+    let rec = dir.path().join("rec");
+    let p = prefix("operability");
+    let ticks = 60;
+    let serve_log = dir.path().join("serve.log");
+    let mut serve = spawn_serve(&p, "lockstep", 8, 80, Some(ticks as u64), &rec, &serve_log);
+    wait_listening(&serve_log);
+    let client_log = dir.path().join("client.log");
+    let count = ticks.to_string();
+    let mut py = python_client(&[
+        "--prefix",
+        &p,
+        "--operability",
+        "--json",
+        "--count",
+        &count,
+        "--timeout",
+        "120",
+    ])
+    .stdout(Stdio::piped())
+    .stderr(std::fs::File::create(&client_log).unwrap())
+    .spawn()
+    .unwrap();
+    wait_for(
+        || std::fs::read_to_string(&client_log).is_ok_and(|l| l.contains("subscribed")),
+        "the Python client's subscription",
+    );
+    let mut py_out = py.stdout.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        py_out.read_to_string(&mut s).unwrap();
+        s
+    });
+    let replay_log = dir.path().join("replay.log");
+    let mut replay = spawn_replay(&path, &p, "max", None, &replay_log);
+    let status = wait(&mut serve, Duration::from_secs(300), "serve", &serve_log);
+    assert!(
+        status.success(),
+        "serve failed: {}",
+        std::fs::read_to_string(&serve_log).unwrap()
+    );
+    let pstatus = wait(
+        &mut py,
+        Duration::from_secs(60),
+        "the Python client",
+        &client_log,
+    );
+    let lines = reader.join().unwrap();
+    let _ = wait(&mut replay, Duration::from_secs(30), "replay", &replay_log);
+    assert!(
+        pstatus.success(),
+        "the Python client failed: {}",
+        std::fs::read_to_string(&client_log).unwrap()
+    );
+
+    // Recorded: one per forecast, every tick, with the forecast's seq and time.
+    let files = recordings(&rec);
+    assert_eq!(files.len(), 1, "{files:?}");
+    let v = Voyage::read(&files[0]).unwrap();
+    assert_eq!(v.forecasts.len(), ticks);
+    assert_eq!(v.operabilities.len(), ticks, "an /operability per tick");
+    let defaults = OperabilityConfig::defaults();
+    for (o, f) in v.operabilities.iter().zip(&v.forecasts) {
+        assert_eq!((o.seq, o.t.to_bits(), o.dt), (f.seq, f.t.to_bits(), f.dt));
+        assert_eq!((o.samples, o.members), (81, 8));
+        assert_eq!((&o.quality, &o.model_id), (&f.quality, &f.model_id));
+        let names: Vec<&str> = o.operations.iter().map(|op| op.name.as_str()).collect();
+        assert_eq!(
+            names,
+            defaults
+                .operations
+                .keys()
+                .map(String::as_str)
+                .collect::<Vec<_>>()
+        );
+        for op in &o.operations {
+            let cfg = &defaults.operations[&op.name];
+            assert_eq!(
+                (op.point.as_str(), op.window_s),
+                (cfg.point.as_str(), cfg.window_s)
+            );
+            assert_eq!(op.offset, defaults.points[&cfg.point]);
+            assert_eq!(op.quiet.len(), 81 - op.window as usize);
+            assert_eq!(op.limits.len(), cfg.limits.len());
+            for (l, c) in op.limits.iter().zip(&cfg.limits) {
+                assert_eq!(
+                    (l.quantity.as_str(), l.value),
+                    (c.quantity.as_str(), c.value)
+                );
+            }
+            assert_eq!(op.motion[0].quantity, QUANTITIES[0].0);
+            // The point's displacement spread is the members' (8 members with dropout).
+            assert!(
+                op.motion[0].std.iter().skip(1).any(|&s| s > 0.0),
+                "{}",
+                op.name
+            );
+        }
+    }
+    // The independent reader: the channel, its schema name, every message valid.
+    let out = Command::new("python3")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/mcap_reader/read_voyage.py"))
+        .arg(&files[0])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "the Python mcap reader rejects {}: {}",
+        files[0].display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ch = &summary["channels"]["/operability"];
+    assert_eq!(ch["messages"], ticks, "{ch:#}");
+    assert_eq!(ch["schema_name"], "shipcast.Operability.v1");
+    assert_eq!(ch["first_message"]["seq"], 0);
+
+    // Live: the Python client received every one, equal to the recording bit for bit.
+    let received: Vec<OperabilityJson> = lines
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(received.len(), ticks);
+    let seqs: Vec<u64> = received.iter().map(|o| o.seq).collect();
+    assert_eq!(seqs, (0..ticks as u64).collect::<Vec<_>>());
+    for (py, rs) in received.iter().zip(&v.operabilities) {
+        for (a, b) in py.operations.iter().zip(&rs.operations) {
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a.quiet), bits(&b.quiet), "seq {} {}", rs.seq, a.name);
+            assert_eq!(
+                bits(&a.motion[2].mean),
+                bits(&b.motion[2].mean),
+                "seq {} {}",
+                rs.seq,
+                a.name
+            );
+        }
+    }
+    assert_eq!(&received, &v.operabilities);
 }

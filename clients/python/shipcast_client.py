@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """shipcast's example client: receive the daemon's forecasts over iceoryx2 shared memory.
 
-`shipcast serve` publishes one ``Forecast`` and one ``Status`` per tick (every 0.5 s of data
-time) on the iceoryx2 services ``<prefix>forecast`` and ``<prefix>status``. This module opens
+`shipcast serve` publishes one ``Forecast``, its ``Operability`` answers and one ``Status`` per
+tick (every 0.5 s of data time) on the iceoryx2 services ``<prefix>forecast``,
+``<prefix>operability`` and ``<prefix>status``. This module opens
 them exactly as the daemon does (same payload type names, sizes and alignments, same service
 settings; iceoryx2 refuses a service opened with others) and hands every sample to Python as a
 copy of the C payload, or as a dict shaped like the recordings' ``/forecast`` JSON
@@ -16,9 +17,10 @@ Run as a program::
 
     python3 shipcast_client.py                      # one line per forecast, until Ctrl-C
     python3 shipcast_client.py --json --count 10    # ten JSON lines, then exit 0
+    python3 shipcast_client.py --operability        # go/no-go and next window per operation
     python3 shipcast_client.py --layout             # the payload layouts this file uses
 
-Exit status: 0 when ``--count`` forecasts arrived (or on Ctrl-C / SIGTERM), 1 on ``--timeout``
+Exit status: 0 when ``--count`` forecasts (or answers, with ``--operability``) arrived (or on Ctrl-C / SIGTERM), 1 on ``--timeout``
 without them, 2 on a usage or iceoryx2 error.
 """
 
@@ -173,19 +175,108 @@ class Status(ctypes.Structure):
         return "shipcast::Status.v3"
 
 
+# /operability (src/msg/operability.rs): per operation go/no-go, the quiet probability per
+# window start, each limit's exceedance, the next quiet window, the point's motion.
+MAX_OPERATIONS = 6
+MAX_LIMITS = 6
+MAX_SAMPLES = MAX_HORIZON + 1
+NAME_BYTES = 32
+POINT_QUANTITIES = 4
+
+#: Quantities at a point and their units, by code (``limit_quantity``); the first
+#: ``POINT_QUANTITIES`` are the point's motion (``motion_mean`` / ``motion_std``).
+QUANTITIES = (
+    ("vertical_displacement", "m"),
+    ("vertical_velocity", "m/s"),
+    ("vertical_acceleration", "g"),
+    ("lateral_acceleration", "g"),
+    ("roll", "deg"),
+    ("pitch", "deg"),
+    ("inclination", "deg"),
+)
+#: ``limit_measure`` by code.
+MEASURES = ("amplitude", "rms")
+
+
+class OperationSlot(ctypes.Structure):
+    """One operation's answer in an ``Operability`` (16 704 bytes, alignment 8).
+
+    Sample ``i`` is lead ``i * dt``; ``quiet[s]`` (``s < starts``) the probability that every
+    limit holds over samples ``s..s + window``; ``exceed[l]`` per sample (amplitude) or per
+    window start (rms); the next window's ``next_start`` / ``next_end`` are data times (s),
+    valid when ``has_next`` is 1.
+    """
+
+    _fields_ = [
+        ("window_s", ctypes.c_double),
+        ("probability_required", ctypes.c_double),
+        ("quiet_now", ctypes.c_double),
+        ("next_start", ctypes.c_double),
+        ("next_end", ctypes.c_double),
+        ("next_probability", ctypes.c_double),
+        ("offset", ctypes.c_double * 3),
+        ("limit_value", ctypes.c_double * MAX_LIMITS),
+        ("name", ctypes.c_uint8 * NAME_BYTES),
+        ("point", ctypes.c_uint8 * NAME_BYTES),
+        ("go_now", ctypes.c_uint32),
+        ("has_next", ctypes.c_uint32),
+        ("window", ctypes.c_uint32),
+        ("starts", ctypes.c_uint32),
+        ("limits", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("limit_quantity", ctypes.c_uint32 * MAX_LIMITS),
+        ("limit_measure", ctypes.c_uint32 * MAX_LIMITS),
+        ("quiet", ctypes.c_double * MAX_SAMPLES),
+        ("exceed", (ctypes.c_float * MAX_SAMPLES) * MAX_LIMITS),
+        ("motion_mean", (ctypes.c_float * MAX_SAMPLES) * POINT_QUANTITIES),
+        ("motion_std", (ctypes.c_float * MAX_SAMPLES) * POINT_QUANTITIES),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """Not a service of its own: the layout's name for ``--layout``."""
+        return "shipcast::OperationSlot"
+
+
+class Operability(ctypes.Structure):
+    """``shipcast::Operability.v1``: one forecast's operability answers, 100 288 bytes,
+    alignment 8 (``seq``, ``t``, ``dt`` and ``quality`` are the forecast's)."""
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("quality", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("t", ctypes.c_double),
+        ("dt", ctypes.c_double),
+        ("samples", ctypes.c_uint32),
+        ("members", ctypes.c_uint32),
+        ("operations", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("model_id", ctypes.c_uint8 * 16),
+        ("slots", OperationSlot * MAX_OPERATIONS),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name the Rust side registers (``#[type_name(...)]``)."""
+        return "shipcast::Operability.v1"
+
+
 # The documented sizes (docs/payloads.md). A mismatch would make iceoryx2 refuse the service;
 # failing here says why.
 assert ctypes.sizeof(Forecast) == 24_744 and ctypes.alignment(Forecast) == 8
 assert ctypes.sizeof(Status) == 424 and ctypes.alignment(Status) == 8
 assert Forecast.mean.offset == 168 and Forecast.std.offset == 12_456
 assert Status.record_files.offset == 280 and Status.record_errors.offset == 416
+assert ctypes.sizeof(OperationSlot) == 16_704 and ctypes.sizeof(Operability) == 100_288
+assert ctypes.alignment(Operability) == 8 and Operability.slots.offset == 64
 
 
 def layout() -> dict:
     """Size, alignment and field offsets of every payload here (``--layout``; the Rust test
     ``tests/python_client.rs`` compares them with ``offset_of!``)."""
     out = {}
-    for t in (Forecast, Status):
+    for t in (Forecast, Status, Operability, OperationSlot):
         out[t.type_name()] = {
             "size": ctypes.sizeof(t),
             "align": ctypes.alignment(t),
@@ -227,6 +318,78 @@ def forecast_to_dict(f: Forecast) -> dict:
                 "std": list(f.std[d][:h]),
             }
             for d in range(FORECAST_DOFS)
+        ],
+    }
+
+
+def _name(b) -> str:
+    raw = bytes(b)
+    return raw.split(b"\0", 1)[0].decode("utf-8", errors="replace")
+
+
+def _slot_to_dict(s: OperationSlot, samples: int) -> dict:
+    starts = min(int(s.starts), samples)
+    limits = []
+    for i in range(min(int(s.limits), MAX_LIMITS)):
+        q = int(s.limit_quantity[i])
+        quantity, unit = QUANTITIES[q] if q < len(QUANTITIES) else ("unknown", "")
+        rms = int(s.limit_measure[i]) == 1
+        limits.append(
+            {
+                "quantity": quantity,
+                "measure": MEASURES[rms],
+                "value": s.limit_value[i],
+                "unit": unit,
+                "exceed": list(s.exceed[i][: starts if rms else samples]),
+            }
+        )
+    out = {
+        "name": _name(s.name),
+        "point": _name(s.point),
+        "offset": list(s.offset),
+        "window_s": s.window_s,
+        "window": s.window,
+        "probability_required": s.probability_required,
+        "go_now": s.go_now != 0,
+        "quiet_now": s.quiet_now,
+    }
+    if s.has_next:
+        out["next_window"] = {
+            "start": s.next_start,
+            "end": s.next_end,
+            "probability": s.next_probability,
+        }
+    out["quiet"] = list(s.quiet[:starts])
+    out["limits"] = limits
+    out["motion"] = [
+        {
+            "quantity": QUANTITIES[k][0],
+            "unit": QUANTITIES[k][1],
+            "mean": list(s.motion_mean[k][:samples]),
+            "std": list(s.motion_std[k][:samples]),
+        }
+        for k in range(POINT_QUANTITIES)
+    ]
+    return out
+
+
+def operability_to_dict(o: Operability) -> dict:
+    """The answers as the recordings' ``/operability`` JSON
+    (``schemas/operability.schema.json``): names decoded, series trimmed to their counts,
+    ``next_window`` absent when there is none."""
+    samples = min(int(o.samples), MAX_SAMPLES)
+    return {
+        "version": o.version,
+        "seq": o.seq,
+        "t": o.t,
+        "dt": o.dt,
+        "samples": samples,
+        "members": o.members,
+        "model_id": bytes(o.model_id).hex(),
+        "quality": quality_names(o.quality),
+        "operations": [
+            _slot_to_dict(o.slots[i], samples)
+            for i in range(min(int(o.operations), MAX_OPERATIONS))
         ],
     }
 
@@ -297,9 +460,11 @@ class _Stream:
 
 @dataclass
 class ClientStats:
-    """What a client saw: forecasts, statuses and gaps in the forecast sequence."""
+    """What a client saw: forecasts, operability answers, statuses and gaps in the forecast
+    sequence."""
 
     forecasts: int = 0
+    operabilities: int = 0
     statuses: int = 0
     #: Forecasts missed between two received ones (seq gaps): the client was too slow for
     #: its 16-sample buffer, or started late.
@@ -308,7 +473,8 @@ class ClientStats:
 
 
 class ShipcastClient:
-    """Subscribes to ``<prefix>forecast`` and ``<prefix>status`` of a running ``shipcast serve``.
+    """Subscribes to ``<prefix>forecast``, ``<prefix>operability`` and ``<prefix>status`` of a
+    running ``shipcast serve``.
 
     The services are opened or created, so the client may start before the daemon. Samples
     are copied out of shared memory before they are handed over (the daemon's publisher gets
@@ -318,6 +484,8 @@ class ShipcastClient:
         for msg in client.receive(timeout=5.0):
             if isinstance(msg, Forecast):
                 ...
+            elif isinstance(msg, Operability):
+                go = [(s.go_now, s.next_start) for s in msg.slots[: msg.operations]]
     """
 
     def __init__(self, prefix: str = "shipcast/", node_name: str = "shipcast-py-client"):
@@ -332,6 +500,7 @@ class ShipcastClient:
         self.latest_status: Optional[Status] = None
         self._streams = [
             self._open(prefix + "forecast", Forecast),
+            self._open(prefix + "operability", Operability),
             self._open(prefix + "status", Status),
         ]
         self._waitset = iox2.WaitSetBuilder.new().create(iox2.ServiceType.Ipc)
@@ -369,7 +538,7 @@ class ShipcastClient:
             listener=event.listener_builder().create(),
         )
 
-    def _drain(self, stream: _Stream) -> Iterator[Union[Forecast, Status]]:
+    def _drain(self, stream: _Stream) -> Iterator[Union[Forecast, Operability, Status]]:
         stream.listener.try_wait()  # consume the wake-ups, or the WaitSet fires again at once
         while True:
             sample = stream.subscriber.receive()
@@ -380,9 +549,9 @@ class ShipcastClient:
             sample.delete()  # hand the slot back now
             yield copy
 
-    def receive(self, timeout: float) -> Iterator[Union[Forecast, Status]]:
+    def receive(self, timeout: float) -> Iterator[Union[Forecast, Operability, Status]]:
         """Waits up to ``timeout`` seconds for samples, then yields every one waiting,
-        forecasts and statuses (each a copy). Yields nothing on a timeout. Raises
+        forecasts, operability answers and statuses (each a copy). Yields nothing on a timeout. Raises
         ``KeyboardInterrupt`` on SIGINT / SIGTERM (iceoryx2 catches them in the wait)."""
         _, result = self._waitset.wait_and_process_with_timeout(
             iox2.Duration.from_secs_f64(max(timeout, 0.0))
@@ -396,6 +565,8 @@ class ShipcastClient:
             for msg in self._drain(stream):
                 if isinstance(msg, Forecast):
                     self._note_forecast(msg)
+                elif isinstance(msg, Operability):
+                    self.stats.operabilities += 1
                 else:
                     self.stats.statuses += 1
                     self.latest_status = msg
@@ -433,6 +604,19 @@ def forecast_line(f: Forecast) -> str:
     return "  ".join(parts)
 
 
+def operability_line(o: Operability) -> str:
+    """One human-readable line: per operation GO or NO-GO now and the next quiet window."""
+    parts = [f"t={o.t:8.1f} s  seq={o.seq:<6d}"]
+    for s in o.slots[: min(int(o.operations), MAX_OPERATIONS)]:
+        state = "GO" if s.go_now else "NO-GO"
+        if s.has_next:
+            nxt = f"next +{s.next_start - o.t:.1f}..+{s.next_end - o.t:.1f} s p={s.next_probability:.2f}"
+        else:
+            nxt = "no window"
+        parts.append(f"{_name(s.name)} {state} (p={s.quiet_now:.2f}, {nxt})")
+    return "  ".join(parts)
+
+
 def main(argv: Optional[list[str]] = None) -> int:
     """Runs the command line (see the module docstring)."""
     p = argparse.ArgumentParser(
@@ -454,6 +638,11 @@ def main(argv: Optional[list[str]] = None) -> int:
         "--json", action="store_true", help="one JSON line per forecast on stdout"
     )
     p.add_argument(
+        "--operability",
+        action="store_true",
+        help="print the operability answers instead of the forecasts (--count counts them)",
+    )
+    p.add_argument(
         "--layout", action="store_true", help="print the payload layouts as JSON and exit"
     )
     p.add_argument("--node-name", default="shipcast-py-client", help="iceoryx2 node name")
@@ -472,31 +661,41 @@ def main(argv: Optional[list[str]] = None) -> int:
     # Diagnostics go to stderr; stdout carries only forecasts. The line tells scripts (and the
     # tests) that the subscription exists.
     print(
-        f"shipcast_client: subscribed to {a.prefix}forecast and {a.prefix}status",
+        f"shipcast_client: subscribed to {a.prefix}forecast, {a.prefix}operability and "
+        f"{a.prefix}status",
         file=sys.stderr,
         flush=True,
     )
     started = time.monotonic()
+    kind = Operability if a.operability else Forecast
+
+    def seen() -> int:
+        s = client.stats
+        return s.operabilities if a.operability else s.forecasts
+
     try:
-        while a.count == 0 or client.stats.forecasts < a.count:
+        while a.count == 0 or seen() < a.count:
             wait = 1.0
             if a.timeout > 0:
                 wait = a.timeout - (time.monotonic() - started)
                 if wait <= 0:
                     print(
-                        f"shipcast_client: timeout: {client.stats.forecasts} of {a.count} "
-                        f"forecasts in {a.timeout} s",
+                        f"shipcast_client: timeout: {seen()} of {a.count} "
+                        f"{'operability answers' if a.operability else 'forecasts'} in {a.timeout} s",
                         file=sys.stderr,
                     )
                     return 1
             for msg in client.receive(min(wait, 1.0)):
-                if not isinstance(msg, Forecast):
+                if not isinstance(msg, kind):
                     continue
                 if a.json:
-                    print(json.dumps(forecast_to_dict(msg), separators=(",", ":")), flush=True)
+                    d = operability_to_dict(msg) if a.operability else forecast_to_dict(msg)
+                    print(json.dumps(d, separators=(",", ":")), flush=True)
+                elif a.operability:
+                    print(operability_line(msg), flush=True)
                 else:
                     print(forecast_line(msg), flush=True)
-                if a.count and client.stats.forecasts >= a.count:
+                if a.count and seen() >= a.count:
                     break
     except KeyboardInterrupt:
         pass
@@ -508,7 +707,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     if status is not None:
         recorder = status_to_dict(status)["recorder"]
     print(
-        f"shipcast_client: {s.forecasts} forecasts, {s.statuses} statuses, {s.missed} missed; "
+        f"shipcast_client: {s.forecasts} forecasts, {s.operabilities} operability answers, "
+        f"{s.statuses} statuses, {s.missed} missed; "
         f"recorder {recorder}",
         file=sys.stderr,
     )

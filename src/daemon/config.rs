@@ -2,12 +2,14 @@
 //! its unit and default, unknown keys refused, and a check at start-up whose errors name the
 //! key ("ensemble.members: 0 is not in 1..=4096").
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
 use super::tick::{HorizonFrame, TickSettings};
 use crate::model::ensemble::RolloutMasks;
+use crate::operability::{OperabilityConfig, Operation};
 use crate::waves::reconstruct::{DirectionSetting, MAX_SAMPLES, ReconstructConfig, Taper};
 use crate::waves::{Depth, ReconstructError};
 
@@ -25,6 +27,36 @@ pub struct ServeConfig {
     pub log: LogSection,
     pub foxglove: FoxgloveConfig,
     pub reconstruction: ReconstructionSection,
+    pub operability: OperabilitySection,
+    /// `[points]`: named points, body offsets from the CG (m; x forward, y to port, z up).
+    /// Absent: the defaults of `config/operability.toml` (helideck, crane tip, davit, bridge).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub points: Option<BTreeMap<String, [f64; 3]>>,
+    /// `[operations.<name>]`: `point`, `window_s`, `probability`, `limits` (as in
+    /// `config/operability.toml`, whose defaults with their sources stand when absent).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub operations: Option<BTreeMap<String, Operation>>,
+}
+
+/// `[operability]`: the `/operability` answers to every forecast (`docs/operability.md`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OperabilitySection {
+    /// Publish and record `/operability` with every forecast. Default true.
+    pub enabled: bool,
+    /// Span of the local polynomial fit that gives the points' velocities and accelerations
+    /// (s, 1..=30). Absent: `config/operability.toml`'s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub derivative_window_s: Option<f64>,
+}
+
+impl Default for OperabilitySection {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            derivative_window_s: None,
+        }
+    }
 }
 
 /// `[model]`
@@ -441,6 +473,13 @@ pub enum ConfigError {
         key: &'static str,
         reason: String,
     },
+    /// `[points]`, `[operations.<name>]` or `[operability]` (the error names the key:
+    /// `operations.helicopter_landing.window_s: 0 s is not positive`).
+    #[error("{path}: {source}")]
+    Operability {
+        path: PathBuf,
+        source: crate::operability::ConfigError,
+    },
 }
 
 impl ServeConfig {
@@ -464,7 +503,34 @@ impl ServeConfig {
             key,
             reason,
         })?;
+        // The windows against the horizon are checked when the model (its dt) is known.
+        cfg.operability_config()
+            .check(f64::INFINITY)
+            .map_err(|mut source| {
+                if source.key == "derivative_window_s" {
+                    source.key = "operability.derivative_window_s".into();
+                }
+                ConfigError::Operability {
+                    path: path.to_path_buf(),
+                    source,
+                }
+            })?;
         Ok(cfg)
+    }
+
+    /// The operations in effect: `[points]`, `[operations.*]` and
+    /// `operability.derivative_window_s` where given, else `config/operability.toml`'s (each
+    /// table replaces its default as a whole).
+    pub fn operability_config(&self) -> OperabilityConfig {
+        let d = OperabilityConfig::defaults();
+        OperabilityConfig {
+            points: self.points.clone().unwrap_or(d.points),
+            operations: self.operations.clone().unwrap_or(d.operations),
+            derivative_window_s: self
+                .operability
+                .derivative_window_s
+                .unwrap_or(d.derivative_window_s),
+        }
     }
 
     /// Checks every value; the error names the key.
@@ -715,6 +781,37 @@ mod tests {
         assert!(e.contains("recording.queue"), "{e}");
         // The defaults' neighbourhood still parses.
         parse("[inputs]\nship_state_max_age_s = 3600\n[log]\nthrottle_s = 86400\n").unwrap();
+    }
+
+    /// `[points]` and `[operations.*]` replace the defaults (which stay in
+    /// `config/operability.toml`); a bad value or key is refused naming it.
+    #[test]
+    fn operations_are_configured_and_bad_keys_are_named() {
+        let d = OperabilityConfig::defaults();
+        assert_eq!(ServeConfig::default().operability_config(), d);
+        let heli = "[operations.helicopter]\npoint = \"helideck\"\nwindow_s = 20\nprobability = 0.9\n\
+                    limits = [{ quantity = \"roll\", measure = \"rms\", value = 2.0 }]\n";
+        let c = parse(heli).unwrap().operability_config();
+        assert_eq!(c.operations.keys().collect::<Vec<_>>(), ["helicopter"]);
+        assert_eq!(c.points, d.points, "the default points stand");
+        // Read back from what --print-config writes.
+        let on = parse(heli).unwrap();
+        assert_eq!(parse(&toml::to_string(&on).unwrap()).unwrap(), on);
+        let e = parse(&heli.replace("window_s = 20", "window_s = 0")).unwrap_err();
+        assert!(
+            e.contains("operations.helicopter.window_s") && e.contains("test.toml"),
+            "{e}"
+        );
+        let e = parse(&heli.replace("window_s = 20", "window = 20")).unwrap_err();
+        assert!(e.contains("window"), "{e}");
+        let e = parse(&format!("[points]\nbridge = [38, 0, 16]\n{heli}")).unwrap_err();
+        assert!(e.contains("operations.helicopter.point"), "{e}");
+        let e = parse("[points]\nmast = [0, 0, 1e9]\n[operations]\n").unwrap_err();
+        assert!(e.contains("points.mast[2]"), "{e}");
+        let e = parse("[operability]\nderivative_window_s = 0.1\n").unwrap_err();
+        assert!(e.contains("operability.derivative_window_s"), "{e}");
+        let e = parse("[operability]\nenable = true\n").unwrap_err();
+        assert!(e.contains("enable"), "{e}");
     }
 
     #[test]

@@ -10,7 +10,7 @@
 //! streams (`ship_state`, `wave_field`, `wave_record`) do not overflow (a full subscriber buffer drops the new
 //! sample, never an old one; a full-speed replay paces itself on the daemon's status instead:
 //! a blocking, `RetryUntilDelivered` publisher was seen to lose samples here); output streams
-//! (`forecast`, `status`) overwrite the oldest sample, so a slow client never holds the daemon
+//! (`forecast`, `operability`, `status`) overwrite the oldest sample, so a slow client never holds the daemon
 //! back. `docs/payloads.md` lists these for clients in other languages.
 
 use std::fmt::Debug;
@@ -80,6 +80,10 @@ impl Names {
     }
     pub fn status(&self) -> String {
         format!("{}status", self.prefix)
+    }
+    /// The operability answers to every forecast.
+    pub fn operability(&self) -> String {
+        format!("{}operability", self.prefix)
     }
 }
 

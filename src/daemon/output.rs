@@ -1,8 +1,10 @@
-//! The daemon's check of its own output before it publishes a forecast: the message's own
-//! validation and physical bounds per DoF. A forecast that fails is withheld and counted
-//! (`runtime`), so what clients receive and what is recorded are the same.
+//! The daemon's check of its own output before it publishes a forecast or its operability
+//! answers: the message's own validation and physical bounds per DoF or point quantity. A
+//! forecast that fails is withheld and counted (`runtime`), and its answers with it; answers
+//! that fail on their own are withheld and logged. What clients receive and what is recorded
+//! are the same.
 
-use crate::msg::ForecastJson;
+use crate::msg::{ForecastJson, OperabilityJson};
 
 /// Largest magnitude of a published forecast's mean and std per DoF name, in SI units: far
 /// beyond any ship's motion (a runaway or overflowing network, not a rough sea).
@@ -39,6 +41,42 @@ pub fn check_forecast(f: &ForecastJson) -> Result<(), String> {
                     "{} {what}[{i}] = {v} {} is beyond ±{bound}",
                     d.name, d.unit
                 ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Largest magnitude of a published point motion's mean and spread per quantity, in its unit:
+/// as [`OUTPUT_BOUNDS`], far beyond any ship's motion (50 m, 50 m/s, 10 g).
+pub const POINT_BOUNDS: [(&str, f64); 4] = [
+    ("vertical_displacement", 50.0),
+    ("vertical_velocity", 50.0),
+    ("vertical_acceleration", 10.0),
+    ("lateral_acceleration", 10.0),
+];
+
+/// The daemon's check of its operability answers before publishing:
+/// [`OperabilityJson::validate`] (version, shapes, probabilities in [0, 1], go-now and the
+/// next window consistent) and every point motion within [`POINT_BOUNDS`]. The error names the
+/// value.
+pub fn check_operability(o: &OperabilityJson) -> Result<(), String> {
+    o.validate().map_err(|e| e.to_string())?;
+    for op in &o.operations {
+        for m in &op.motion {
+            let bound = POINT_BOUNDS
+                .iter()
+                .find(|(n, _)| *n == m.quantity)
+                .map_or(f64::MAX, |(_, b)| *b);
+            let values = m.mean.iter().map(|&v| ("mean", v));
+            for (i, (what, v)) in values.chain(m.std.iter().map(|&v| ("std", v))).enumerate() {
+                if v.abs() > bound {
+                    let i = if what == "std" { i - m.mean.len() } else { i };
+                    return Err(format!(
+                        "operations[{}] {} {what}[{i}] = {v} {} is beyond ±{bound}",
+                        op.name, m.quantity, m.unit
+                    ));
+                }
             }
         }
     }

@@ -1,0 +1,265 @@
+//! The daemon's inputs: draining iceoryx2 on a wake, each message through the gate, the wave
+//! fields held until their time, the reconstruction, and the ticks that fall due.
+
+use std::time::Instant;
+
+use super::*;
+
+impl Daemon {
+    pub(super) fn wake(
+        &mut self,
+        ship_in: &Receiver<ShipState>,
+        wave_in: &Receiver<WaveField>,
+        record_in: &Receiver<WaveRecord>,
+    ) {
+        // Ship states are taken first: a field or record its publisher sent before a ship state
+        // is then taken too, and applied before that ship state's tick.
+        let mut ships = Vec::new();
+        if let Err(e) = ship_in.drain(|m, p| ships.push((*m, p))) {
+            self.throttle.warn("ipc", || e.to_string());
+        }
+        let mut records = Vec::new();
+        if let Err(e) = record_in.drain(|m, p| records.push((*m, p))) {
+            self.throttle.warn("ipc", || e.to_string());
+        }
+        for (m, p) in records {
+            self.on_wave_record(&m, p);
+        }
+        let mut fields = Vec::new();
+        if let Err(e) = wave_in.drain(|m, p| fields.push((*m, p))) {
+            self.throttle.warn("ipc", || e.to_string());
+        }
+        let fields_n = fields.len();
+        for (m, p) in fields {
+            self.on_wave_field(&m, p);
+        }
+        tracing::trace!(fields = fields_n, ships = ships.len(), "woke");
+        for (m, p) in ships {
+            if self.done {
+                break;
+            }
+            // Only an accepted ship state moves the data clock.
+            if self.on_ship_state(&m, p) {
+                self.run_due(Some(m.t));
+            }
+        }
+        if self.config.clock.mode == ClockMode::Live
+            && let Some((last, at)) = self.latest
+        {
+            let data_now = last + at.elapsed().as_secs_f64();
+            self.run_due(Some(data_now - self.config.clock.live_latency_s));
+        }
+    }
+
+    fn on_rejected(&mut self, stream: &str, r: Rejection) {
+        let kind = format!("{stream}/{}", r.reason.as_str());
+        self.throttle.warn(&kind, || {
+            format!("{stream} rejected ({}): {}", r.reason.as_str(), r.detail)
+        });
+    }
+
+    fn on_wave_record(&mut self, m: &WaveRecord, publisher: u128) {
+        match self.gate.wave_record(m, publisher) {
+            Ok(json) => {
+                if let Some(r) = &mut self.recon {
+                    r.feed.push(&json);
+                }
+                self.out(Item::WaveRecord(Box::new(json)));
+            }
+            Err(r) => self.on_rejected("wave_record", r),
+        }
+    }
+
+    /// `[reconstruction]`: takes the newest finished field (waiting for it in lockstep mode)
+    /// and submits the next window when due.
+    pub(super) fn reconstruction(&mut self, t: f64) {
+        let lockstep = self.config.clock.mode == ClockMode::Lockstep;
+        let Some(r) = &mut self.recon else { return };
+        let polled = r.poll(lockstep);
+        let failed = r.on_tick(t);
+        if let Some(s) = polled.compute_s {
+            self.status.reconstruction_compute = s;
+        }
+        for e in polled.failures.into_iter().chain(failed) {
+            self.status.reconstruction_failures += 1;
+            self.throttle
+                .warn("reconstruction", || format!("reconstruction failed: {e}"));
+        }
+        // A reconstruction is checked like a received field (physical bounds): a fit gone
+        // wild (huge opposite amplitudes) is a failure and the previous field stays.
+        let polled_field = match polled.field {
+            Some((_, json)) if let Err(e) = json.validate() => {
+                self.status.reconstruction_failures += 1;
+                self.throttle.warn("reconstruction", || {
+                    format!("reconstructed field rejected: {e}")
+                });
+                None
+            }
+            other => other,
+        };
+        if let Some((field, json)) = polled_field {
+            tracing::debug!(
+                t = field.t,
+                components = field.field.components.len(),
+                "reconstructed field"
+            );
+            self.status.reconstructions += 1;
+            self.out(Item::WaveField(json));
+            self.field = Some(field);
+            self.field_json = None;
+        }
+    }
+
+    fn on_wave_field(&mut self, m: &WaveField, publisher: u128) {
+        let verdict = self.gate.wave_field(m, publisher);
+        if self.recon.is_some() {
+            if verdict.is_ok() {
+                self.throttle.warn("wave_field_ignored", || {
+                    "a wave_field arrived: ignored, the field is reconstructed from wave_record ([reconstruction] enabled)".to_owned()
+                });
+            }
+            return;
+        }
+        let newest = self
+            .pending_fields
+            .back()
+            .map(|(f, _)| &f.field)
+            .or(self.field.as_ref().map(|f| &f.field));
+        match verdict {
+            Ok(field) if newest == Some(&field) => {
+                // The same sea again (a restarted publisher, a periodic re-send): nothing new.
+                tracing::debug!(seq = m.seq, t = m.t, "wave field unchanged");
+            }
+            Ok(field) => {
+                let sample = FieldSample {
+                    t: m.t,
+                    field,
+                    zone: None,
+                };
+                let json = Box::new(WaveFieldJson::from(m));
+                if self.gate.latest_ship_t().is_some_and(|t| m.t > t + 1e-9) {
+                    // In effect from later than the data clock: held until a tick reaches it.
+                    tracing::debug!(seq = m.seq, t = m.t, "wave field held until its time");
+                    if self.pending_fields.len() == MAX_PENDING_FIELDS {
+                        // A publisher far ahead of a silent ship: keep the newest few.
+                        self.pending_fields.pop_front();
+                        self.throttle.warn("pending_fields", || {
+                            format!("more than {MAX_PENDING_FIELDS} wave fields from the future held: the oldest is dropped")
+                        });
+                    }
+                    self.pending_fields.push_back((sample, json));
+                } else {
+                    self.take_field(sample, json);
+                }
+            }
+            Err(r) => self.on_rejected("wave_field", r),
+        }
+    }
+
+    /// A received field takes effect: recorded, used from this tick on.
+    pub(super) fn take_field(&mut self, field: FieldSample, json: Box<WaveFieldJson>) {
+        tracing::info!(
+            seq = json.seq,
+            t = json.t,
+            components = json.components.len(),
+            "wave field accepted"
+        );
+        self.field_json = Some(json.clone());
+        self.out(Item::WaveField(json));
+        self.field = Some(field);
+    }
+
+    /// Takes into use the held fields in effect by data time `t`.
+    pub(super) fn take_due_fields(&mut self, t: f64) {
+        while self
+            .pending_fields
+            .front()
+            .is_some_and(|(f, _)| f.t <= t + 1e-9)
+        {
+            if let Some((f, json)) = self.pending_fields.pop_front() {
+                self.take_field(f, json);
+            }
+        }
+    }
+
+    /// Takes a received ship state through the gate; true if accepted.
+    fn on_ship_state(&mut self, m: &ShipState, publisher: u128) -> bool {
+        match self.gate.ship_state(m, publisher) {
+            Ok(verdict) => {
+                if verdict == Accepted::Resync {
+                    tracing::warn!(
+                        t = m.t,
+                        "a new time line (a restarted publisher or a clock reset): starting over"
+                    );
+                    if let Err(e) = self.state.restart(&self.model, &self.settings) {
+                        self.fail(e.into());
+                        return false;
+                    }
+                    self.keyframes.forget();
+                    self.ships.clear();
+                    self.pending_fields.clear();
+                    self.next_due = None;
+                    if let Some(r) = &mut self.recon {
+                        r.feed.restart();
+                    }
+                    self.status.resyncs += 1;
+                    self.recorder.rotate();
+                }
+                self.latest = Some((m.t, Instant::now()));
+                const POSE: u32 = validity::POSITION_XY | validity::YAW;
+                if m.validity & POSE == POSE {
+                    if self.ships.len() == SHIP_RING {
+                        self.ships.pop_front();
+                    }
+                    self.ships.push_back(ShipSample {
+                        t: m.t,
+                        pose: Pose {
+                            x: m.x,
+                            y: m.y,
+                            yaw: m.yaw,
+                        },
+                    });
+                } else {
+                    // docs/voyage-format.md: values whose bit is clear must be ignored. The
+                    // latest valid pose is dead reckoned instead (stale once old).
+                    self.status.ship_state_pose_invalid += 1;
+                    self.throttle.warn("pose_invalid", || {
+                        format!(
+                            "ship state t = {} s has no valid position or yaw (validity {:#x}): the latest valid pose is dead reckoned",
+                            m.t, m.validity
+                        )
+                    });
+                }
+                self.next_due.get_or_insert(m.t);
+                self.out(Item::ShipState(ShipStateJson::from(m)));
+                true
+            }
+            Err(r) => {
+                self.on_rejected("ship_state", r);
+                false
+            }
+        }
+    }
+
+    /// Runs the ticks due up to data time `until`.
+    fn run_due(&mut self, until: Option<f64>) {
+        let Some(until) = until else { return };
+        let dt = self.model.dt();
+        for _ in 0..MAX_TICKS_PER_WAKE {
+            match self.next_due {
+                Some(t) if t <= until + 1e-9 && !self.done => {
+                    self.tick(t);
+                    self.next_due = Some(t + dt);
+                }
+                _ => return,
+            }
+        }
+        // A long gap (live mode): jump to the latest due tick instead of ticking through it.
+        if let Some(t) = self.next_due
+            && t <= until
+        {
+            let skip = ((until - t) / dt).floor();
+            self.next_due = Some(t + skip * dt);
+        }
+    }
+}
