@@ -17,7 +17,7 @@ use iceoryx2::prelude::{CallbackProgression, WaitSetBuilder};
 
 use crate::daemon::display::{self, Skill};
 use crate::daemon::ipc::{self, Direction, Names, Receiver};
-use crate::msg::{Forecast, ShipState};
+use crate::msg::{Forecast, Operability, ShipState};
 
 #[derive(Debug, Args)]
 pub struct DemoArgs {
@@ -281,6 +281,8 @@ fn watch_while_the_ship_sails(
         ipc::stream(&node, &names.forecast(), Direction::Output)?.receiver()?;
     let states: Receiver<ShipState> =
         ipc::stream(&node, &names.ship_state(), Direction::Input)?.receiver()?;
+    let answers: Receiver<Operability> =
+        ipc::stream(&node, &names.operability(), Direction::Output)?.receiver()?;
     let ship_args: Vec<String> = vec![
         "replay".into(),
         voyage.display().to_string(),
@@ -314,6 +316,7 @@ fn watch_while_the_ship_sails(
     let mut skill = Skill::new(300.0);
     let mut past: VecDeque<ShipState> = VecDeque::new();
     let mut latest: Option<Box<Forecast>> = None;
+    let mut go: Option<Box<Operability>> = None;
     let mut seen = Seen {
         forecasts: 0,
         interrupted: false,
@@ -344,6 +347,14 @@ fn watch_while_the_ship_sails(
                     *b = *f;
                     latest = Some(b);
                 })
+            })
+            .and_then(|n| {
+                answers.drain(|o, _| {
+                    let mut b = go.take().unwrap_or_default();
+                    *b = *o;
+                    go = Some(b);
+                })?;
+                Ok(n)
             });
         match &step {
             Err(e) => {
@@ -353,15 +364,25 @@ fn watch_while_the_ship_sails(
             Ok(0) => {}
             Ok(_) => {
                 if let Some(f) = &latest {
+                    // The go/no-go lines of the answers to this forecast or the one before (the
+                    // answers are published just after their forecast).
+                    let ops = go
+                        .as_ref()
+                        .filter(|o| f.seq.saturating_sub(o.seq) <= 1)
+                        .map(|o| display::go_no_go(o))
+                        .unwrap_or_default();
                     let text = if redraw {
-                        let footer = format!("\n logs and the voyage: {}", dir.display());
+                        let footer = format!(
+                            "\n go / no-go:\n{ops}\n logs and the voyage: {}",
+                            dir.display()
+                        );
                         format!(
                             "\x1b[H\x1b[2J{}",
                             display::render(f, &past, &skill, &header, &footer)
                         )
                     } else if f.t >= next_line {
                         next_line = f.t + 10.0;
-                        let mut line = format!("{}\n", super::live::forecast_line(f));
+                        let mut line = format!("{}\n{ops}", super::live::forecast_line(f));
                         if f.t >= next_skill {
                             next_skill = f.t + 60.0;
                             line.push_str(&format!("{}\n", display::skill_line(&skill)));

@@ -1,6 +1,7 @@
 //! The terminal view of a forecast stream (what `shipcast demo` shows): for heave, roll and
 //! pitch a chart of the last 30 s of realised motion and the next 60 s of forecast mean with
-//! its ± 2σ band, and the running skill of the forecasts against the motion that followed.
+//! its ± 2σ band, the running skill of the forecasts against the motion that followed, and a
+//! go/no-go line per operation with its next quiet window ([`go_no_go`]).
 //!
 //! Pure: [`Skill`] is fed forecasts and ship states and scores them; [`render`] turns the
 //! latest forecast, the recent motion and the skill into text. No I/O here.
@@ -9,7 +10,7 @@ use std::collections::VecDeque;
 
 use serde::{Deserialize, Serialize};
 
-use crate::msg::{Forecast, ShipState, dof_names, quality};
+use crate::msg::{Forecast, MAX_OPERATIONS, Operability, ShipState, dof_names, name_of, quality};
 
 /// The DoFs shown: (forecast index, label, display unit, scale from SI).
 const SHOWN: [(usize, &str, &str, f64); 3] = [
@@ -325,6 +326,45 @@ pub fn skill_line(skill: &Skill) -> String {
     out
 }
 
+/// One line per operation of `o`: GO or NO-GO now with the probability that every limit holds
+/// over its window starting now (against the required one), and the next quiet window relative
+/// to `o.t` with its probability, or none within the horizon.
+///
+/// ```text
+///  helicopter_landing @ helideck   NO-GO  p 0.62 < 0.95   next quiet +12.5 s … +60.0 s (p 0.97)
+/// ```
+pub fn go_no_go(o: &Operability) -> String {
+    let mut out = String::new();
+    let horizon = o.samples.saturating_sub(1) as f64 * o.dt;
+    for s in &o.slots[..(o.operations as usize).min(MAX_OPERATIONS)] {
+        let what = format!("{} @ {}", name_of(&s.name), name_of(&s.point));
+        let (state, cmp) = if s.go_now != 0 {
+            ("GO", "≥")
+        } else {
+            ("NO-GO", "<")
+        };
+        let next = if s.has_next != 0 {
+            let lead = |t: f64| t - o.t;
+            let start = match lead(s.next_start) {
+                l if l < 0.5 * o.dt => "now".to_owned(),
+                l => format!("+{l:.1} s"),
+            };
+            format!(
+                "next quiet {start} … +{:.1} s (p {:.2})",
+                lead(s.next_end),
+                s.next_probability
+            )
+        } else {
+            format!("no quiet {:.0} s within {horizon:.0} s", s.window_s)
+        };
+        out.push_str(&format!(
+            " {what:<32} {state:<5}  p {:.2} {cmp} {:.2}   {next}\n",
+            s.quiet_now, s.probability_required
+        ));
+    }
+    out
+}
+
 /// The crew display's window as one message (`/forecast_band`, the live view only): for heave,
 /// roll and pitch, on one axis of lead time from −30 s to the horizon, the realised motion
 /// before now and the forecast mean with its ± 2σ band after it. Angles in degrees (a person
@@ -566,5 +606,44 @@ mod tests {
         );
         let line = skill_line(&s);
         assert!(line.contains("heave +0s 0.10m"), "{line}");
+    }
+
+    #[test]
+    fn go_no_go_says_the_state_and_the_next_window() {
+        use crate::msg::put_name;
+        let mut o = Box::<Operability>::default();
+        (o.t, o.dt, o.samples, o.operations) = (100.0, 0.5, 121, 2);
+        for (i, (name, point)) in [
+            ("crane_lift", "crane_tip"),
+            ("helicopter_landing", "helideck"),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let s = &mut o.slots[i];
+            put_name(&mut s.name, name);
+            put_name(&mut s.point, point);
+            (s.window_s, s.probability_required) = (30.0, 0.95);
+        }
+        let h = &mut o.slots[1];
+        (h.quiet_now, h.has_next) = (0.5, 1);
+        (h.next_start, h.next_end, h.next_probability) = (112.5, 160.0, 1.0);
+        let text = go_no_go(&o);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 2, "{text}");
+        assert!(lines[0].contains("crane_lift @ crane_tip"), "{text}");
+        assert!(lines[0].contains("NO-GO") && lines[0].contains("no quiet 30 s within 60 s"));
+        assert!(lines[1].contains("p 0.50 < 0.95"), "{text}");
+        assert!(
+            lines[1].contains("next quiet +12.5 s … +60.0 s (p 1.00)"),
+            "{text}"
+        );
+        let h = &mut o.slots[1];
+        (h.quiet_now, h.go_now, h.next_start) = (1.0, 1, 100.0);
+        let text = go_no_go(&o);
+        assert!(
+            text.contains("GO     p 1.00 ≥ 0.95   next quiet now …"),
+            "{text}"
+        );
     }
 }
