@@ -351,6 +351,22 @@ pub fn bench_tick(
             r.runs
         );
     }
+    // The operability step at the daemon's defaults (issue 17's target: ≤ 5 % of the tick).
+    let d = crate::daemon::config::ServeConfig::default().ensemble;
+    let o = crate::daemon::operability::bench(d.members, d.horizon, ticks.max(1))?;
+    println!(
+        "operability step (default operations: {}) after each closed-loop tick N {} H {}: p50 {:.2} ms, p99 {:.2} ms = {:.2} % of the 0.5 s tick; {:.1} % of the tick's own p50 ({:.1} ms)",
+        o.operations,
+        o.members,
+        o.horizon,
+        o.p50_ms,
+        o.p99_ms,
+        100.0 * o.budget_share,
+        100.0 * o.tick_share,
+        o.tick_p50_ms
+    );
+    println!("{}", serde_json::json!({ "operability": o }));
+    // Last: scripts/peers/compare.py reads the last JSON line.
     println!("{}", serde_json::to_string(&b)?);
     Ok(())
 }

@@ -87,6 +87,10 @@ pub fn add_voyage(
         field: field.clone(),
         zone: None,
     };
+    // Per operation and window start: the first scored forecast (its sample) that gave the
+    // window starting there the required probability; and the scored forecasts' reach.
+    let mut announced: Vec<Vec<Option<usize>>> = vec![vec![None; states.len()]; windows.len()];
+    let mut reach: Option<(usize, usize)> = None;
     let mut scored = ScoredTicks::new(first.t + opts.warmup_s, opts.score_every);
     let mut state = TickState::new(model, &opts.settings)?;
     let mut out = Box::<Forecast>::default();
@@ -113,17 +117,32 @@ pub fn add_voyage(
             y: &members.y,
         };
         let answers = assess(config, &traj, &diff, &mut ws);
-        for ((a, scores), (t, &w)) in answers
+        for (((a, scores), (t, &w)), ann) in answers
             .iter()
             .zip(report.operations.iter_mut())
             .zip(truth.iter().zip(&windows))
+            .zip(announced.iter_mut())
         {
             let n = a.quiet.len();
+            for (s, &q) in a.quiet.iter().enumerate() {
+                if q >= a.probability_required
+                    && let Some(slot) = ann.get_mut(i + s)
+                {
+                    slot.get_or_insert(i);
+                }
+            }
+            let far = i + n.saturating_sub(1);
+            reach = Some(reach.map_or((i, far), |(a, b)| (a, b.max(far))));
             let truth_here: Vec<bool> = (0..n)
                 .map(|s| t.get(i + s).copied().unwrap_or(false))
                 .collect();
             let past = i.checked_sub(w).and_then(|j| t.get(j).copied());
             scores.add(&a.quiet, &truth_here, past, dt);
+        }
+    }
+    if let Some(reach) = reach {
+        for ((scores, t), ann) in report.operations.iter_mut().zip(&truth).zip(&announced) {
+            scores.add_spells(t, ann, reach, dt);
         }
     }
     report.voyages += 1;
@@ -192,12 +211,21 @@ fn pct(v: Option<f64>) -> String {
     v.map_or_else(|| "–".into(), |v| format!("{:.0} %", 100.0 * v))
 }
 
+/// "mean s, median s" over `n` cases, or a dash for none.
+fn secs(n: u64, mean: f64, median: f64) -> String {
+    if n == 0 {
+        "–".into()
+    } else {
+        format!("{mean:.1} s, {median:.1} s")
+    }
+}
+
 /// The Markdown summary: per operation, at its required probability.
 pub fn markdown(r: &OperabilityReport) -> String {
     let mut md = format!(
         "{} voyages, N = {}, H = {} ({:.0} s), frame {}, rollout masks {}, first {:.0} s of each voyage not scored.\n\n\
-         | operation | window | required | forecasts | really quiet | precision | recall | go now: precision / recall | reactive go now: precision / recall | next window: found, really quiet, mean lead |\n\
-         | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- | --- |\n",
+         | operation | window | required | forecasts | really quiet | precision | recall | go now: precision / recall | reactive go now: precision / recall | next window: found, really quiet, mean lead | quiet spells: announced / real | announced ahead: mean, median | lead time gained vs. waiting: mean, median |\n\
+         | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- | --- | ---: | --- | --- |\n",
         r.voyages,
         r.members,
         r.horizon,
@@ -209,7 +237,7 @@ pub fn markdown(r: &OperabilityReport) -> String {
     for s in &r.operations {
         let (w, g) = s.at_required();
         md.push_str(&format!(
-            "| {} | {:.0} s | {:.2} | {} | {:.0} % | {} | {} | {} / {} | {} / {} | {}, {}, {:.1} s |\n",
+            "| {} | {:.0} s | {:.2} | {} | {:.0} % | {} | {} | {} / {} | {} / {} | {}, {}, {:.1} s | {} / {} | {} | {} |\n",
             s.name,
             s.window_s,
             s.probability_required,
@@ -223,7 +251,11 @@ pub fn markdown(r: &OperabilityReport) -> String {
             pct(s.reactive_go_now.recall()),
             s.next_windows,
             s.next_windows_quiet,
-            s.next_window_mean_lead_s
+            s.next_window_mean_lead_s,
+            s.spells_announced,
+            s.spells,
+            secs(s.spells_announced, s.announce_lead_mean_s, s.announce_lead_median_s),
+            secs(s.spells_announced, s.gain_mean_s, s.gain_median_s),
         ));
     }
     md
@@ -267,4 +299,106 @@ fn curve(s: &OperationScores) -> String {
             ],
         }],
     )
+}
+
+/// `shipcast bench tick`'s operability line: the operability step ([`OperabilityStep::run`],
+/// the default operations) after each of `ticks` closed-loop ticks (after 3 untimed ones) of
+/// the synthetic 3×250 model of [`super::bench`] with `members` and `horizon`, both timed.
+#[derive(Debug, Clone, Serialize)]
+pub struct OperabilityBench {
+    pub members: usize,
+    pub horizon: usize,
+    pub operations: usize,
+    pub ticks: usize,
+    /// The operability step alone (ms).
+    pub p50_ms: f64,
+    pub p99_ms: f64,
+    /// Its p99 as a share of the 0.5 s tick (the issue's target: ≤ 5 %).
+    pub budget_share: f64,
+    /// The forecast tick it follows (`step_with_members`, p50 ms) and the step's share of it.
+    pub tick_p50_ms: f64,
+    pub tick_share: f64,
+}
+
+/// Times the operability step at `members` and `horizon` over `ticks` ticks.
+pub fn bench(members: usize, horizon: usize, ticks: usize) -> Result<OperabilityBench, ModelError> {
+    use crate::operability::{ForecastHead, OperabilityStep};
+    use std::time::Instant;
+    let model = super::bench::synthetic_model(27)?;
+    let dt = model.dt();
+    let sea = crate::waves::SeaConfig::new(
+        crate::waves::Spectrum::Bretschneider { hs: 7.5, tp: 15.0 },
+        135.0,
+    );
+    let field = FieldSample {
+        t: 0.0,
+        field: crate::waves::realise(&sea, 0.0, 7).map_err(|e| ModelError::Input(e.to_string()))?,
+        zone: None,
+    };
+    let settings = tick::TickSettings {
+        members,
+        horizon,
+        seed: 0,
+        monte_carlo: true,
+        warmup_ticks: 0,
+        ship_state_max_age: 1.0,
+        wave_field_max_age: 0.0,
+        frame: tick::HorizonFrame::ClosedLoop,
+        rollout_masks: crate::model::ensemble::RolloutMasks::Held,
+    };
+    let config = OperabilityConfig::defaults();
+    let operations = config.operations.len();
+    let mut step =
+        OperabilityStep::new(config, dt).map_err(|e| ModelError::Input(e.to_string()))?;
+    let mut state = TickState::new(&model, &settings)?;
+    let mut forecast = Box::<Forecast>::default();
+    let mut answers = Box::<crate::msg::Operability>::default();
+    let mut m = Members::default();
+    let (mut ops, mut ticked) = (Vec::with_capacity(ticks), Vec::with_capacity(ticks));
+    for i in 0..ticks + 3 {
+        let t = i as f64 * dt;
+        let ship = super::tick::ShipSample {
+            t,
+            pose: model.meta.estimated_frame.pose_at(t),
+        };
+        let inputs = TickInputs {
+            t,
+            ship: &ship,
+            field: &field,
+            degraded: false,
+        };
+        let t0 = Instant::now();
+        tick::step_with_members(
+            &mut state,
+            &inputs,
+            &model,
+            &settings,
+            &mut forecast,
+            Some(&mut m),
+        )?;
+        let t1 = Instant::now();
+        let traj = Trajectories {
+            members: m.members,
+            samples: m.samples,
+            outputs: model.meta.outputs,
+            y: &m.y,
+        };
+        step.run(&traj, &ForecastHead::from(&*forecast), &mut answers);
+        if i >= 3 {
+            ticked.push((t1 - t0).as_secs_f64());
+            ops.push(t1.elapsed().as_secs_f64());
+        }
+    }
+    let q = |v: &[f64], p: f64| crate::eval::metrics::quantile(v, p);
+    Ok(OperabilityBench {
+        members,
+        horizon,
+        operations,
+        ticks,
+        p50_ms: q(&ops, 0.5) * 1e3,
+        p99_ms: q(&ops, 0.99) * 1e3,
+        budget_share: q(&ops, 0.99) / 0.5,
+        tick_p50_ms: q(&ticked, 0.5) * 1e3,
+        tick_share: q(&ops, 0.5) / q(&ticked, 0.5),
+    })
 }

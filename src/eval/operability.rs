@@ -5,6 +5,15 @@
 //! quiet) and recall (a really quiet window was predicted) make a curve; beside them the
 //! reactive rule without a forecast — "go when the last window was quiet" — and how far ahead
 //! the forecast announces the windows it finds.
+//!
+//! The lead time gained ([`OperationScores::add_spells`]): for each real quiet spell (a
+//! maximal run of window starts whose window really was quiet), its start `S` is announced by
+//! the first scored forecast, issued at `τ ≤ S`, whose probability for the window starting at
+//! `S` reaches the required one; the announcement lead is `S − τ`. Waiting for the motions to
+//! settle — the reactive rule, go once the measured motion has stayed within every limit for
+//! the window's length — first says go for that spell at `S + window`. The lead time gained
+//! is `S + window − τ`: how much earlier the crew knows it can go (and the operation can start
+//! `window` seconds earlier, at `S`).
 
 use serde::Serialize;
 
@@ -64,9 +73,22 @@ pub struct OperationScores {
     /// Forecasts scored and the share of window starts that were really quiet.
     pub forecasts: u64,
     pub quiet_share: f64,
+    /// Real quiet spells whose start a scored forecast could have announced (the start within
+    /// the scored forecasts' reach), and those it did announce at or before their start.
+    pub spells: u64,
+    pub spells_announced: u64,
+    /// Over the announced spells: the announcement lead `S − τ` (s), mean and median.
+    pub announce_lead_mean_s: f64,
+    pub announce_lead_median_s: f64,
+    /// Over the announced spells: the lead time gained against the reactive rule,
+    /// `S + window − τ` (s), mean and median.
+    pub gain_mean_s: f64,
+    pub gain_median_s: f64,
     quiet_pairs: u64,
     pairs: u64,
     lead_sum: f64,
+    #[serde(skip)]
+    announce_leads: Vec<f64>,
 }
 
 impl OperationScores {
@@ -93,9 +115,16 @@ impl OperationScores {
             next_window_mean_lead_s: 0.0,
             forecasts: 0,
             quiet_share: 0.0,
+            spells: 0,
+            spells_announced: 0,
+            announce_lead_mean_s: 0.0,
+            announce_lead_median_s: 0.0,
+            gain_mean_s: 0.0,
+            gain_median_s: 0.0,
             quiet_pairs: 0,
             pairs: 0,
             lead_sum: 0.0,
+            announce_leads: Vec::new(),
         }
     }
 
@@ -129,6 +158,42 @@ impl OperationScores {
             self.lead_sum += s as f64 * dt;
             self.next_window_mean_lead_s = self.lead_sum / self.next_windows as f64;
         }
+    }
+
+    /// One voyage's quiet spells: `truth[s]` whether the window starting at sample `s` was
+    /// really quiet; `announced[s]` the sample of the first scored forecast (`≤ s`) whose
+    /// probability for the window starting at `s` reached the required one; the spells counted
+    /// start within `reach` (samples `reach.0..=reach.1`: from the first scored forecast to the
+    /// last one's farthest window start), `dt` the sample step (s).
+    pub fn add_spells(
+        &mut self,
+        truth: &[bool],
+        announced: &[Option<usize>],
+        reach: (usize, usize),
+        dt: f64,
+    ) {
+        let (from, to) = reach;
+        for s in from..=to.min(truth.len().saturating_sub(1)) {
+            let starts_spell = truth[s] && (s == 0 || !truth[s - 1]);
+            if !starts_spell {
+                continue;
+            }
+            self.spells += 1;
+            if let Some(tau) = announced.get(s).copied().flatten().filter(|&tau| tau <= s) {
+                self.spells_announced += 1;
+                self.announce_leads.push((s - tau) as f64 * dt);
+            }
+        }
+        let leads = &self.announce_leads;
+        if leads.is_empty() {
+            return;
+        }
+        let mean = leads.iter().sum::<f64>() / leads.len() as f64;
+        let median = crate::eval::metrics::quantile(leads, 0.5);
+        self.announce_lead_mean_s = mean;
+        self.announce_lead_median_s = median;
+        self.gain_mean_s = mean + self.window_s;
+        self.gain_median_s = median + self.window_s;
     }
 
     /// The counts at the operation's required probability.
@@ -174,5 +239,29 @@ mod tests {
         e.add(&[0.0, 0.0], &[false, true], None, 0.5);
         assert_eq!(e.at_required().0.precision(), None);
         assert_eq!(e.thresholds.len(), THRESHOLDS.len());
+    }
+
+    #[test]
+    fn spells_are_announced_ahead_and_the_gain_adds_the_window() {
+        let mut s = OperationScores::new("op", 10.0, 0.9);
+        // Quiet spells start at samples 3 (before the reach: not counted), 8 and 15.
+        let truth: Vec<bool> = (0..20)
+            .map(|i| (3..5).contains(&i) || (8..12).contains(&i) || i >= 15)
+            .collect();
+        let mut announced = vec![None; 20];
+        announced[8] = Some(2); // six samples ahead
+        announced[15] = Some(16); // "announced" after its start: missed
+        s.add_spells(&truth, &announced, (5, 19), 0.5);
+        assert_eq!((s.spells, s.spells_announced), (2, 1));
+        assert_eq!(s.announce_lead_mean_s, 3.0);
+        assert_eq!(
+            s.gain_mean_s, 13.0,
+            "3 s ahead of its start + the 10 s wait"
+        );
+        assert_eq!(s.gain_median_s, 13.0);
+        // A second voyage adds to the same tallies.
+        s.add_spells(&[false, true], &[None, Some(1)], (0, 1), 0.5);
+        assert_eq!((s.spells, s.spells_announced), (3, 2));
+        assert_eq!(s.announce_lead_mean_s, 1.5);
     }
 }
