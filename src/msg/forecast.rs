@@ -70,6 +70,15 @@ pub mod quality {
             .collect()
     }
 
+    /// The bits of the known names in `names`; an unknown name is dropped (a twin read with a
+    /// flag this build does not know still converts).
+    pub fn from_known_names(names: &[String]) -> u32 {
+        names
+            .iter()
+            .filter_map(|n| from_names(std::slice::from_ref(n)).ok())
+            .fold(0, |a, b| a | b)
+    }
+
     /// The bits of `names`; an unknown name is returned as the error.
     pub fn from_names(names: &[String]) -> Result<u32, String> {
         names.iter().try_fold(0, |acc, n| {
@@ -488,11 +497,7 @@ impl TryFrom<&ForecastJson> for Forecast {
                 OUTPUTS_COURSE_KEEPING
             },
             // An unknown flag name is dropped rather than failing the whole forecast.
-            quality: j
-                .quality
-                .iter()
-                .filter_map(|n| quality::from_names(std::slice::from_ref(n)).ok())
-                .fold(0, |a, b| a | b),
+            quality: quality::from_known_names(&j.quality),
             warmup_remaining: j.warmup_remaining,
             valid_steps: j.valid_steps,
             model_id: unhex(&j.model_id).unwrap_or([0; 16]),
@@ -655,11 +660,7 @@ impl TryFrom<&StatusJson> for Status {
         }
         Ok(Self {
             version: j.version,
-            quality: j
-                .quality
-                .iter()
-                .filter_map(|n| quality::from_names(std::slice::from_ref(n)).ok())
-                .fold(0, |a, b| a | b),
+            quality: quality::from_known_names(&j.quality),
             seq: j.seq,
             t: j.t,
             ticks: j.ticks,

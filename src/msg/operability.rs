@@ -572,11 +572,7 @@ impl TryFrom<&OperabilityJson> for Operability {
         cap("samples".into(), samples, MAX_SAMPLES)?;
         cap("operations".into(), j.operations.len(), MAX_OPERATIONS)?;
         let mut o = Operability {
-            quality: j
-                .quality
-                .iter()
-                .filter_map(|n| quality::from_names(std::slice::from_ref(n)).ok())
-                .fold(0, |a, b| a | b),
+            quality: quality::from_known_names(&j.quality),
             seq: j.seq,
             t: j.t,
             dt: j.dt,
