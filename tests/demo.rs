@@ -54,6 +54,37 @@ fn the_demo_forecasts_a_whole_voyage_and_records_it() {
     python_reads(&files[0]);
 }
 
+/// A ship far faster than the daemon can tick (2000× real time: a ship state every 0.25 ms)
+/// waits for it: every tick runs on one time line, nothing overflows the daemon's buffer.
+#[test]
+fn a_ship_faster_than_the_daemon_waits_for_its_ticks() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let out = demo(&prefix("demofast"), &rec, "20", "2000")
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(out.status.success(), "demo failed:\n{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("41 forecasts received (the voyage ended)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("The ship sailed 20 s in"), "{stdout}");
+    let serve_log = std::fs::read_to_string(rec.join("demo/serve.log")).unwrap();
+    assert!(!serve_log.contains("new time line"), "{serve_log}");
+    let ship_log = std::fs::read_to_string(rec.join("demo/ship.log")).unwrap();
+    assert!(ship_log.contains("ship_states=41"), "{ship_log}");
+    let files = recordings(&rec);
+    assert_eq!(files.len(), 1, "{files:?}");
+    let v = Voyage::read(&files[0]).unwrap();
+    assert_eq!(v.forecasts.len(), 41);
+    assert_eq!(v.ship_states.len(), 41);
+}
+
 #[test]
 fn ctrl_c_stops_the_demo_and_leaves_a_clean_recording() {
     let _serial = serial();

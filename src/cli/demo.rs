@@ -36,7 +36,8 @@ pub struct DemoArgs {
     #[arg(long, default_value_t = 1800.0)]
     pub duration: f64,
     /// Pace of the ship: 1 = real time, the daemon on its live clock (as onboard); any other
-    /// factor (10 = ten times faster) runs the daemon on the lockstep clock (data time).
+    /// factor (10 = ten times faster) runs the daemon on the lockstep clock (data time), and
+    /// the ship never runs ahead of it: at most that factor, at the daemon's pace if slower.
     #[arg(long, default_value_t = 1.0)]
     pub speed: f64,
     /// The daemon's configuration, model and ensemble, as for `shipcast serve` (default
@@ -252,6 +253,17 @@ pub fn demo(a: DemoArgs) -> Result<()> {
     for f in &recorded {
         let _ = writeln!(out, "  {}", f.display());
     }
+    let (t, wall) = view.sailed;
+    if a.speed != 1.0 && wall > Duration::ZERO {
+        let _ = writeln!(
+            out,
+            "The ship sailed {t:.0} s in {:.0} s of wall time: {:.1}× real time (asked {}×; the \
+             ship waits for the daemon's ticks when they are slower).",
+            wall.as_secs_f64(),
+            t / wall.as_secs_f64(),
+            a.speed
+        );
+    }
     let _ = writeln!(
         out,
         "Logs: {} and {}; the ship's voyage: {}",
@@ -266,6 +278,8 @@ pub fn demo(a: DemoArgs) -> Result<()> {
 struct Seen {
     forecasts: u64,
     interrupted: bool,
+    /// Data time of the latest forecast (s) and the wall time the ship sailed.
+    sailed: (f64, Duration),
 }
 
 /// Starts the ship, shows the forecasts until the voyage ends or a signal, stops the ship.
@@ -281,7 +295,7 @@ fn watch_while_the_ship_sails(
         ipc::stream(&node, &names.forecast(), Direction::Output)?.receiver()?;
     let states: Receiver<ShipState> =
         ipc::stream(&node, &names.ship_state(), Direction::Input)?.receiver()?;
-    let ship_args: Vec<String> = vec![
+    let mut ship_args: Vec<String> = vec![
         "replay".into(),
         voyage.display().to_string(),
         "--prefix".into(),
@@ -289,6 +303,11 @@ fn watch_while_the_ship_sails(
         "--speed".into(),
         a.speed.to_string(),
     ];
+    if a.speed != 1.0 {
+        // The lockstep daemon may tick slower than the factor asks (a closed-loop tick takes
+        // tens of ms): the ship waits for it rather than overflowing its input buffer.
+        ship_args.push("--flow-control".into());
+    }
     let mut ship = Proc::spawn("ship (replay)", &ship_args, dir.join("ship.log"))?;
 
     let waitset = WaitSetBuilder::new()
@@ -317,7 +336,9 @@ fn watch_while_the_ship_sails(
     let mut seen = Seen {
         forecasts: 0,
         interrupted: false,
+        sailed: (0.0, Duration::ZERO),
     };
+    let sailing = Instant::now();
     let (mut next_line, mut next_skill) = (0.0, 60.0);
     let end = a.duration;
     let mut last_forecast = Instant::now();
@@ -340,6 +361,7 @@ fn watch_while_the_ship_sails(
                 forecasts.drain(|f, _| {
                     skill.add_forecast(f);
                     seen.forecasts += 1;
+                    seen.sailed = (f.t, sailing.elapsed());
                     let mut b = latest.take().unwrap_or_default();
                     *b = *f;
                     latest = Some(b);

@@ -105,6 +105,12 @@ pub struct ReplayArgs {
     /// makes a daemon with [reconstruction] enabled forecast from /wave_record alone.
     #[arg(long, value_name = "CHANNEL")]
     pub without: Vec<Channel>,
+    /// Never run more than 8 ship states ahead of the daemon's latest tick (read from its
+    /// /status): with a factor, the replay goes at that factor or at the daemon's pace,
+    /// whichever is slower. For a daemon on the lockstep clock that may not keep up (what
+    /// `demo --speed 10` does); always on with `--speed max`.
+    #[arg(long)]
+    pub flow_control: bool,
 }
 
 #[derive(Debug, Args)]
@@ -190,12 +196,14 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
                 .map_err(anyhow::Error::msg)?,
             node_name: "shipcast-replay".to_owned(),
             without: a.without,
+            flow_control: a.flow_control,
         },
     )?;
     tracing::info!(
         ship_states = s.ship_states,
         wave_fields = s.wave_fields,
         wave_records = s.wave_records,
+        held_back_s = s.held_back_s,
         "replayed {} from t = {} s to {} s{}",
         a.voyage.display(),
         s.span.0,

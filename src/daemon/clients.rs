@@ -66,6 +66,11 @@ pub struct ReplayOptions {
     pub node_name: String,
     /// Channels left out (`--without`): the ship states always go.
     pub without: Vec<Channel>,
+    /// Also pace on the daemon: never more than a few ship states ahead of its latest tick
+    /// (its status). Implied by [`Speed::Max`]; with a factor the replay runs at that factor
+    /// or at the daemon's pace, whichever is slower (a lockstep daemon that cannot keep up
+    /// would otherwise lose samples from its buffer and see gaps in the voyage).
+    pub flow_control: bool,
 }
 
 /// A channel [`replay`] can leave out.
@@ -111,6 +116,8 @@ pub struct ReplaySummary {
     pub span: (f64, f64),
     /// Stopped by a signal before the end.
     pub interrupted: bool,
+    /// Wall time spent waiting for the daemon to catch up (flow control), s.
+    pub held_back_s: f64,
 }
 
 /// Publishes `voyage`'s `/ship_state`, `/wave_field` and `/wave_record` (those it has, less
@@ -129,12 +136,14 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
     let ships = ship_stream.sender()?;
     let waves = wave_stream.sender()?;
     let records_out = record_stream.sender()?;
-    // At full speed, stay at most MAX_AHEAD ship states ahead of the daemon's last tick (its
-    // status), so its 16-sample buffer never overflows: lockstep flow control.
-    let mut status: Option<Receiver<Status>> = match options.speed {
-        Speed::Max => Some(ipc::stream(&node, &names.status(), Direction::Output)?.receiver()?),
-        Speed::Factor(_) => None,
-    };
+    // With flow control (always at full speed), stay at most MAX_AHEAD ship states ahead of
+    // the daemon's last tick (its status), so its 16-sample buffer never overflows.
+    let mut status: Option<Receiver<Status>> =
+        if options.flow_control || options.speed == Speed::Max {
+            Some(ipc::stream(&node, &names.status(), Direction::Output)?.receiver()?)
+        } else {
+            None
+        };
     let mut daemon_t: Option<f64> = None;
     let waited = Instant::now();
     while ship_stream.subscribers() == 0 {
@@ -177,7 +186,7 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
             options.from
         );
     };
-    let (t0, wall0) = (first.t, Instant::now());
+    let (t0, mut wall0) = (first.t, Instant::now());
     summary.span = (t0, t0);
     for s in &states {
         if let Speed::Factor(f) = options.speed {
@@ -218,6 +227,11 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
             if give_up {
                 status = None;
             }
+            // Time spent waiting for the daemon moves the factor's schedule on: the replay
+            // resumes at its pace instead of bursting to catch up.
+            let held = waited.elapsed();
+            wall0 += held;
+            summary.held_back_s += held.as_secs_f64();
         }
         // Every field in effect by now (the latest before the start included) goes first.
         while let Some(w) = fields.next_if(|w| w.t <= s.t) {
