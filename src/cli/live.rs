@@ -363,7 +363,7 @@ pub fn bench_tick(
     let d = crate::daemon::config::ServeConfig::default().ensemble;
     let o = crate::daemon::operability::bench(d.members, d.horizon, ticks.max(1))?;
     println!(
-        "operability step (default operations: {}) after each closed-loop tick N {} H {}: p50 {:.2} ms, p99 {:.2} ms = {:.2} % of the 0.5 s tick; {:.1} % of the tick's own p50 ({:.1} ms)",
+        "operability step (default operations: {}) after each closed-loop tick N {} H {}: p50 {:.2} ms, p99 {:.2} ms = {:.2} % of the 0.5 s tick; {:.2} % of the tick's own p50 ({:.1} ms)",
         o.operations,
         o.members,
         o.horizon,
