@@ -15,15 +15,51 @@ use shipcast::voyage::{ReadOptions, Voyage};
 mod common;
 use common::*;
 
-/// `shipcast ARGS` with extra environment variables, stderr to `log`.
+/// `shipcast ARGS` with extra environment variables, stderr to `log`, at the daemon's
+/// deployed priority ([`deployed_nice`]).
 fn spawn_env(args: &[&str], env: &[(&str, &str)], log: &Path) -> Child {
-    Command::new(BIN)
-        .args(args)
+    spawn_at(args, env, log, deployed_nice())
+}
+
+/// [`spawn_env`] at nice `nice`. A negative nice needs root (as systemd has, and CI is); without
+/// it the process stays at nice 0 ([`nice_of`] tells).
+fn spawn_at(args: &[&str], env: &[(&str, &str)], log: &Path, nice: i32) -> Child {
+    use std::os::unix::process::CommandExt;
+    let mut c = Command::new(BIN);
+    c.args(args)
         .env("RUST_LOG", "shipcast=info")
         .envs(env.iter().copied())
         .stdout(Stdio::piped())
-        .stderr(std::fs::File::create(log).unwrap())
-        .spawn()
+        .stderr(std::fs::File::create(log).unwrap());
+    // SAFETY: setpriority is async-signal-safe; nothing else runs between fork and exec.
+    unsafe {
+        c.pre_exec(move || {
+            libc::setpriority(libc::PRIO_PROCESS, 0, nice);
+            Ok(())
+        });
+    }
+    c.spawn().unwrap()
+}
+
+/// The nice value of a running process (field 19 of /proc/PID/stat).
+fn nice_of(child: &Child) -> Option<i32> {
+    let st = std::fs::read_to_string(format!("/proc/{}/stat", child.id())).ok()?;
+    let rest = st.rsplit_once(')')?.1; // fields from 3 on, after the command name
+    rest.split_whitespace().nth(16)?.parse().ok()
+}
+
+/// The daemon's scheduling priority as deployed: `Nice=` of deploy/shipcast.service.
+fn deployed_nice() -> i32 {
+    let unit = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/deploy/shipcast.service"
+    ))
+    .unwrap();
+    unit.lines()
+        .find_map(|l| l.strip_prefix("Nice="))
+        .expect("deploy/shipcast.service sets Nice=")
+        .trim()
+        .parse()
         .unwrap()
 }
 
@@ -1028,11 +1064,13 @@ fn the_ship_s_publisher_killed_again_and_again_never_stops_the_ticks() {
 }
 
 /// R7: the daemon at its default ensemble (N = 16, H = 120) in live mode for
-/// `SHIPCAST_R7_S` seconds of a real-time replay (8 in CI) while two busy loops (one per core)
-/// compete for the CPU at the same priority. Every tick of the 0.5 s grid runs and publishes
-/// (none skipped, forecasts = ticks, consecutive times). Ticks whose compute exceeded the
-/// 0.5 s period (`late_ticks`) are reported; the campaign (`SHIPCAST_R7_STRICT=1`) requires 0
-/// (a timing figure, so CI, on a machine shared with builds, only reports it).
+/// `SHIPCAST_R7_S` seconds of a real-time replay (8 in CI) while two busy loops (one per core,
+/// nice 0) compete for the CPU. The daemon runs at its deployed priority (the unit's `Nice=`,
+/// [`spawn_env`]). Every tick of the 0.5 s grid runs and publishes (none skipped,
+/// forecasts = ticks, consecutive times). Ticks whose compute exceeded the 0.5 s period
+/// (`late_ticks`) are reported; the campaign (`SHIPCAST_R7_STRICT=1`) requires 0 and the
+/// deployed priority (a timing figure, so CI, on a machine shared with builds, only reports
+/// it). `SHIPCAST_R7_NICE` sets another priority (0: the busy loops' own, for comparison).
 #[test]
 fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
     let _serial = serial();
@@ -1054,9 +1092,13 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
         "--record-dir",
         rec.to_str().unwrap(),
     ];
+    let nice = std::env::var("SHIPCAST_R7_NICE")
+        .map(|n| n.parse().unwrap())
+        .unwrap_or_else(|_| deployed_nice());
     let reaper = KillOnPanic::default();
-    let mut serve = spawn_env(&args, &[], &serve_log);
+    let mut serve = spawn_at(&args, &[], &serve_log, nice);
     reaper.watch(&serve);
+    let got_nice = nice_of(&serve);
     wait_listening(&serve_log);
     let mut hogs: Vec<Child> = (0..2)
         .map(|_| {
@@ -1096,14 +1138,16 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
         .map(|s| s.tick_compute_p99)
         .fold(0.0, f64::max);
     eprintln!(
-        "R7: {} ticks at N = 16, H = 120 with 2 busy loops: {} forecasts, {} skipped, {} late (> 0.5 s); tick compute p99 {:.0} ms",
+        "R7: {} ticks at N = 16, H = 120, the daemon at nice {} against 2 busy loops at nice 0: {} forecasts, {} skipped, {} late (> 0.5 s); tick compute p99 {:.0} ms",
         last.ticks,
+        got_nice.map_or("?".to_owned(), |n| n.to_string()),
         last.forecasts,
         last.ticks - last.forecasts,
         last.late_ticks,
         p99 * 1e3
     );
     if strict {
+        assert_eq!(got_nice, Some(nice), "the daemon's priority (needs root)");
         assert_eq!(last.late_ticks, 0, "late ticks");
     }
 }

@@ -98,6 +98,10 @@ impl std::str::FromStr for Channel {
 /// Ship states a full-speed replay runs ahead of the daemon's latest tick.
 const MAX_AHEAD: usize = 8;
 
+/// Flow control waits this long for the daemon's first status (its first tick, a cold start
+/// on a loaded machine included) before going on without it.
+const NO_STATUS_GIVE_UP: Duration = Duration::from_secs(30);
+
 /// The ship-state period of a voyage (s), 0.5 if it has a single state.
 fn voyage_dt(states: &[&crate::msg::ShipStateJson]) -> f64 {
     match states {
@@ -212,9 +216,13 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
                 if behind <= MAX_AHEAD as f64 * voyage_dt(&states) + 1e-9 {
                     break;
                 }
-                if waited.elapsed() > Duration::from_secs(5) {
+                // A daemon that has published a status is waited for as long as it is there
+                // (a tick under heavy load can take seconds); one that never does is not
+                // pacing on data time.
+                if daemon_t.is_none() && waited.elapsed() > NO_STATUS_GIVE_UP {
                     tracing::warn!(
-                        "no status from the daemon for 5 s (is it in lockstep mode?): going on without flow control"
+                        "no status from the daemon for {} s (is it in lockstep mode?): going on without flow control",
+                        NO_STATUS_GIVE_UP.as_secs()
                     );
                     give_up = true;
                     break;

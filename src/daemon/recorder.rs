@@ -4,7 +4,8 @@
 //! The tick thread [`Recorder::record`]s items; when the queue is full, live mode drops the
 //! item (counted in [`RecorderStats::dropped`]) and lockstep mode waits (data time is not
 //! wall time there, so waiting delays nothing real). The thread completes and flushes a chunk
-//! at least every `flush_interval` (so a kill -9 leaves a file readable up to the last flush),
+//! at most `flush_interval` after the oldest message in it was written (so a kill -9 leaves a
+//! file readable up to the last flush, losing at most that much),
 //! starts a new file past `rotate_bytes` or `rotate_s` of data time, when asked to
 //! ([`Recorder::rotate`], a resynchronised time line), or when a message would go back in
 //! sequence or time (a restarted publisher). Files are `<dir>/<prefix>-<UTC start>-<NNNN>.mcap`,
@@ -214,7 +215,9 @@ struct Open {
     /// Ship states written (a rotation request on a file without any is ignored).
     ship_states: u64,
     first_t: Option<f64>,
-    last_flush: Instant,
+    /// When the oldest message not yet flushed was written: it is on disk (a complete chunk)
+    /// by `flush_interval` after that.
+    unflushed_since: Option<Instant>,
 }
 
 impl Writer {
@@ -233,7 +236,7 @@ impl Writer {
 
     fn run(mut self, rx: Receiver<Item>) -> Vec<PathBuf> {
         loop {
-            match rx.recv_timeout(self.config.flush_interval / 2) {
+            match rx.recv_timeout(self.until_flush()) {
                 Ok(item) => {
                     if self
                         .failed_until
@@ -286,12 +289,23 @@ impl Writer {
         self.failed_until = Some(Instant::now() + RETRY_AFTER);
     }
 
+    /// How long the thread may wait for the next item: until the oldest unflushed message
+    /// is due on disk, or a whole interval when everything is.
+    fn until_flush(&self) -> Duration {
+        let interval = self.config.flush_interval;
+        match self.file.as_ref().and_then(|f| f.unflushed_since) {
+            Some(since) => interval.saturating_sub(since.elapsed()),
+            None => interval,
+        }
+    }
+
     fn flush_if_due(&mut self) -> Result<(), WriteError> {
         if let Some(f) = &mut self.file
-            && f.last_flush.elapsed() >= self.config.flush_interval
+            && f.unflushed_since
+                .is_some_and(|since| since.elapsed() >= self.config.flush_interval)
         {
             f.writer.flush()?;
-            f.last_flush = Instant::now();
+            f.unflushed_since = None;
         }
         Ok(())
     }
@@ -343,7 +357,7 @@ impl Writer {
             writer,
             ship_states: 0,
             first_t: None,
-            last_flush: Instant::now(),
+            unflushed_since: None,
         });
         Ok(())
     }
@@ -415,6 +429,7 @@ impl Writer {
             Item::Rotate => {}
         }
         f.first_t = f.first_t.or(item.t());
+        f.unflushed_since.get_or_insert_with(Instant::now);
         self.stats.written.fetch_add(1, Ordering::Relaxed);
         Ok(())
     }
