@@ -24,34 +24,55 @@ fn demo(p: &str, rec: &Path, duration: &str, speed: &str) -> Command {
     c
 }
 
-#[test]
-fn the_demo_forecasts_a_whole_voyage_and_records_it() {
-    let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let rec = dir.path().join("rec");
-    let out = demo(&prefix("demo"), &rec, "20", "4").output().unwrap();
+/// What a whole 20 s demo voyage left: its stdout, the daemon's log and the one recording
+/// (checked to hold all 41 ticks' forecasts and ship states, the ship's log all 41 states).
+struct WholeVoyage {
+    stdout: String,
+    serve_log: String,
+    recording: std::path::PathBuf,
+}
+
+fn whole_voyage(p: &str, rec: &Path, speed: &str) -> WholeVoyage {
+    let out = demo(p, rec, "20", speed).output().unwrap();
     let (stdout, stderr) = (
-        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr),
     );
     assert!(out.status.success(), "demo failed:\n{stdout}\n{stderr}");
-    // 20 s at 0.5 s: 41 ticks, each forecast shown in the log lines every 10 s of data.
+    // 20 s at 0.5 s: 41 ticks.
     assert!(
         stdout.contains("41 forecasts received (the voyage ended)"),
         "{stdout}"
     );
-    assert!(stdout.contains("t     10.0 s | heave now"), "{stdout}");
-    // The daemon and the ship ran as their own processes with their own logs.
     let serve_log = std::fs::read_to_string(rec.join("demo/serve.log")).unwrap();
-    assert!(serve_log.contains("listening on"), "{serve_log}");
     let ship_log = std::fs::read_to_string(rec.join("demo/ship.log")).unwrap();
     assert!(ship_log.contains("ship_states=41"), "{ship_log}");
-    let files = recordings(&rec);
+    let files = recordings(rec);
     assert_eq!(files.len(), 1, "{files:?}");
     let v = Voyage::read(&files[0]).unwrap();
     assert_eq!(v.forecasts.len(), 41);
     assert_eq!(v.ship_states.len(), 41);
-    python_reads(&files[0]);
+    WholeVoyage {
+        stdout,
+        serve_log,
+        recording: files[0].clone(),
+    }
+}
+
+#[test]
+fn the_demo_forecasts_a_whole_voyage_and_records_it() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let v = whole_voyage(&prefix("demo"), &dir.path().join("rec"), "4");
+    // Each forecast shown in the log lines every 10 s of data.
+    assert!(
+        v.stdout.contains("t     10.0 s | heave now"),
+        "{}",
+        v.stdout
+    );
+    // The daemon and the ship ran as their own processes with their own logs.
+    assert!(v.serve_log.contains("listening on"), "{}", v.serve_log);
+    python_reads(&v.recording);
 }
 
 /// A ship far faster than the daemon can tick (2000× real time: a ship state every 0.25 ms)
@@ -60,29 +81,9 @@ fn the_demo_forecasts_a_whole_voyage_and_records_it() {
 fn a_ship_faster_than_the_daemon_waits_for_its_ticks() {
     let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
-    let rec = dir.path().join("rec");
-    let out = demo(&prefix("demofast"), &rec, "20", "2000")
-        .output()
-        .unwrap();
-    let (stdout, stderr) = (
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr),
-    );
-    assert!(out.status.success(), "demo failed:\n{stdout}\n{stderr}");
-    assert!(
-        stdout.contains("41 forecasts received (the voyage ended)"),
-        "{stdout}"
-    );
-    assert!(stdout.contains("The ship sailed 20 s in"), "{stdout}");
-    let serve_log = std::fs::read_to_string(rec.join("demo/serve.log")).unwrap();
-    assert!(!serve_log.contains("new time line"), "{serve_log}");
-    let ship_log = std::fs::read_to_string(rec.join("demo/ship.log")).unwrap();
-    assert!(ship_log.contains("ship_states=41"), "{ship_log}");
-    let files = recordings(&rec);
-    assert_eq!(files.len(), 1, "{files:?}");
-    let v = Voyage::read(&files[0]).unwrap();
-    assert_eq!(v.forecasts.len(), 41);
-    assert_eq!(v.ship_states.len(), 41);
+    let v = whole_voyage(&prefix("demofast"), &dir.path().join("rec"), "2000");
+    assert!(v.stdout.contains("The ship sailed 20 s in"), "{}", v.stdout);
+    assert!(!v.serve_log.contains("new time line"), "{}", v.serve_log);
 }
 
 #[test]
