@@ -1,12 +1,17 @@
-//! CPU kernels of the LSTM in plain Rust: a register-blocked `out += A·B` for the recurrent
-//! products, a branch-free rational `tanh` (Eigen's float approximation, a few ulp) and the
-//! fused gate passes, forward and backward.
+//! CPU kernels of the LSTM in plain Rust: `out += A·B` (row-major, or with B packed once into
+//! column panels for a product repeated every step), a branch-free rational `tanh` (Eigen's
+//! float approximation, a few ulp) and the gate passes, forward and backward; the fused layer
+//! step in [`fused`]. The vector code is written once over [`simd::Simd`] and instantiated per
+//! instruction set.
 //!
 //! Each entry point picks the widest instruction set the CPU has at run time (AVX-512, AVX2 +
 //! FMA, or portable code) once per call; on one machine the choice, and so every result, is
 //! always the same. Owns no model logic: callers pass row-major slices and sizes.
 
 pub mod fused;
+mod simd;
+
+use simd::Simd;
 
 /// Which code path the kernels take on this CPU.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -55,22 +60,35 @@ fn fmadd<const FMA: bool>(a: f32, b: f32, c: f32) -> f32 {
     if FMA { a.mul_add(b, c) } else { a * b + c }
 }
 
-/// tanh by Eigen's rational approximation (`ptanh_float`), clamped to ±7.9053 where it
-/// reaches ±1 in f32. Absolute error below 4e-7 on the whole line.
+/// Eigen's float tanh (`ptanh_float`): clamp to ±`TANH_CLAMP` (where it reaches ±1 in f32),
+/// then `x·P(x²) / Q(x²)`, coefficients highest order first.
+const TANH_CLAMP: f32 = 7.905_311;
+const TANH_P: [f32; 7] = [
+    -2.760_768_5e-16,
+    2.000_188e-13,
+    -8.604_672e-11,
+    5.122_297e-8,
+    1.485_722_4e-5,
+    6.372_619e-4,
+    4.893_524_5e-3,
+];
+const TANH_Q: [f32; 4] = [1.198_258_4e-6, 1.185_347e-4, 2.268_434_6e-3, 4.893_525e-3];
+
+/// tanh by Eigen's rational approximation ([`TANH_P`], [`TANH_Q`]). Absolute error below
+/// 4e-7 on the whole line.
 #[inline(always)]
 fn tanh_r<const FMA: bool>(x: f32) -> f32 {
-    let x = x.clamp(-7.905_311, 7.905_311);
+    let x = x.clamp(-TANH_CLAMP, TANH_CLAMP);
     let x2 = x * x;
-    let mut p = fmadd::<FMA>(x2, -2.760_768_5e-16, 2.000_188e-13);
-    p = fmadd::<FMA>(p, x2, -8.604_672e-11);
-    p = fmadd::<FMA>(p, x2, 5.122_297e-8);
-    p = fmadd::<FMA>(p, x2, 1.485_722_4e-5);
-    p = fmadd::<FMA>(p, x2, 6.372_619e-4);
-    p = fmadd::<FMA>(p, x2, 4.893_524_5e-3);
+    let mut p = fmadd::<FMA>(x2, TANH_P[0], TANH_P[1]);
+    for &c in &TANH_P[2..] {
+        p = fmadd::<FMA>(p, x2, c);
+    }
     p *= x;
-    let mut q = fmadd::<FMA>(x2, 1.198_258_4e-6, 1.185_347e-4);
-    q = fmadd::<FMA>(q, x2, 2.268_434_6e-3);
-    q = fmadd::<FMA>(q, x2, 4.893_525e-3);
+    let mut q = fmadd::<FMA>(x2, TANH_Q[0], TANH_Q[1]);
+    for &c in &TANH_Q[2..] {
+        q = fmadd::<FMA>(q, x2, c);
+    }
     p / q
 }
 
@@ -82,8 +100,11 @@ fn sigmoid_r<const FMA: bool>(x: f32) -> f32 {
 // ---------------------------------------------------------------------------------------------
 // out += A·B
 
+/// `out += a·b` on `V` vectors: column blocks of 4 vectors, row blocks of at most `MR`
+/// ([`simd::rank1_updates`], the fused step's inner loop), the columns past the last whole
+/// block in plain code (`FMA`: fused as `V::fma`).
 #[inline(always)]
-fn matmul_acc_body<const NB: usize, const FMA: bool>(
+unsafe fn matmul_simd<V: Simd, const MR: usize, const FMA: bool>(
     out: &mut [f32],
     a: &[f32],
     b: &[f32],
@@ -91,52 +112,23 @@ fn matmul_acc_body<const NB: usize, const FMA: bool>(
     k: usize,
     n: usize,
 ) {
-    const MB: usize = 4;
     assert!(out.len() >= m * n && a.len() >= m * k && b.len() >= k * n);
-    let full = n / NB * NB;
-    let mut j0 = 0;
-    while j0 < full {
-        let mut i0 = 0;
-        while i0 < m {
-            let mb = MB.min(m - i0);
-            if mb == MB {
-                let mut acc = [[0f32; NB]; MB];
-                for (r, accr) in acc.iter_mut().enumerate() {
-                    accr.copy_from_slice(&out[(i0 + r) * n + j0..(i0 + r) * n + j0 + NB]);
-                }
-                for kk in 0..k {
-                    let brow: &[f32; NB] = b[kk * n + j0..kk * n + j0 + NB]
-                        .try_into()
-                        .unwrap_or_else(|_| unreachable!());
-                    for (r, accr) in acc.iter_mut().enumerate() {
-                        let av = a[(i0 + r) * k + kk];
-                        for c in 0..NB {
-                            accr[c] = fmadd::<FMA>(av, brow[c], accr[c]);
-                        }
-                    }
-                }
-                for (r, accr) in acc.iter().enumerate() {
-                    out[(i0 + r) * n + j0..(i0 + r) * n + j0 + NB].copy_from_slice(accr);
-                }
-            } else {
-                for r in 0..mb {
-                    let mut acc = [0f32; NB];
-                    acc.copy_from_slice(&out[(i0 + r) * n + j0..(i0 + r) * n + j0 + NB]);
-                    for kk in 0..k {
-                        let brow: &[f32; NB] = b[kk * n + j0..kk * n + j0 + NB]
-                            .try_into()
-                            .unwrap_or_else(|_| unreachable!());
-                        let av = a[(i0 + r) * k + kk];
-                        for c in 0..NB {
-                            acc[c] = fmadd::<FMA>(av, brow[c], acc[c]);
-                        }
-                    }
-                    out[(i0 + r) * n + j0..(i0 + r) * n + j0 + NB].copy_from_slice(&acc);
+    let nb = 4 * V::L;
+    let full = n / nb * nb;
+    for j0 in (0..full).step_by(nb) {
+        for (i0, len) in blocks(m, MR) {
+            // SAFETY: rows i0..i0+len and columns j0..j0+nb are inside the asserted sizes; the
+            // caller runs on V's ISA.
+            unsafe {
+                let o = out.as_mut_ptr().add(i0 * n + j0);
+                let (a, b) = (a.as_ptr().add(i0 * k), b.as_ptr().add(j0));
+                match len {
+                    1 => simd::matmul_block::<V, 1>(o, n, a, k, b, n, k),
+                    2 if MR > 2 => simd::matmul_block::<V, 2>(o, n, a, k, b, n, k),
+                    _ => simd::matmul_block::<V, MR>(o, n, a, k, b, n, k),
                 }
             }
-            i0 += mb;
         }
-        j0 += NB;
     }
     if full < n {
         for i in 0..m {
@@ -152,19 +144,35 @@ fn matmul_acc_body<const NB: usize, const FMA: bool>(
     }
 }
 
+/// Splits `rows` into blocks of at most `mr`: `(start, len)`, as even as possible.
+#[inline(always)]
+fn blocks(rows: usize, mr: usize) -> impl Iterator<Item = (usize, usize)> {
+    let nb = rows.div_ceil(mr);
+    let (base, extra) = (rows / nb.max(1), rows % nb.max(1));
+    (0..nb).scan(0, move |r, b| {
+        let len = base + usize::from(b < extra);
+        let start = *r;
+        *r += len;
+        Some((start, len))
+    })
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
 unsafe fn matmul_acc_avx512(out: &mut [f32], a: &[f32], b: &[f32], m: usize, k: usize, n: usize) {
-    matmul_acc_body::<64, true>(out, a, b, m, k, n)
+    // SAFETY: forwarded (the CPU has the ISA).
+    unsafe { matmul_simd::<simd::Avx512, 6, true>(out, a, b, m, k, n) }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn matmul_acc_avx2(out: &mut [f32], a: &[f32], b: &[f32], m: usize, k: usize, n: usize) {
-    matmul_acc_body::<32, true>(out, a, b, m, k, n)
+    // SAFETY: forwarded (the CPU has the ISA).
+    unsafe { matmul_simd::<simd::Avx2, 3, true>(out, a, b, m, k, n) }
 }
 
-/// `out[m×n] += a[m×k] · b[k×n]`, all row-major, one thread.
+/// `out[m×n] += a[m×k] · b[k×n]`, all row-major, one thread. Each element sums its `k`
+/// products in order, whatever the ISA's blocking.
 pub fn matmul_acc(out: &mut [f32], a: &[f32], b: &[f32], m: usize, k: usize, n: usize) {
     match isa() {
         // SAFETY: the CPU has the features (checked at run time in `isa`).
@@ -172,7 +180,157 @@ pub fn matmul_acc(out: &mut [f32], a: &[f32], b: &[f32], m: usize, k: usize, n: 
         Isa::Avx512 => unsafe { matmul_acc_avx512(out, a, b, m, k, n) },
         #[cfg(target_arch = "x86_64")]
         Isa::Avx2 => unsafe { matmul_acc_avx2(out, a, b, m, k, n) },
-        _ => matmul_acc_body::<16, false>(out, a, b, m, k, n),
+        // SAFETY: the portable vectors run anywhere.
+        _ => unsafe { matmul_simd::<simd::Portable, 2, false>(out, a, b, m, k, n) },
+    }
+}
+
+/// A `[k × n]` matrix packed once into column panels of `4L` columns (`L` the ISA's lanes,
+/// [`fused::lanes`]), each `[k × 4L]` contiguous and zero past `n`: the layout of
+/// [`matmul_packed`], whose row blocks then all read one panel from L2 instead of `k` rows
+/// `n` floats apart (a 1 MB `W_hh` at 3×250 does not fit L2).
+#[derive(Debug, Clone)]
+pub struct PackedB {
+    pub k: usize,
+    pub n: usize,
+    width: usize,
+    data: Vec<f32>,
+    isa: Isa,
+}
+
+impl PackedB {
+    /// Packs the row-major `b` `[k × n]`.
+    pub fn new(b: &[f32], k: usize, n: usize) -> Self {
+        let i = isa();
+        let width = 4 * fused::lanes_for(i);
+        assert!(b.len() >= k * n);
+        let panels = n.div_ceil(width);
+        let mut data = vec![0f32; panels * k * width];
+        for p in 0..panels {
+            let cols = width.min(n - p * width);
+            for kk in 0..k {
+                let dst = (p * k + kk) * width;
+                data[dst..dst + cols].copy_from_slice(&b[kk * n + p * width..][..cols]);
+            }
+        }
+        PackedB {
+            k,
+            n,
+            width,
+            data,
+            isa: i,
+        }
+    }
+}
+
+/// `out[m×n] += a[m×k] · b` for a [`PackedB`] `b`; each element sums its `k` products in
+/// order (as [`matmul_acc`]), so the result does not depend on `par`. With `par` (and two
+/// rayon threads) the panels split over two tasks: each core reads half of `b`, which then
+/// stays in its L2 from one call to the next (the backward recurrence's `W_hh`).
+pub fn matmul_packed(out: &mut [f32], a: &[f32], b: &PackedB, m: usize, par: bool) {
+    assert!(out.len() >= m * b.n && a.len() >= m * b.k);
+    let panels = b.n.div_ceil(b.width);
+    let o = OutPtr(out.as_mut_ptr());
+    // SAFETY (all): sizes asserted above, `b.isa` detected on this CPU; two tasks write
+    // disjoint columns (panels) of `out`, which outlives `rayon::join`.
+    let run = |p0, p1| unsafe { matmul_packed_isa(&o, a, b, m, p0, p1) };
+    if par && panels >= 2 && rayon::current_num_threads() > 1 {
+        rayon::join(|| run(0, panels / 2), || run(panels / 2, panels));
+    } else {
+        run(0, panels);
+    }
+}
+
+/// `out` of [`matmul_packed`], shared by its two tasks (they write disjoint columns).
+struct OutPtr(*mut f32);
+// SAFETY: see `matmul_packed`.
+unsafe impl Sync for OutPtr {}
+
+/// # Safety
+/// As [`matmul_packed_simd`], on `b.isa`.
+unsafe fn matmul_packed_isa(o: &OutPtr, a: &[f32], b: &PackedB, m: usize, p0: usize, p1: usize) {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        match b.isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => matmul_packed_avx512(o.0, a, b, m, p0, p1),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => matmul_packed_avx2(o.0, a, b, m, p0, p1),
+            _ => matmul_packed_simd::<simd::Portable, 2>(o.0, a, b, m, p0, p1),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn matmul_packed_avx512(
+    o: *mut f32,
+    a: &[f32],
+    b: &PackedB,
+    m: usize,
+    p0: usize,
+    p1: usize,
+) {
+    // SAFETY: forwarded (the CPU has the ISA).
+    unsafe { matmul_packed_simd::<simd::Avx512, 6>(o, a, b, m, p0, p1) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn matmul_packed_avx2(o: *mut f32, a: &[f32], b: &PackedB, m: usize, p0: usize, p1: usize) {
+    // SAFETY: forwarded (the CPU has the ISA).
+    unsafe { matmul_packed_simd::<simd::Avx2, 3>(o, a, b, m, p0, p1) }
+}
+
+/// Panels `p0..p1` outer, row blocks inner; a last, partial panel goes through a scratch
+/// block.
+///
+/// # Safety
+/// `out` holds `m × b.n`, `a` `m × b.k`; the CPU has V's ISA.
+#[inline(always)]
+unsafe fn matmul_packed_simd<V: Simd, const MR: usize>(
+    out: *mut f32,
+    a: &[f32],
+    b: &PackedB,
+    m: usize,
+    p0: usize,
+    p1: usize,
+) {
+    let (k, n, w) = (b.k, b.n, b.width);
+    debug_assert_eq!(w, 4 * V::L);
+    for p in p0..p1 {
+        let j0 = p * w;
+        let cols = w.min(n - j0);
+        let panel = b.data[p * k * w..].as_ptr();
+        for (i0, len) in blocks(m, MR) {
+            // SAFETY: rows i0..i0+len of `a` and `out`, panel p of `b` (the caller's
+            // contract); the scratch holds MR·4L ≤ 6·64 floats.
+            unsafe {
+                let ap = a.as_ptr().add(i0 * k);
+                let full = cols == w;
+                let mut tmp = [0f32; 6 * 64];
+                let (o, ldo) = if full {
+                    (out.add(i0 * n + j0), n)
+                } else {
+                    for r in 0..len {
+                        let src = out.add((i0 + r) * n + j0);
+                        std::ptr::copy_nonoverlapping(src, tmp.as_mut_ptr().add(r * w), cols);
+                    }
+                    (tmp.as_mut_ptr(), w)
+                };
+                match len {
+                    1 => simd::matmul_block::<V, 1>(o, ldo, ap, k, panel, w, k),
+                    2 if MR > 2 => simd::matmul_block::<V, 2>(o, ldo, ap, k, panel, w, k),
+                    _ => simd::matmul_block::<V, MR>(o, ldo, ap, k, panel, w, k),
+                }
+                if !full {
+                    for r in 0..len {
+                        let dst = out.add((i0 + r) * n + j0);
+                        std::ptr::copy_nonoverlapping(tmp.as_ptr().add(r * w), dst, cols);
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -437,6 +595,39 @@ mod tests {
                     "{m}x{k}x{n}: {x} vs {y}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn row_blocks_cover_the_rows_evenly() {
+        for rows in 1..40 {
+            for mr in 1..8 {
+                let b: Vec<_> = blocks(rows, mr).collect();
+                assert_eq!(b.iter().map(|x| x.1).sum::<usize>(), rows);
+                assert!(b.iter().all(|x| x.1 >= 1 && x.1 <= mr));
+                let mut next = 0;
+                for (s, l) in b {
+                    assert_eq!(s, next);
+                    next += l;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn packed_product_equals_matmul_acc() {
+        for &(m, k, n) in &[(1, 3, 5), (8, 1024, 256), (7, 33, 70), (3, 16, 32)] {
+            let a: Vec<f32> = (0..m * k)
+                .map(|i| ((i * 37 % 101) as f32 - 50.0) / 50.0)
+                .collect();
+            let b: Vec<f32> = (0..k * n)
+                .map(|i| ((i * 53 % 97) as f32 - 48.0) / 48.0)
+                .collect();
+            let init: Vec<f32> = (0..m * n).map(|i| (i % 7) as f32).collect();
+            let (mut x, mut y) = (init.clone(), init);
+            matmul_acc(&mut x, &a, &b, m, k, n);
+            matmul_packed(&mut y, &a, &PackedB::new(&b, k, n), m, true);
+            assert_eq!(x, y, "{m}x{k}x{n}");
         }
     }
 }

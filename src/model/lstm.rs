@@ -164,13 +164,15 @@ impl CustomOp2 for LstmRecurrence {
         let g = grad_res.flatten_all()?.to_vec1::<f32>()?;
         let w = w_hh.flatten_all()?.to_vec1::<f32>()?; // [4H × H]
         let hp = saved.hp;
-        // W_hh padded to [4·hp × hp] (gate blocks hp wide, zero past H).
+        // W_hh padded to [4·hp × hp] (gate blocks hp wide, zero past H), packed once for the
+        // per-step products `dh = dP·W_hh` (kernels::matmul_packed).
         let mut wp = vec![0f32; 4 * hp * hp];
         for row in 0..4 * hid {
             let (gate, j) = (row / hid, row % hid);
             wp[(gate * hp + j) * hp..(gate * hp + j) * hp + hid]
                 .copy_from_slice(&w[row * hid..(row + 1) * hid]);
         }
+        let wp = kernels::PackedB::new(&wp, 4 * hp, hp);
         let n = b * hp;
         let mut dpp = vec![0f32; 4 * n];
         let mut dp = vec![0f32; t_len * 4 * b * hid];
@@ -197,7 +199,7 @@ impl CustomOp2 for LstmRecurrence {
             kernels::gates_bwd(&s, &dh, &mut dc, &mut dpp, b, hp);
             dh.fill(0.0);
             if t > 0 {
-                kernels::matmul_acc_par(&mut dh, &dpp, &wp, b, 4 * hp, hp);
+                kernels::matmul_packed(&mut dh, &dpp, &wp, b, true);
             }
             for r in 0..b {
                 for gate in 0..4 {

@@ -6,16 +6,20 @@
 //! Weights are packed once ([`PackedLayer::new`]) into panels of `L` hidden units (`L` = 16 on
 //! AVX-512, 8 otherwise): panel `p` is `[(input + H) × 4L]`, row `k` holding, for the units
 //! `p·L .. p·L + L`, the weights of gates i, f, g, o from input `k` (then from `h_{k − input}`),
-//! so one micro-kernel step is one broadcast of an activation and four vector FMAs per row.
+//! so one micro-kernel step is one broadcast of an activation and four vector FMAs per row
+//! ([`super::simd::rank1_updates`]).
 //! Units past H (padding up to a whole panel) have zero weights and bias: their C and h stay
 //! exactly 0, so the state buffers can use the padded width `hp` as their row stride.
 //!
-//! The loop runs panels outer and row blocks inner (a panel, 128 KB at 3×250, stays in L2
+//! The loop runs panels outer and row blocks inner (a panel, 64 KB at 3×250 on AVX2, stays in L2
 //! while every row block uses it). Rows can be split over two rayon tasks by units (each core
 //! reads half the weights) or by rows ([`Split`]). Each output element is computed by one task
 //! in one fixed order, so the result does not depend on the split. Owns no model logic.
 
-use super::{Isa, fmadd, isa, sigmoid_r, tanh_r};
+#[cfg(target_arch = "x86_64")]
+use super::simd::{Avx2, Avx512};
+use super::simd::{Portable, Simd, rank1_updates, sigmoid_v, tanh_v};
+use super::{Isa, blocks, isa};
 
 /// Weights of one LSTM layer in the micro-kernel's layout (see the module doc).
 #[derive(Debug, Clone)]
@@ -40,7 +44,7 @@ pub fn lanes() -> usize {
     lanes_for(isa())
 }
 
-fn lanes_for(i: Isa) -> usize {
+pub(super) fn lanes_for(i: Isa) -> usize {
     match i {
         Isa::Avx512 => 16,
         _ => 8,
@@ -246,7 +250,7 @@ pub fn layer_step(layer: &PackedLayer, io: LayerIo<'_>, rows: usize, split: Spli
     }
 }
 
-/// Rows `r0..r1`, panels `p0..p1`.
+/// Rows `r0..r1`, panels `p0..p1`, on the ISA's instantiation of [`run_simd`].
 ///
 /// # Safety
 /// `a` must describe buffers holding those rows and panels, and the CPU must have `isa`.
@@ -255,275 +259,110 @@ unsafe fn run(isa: Isa, a: &Args, r0: usize, r1: usize, p0: usize, p1: usize) {
     unsafe {
         match isa {
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => avx512::run(a, r0, r1, p0, p1),
+            Isa::Avx512 => run_avx512(a, r0, r1, p0, p1),
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => run_avx2(a, r0, r1, p0, p1),
-            _ => run_generic::<8, 2, false>(a, r0, r1, p0, p1),
+            _ => run_simd::<Portable, 2>(a, r0, r1, p0, p1),
         }
     }
 }
 
-/// Splits `rows` into blocks of at most `mr`, as even as possible.
-#[inline(always)]
-fn blocks(rows: usize, mr: usize) -> impl Iterator<Item = (usize, usize)> {
-    let nb = rows.div_ceil(mr);
-    let (base, extra) = (rows / nb.max(1), rows % nb.max(1));
-    (0..nb).scan(0, move |r, b| {
-        let len = base + usize::from(b < extra);
-        let start = *r;
-        *r += len;
-        Some((start, len))
-    })
-}
+// Rows per block (MR): the accumulators are 4·MR vectors, plus 4 of weights and a broadcast
+// in the 16 (AVX2) or 32 (AVX-512) vector registers.
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn run_avx2(a: &Args, r0: usize, r1: usize, p0: usize, p1: usize) {
     // SAFETY: forwarded from the caller.
-    unsafe { run_generic::<8, 3, true>(a, r0, r1, p0, p1) }
+    unsafe { run_simd::<Avx2, 3>(a, r0, r1, p0, p1) }
 }
 
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn run_avx512(a: &Args, r0: usize, r1: usize, p0: usize, p1: usize) {
+    // SAFETY: forwarded from the caller.
+    unsafe { run_simd::<Avx512, 6>(a, r0, r1, p0, p1) }
+}
+
+/// Panels outer, row blocks of at most `MR` inner (module doc).
 #[inline(always)]
-unsafe fn run_generic<const L: usize, const MR: usize, const FMA: bool>(
-    a: &Args,
-    r0: usize,
-    r1: usize,
-    p0: usize,
-    p1: usize,
-) {
+unsafe fn run_simd<V: Simd, const MR: usize>(a: &Args, r0: usize, r1: usize, p0: usize, p1: usize) {
     for p in p0..p1 {
         for (start, len) in blocks(r1 - r0, MR) {
             let row = r0 + start;
             // SAFETY: forwarded from the caller.
             unsafe {
                 match len {
-                    1 => block_generic::<L, 1, FMA>(a, row, p),
-                    2 => block_generic::<L, 2, FMA>(a, row, p),
-                    _ => block_generic::<L, MR, FMA>(a, row, p),
+                    1 => block::<V, 1>(a, row, p),
+                    2 if MR > 2 => block::<V, 2>(a, row, p),
+                    3 if MR > 3 => block::<V, 3>(a, row, p),
+                    4 if MR > 4 => block::<V, 4>(a, row, p),
+                    5 if MR > 5 => block::<V, 5>(a, row, p),
+                    _ => block::<V, MR>(a, row, p),
                 }
             }
         }
     }
 }
 
-/// The portable micro-kernel (arrays the compiler vectorises).
+/// The micro-kernel: rows `row..row + MR`, panel `p` (units `p·L..p·L + L`).
 #[inline(always)]
-#[allow(clippy::needless_range_loop)] // lanes u of four gate arrays at once
-unsafe fn block_generic<const L: usize, const MR: usize, const FMA: bool>(
-    a: &Args,
-    row: usize,
-    p: usize,
-) {
-    // SAFETY: the caller guarantees rows row..row+MR and panel p are inside the buffers.
+unsafe fn block<V: Simd, const MR: usize>(a: &Args, row: usize, p: usize) {
+    let l = V::L;
+    // SAFETY: the caller guarantees rows row..row+MR and panel p are inside the buffers, and
+    // that the CPU has V's ISA.
     unsafe {
-        let w = a.w.add(p * a.k_all * 4 * L);
-        let bias = std::slice::from_raw_parts(a.bias.add(p * 4 * L), 4 * L);
-        let mut acc = [[[0f32; L]; 4]; MR];
-        for (r, accr) in acc.iter_mut().enumerate() {
-            for (g, accg) in accr.iter_mut().enumerate() {
-                accg.copy_from_slice(&bias[g * L..(g + 1) * L]);
-                if !a.pre.is_null() {
-                    let pr = a.pre.add((row + r) * 4 * a.hp + g * a.hp + p * L);
-                    for (u, v) in accg.iter_mut().enumerate() {
-                        *v += *pr.add(u);
-                    }
+        let w = a.w.add(p * a.k_all * 4 * l);
+        let bias = a.bias.add(p * 4 * l);
+        let b0 = [
+            V::load(bias),
+            V::load(bias.add(l)),
+            V::load(bias.add(2 * l)),
+            V::load(bias.add(3 * l)),
+        ];
+        let mut acc = [b0; MR];
+        if !a.pre.is_null() {
+            for (r, accr) in acc.iter_mut().enumerate() {
+                let pr = a.pre.add((row + r) * 4 * a.hp + p * l);
+                for (g, v) in accr.iter_mut().enumerate() {
+                    *v = v.add(V::load(pr.add(g * a.hp)));
                 }
             }
         }
         // Inputs, then the recurrent state: two runs of the same rank-1 updates.
-        for (src, ld, k0, len) in [(a.x, a.ldx, 0, a.input), (a.h_prev, a.hp, a.input, a.hid)] {
-            for k in 0..len {
-                let b = std::slice::from_raw_parts(w.add((k0 + k) * 4 * L), 4 * L);
-                for (r, accr) in acc.iter_mut().enumerate() {
-                    let av = *src.add((row + r) * ld + k);
-                    for (g, accg) in accr.iter_mut().enumerate() {
-                        for (o, bv) in accg.iter_mut().zip(&b[g * L..(g + 1) * L]) {
-                            *o = fmadd::<FMA>(av, *bv, *o);
-                        }
-                    }
-                }
-            }
-        }
-        let col = p * L;
+        rank1_updates(&mut acc, a.x.add(row * a.ldx), a.ldx, w, 4 * l, a.input);
+        let wh = w.add(a.input * 4 * l);
+        rank1_updates(&mut acc, a.h_prev.add(row * a.hp), a.hp, wh, 4 * l, a.hid);
+        let col = p * l;
         for (r, accr) in acc.iter().enumerate() {
             let off = (row + r) * a.hp + col;
-            for u in 0..L {
-                let i = sigmoid_r::<FMA>(accr[0][u]);
-                let f = sigmoid_r::<FMA>(accr[1][u]);
-                let g = tanh_r::<FMA>(accr[2][u]);
-                let o = sigmoid_r::<FMA>(accr[3][u]);
-                let cp = a.c.add(off + u);
-                let cn = fmadd::<FMA>(f, *cp, i * g);
-                *cp = cn;
-                let tc = tanh_r::<FMA>(cn);
-                let h = o * tc;
-                *a.h_out.add(off + u) = h;
-                if !a.act.is_null() {
-                    let ap = a.act.add((row + r) * 4 * a.hp + col + u);
-                    *ap = i;
-                    *ap.add(a.hp) = f;
-                    *ap.add(2 * a.hp) = g;
-                    *ap.add(3 * a.hp) = o;
-                }
-                if !a.tanh_c.is_null() {
-                    *a.tanh_c.add(off + u) = tc;
-                }
-                if !a.x_next.is_null() {
-                    *a.x_next.add(off + u) = if a.mask.is_null() {
-                        h
-                    } else {
-                        h * *a.mask.add((row + r) * a.ldm + col + u)
-                    };
-                }
+            let i = sigmoid_v(accr[0]);
+            let f = sigmoid_v(accr[1]);
+            let g = tanh_v(accr[2]);
+            let o = sigmoid_v(accr[3]);
+            let cp = a.c.add(off);
+            let cn = V::fma(f, V::load(cp), i.mul(g));
+            cn.store(cp);
+            let tc = tanh_v(cn);
+            let hv = o.mul(tc);
+            hv.store(a.h_out.add(off));
+            if !a.act.is_null() {
+                let ap = a.act.add((row + r) * 4 * a.hp + col);
+                i.store(ap);
+                f.store(ap.add(a.hp));
+                g.store(ap.add(2 * a.hp));
+                o.store(ap.add(3 * a.hp));
             }
-        }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-mod avx512 {
-    use super::Args;
-    use std::arch::x86_64::*;
-
-    const L: usize = 16;
-
-    #[inline]
-    #[target_feature(enable = "avx512f,fma")]
-    fn tanh_v(x: __m512) -> __m512 {
-        // Eigen's rational tanh, the same operations in the same order as `tanh_r::<true>`.
-        let x = _mm512_min_ps(
-            _mm512_max_ps(x, _mm512_set1_ps(-7.905_311)),
-            _mm512_set1_ps(7.905_311),
-        );
-        let x2 = _mm512_mul_ps(x, x);
-        let s = _mm512_set1_ps;
-        let mut p = _mm512_fmadd_ps(x2, s(-2.760_768_5e-16), s(2.000_188e-13));
-        p = _mm512_fmadd_ps(p, x2, s(-8.604_672e-11));
-        p = _mm512_fmadd_ps(p, x2, s(5.122_297e-8));
-        p = _mm512_fmadd_ps(p, x2, s(1.485_722_4e-5));
-        p = _mm512_fmadd_ps(p, x2, s(6.372_619e-4));
-        p = _mm512_fmadd_ps(p, x2, s(4.893_524_5e-3));
-        p = _mm512_mul_ps(p, x);
-        let mut q = _mm512_fmadd_ps(x2, s(1.198_258_4e-6), s(1.185_347e-4));
-        q = _mm512_fmadd_ps(q, x2, s(2.268_434_6e-3));
-        q = _mm512_fmadd_ps(q, x2, s(4.893_525e-3));
-        _mm512_div_ps(p, q)
-    }
-
-    #[inline]
-    #[target_feature(enable = "avx512f,fma")]
-    fn sigmoid_v(x: __m512) -> __m512 {
-        let half = _mm512_set1_ps(0.5);
-        _mm512_fmadd_ps(half, tanh_v(_mm512_mul_ps(half, x)), half)
-    }
-
-    #[target_feature(enable = "avx512f,fma")]
-    pub(super) unsafe fn run(a: &Args, r0: usize, r1: usize, p0: usize, p1: usize) {
-        for p in p0..p1 {
-            for (start, len) in super::blocks(r1 - r0, 6) {
-                let row = r0 + start;
-                // SAFETY: forwarded from the caller.
-                unsafe {
-                    match len {
-                        1 => block::<1>(a, row, p),
-                        2 => block::<2>(a, row, p),
-                        3 => block::<3>(a, row, p),
-                        4 => block::<4>(a, row, p),
-                        5 => block::<5>(a, row, p),
-                        _ => block::<6>(a, row, p),
-                    }
-                }
+            if !a.tanh_c.is_null() {
+                tc.store(a.tanh_c.add(off));
             }
-        }
-    }
-
-    #[inline]
-    #[target_feature(enable = "avx512f,fma")]
-    #[allow(clippy::needless_range_loop)] // gate g of accumulators and weights together
-    unsafe fn block<const MR: usize>(a: &Args, row: usize, p: usize) {
-        // SAFETY: the caller guarantees rows row..row+MR and panel p are inside the buffers.
-        unsafe {
-            let w = a.w.add(p * a.k_all * 4 * L);
-            let bias = a.bias.add(p * 4 * L);
-            let b0 = [
-                _mm512_loadu_ps(bias),
-                _mm512_loadu_ps(bias.add(L)),
-                _mm512_loadu_ps(bias.add(2 * L)),
-                _mm512_loadu_ps(bias.add(3 * L)),
-            ];
-            let mut acc = [b0; MR];
-            if !a.pre.is_null() {
-                for (r, accr) in acc.iter_mut().enumerate() {
-                    let pr = a.pre.add((row + r) * 4 * a.hp + p * L);
-                    for g in 0..4 {
-                        accr[g] = _mm512_add_ps(accr[g], _mm512_loadu_ps(pr.add(g * a.hp)));
-                    }
-                }
-            }
-            let x = a.x.add(row * a.ldx);
-            for k in 0..a.input {
-                let wk = w.add(k * 4 * L);
-                let wv = [
-                    _mm512_loadu_ps(wk),
-                    _mm512_loadu_ps(wk.add(L)),
-                    _mm512_loadu_ps(wk.add(2 * L)),
-                    _mm512_loadu_ps(wk.add(3 * L)),
-                ];
-                for (r, accr) in acc.iter_mut().enumerate() {
-                    let av = _mm512_set1_ps(*x.add(r * a.ldx + k));
-                    for g in 0..4 {
-                        accr[g] = _mm512_fmadd_ps(av, wv[g], accr[g]);
-                    }
-                }
-            }
-            let h = a.h_prev.add(row * a.hp);
-            let wh = w.add(a.input * 4 * L);
-            for k in 0..a.hid {
-                let wk = wh.add(k * 4 * L);
-                let wv = [
-                    _mm512_loadu_ps(wk),
-                    _mm512_loadu_ps(wk.add(L)),
-                    _mm512_loadu_ps(wk.add(2 * L)),
-                    _mm512_loadu_ps(wk.add(3 * L)),
-                ];
-                for (r, accr) in acc.iter_mut().enumerate() {
-                    let av = _mm512_set1_ps(*h.add(r * a.hp + k));
-                    for g in 0..4 {
-                        accr[g] = _mm512_fmadd_ps(av, wv[g], accr[g]);
-                    }
-                }
-            }
-            let col = p * L;
-            for (r, accr) in acc.iter().enumerate() {
-                let off = (row + r) * a.hp + col;
-                let i = sigmoid_v(accr[0]);
-                let f = sigmoid_v(accr[1]);
-                let g = tanh_v(accr[2]);
-                let o = sigmoid_v(accr[3]);
-                let cp = a.c.add(off);
-                let cn = _mm512_fmadd_ps(f, _mm512_loadu_ps(cp), _mm512_mul_ps(i, g));
-                _mm512_storeu_ps(cp, cn);
-                let tc = tanh_v(cn);
-                let hv = _mm512_mul_ps(o, tc);
-                _mm512_storeu_ps(a.h_out.add(off), hv);
-                if !a.act.is_null() {
-                    let ap = a.act.add((row + r) * 4 * a.hp + col);
-                    _mm512_storeu_ps(ap, i);
-                    _mm512_storeu_ps(ap.add(a.hp), f);
-                    _mm512_storeu_ps(ap.add(2 * a.hp), g);
-                    _mm512_storeu_ps(ap.add(3 * a.hp), o);
-                }
-                if !a.tanh_c.is_null() {
-                    _mm512_storeu_ps(a.tanh_c.add(off), tc);
-                }
-                if !a.x_next.is_null() {
-                    let xv = if a.mask.is_null() {
-                        hv
-                    } else {
-                        _mm512_mul_ps(hv, _mm512_loadu_ps(a.mask.add((row + r) * a.ldm + col)))
-                    };
-                    _mm512_storeu_ps(a.x_next.add(off), xv);
-                }
+            if !a.x_next.is_null() {
+                let xv = if a.mask.is_null() {
+                    hv
+                } else {
+                    hv.mul(V::load(a.mask.add((row + r) * a.ldm + col)))
+                };
+                xv.store(a.x_next.add(off));
             }
         }
     }
@@ -624,22 +463,6 @@ mod tests {
                         );
                         assert_eq!(x_next[j], h_out[j] * mask[j], "x_next {what}");
                     }
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn row_blocks_cover_the_rows_evenly() {
-        for rows in 1..40 {
-            for mr in 1..8 {
-                let b: Vec<_> = blocks(rows, mr).collect();
-                assert_eq!(b.iter().map(|x| x.1).sum::<usize>(), rows);
-                assert!(b.iter().all(|x| x.1 >= 1 && x.1 <= mr));
-                let mut next = 0;
-                for (s, l) in b {
-                    assert_eq!(s, next);
-                    next += l;
                 }
             }
         }
