@@ -562,6 +562,17 @@ mod tests {
         assert!(worst < 4e-7, "worst {worst}");
     }
 
+    /// `a` `[m × k]` and `b` `[k × n]` with values in [−1, 1].
+    fn operands(m: usize, k: usize, n: usize) -> (Vec<f32>, Vec<f32>) {
+        let a = (0..m * k)
+            .map(|i| ((i * 37 % 101) as f32 - 50.0) / 50.0)
+            .collect();
+        let b = (0..k * n)
+            .map(|i| ((i * 53 % 97) as f32 - 48.0) / 48.0)
+            .collect();
+        (a, b)
+    }
+
     #[test]
     fn matmul_matches_naive() {
         for &(m, k, n) in &[
@@ -571,12 +582,7 @@ mod tests {
             (32, 250, 1000),
             (9, 7, 130),
         ] {
-            let a: Vec<f32> = (0..m * k)
-                .map(|i| ((i * 37 % 101) as f32 - 50.0) / 50.0)
-                .collect();
-            let b: Vec<f32> = (0..k * n)
-                .map(|i| ((i * 53 % 97) as f32 - 48.0) / 48.0)
-                .collect();
+            let (a, b) = operands(m, k, n);
             let mut out: Vec<f32> = (0..m * n).map(|i| (i % 7) as f32).collect();
             let mut naive = out.clone();
             for i in 0..m {
@@ -617,12 +623,7 @@ mod tests {
     #[test]
     fn packed_product_equals_matmul_acc() {
         for &(m, k, n) in &[(1, 3, 5), (8, 1024, 256), (7, 33, 70), (3, 16, 32)] {
-            let a: Vec<f32> = (0..m * k)
-                .map(|i| ((i * 37 % 101) as f32 - 50.0) / 50.0)
-                .collect();
-            let b: Vec<f32> = (0..k * n)
-                .map(|i| ((i * 53 % 97) as f32 - 48.0) / 48.0)
-                .collect();
+            let (a, b) = operands(m, k, n);
             let init: Vec<f32> = (0..m * n).map(|i| (i % 7) as f32).collect();
             let (mut x, mut y) = (init.clone(), init);
             matmul_acc(&mut x, &a, &b, m, k, n);
