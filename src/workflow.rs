@@ -263,6 +263,7 @@ pub fn train_on(
         .unwrap_or_else(|| "unknown".into());
     let meta = ModelMeta {
         format_version: FORMAT_VERSION,
+        architecture: fitted.weights.architecture(),
         spec: fitted.weights.spec,
         outputs: file.data.outputs,
         dof_names: file
@@ -298,7 +299,8 @@ pub fn train_on(
             "seconds": fitted.seconds,
             "config": file,
             "history": fitted.history.iter().map(|e| serde_json::json!({
-                "epoch": e.epoch, "train_loss": e.train_loss, "val_loss": e.val_loss, "seconds": e.seconds
+                "epoch": e.epoch, "train_loss": e.train_loss, "val_loss": e.val_loss, "seconds": e.seconds,
+                "learning_rate": e.learning_rate
             })).collect::<Vec<_>>(),
         }),
         calibration: None,

@@ -91,6 +91,7 @@ impl Meta {
             seed: self.seed,
             shuffle: false,
             checkpoint_every: 0,
+            ..TrainConfig::default()
         }
     }
 }

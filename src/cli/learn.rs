@@ -12,17 +12,44 @@ use indicatif::{ProgressBar, ProgressStyle};
 #[derive(Debug, Args)]
 pub struct TrainArgs {
     /// Training file (TOML: [data], [train], [ensemble], [baseline]).
-    #[arg(long)]
-    pub config: PathBuf,
+    #[arg(long, required_unless_present = "from", conflicts_with = "from")]
+    pub config: Option<PathBuf>,
     /// Directory of training voyages (.mcap); a seeded share is held out for validation.
+    /// With --from: the ship's own recordings (the daemon's MCAP files), the latest held out.
     #[arg(long)]
     pub voyages: PathBuf,
-    /// Model directory to write (weights.safetensors + model.json).
-    #[arg(long)]
-    pub out: PathBuf,
+    /// Model directory to write (weights.safetensors + model.json); with --from, default the
+    /// model itself (updated in place, only if the update scores better).
+    #[arg(long, required_unless_present = "from")]
+    pub out: Option<PathBuf>,
     /// Continue from OUT/checkpoint.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "from")]
     pub resume: bool,
+    /// Onboard update: fine-tune this model on --voyages instead of training a new one.
+    #[arg(long)]
+    pub from: Option<PathBuf>,
+    #[command(flatten)]
+    pub fine_tune: FineTuneArgs,
+}
+
+/// The settings of `train --from` (defaults: [`crate::train::finetune::FineTuneConfig`]).
+#[derive(Debug, Args)]
+pub struct FineTuneArgs {
+    /// With --from: epochs at most.
+    #[arg(long, requires = "from", default_value_t = 20)]
+    pub epochs: usize,
+    /// With --from: Adam's learning rate.
+    #[arg(long, requires = "from", default_value_t = 1e-4)]
+    pub learning_rate: f64,
+    /// With --from: share of the recordings, the latest by data time, held out to score on.
+    #[arg(long, requires = "from", default_value_t = 0.25)]
+    pub holdout: f64,
+    /// With --from: windows the recordings are cut into (s).
+    #[arg(long, requires = "from", default_value_t = 360.0)]
+    pub window_s: f64,
+    /// With --from: seed of shuffling and dropout masks.
+    #[arg(long, requires = "from", default_value_t = 0)]
+    pub seed: u64,
 }
 
 #[derive(Debug, Args)]
@@ -186,18 +213,95 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     Ok(())
 }
 
-pub fn train(a: TrainArgs) -> Result<()> {
-    use crate::workflow::{TrainFile, train_model};
-    let file = TrainFile::load(&a.config)?;
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let ckpt = a.out.join("checkpoint");
-    let pb = ProgressBar::new(file.train.epochs as u64);
+fn epoch_bar(epochs: usize, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(epochs as u64);
     pb.set_style(
-        ProgressStyle::with_template(
-            "train [{elapsed_precise}] {wide_bar} epoch {pos}/{len} {msg} (eta {eta})",
-        )
+        ProgressStyle::with_template(&format!(
+            "{what} [{{elapsed_precise}}] {{wide_bar}} epoch {{pos}}/{{len}} {{msg}} (eta {{eta}})"
+        ))
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    pb
+}
+
+fn show_epoch(pb: &ProgressBar, e: &crate::train::fit::EpochReport) {
+    pb.set_position(e.epoch as u64);
+    pb.set_message(format!(
+        "loss {:.4} val {} lr {:.1e}",
+        e.train_loss,
+        e.val_loss.map_or("-".into(), |v| format!("{v:.4}")),
+        e.learning_rate
+    ));
+    tracing::debug!(epoch = e.epoch, loss = e.train_loss, val = ?e.val_loss, "epoch");
+}
+
+/// `train --from MODEL`: the onboard update.
+fn fine_tune(a: &TrainArgs, from: &Path) -> Result<()> {
+    use crate::train::finetune::{FineTuneConfig, fine_tune};
+    let model = crate::model::dir::load(from)?;
+    let voyages = crate::train::dataset::load_voyages(&[&a.voyages])?;
+    let f = &a.fine_tune;
+    let cfg = FineTuneConfig {
+        epochs: f.epochs,
+        learning_rate: f.learning_rate,
+        holdout_fraction: f.holdout,
+        window_s: f.window_s,
+        seed: f.seed,
+        ..FineTuneConfig::default()
+    };
+    let pb = epoch_bar(cfg.epochs, "fine-tune");
+    let out = fine_tune(&model, &voyages, &cfg, &mut |e| show_epoch(&pb, &e))?;
+    pb.finish_and_clear();
+    let names = &model.meta.dof_names;
+    let row = |s: &crate::train::finetune::Score| {
+        let cells: Vec<String> = names
+            .iter()
+            .zip(&s.rms)
+            .zip(&model.meta.dof_units)
+            .map(|((n, v), u)| format!("{n} {v:.4} {u}"))
+            .collect();
+        format!("loss {:.5}  RMS {}", s.loss, cells.join(", "))
+    };
+    println!(
+        "fine-tuned on {} windows of {} steps, scored on {} held-out windows of the latest recording(s) {}; {} epochs (best {}), {:.0} s",
+        out.fit_windows,
+        out.window_steps,
+        out.held_windows,
+        out.held_out.join(", "),
+        out.fitted.epochs_run,
+        out.fitted.best_epoch,
+        out.fitted.seconds
+    );
+    println!("  before: {}", row(&out.before));
+    println!("  after:  {}", row(&out.after));
+    let dest = a.out.as_deref().unwrap_or(from);
+    if out.improved {
+        crate::model::dir::save(dest, &out.files)?;
+        println!(
+            "updated model written to {} (its σ calibration was dropped: run `shipcast calibrate`)",
+            dest.display()
+        );
+    } else {
+        println!(
+            "not written: the update does not score better on the held-out recordings ({:.5} ≥ {:.5})",
+            out.after.loss, out.before.loss
+        );
+    }
+    Ok(())
+}
+
+pub fn train(a: TrainArgs) -> Result<()> {
+    use crate::workflow::{TrainFile, train_model};
+    if let Some(from) = &a.from {
+        return fine_tune(&a, from);
+    }
+    let (Some(config), Some(out)) = (&a.config, &a.out) else {
+        anyhow::bail!("train needs --config and --out (or --from MODEL for an onboard update)");
+    };
+    let file = TrainFile::load(config)?;
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let ckpt = out.join("checkpoint");
+    let pb = epoch_bar(file.train.epochs, "train");
     let command: Vec<String> = std::env::args().collect();
     let (files, fitted, split) = train_model(
         &a.voyages,
@@ -205,21 +309,14 @@ pub fn train(a: TrainArgs) -> Result<()> {
         Some(&ckpt),
         a.resume,
         &command.join(" "),
-        &mut |e| {
-            pb.set_position(e.epoch as u64);
-            pb.set_message(format!(
-                "loss {:.4} val {}",
-                e.train_loss,
-                e.val_loss.map_or("-".into(), |v| format!("{v:.4}"))
-            ));
-            tracing::debug!(epoch = e.epoch, loss = e.train_loss, val = ?e.val_loss, "epoch");
-        },
+        &mut |e| show_epoch(&pb, &e),
     )?;
     pb.finish_and_clear();
-    crate::model::dir::save(&a.out, &files)?;
+    crate::model::dir::save(&out, &files)?;
     println!(
-        "model written to {}: {} fit + {} validation voyages, {} epochs (best {} with validation loss {:.4}{}), {:.0} s",
-        a.out.display(),
+        "model written to {} ({}): {} fit + {} validation voyages, {} epochs (best {} with validation loss {:.4}{}), {:.0} s",
+        out.display(),
+        files.meta.architecture.as_str(),
         split.train.runs,
         split.val.runs,
         fitted.epochs_run,
@@ -302,6 +399,10 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
         &a.out,
         Some(a.run.warmup_s),
     )?;
+    if let Some(svg) = crate::eval::report::loss_curve(&model.meta.training) {
+        let p = a.out.join("loss.svg");
+        std::fs::write(&p, svg).with_context(|| format!("writing {}", p.display()))?;
+    }
     println!(
         "{} voyages, {} members, predicted in {predict_s:.1} s; report in {}",
         preds.len(),

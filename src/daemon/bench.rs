@@ -219,6 +219,7 @@ pub fn synthetic_model(probes: usize) -> Result<Model, ModelError> {
     let outputs = Outputs::CourseKeeping;
     let meta = ModelMeta {
         format_version: FORMAT_VERSION,
+        architecture: Default::default(),
         spec,
         outputs,
         dof_names: outputs.names().iter().map(|s| s.to_string()).collect(),

@@ -316,6 +316,68 @@ impl Report {
     }
 }
 
+/// The training's loss curve from a model's training record (`model.json` `training.history`:
+/// `train_loss` and `val_loss` per `epoch`) as an SVG, log-scale loss; `None` when the record
+/// has no history. The file `loss.svg` of an evaluation folder.
+pub fn loss_curve(training: &serde_json::Value) -> Option<String> {
+    use crate::plot::{Chart, Series, XAxis, YScale, charts};
+    let history = training.get("history")?.as_array()?;
+    let field = |e: &serde_json::Value, k: &str| e.get(k).and_then(|v| v.as_f64());
+    let epochs: Vec<f64> = history.iter().filter_map(|e| field(e, "epoch")).collect();
+    if epochs.is_empty() || epochs.len() != history.len() {
+        return None;
+    }
+    let col = |k: &str| -> Vec<f64> {
+        history
+            .iter()
+            .map(|e| field(e, k).unwrap_or(f64::NAN))
+            .collect()
+    };
+    let (train, val, lr) = (col("train_loss"), col("val_loss"), col("learning_rate"));
+    let best = training.get("best_epoch").and_then(|v| v.as_u64());
+    let note = best.map_or(String::new(), |b| format!("best epoch {b}"));
+    let mut loss = Chart {
+        ylabel: "MSE (standardised)",
+        xlabel: "epoch",
+        note: &note,
+        series: vec![
+            Series {
+                label: "training (dropout on)",
+                x: &epochs,
+                y: &train,
+                color: "#1f77b4",
+            },
+            Series {
+                label: "validation",
+                x: &epochs,
+                y: &val,
+                color: "#d62728",
+            },
+        ],
+        yscale: YScale::Log10,
+        ..Chart::default()
+    };
+    if val.iter().all(|v| !v.is_finite()) {
+        loss.series.pop();
+    }
+    let mut panels = vec![loss];
+    if lr.iter().any(|v| v.is_finite() && *v > 0.0) {
+        panels.push(Chart {
+            ylabel: "learning rate",
+            xlabel: "epoch",
+            series: vec![Series {
+                label: "",
+                x: &epochs,
+                y: &lr,
+                color: "#555",
+            }],
+            yscale: YScale::Log10,
+            ..Chart::default()
+        });
+    }
+    Some(charts("Training loss by epoch", XAxis::Shared, &panels))
+}
+
 /// For a study: the median L2 per DoF of predictions without writing anything.
 pub fn median_l2(predictions: &[VoyagePrediction], dofs: &Dofs) -> Result<Vec<f64>, EvalError> {
     validate_all(predictions, dofs)?;
@@ -324,4 +386,23 @@ pub fn median_l2(predictions: &[VoyagePrediction], dofs: &Dofs) -> Result<Vec<f6
         .iter()
         .map(|s| s.l2.median)
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn loss_curve_draws_both_losses_and_the_rate() {
+        let t = serde_json::json!({
+            "best_epoch": 2,
+            "history": [
+                {"epoch": 1, "train_loss": 0.5, "val_loss": 0.4, "learning_rate": 1e-3},
+                {"epoch": 2, "train_loss": 0.2, "val_loss": 0.1, "learning_rate": 1e-3},
+                {"epoch": 3, "train_loss": 0.1, "val_loss": 0.15, "learning_rate": 5e-4},
+            ]
+        });
+        let svg = super::loss_curve(&t).unwrap();
+        assert_eq!(svg.matches("<polyline").count(), 3, "{svg}");
+        assert!(svg.contains("validation") && svg.contains("best epoch 2"));
+        assert!(super::loss_curve(&serde_json::json!({"epochs": 3})).is_none());
+    }
 }

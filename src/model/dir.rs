@@ -1,5 +1,5 @@
 //! The model directory: `weights.safetensors` (f32, PyTorch's names and layout) and
-//! `model.json` (architecture, outputs and their names and units, probe layout, frame mode and
+//! `model.json` (architecture — `architecture`, absent for the paper's pure LSTM, and `spec` —, outputs and their names and units, probe layout, frame mode and
 //! estimated frame, scalers, scenario, a hash of the training voyages, free training info and a
 //! format version), and optionally the σ calibration by lead time ([`Calibration`], written by
 //! `shipcast calibrate`). Loading validates all of it and names what is wrong and where; a
@@ -12,7 +12,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::{ModelError, Spec, Weights};
+use super::{Architecture, ModelError, Spec, Weights};
 use crate::features::{Outputs, Scaler};
 use crate::frame::{FrameMode, Track};
 use crate::probes::ProbeLayout;
@@ -28,6 +28,10 @@ pub const META_FILE: &str = "model.json";
 pub struct ModelMeta {
     /// Format of the directory; this build reads [`FORMAT_VERSION`].
     pub format_version: u32,
+    /// `lstm` (the paper's; also what a `model.json` without the field is) or `lstm_fir` (the
+    /// LSTM plus a linear FIR path, `linear.*` tensors in the weights).
+    #[serde(default, skip_serializing_if = "Architecture::is_lstm")]
+    pub architecture: Architecture,
     pub spec: Spec,
     pub outputs: Outputs,
     /// One name per output, e.g. `"heave"`.
@@ -221,10 +225,28 @@ impl ModelMeta {
     }
 }
 
+/// The weights' architecture against `model.json`'s.
+fn check_architecture(meta: &ModelMeta, w: &Weights) -> Result<(), String> {
+    if w.architecture() != meta.architecture {
+        return Err(format!(
+            "{META_FILE} says architecture {}, {WEIGHTS_FILE} holds {} (linear.* tensors {})",
+            meta.architecture.as_str(),
+            w.architecture().as_str(),
+            if w.linear.is_some() {
+                "present"
+            } else {
+                "absent"
+            }
+        ));
+    }
+    Ok(())
+}
+
 /// Writes `model.json` and `weights.safetensors` into `dir` (created if missing), after
 /// validating them.
 pub fn save(dir: &Path, files: &ModelFiles) -> Result<(), ModelError> {
     files.meta.validate().map_err(|m| dir_err(dir, m))?;
+    check_architecture(&files.meta, &files.weights).map_err(|m| dir_err(dir, m))?;
     if files.weights.spec != files.meta.spec {
         return Err(dir_err(
             dir,
@@ -262,6 +284,7 @@ pub fn load(dir: &Path) -> Result<ModelFiles, ModelError> {
         ModelError::Weights { path, msg } => dir_err(dir, format!("{path}: {msg}")),
         other => dir_err(dir, other.to_string()),
     })?;
+    check_architecture(&meta, &weights).map_err(|m| dir_err(dir, m))?;
     Ok(ModelFiles { meta, weights })
 }
 
@@ -280,6 +303,7 @@ mod tests {
         };
         let meta = ModelMeta {
             format_version: 1,
+            architecture: Architecture::Lstm,
             spec,
             outputs: Outputs::CourseKeeping,
             dof_names: ["u", "v", "heave", "roll", "pitch", "yaw"]
@@ -355,6 +379,44 @@ mod tests {
         let s = sample();
         save(d.path(), &s).unwrap();
         assert_eq!(load(d.path()).unwrap(), s);
+    }
+
+    #[test]
+    fn lstm_fir_round_trips_and_old_model_json_loads_as_pure_lstm() {
+        let d = tempfile::tempdir().unwrap();
+        let mut s = sample();
+        // The pure LSTM writes no `architecture` (its model.json is as before the field).
+        save(d.path(), &s).unwrap();
+        let text = std::fs::read_to_string(d.path().join(META_FILE)).unwrap();
+        assert!(!text.contains("architecture"), "{text}");
+        assert_eq!(
+            load(d.path()).unwrap().meta.architecture,
+            Architecture::Lstm
+        );
+        let mut lin = crate::model::linear::LinearWeights::zeros(3, 6, 5);
+        lin.weight[7] = 0.25;
+        lin.bias[2] = -1.5;
+        s.weights.linear = Some(lin);
+        s.meta.architecture = Architecture::LstmFir;
+        save(d.path(), &s).unwrap();
+        let text = std::fs::read_to_string(d.path().join(META_FILE)).unwrap();
+        assert!(text.contains(r#""architecture": "lstm_fir""#), "{text}");
+        assert_eq!(load(d.path()).unwrap(), s);
+        // Weights and model.json that disagree are refused, both ways, naming both files.
+        let e = load_err(|p| {
+            save(p, &s).unwrap();
+            edit_meta(p, |v| {
+                drop(v.as_object_mut().unwrap().remove("architecture"))
+            })
+        });
+        assert!(
+            e.contains("model.json says architecture lstm, weights.safetensors holds lstm_fir"),
+            "{e}"
+        );
+        let e = load_err(|p| edit_meta(p, |v| v["architecture"] = "lstm_fir".into()));
+        assert!(e.contains("says architecture lstm_fir"), "{e}");
+        let e = load_err(|p| edit_meta(p, |v| v["architecture"] = "gru".into()));
+        assert!(e.contains("unknown variant `gru`"), "{e}");
     }
 
     #[test]

@@ -41,6 +41,8 @@ pub struct Prepared {
     head_w_p: Vec<f32>,
     /// How the fused layer steps use the two cores (default [`Split::Units`]).
     pub split: Split,
+    /// The linear path of an `lstm_fir` model (hook: [`super::linear::advance`]).
+    pub linear: Option<super::linear::PreparedLinear>,
 }
 
 impl Prepared {
@@ -79,6 +81,7 @@ impl Prepared {
                 m
             },
             split: Split::Units,
+            linear: w.linear.as_ref().map(super::linear::PreparedLinear::new),
         }
     }
 
@@ -200,6 +203,9 @@ pub struct EnsembleState {
     /// before it existed read as per step).
     #[serde(default)]
     pub rollout_masks: RolloutMasks,
+    /// The linear path's input history (`lstm_fir` models; created at the first step).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub linear: Option<super::linear::History>,
 }
 
 impl EnsembleState {
@@ -223,6 +229,7 @@ impl EnsembleState {
             h,
             rngs: (0..members).map(|m| member_rng(seed, m)).collect(),
             rollout_masks: RolloutMasks::PerStep,
+            linear: None,
         })
     }
 
@@ -289,6 +296,8 @@ pub fn step(state: &mut EnsembleState, w: &Prepared, x_t: &[f32]) -> Result<Vec<
     let mc = state.monte_carlo();
     e.step(&mut state.rngs, w, mc, x_t, &mut y);
     e.store(state);
+    let n = state.members;
+    super::linear::advance(&mut state.linear, w.linear.as_ref(), x_t, n, &mut y)?;
     state.ticks += 1;
     Ok(y)
 }
@@ -549,6 +558,7 @@ pub fn step_reference(
         out.extend_from_slice(&w.head_b);
     }
     kernels::matmul_acc(&mut out, &inp, &w.head_w_t, n, hid, s.outputs);
+    super::linear::advance(&mut state.linear, w.linear.as_ref(), x_t, n, &mut out)?;
     state.ticks += 1;
     Ok(out)
 }
@@ -691,8 +701,11 @@ pub fn rollout(
     let mut mean = vec![0f32; steps * o];
     let mut std = vec![0f32; steps * o];
     let mut y = vec![0f32; n * o];
+    let mut linear = state.linear.clone();
     for t in 0..steps {
-        e.step(&mut rngs, w, mc, &x[t * s.input..(t + 1) * s.input], &mut y);
+        let x_t = &x[t * s.input..(t + 1) * s.input];
+        e.step(&mut rngs, w, mc, x_t, &mut y);
+        super::linear::advance(&mut linear, w.linear.as_ref(), x_t, n, &mut y)?;
         summarise(
             &y,
             n,
@@ -755,6 +768,7 @@ pub fn rollout_closed(
     let mut ys = vec![0f32; steps * n * o];
     let mut mean = vec![0f32; steps * o];
     let mut std = vec![0f32; steps * o];
+    let mut linear = state.linear.clone();
     for t in 0..steps {
         let (done, rest) = ys.split_at_mut(t * n * o);
         let y_prev = if t == 0 {
@@ -770,6 +784,7 @@ pub fn rollout_closed(
         }
         let y = &mut rest[..n * o];
         e.step(&mut rngs, w, mc, &x, y);
+        super::linear::advance(&mut linear, w.linear.as_ref(), &x, n, y)?;
         summarise(
             y,
             n,

@@ -7,15 +7,18 @@
 //! not own the training loop (`train::fit`), datasets or scalers (`train::dataset`), nor the
 //! frame and probes whose settings the model directory merely records.
 //!
-//! The network: `layers` LSTM layers (gates i, f, g, o; `C_t = f∘C_{t−1} + i∘g`,
+//! The network ([`Architecture::Lstm`], the paper's): `layers` LSTM layers (gates i, f, g, o; `C_t = f∘C_{t−1} + i∘g`,
 //! `h_t = o∘tanh(C_t)`), a dropout layer after *each* LSTM layer (the paper's; PyTorch's
 //! `nn.LSTM` only drops between layers), then a dense linear head to `outputs`.
+//! [`Architecture::LstmFir`] adds a linear FIR path over the inputs ([`linear`]) to the head's
+//! outputs: the LSTM learns what the least-squares linear response misses.
 
 pub mod adam;
 pub mod bench;
 pub mod dir;
 pub mod ensemble;
 pub mod kernels;
+pub mod linear;
 pub mod lstm;
 
 use std::collections::HashMap;
@@ -127,6 +130,34 @@ impl Spec {
     }
 }
 
+/// Which network a model is, recorded in `model.json` (`architecture`; absent: the paper's
+/// pure LSTM) and chosen by `[train] architecture`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Architecture {
+    /// The paper's: LSTM layers and a dense head.
+    #[default]
+    Lstm,
+    /// The LSTM and head plus a linear FIR path over the standardised inputs (`linear.*`
+    /// tensors, [`linear::LinearWeights`]), its output added to the head's.
+    LstmFir,
+}
+
+impl Architecture {
+    /// The name in configs and `model.json`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Architecture::Lstm => "lstm",
+            Architecture::LstmFir => "lstm_fir",
+        }
+    }
+
+    /// True for the paper's pure LSTM (what `model.json` means without the field).
+    pub fn is_lstm(&self) -> bool {
+        *self == Architecture::Lstm
+    }
+}
+
 /// Weights of one LSTM layer, row-major, PyTorch layout (gate blocks i, f, g, o of `hidden` rows).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LayerWeights {
@@ -149,6 +180,8 @@ pub struct Weights {
     pub head_w: Vec<f32>,
     /// `[outputs]`
     pub head_b: Vec<f32>,
+    /// The linear path of [`Architecture::LstmFir`]; `None` for the pure LSTM.
+    pub linear: Option<linear::LinearWeights>,
 }
 
 /// Named tensors as read from a file: name → (shape, f32 data).
@@ -220,10 +253,12 @@ impl Weights {
             layers,
             head_w,
             head_b,
+            linear: None,
         })
     }
 
-    /// Named tensors in [`Spec::tensor_shapes`] order, borrowing the data.
+    /// Named tensors in [`Spec::tensor_shapes`] order, then the linear path's (when present),
+    /// borrowing the data.
     pub fn named(&self) -> Vec<(String, Vec<usize>, &[f32])> {
         let shapes = self.spec.tensor_shapes();
         let mut data: Vec<&[f32]> = Vec::with_capacity(shapes.len());
@@ -232,15 +267,37 @@ impl Weights {
         }
         data.push(&self.head_w);
         data.push(&self.head_b);
-        shapes
+        let mut out: Vec<_> = shapes
             .into_iter()
             .zip(data)
             .map(|((n, s), d)| (n, s, d))
-            .collect()
+            .collect();
+        if let Some(l) = &self.linear {
+            out.extend(l.named());
+        }
+        out
+    }
+
+    /// The architecture these weights are.
+    pub fn architecture(&self) -> Architecture {
+        match self.linear {
+            Some(_) => Architecture::LstmFir,
+            None => Architecture::Lstm,
+        }
+    }
+
+    /// The LSTM and head alone (the linear path dropped).
+    pub fn without_linear(&self) -> Weights {
+        Weights {
+            linear: None,
+            ..self.clone()
+        }
     }
 
     /// Builds weights from named tensors, checking that exactly the expected names are present
-    /// with the expected shapes and only finite values. `path` names the source in messages.
+    /// with the expected shapes and only finite values; the `linear.*` tensors, when present,
+    /// make the linear path ([`linear::LinearWeights::take`]). `path` names the source in
+    /// messages.
     pub fn from_named(
         spec: &Spec,
         mut tensors: NamedTensors,
@@ -289,11 +346,12 @@ impl Weights {
         }
         let head_w = next()?;
         let head_b = next()?;
+        let linear = linear::LinearWeights::take(&mut tensors, spec).map_err(err)?;
         if !tensors.is_empty() {
             let mut extra: Vec<_> = tensors.keys().cloned().collect();
             extra.sort();
             return Err(err(format!(
-                "unexpected tensor(s) {} (a model with {} layer(s) has only lstm.*_l0..l{} and head.*)",
+                "unexpected tensor(s) {} (a model with {} layer(s) has only lstm.*_l0..l{}, head.* and linear.*)",
                 extra.join(", "),
                 spec.layers,
                 spec.layers - 1
@@ -304,6 +362,7 @@ impl Weights {
             layers,
             head_w,
             head_b,
+            linear,
         })
     }
 
@@ -329,7 +388,7 @@ impl Weights {
 
     /// Largest absolute difference to `other` over all tensors (∞ if the specs differ).
     pub fn max_abs_diff(&self, other: &Weights) -> f32 {
-        if self.spec != other.spec {
+        if self.spec != other.spec || self.linear.is_some() != other.linear.is_some() {
             return f32::INFINITY;
         }
         self.named()

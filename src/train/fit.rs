@@ -1,13 +1,17 @@
 //! The training loop: Adam on the MSE loss over shuffled mini-batches of whole sequences,
-//! validation after every epoch, early stopping that keeps the best-validation weights,
+//! validation after every epoch, a learning rate reduced on plateaus of the validation loss
+//! (`lr_patience`), early stopping that keeps the best-validation weights,
 //! checkpoints (weights, best weights, optimiser state, generator state, history) and an exact
 //! resume, all from one seed: the same data, config and seed give the same model bit for bit.
+//! Checkpoints are [`crate::train::checkpoint`]'s. Either architecture ([`Architecture`]): for `lstm_fir` the linear path starts from the
+//! least-squares FIR fit on the training set ([`Fir::fit`], the baseline's) and trains with the
+//! LSTM at `linear_lr_scale` times the learning rate. [`fit_from`] continues from given
+//! weights (the onboard fine-tuning).
 //!
 //! Owns no dataset assembly or scaling (`train::dataset`), no progress bar (the CLI draws one
 //! from [`EpochReport`]s) and no model directory (`model::dir`).
 
-use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use candle_core::{Device, Tensor};
@@ -16,11 +20,15 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::eval::baseline::{Fir, FirConfig};
 use crate::model::adam::{Adam, AdamConfig};
-use crate::model::ensemble::RngState;
-use crate::model::lstm::{Network, fill_dropout_mask, gather_time_major};
-use crate::model::{ModelError, NamedTensors, Spec, Weights, read_safetensors};
+use crate::model::linear::LinearWeights;
+use crate::model::lstm::{fill_dropout_mask, gather_time_major};
+use crate::model::{Architecture, ModelError, Spec, Weights};
+pub use crate::train::checkpoint::{CHECKPOINT_JSON, CHECKPOINT_TENSORS};
+use crate::train::checkpoint::{read_checkpoint, write_checkpoint};
 use crate::train::dataset::{Dataset, split_indices};
+use crate::train::hybrid::Hybrid;
 
 /// Training settings (the `[training]` table of a training config).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -57,6 +65,48 @@ pub struct TrainConfig {
     /// Default 10.
     #[serde(default = "d_ckpt")]
     pub checkpoint_every: usize,
+    /// `lstm` (the paper's, default) or `lstm_fir` (plus a linear FIR path over the inputs,
+    /// added to the head's outputs).
+    #[serde(default)]
+    pub architecture: Architecture,
+    /// `lstm_fir`: the FIR's largest lag in steps (`fir_lags + 1` taps per probe). Default 40
+    /// (20 s at 0.5 s, the baseline's).
+    #[serde(default = "d_fir_lags")]
+    pub fir_lags: usize,
+    /// `lstm_fir`: the relative ridge λ of the initial least-squares fit
+    /// ([`crate::eval::baseline`]). Default 1e-6.
+    #[serde(default = "d_fir_ridge")]
+    pub fir_ridge: f64,
+    /// `lstm_fir`: the linear path's learning rate as a multiple of the LSTM's, in [0, 1]
+    /// (0 keeps the least-squares fit). Default 0.1.
+    #[serde(default = "d_linear_lr_scale")]
+    pub linear_lr_scale: f64,
+    /// Multiply the learning rate by `lr_factor` after this many epochs without a better
+    /// validation loss (and again after as many more); 0 = a constant rate. Default 0.
+    #[serde(default)]
+    pub lr_patience: usize,
+    /// The plateau's factor, in (0, 1). Default 0.5.
+    #[serde(default = "d_lr_factor")]
+    pub lr_factor: f64,
+    /// The learning rate is never reduced below this (> 0). Default 1e-5.
+    #[serde(default = "d_min_lr")]
+    pub min_learning_rate: f64,
+}
+
+fn d_fir_lags() -> usize {
+    40
+}
+fn d_fir_ridge() -> f64 {
+    1e-6
+}
+fn d_linear_lr_scale() -> f64 {
+    0.1
+}
+fn d_lr_factor() -> f64 {
+    0.5
+}
+fn d_min_lr() -> f64 {
+    1e-5
 }
 
 fn d_hidden() -> usize {
@@ -100,6 +150,13 @@ impl Default for TrainConfig {
             seed: 0,
             shuffle: true,
             checkpoint_every: d_ckpt(),
+            architecture: Architecture::Lstm,
+            fir_lags: d_fir_lags(),
+            fir_ridge: d_fir_ridge(),
+            linear_lr_scale: d_linear_lr_scale(),
+            lr_patience: 0,
+            lr_factor: d_lr_factor(),
+            min_learning_rate: d_min_lr(),
         }
     }
 }
@@ -134,6 +191,34 @@ impl TrainConfig {
                 self.batch_size
             ));
         }
+        if self.fir_lags >= crate::model::linear::MAX_TAPS {
+            return bad(format!(
+                "fir_lags = {}, expected below {}",
+                self.fir_lags,
+                crate::model::linear::MAX_TAPS
+            ));
+        }
+        if !(self.fir_ridge.is_finite() && self.fir_ridge >= 0.0) {
+            return bad(format!("fir_ridge = {}, expected ≥ 0", self.fir_ridge));
+        }
+        if !(0.0..=1.0).contains(&self.linear_lr_scale) {
+            return bad(format!(
+                "linear_lr_scale = {}, expected in [0, 1]",
+                self.linear_lr_scale
+            ));
+        }
+        if !(self.lr_factor > 0.0 && self.lr_factor < 1.0) {
+            return bad(format!(
+                "lr_factor = {}, expected in (0, 1)",
+                self.lr_factor
+            ));
+        }
+        if !(self.min_learning_rate.is_finite() && self.min_learning_rate > 0.0) {
+            return bad(format!(
+                "min_learning_rate = {}, expected > 0",
+                self.min_learning_rate
+            ));
+        }
         self.spec(1, 1)
             .validate()
             .map_err(|e| FitError::Config(e.to_string()))
@@ -151,6 +236,9 @@ pub struct EpochReport {
     pub val_loss: Option<f64>,
     /// Wall seconds of the epoch.
     pub seconds: f64,
+    /// The learning rate the epoch ran at (0 in records from before the schedule).
+    #[serde(default)]
+    pub learning_rate: f64,
 }
 
 /// The result of training.
@@ -182,7 +270,7 @@ pub enum FitError {
     Model(#[from] ModelError),
 }
 
-fn candle(what: &str) -> impl FnOnce(candle_core::Error) -> FitError + '_ {
+pub(crate) fn candle(what: &str) -> impl FnOnce(candle_core::Error) -> FitError + '_ {
     move |e| {
         FitError::Model(ModelError::Candle {
             what: what.to_string(),
@@ -208,20 +296,20 @@ fn check_data(ds: &Dataset, what: &str) -> Result<(), FitError> {
 }
 
 /// Everything the loop carries from epoch to epoch (what a checkpoint holds).
-struct LoopState {
-    epoch: usize,
-    adam: Adam,
-    rng: ChaCha8Rng,
-    best: Weights,
-    best_loss: f64,
-    best_epoch: usize,
-    since_best: usize,
-    history: Vec<EpochReport>,
-    seconds: f64,
+pub(crate) struct LoopState {
+    pub(crate) epoch: usize,
+    pub(crate) adam: Adam,
+    pub(crate) rng: ChaCha8Rng,
+    pub(crate) best: Weights,
+    pub(crate) best_loss: f64,
+    pub(crate) best_epoch: usize,
+    pub(crate) since_best: usize,
+    pub(crate) history: Vec<EpochReport>,
+    pub(crate) seconds: f64,
 }
 
 /// Mean squared error of the deterministic forward pass over `ds` (batches of up to 64 runs).
-pub fn evaluate_loss(net: &Network, ds: &Dataset) -> Result<f64, FitError> {
+pub fn evaluate_loss(net: &Hybrid, ds: &Dataset) -> Result<f64, FitError> {
     if ds.runs == 0 {
         return Ok(f64::NAN);
     }
@@ -244,7 +332,7 @@ pub fn evaluate_loss(net: &Network, ds: &Dataset) -> Result<f64, FitError> {
 }
 
 fn run_epoch(
-    net: &Network,
+    net: &Hybrid,
     st: &mut LoopState,
     train: &Dataset,
     cfg: &TrainConfig,
@@ -289,13 +377,74 @@ fn run_epoch(
             )));
         }
         let grads = loss.backward().map_err(candle("backward pass"))?;
+        let before = linear_values(net)?;
         st.adam.step(&net.vars, &grads)?;
+        scale_linear_update(net, &before, cfg.linear_lr_scale)?;
         sum += lv as f64 * b as f64;
     }
     Ok(sum / train.runs as f64)
 }
 
-/// Trains a fresh network (initialised from `cfg.seed`) on `train`, validating on `val` (may
+/// The linear path's current values (empty for the pure LSTM).
+fn linear_values(net: &Hybrid) -> Result<Vec<Vec<f32>>, FitError> {
+    net.vars[net.linear_vars()]
+        .iter()
+        .map(|v| {
+            v.as_tensor()
+                .flatten_all()
+                .and_then(|t| t.to_vec1::<f32>())
+                .map_err(candle("linear path"))
+        })
+        .collect()
+}
+
+/// Scales the optimiser's last update of the linear path by `scale` (Adam's step is
+/// proportional to its learning rate, so this is Adam at `scale` times the rate for it).
+fn scale_linear_update(net: &Hybrid, before: &[Vec<f32>], scale: f64) -> Result<(), FitError> {
+    if scale == 1.0 {
+        return Ok(());
+    }
+    let s = scale as f32;
+    for (v, old) in net.vars[net.linear_vars()].iter().zip(before) {
+        let new = v
+            .as_tensor()
+            .flatten_all()
+            .and_then(|t| t.to_vec1::<f32>())
+            .map_err(candle("linear path"))?;
+        let mixed: Vec<f32> = old.iter().zip(&new).map(|(a, b)| a + s * (b - a)).collect();
+        Tensor::from_vec(mixed, v.shape(), &Device::Cpu)
+            .and_then(|t| v.set(&t))
+            .map_err(candle("linear path"))?;
+    }
+    Ok(())
+}
+
+/// The initial weights of a fresh network: PyTorch's initialisation from `cfg.seed`, and for
+/// `lstm_fir` the linear path fitted by least squares on `train` (standardised inputs and
+/// outputs, the baseline's fit).
+pub fn initial_weights(train: &Dataset, cfg: &TrainConfig) -> Result<Weights, FitError> {
+    let spec = cfg.spec(train.features, train.outputs);
+    let mut w = Weights::init(&spec, cfg.seed)?;
+    if cfg.architecture == Architecture::LstmFir {
+        let fir = Fir::fit(
+            &train.x,
+            &train.y,
+            train.runs,
+            train.steps,
+            train.features,
+            train.outputs,
+            &FirConfig {
+                lags: cfg.fir_lags,
+                ridge: cfg.fir_ridge,
+            },
+        )
+        .map_err(|e| FitError::Data(format!("the linear path's least-squares fit: {e}")))?;
+        w.linear = Some(LinearWeights::from_fir(&fir));
+    }
+    Ok(w)
+}
+
+/// Trains a fresh network ([`initial_weights`]) on `train`, validating on `val` (may
 /// have no runs: then the best training loss decides). Writes checkpoints into
 /// `checkpoint_dir` when given; calls `on_epoch` after every epoch.
 pub fn fit(
@@ -305,9 +454,33 @@ pub fn fit(
     checkpoint_dir: Option<&Path>,
     on_epoch: &mut dyn FnMut(EpochReport),
 ) -> Result<Fitted, FitError> {
+    prepare(train, val, cfg)?;
+    let w = initial_weights(train, cfg)?;
+    fit_from(train, val, cfg, w, checkpoint_dir, on_epoch)
+}
+
+/// Trains from the weights `init` (their spec and architecture must be `cfg`'s for these data),
+/// as [`fit`] does from its initial weights: the fine-tuning of a model on new voyages.
+pub fn fit_from(
+    train: &Dataset,
+    val: &Dataset,
+    cfg: &TrainConfig,
+    init: Weights,
+    checkpoint_dir: Option<&Path>,
+    on_epoch: &mut dyn FnMut(EpochReport),
+) -> Result<Fitted, FitError> {
     let spec = prepare(train, val, cfg)?;
-    let w = Weights::init(&spec, cfg.seed)?;
-    let net = Network::new(&w)?;
+    if init.spec != spec || init.architecture() != cfg.architecture {
+        return Err(FitError::Config(format!(
+            "initial weights are {} {:?}, the config and data give {} {:?}",
+            init.architecture().as_str(),
+            init.spec,
+            cfg.architecture.as_str(),
+            spec
+        )));
+    }
+    let w = init;
+    let net = Hybrid::new(&w)?;
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
     rng.set_stream(u64::MAX); // apart from the initialisation's and the ensembles' streams
     let st = LoopState {
@@ -361,7 +534,7 @@ fn prepare(train: &Dataset, val: &Dataset, cfg: &TrainConfig) -> Result<Spec, Fi
 }
 
 fn run_loop(
-    net: Network,
+    net: Hybrid,
     mut st: LoopState,
     train: &Dataset,
     val: &Dataset,
@@ -372,6 +545,7 @@ fn run_loop(
     let mut stopped_early = cfg.patience > 0 && st.since_best >= cfg.patience;
     while st.epoch < cfg.epochs && !stopped_early {
         let t0 = Instant::now();
+        let learning_rate = st.adam.cfg.lr;
         let train_loss = run_epoch(&net, &mut st, train, cfg)?;
         let val_loss = if val.runs > 0 {
             Some(evaluate_loss(&net, val)?)
@@ -387,6 +561,9 @@ fn run_loop(
             st.since_best = 0;
         } else {
             st.since_best += 1;
+            if cfg.lr_patience > 0 && st.since_best.is_multiple_of(cfg.lr_patience) {
+                st.adam.cfg.lr = (st.adam.cfg.lr * cfg.lr_factor).max(cfg.min_learning_rate);
+            }
         }
         stopped_early = cfg.patience > 0 && st.since_best >= cfg.patience;
         let seconds = t0.elapsed().as_secs_f64();
@@ -396,6 +573,7 @@ fn run_loop(
             train_loss,
             val_loss,
             seconds,
+            learning_rate,
         };
         st.history.push(rep.clone());
         on_epoch(rep);
@@ -417,198 +595,6 @@ fn run_loop(
         history: st.history,
         seconds: st.seconds,
     })
-}
-
-// ---------------------------------------------------------------------------------------------
-// Checkpoints
-
-/// Scalar part of a checkpoint (`checkpoint.json`); tensors are in `checkpoint.safetensors`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct CheckpointMeta {
-    format_version: u32,
-    config: TrainConfig,
-    spec: Spec,
-    epoch: usize,
-    adam: AdamConfig,
-    adam_t: u64,
-    rng: RngState,
-    best_loss: f64,
-    best_epoch: usize,
-    since_best: usize,
-    history: Vec<EpochReport>,
-    seconds: f64,
-}
-
-/// File names of a checkpoint inside its directory.
-pub const CHECKPOINT_JSON: &str = "checkpoint.json";
-pub const CHECKPOINT_TENSORS: &str = "checkpoint.safetensors";
-
-fn ck_err(path: &Path, msg: impl Into<String>) -> FitError {
-    FitError::Checkpoint {
-        path: path.display().to_string(),
-        msg: msg.into(),
-    }
-}
-
-fn write_checkpoint(
-    dir: &Path,
-    net: &Network,
-    st: &LoopState,
-    cfg: &TrainConfig,
-) -> Result<(), FitError> {
-    std::fs::create_dir_all(dir).map_err(|e| ck_err(dir, format!("creating: {e}")))?;
-    let spec = net.spec;
-    let cur = net.weights()?;
-    let mut map: HashMap<String, Tensor> = HashMap::new();
-    let shapes = spec.tensor_shapes();
-    let put = |map: &mut HashMap<String, Tensor>, key: String, shape: &[usize], d: &[f32]| {
-        Tensor::from_slice(d, shape, &Device::Cpu)
-            .map(|t| {
-                map.insert(key, t);
-            })
-            .map_err(candle("checkpoint tensor"))
-    };
-    for (i, ((name, shape, d), (_, _, bd))) in
-        cur.named().into_iter().zip(st.best.named()).enumerate()
-    {
-        put(&mut map, format!("weights/{name}"), &shape, d)?;
-        put(&mut map, format!("best/{name}"), &shape, bd)?;
-        put(
-            &mut map,
-            format!("adam_m/{name}"),
-            &shapes[i].1,
-            &st.adam.m[i],
-        )?;
-        put(
-            &mut map,
-            format!("adam_v/{name}"),
-            &shapes[i].1,
-            &st.adam.v[i],
-        )?;
-    }
-    let meta = CheckpointMeta {
-        format_version: 1,
-        config: cfg.clone(),
-        spec,
-        epoch: st.epoch,
-        adam: st.adam.cfg,
-        adam_t: st.adam.t,
-        rng: RngState::capture(&st.rng),
-        best_loss: st.best_loss,
-        best_epoch: st.best_epoch,
-        since_best: st.since_best,
-        history: st.history.clone(),
-        seconds: st.seconds,
-    };
-    // Write both under temporary names, then rename: a crash never leaves a torn checkpoint
-    // (at worst the tensors of the new one beside the metadata of the old, which the epoch
-    // stored in both detects).
-    let tpath = dir.join(CHECKPOINT_TENSORS);
-    let jpath = dir.join(CHECKPOINT_JSON);
-    let ttmp = dir.join(format!("{CHECKPOINT_TENSORS}.tmp"));
-    let jtmp = dir.join(format!("{CHECKPOINT_JSON}.tmp"));
-    let epoch_t = Tensor::from_slice(&[st.epoch as f32], 1, &Device::Cpu)
-        .map_err(candle("checkpoint epoch"))?;
-    map.insert("epoch".into(), epoch_t);
-    candle_core::safetensors::save(&map, &ttmp).map_err(|e| ck_err(&ttmp, e.to_string()))?;
-    let json = serde_json::to_string_pretty(&meta).map_err(|e| ck_err(&jtmp, e.to_string()))?;
-    std::fs::write(&jtmp, json).map_err(|e| ck_err(&jtmp, e.to_string()))?;
-    std::fs::rename(&ttmp, &tpath).map_err(|e| ck_err(&tpath, e.to_string()))?;
-    std::fs::rename(&jtmp, &jpath).map_err(|e| ck_err(&jpath, e.to_string()))?;
-    Ok(())
-}
-
-fn read_checkpoint(
-    dir: &Path,
-    spec: &Spec,
-    cfg: &TrainConfig,
-) -> Result<(Network, LoopState), FitError> {
-    let jpath: PathBuf = dir.join(CHECKPOINT_JSON);
-    let tpath: PathBuf = dir.join(CHECKPOINT_TENSORS);
-    let text = std::fs::read_to_string(&jpath).map_err(|e| ck_err(&jpath, e.to_string()))?;
-    let meta: CheckpointMeta =
-        serde_json::from_str(&text).map_err(|e| ck_err(&jpath, e.to_string()))?;
-    if meta.format_version != 1 {
-        return Err(ck_err(
-            &jpath,
-            format!("format_version {}, expected 1", meta.format_version),
-        ));
-    }
-    if meta.spec != *spec {
-        return Err(ck_err(
-            &jpath,
-            format!(
-                "network {:?}, but config and data give {:?}",
-                meta.spec, spec
-            ),
-        ));
-    }
-    let mut same = cfg.clone();
-    same.epochs = meta.config.epochs;
-    same.patience = meta.config.patience;
-    same.checkpoint_every = meta.config.checkpoint_every;
-    if same != meta.config {
-        return Err(ck_err(
-            &jpath,
-            format!(
-                "written with config {:?}; only epochs, patience and checkpoint_every may change on resume",
-                meta.config
-            ),
-        ));
-    }
-    let mut all = read_safetensors(&tpath).map_err(|e| ck_err(&tpath, e.to_string()))?;
-    let epoch_t = all.remove("epoch").and_then(|(_, d)| d.first().copied());
-    if epoch_t != Some(meta.epoch as f32) {
-        return Err(ck_err(
-            &tpath,
-            format!(
-                "holds epoch {epoch_t:?}, {CHECKPOINT_JSON} epoch {} (torn checkpoint)",
-                meta.epoch
-            ),
-        ));
-    }
-    let mut groups: [NamedTensors; 4] = Default::default();
-    for (k, v) in all {
-        let (g, name) = k
-            .split_once('/')
-            .ok_or_else(|| ck_err(&tpath, format!("unexpected tensor {k}")))?;
-        let gi = match g {
-            "weights" => 0,
-            "best" => 1,
-            "adam_m" => 2,
-            "adam_v" => 3,
-            _ => return Err(ck_err(&tpath, format!("unexpected tensor {k}"))),
-        };
-        groups[gi].insert(name.to_string(), v);
-    }
-    let p = tpath.display().to_string();
-    let [gw, gb, gm, gv] = groups;
-    let cur = Weights::from_named(spec, gw, &format!("{p} (weights/)"))?;
-    let best = Weights::from_named(spec, gb, &format!("{p} (best/)"))?;
-    let m = Weights::from_named(spec, gm, &format!("{p} (adam_m/)"))?;
-    let v = Weights::from_named(spec, gv, &format!("{p} (adam_v/)"))?;
-    let net = Network::new(&cur)?;
-    let flat =
-        |w: &Weights| -> Vec<Vec<f32>> { w.named().iter().map(|(_, _, d)| d.to_vec()).collect() };
-    let adam = Adam {
-        cfg: meta.adam,
-        t: meta.adam_t,
-        m: flat(&m),
-        v: flat(&v),
-    };
-    let st = LoopState {
-        epoch: meta.epoch,
-        adam,
-        rng: meta.rng.restore(),
-        best,
-        best_loss: meta.best_loss,
-        best_epoch: meta.best_epoch,
-        since_best: meta.since_best,
-        history: meta.history,
-        seconds: meta.seconds,
-    };
-    Ok((net, st))
 }
 
 #[cfg(test)]
@@ -661,6 +647,7 @@ mod tests {
             seed: 17,
             shuffle: true,
             checkpoint_every: 1,
+            ..TrainConfig::default()
         }
     }
 
@@ -716,7 +703,7 @@ mod tests {
         let mut c = cfg(6);
         c.learning_rate = 5e-2; // noisy enough that the last epoch is not always the best
         let f = fit(&tr, &va, &c, None, &mut |_| {}).unwrap();
-        let net = Network::new(&f.weights).unwrap();
+        let net = Hybrid::new(&f.weights).unwrap();
         assert_eq!(evaluate_loss(&net, &va).unwrap(), f.best_loss);
         let best = f
             .history
@@ -744,7 +731,7 @@ mod tests {
         };
         let f = fit(&ds, &empty, &c, None, &mut |_| {}).unwrap();
         let first = f.history[0].train_loss;
-        let net = Network::new(&f.weights).unwrap();
+        let net = Hybrid::new(&f.weights).unwrap();
         let end = evaluate_loss(&net, &ds).unwrap();
         assert!(end * 10.0 < first, "loss {first} → {end}");
     }

@@ -1,0 +1,107 @@
+//! The onboard model update (`shipcast train --from`): the bundled course-keeping model,
+//! trained on the reference DTMB 5415, fine-tuned on recordings of a ship whose viscous roll
+//! damping is half the reference's (the ship file's `[roll_damping]`, the scenario otherwise
+//! the course-keeping one): on the latest recordings, held out, its loss and its roll error
+//! fall, and the update is kept only because it scores better there. (Small for CI: five
+//! recordings of 150 s, five epochs. With eight of 200 s and ten epochs `shipcast train --from`
+//! cuts the held-out roll RMS by 17 %, short of the 30 %: docs/hybrid.md.)
+
+use std::path::{Path, PathBuf};
+
+use shipcast::model::dir;
+use shipcast::train::dataset::load_voyages;
+use shipcast::train::finetune::{FineTuneConfig, fine_tune};
+use shipcast::vessel::scenario::Scenario;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// The course-keeping scenario on a DTMB 5415 with its roll damping (linear and quadratic)
+/// times `scale`, written into `dir`.
+pub fn low_damping_scenario(dir: &Path, scale: f64) -> PathBuf {
+    let root = Path::new(ROOT);
+    let ship = std::fs::read_to_string(root.join("config/vessels/dtmb5415.toml")).unwrap();
+    let (lin, quad) = (3.18e7 * scale, 1.16e8 * scale);
+    let hull = root.join("config/hulls/dtmb5415.toml");
+    let ship = ship
+        .replace("linear = 3.18e7", &format!("linear = {lin:e}"))
+        .replace("quadratic = 1.16e8", &format!("quadratic = {quad:e}"))
+        .replace(
+            "hull = \"../hulls/dtmb5415.toml\"",
+            &format!("hull = {:?}", hull.display().to_string()),
+        );
+    assert!(
+        ship.contains(&format!("linear = {lin:e}")),
+        "ship file changed?"
+    );
+    std::fs::write(dir.join("ship.toml"), ship).unwrap();
+    let sc = std::fs::read_to_string(root.join("config/scenarios/course-keeping.toml")).unwrap();
+    let sc = sc.replace(
+        "ship = \"../vessels/dtmb5415.toml\"",
+        "ship = \"ship.toml\"",
+    );
+    let path = dir.join("scenario.toml");
+    std::fs::write(&path, sc).unwrap();
+    path
+}
+
+#[test]
+fn fine_tuning_on_a_ship_with_half_the_roll_damping_cuts_its_roll_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut sc = Scenario::load(&low_damping_scenario(tmp.path(), 0.5)).unwrap();
+    sc.config.duration = 150.0;
+    let rec = tmp.path().join("recordings");
+    std::fs::create_dir_all(&rec).unwrap();
+    // Five recordings of the ship's own voyages (seed 21, never trained on); the latest two are
+    // held out.
+    for i in 0..5 {
+        let run = sc.run(21, i).unwrap();
+        let path = rec.join(format!("rec-{i:02}.mcap"));
+        shipcast::voyage::write_voyage(&path, &sc, 21, i, &run).unwrap();
+    }
+    let voyages = load_voyages(&[&rec]).unwrap();
+    let model = dir::load(&Path::new(ROOT).join("config/models/course-keeping")).unwrap();
+    let cfg = FineTuneConfig {
+        epochs: 5,
+        learning_rate: 1e-4,
+        holdout_fraction: 0.4,
+        window_s: 150.0,
+        batch_size: 4,
+        patience: 5,
+        seed: 0,
+    };
+    let out = fine_tune(&model, &voyages, &cfg, &mut |_| {}).unwrap();
+    let roll = model
+        .meta
+        .dof_names
+        .iter()
+        .position(|n| n == "roll")
+        .unwrap();
+    let (before, after) = (out.before.rms[roll], out.after.rms[roll]);
+    println!(
+        "held-out {:?}: loss {:.4} → {:.4}, roll RMS {:.3}° → {:.3}° ({} epochs, best {})",
+        out.held_out,
+        out.before.loss,
+        out.after.loss,
+        before.to_degrees(),
+        after.to_degrees(),
+        out.fitted.epochs_run,
+        out.fitted.best_epoch
+    );
+    assert_eq!(out.held_out.len(), 2);
+    assert_eq!(out.held_windows, 2);
+    assert!(out.improved, "{:?} → {:?}", out.before, out.after);
+    assert!(
+        out.after.loss < 0.95 * out.before.loss,
+        "{:?} → {:?}",
+        out.before,
+        out.after
+    );
+    assert!(after < before, "roll RMS {before} → {after}");
+    // The update is a loadable model that says what it was tuned on, without the stale
+    // calibration.
+    let d = tmp.path().join("updated");
+    dir::save(&d, &out.files).unwrap();
+    let back = dir::load(&d).unwrap();
+    assert!(back.meta.calibration.is_none());
+    assert_eq!(back.meta.training["fine_tunes"][0]["held_out"][0], "rec-03");
+}
