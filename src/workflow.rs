@@ -398,11 +398,13 @@ pub fn baseline_predictions(
         train_std.features,
         train_std.outputs,
         config,
-    )?;
+    )
+    .map_err(crate::eval::EvalError::from)?;
     let (phys, std) = model_dataset(model, voyages)?;
     (0..phys.runs)
         .map(|m| {
-            fir.prediction(
+            crate::eval::baseline::prediction(
+                &fir,
                 &voyages[m].name,
                 voyages[m].times.clone(),
                 std.x_run(m),

@@ -283,7 +283,8 @@ fn a_fitted_fir_baseline_evaluates_beside_the_model() {
         let truth = y[r * T * d..(r + 1) * T * d].to_vec();
         let name = format!("v{r}");
         base.push(
-            fit.prediction(
+            shipcast::eval::baseline::prediction(
+                &fit,
                 &name,
                 t.clone(),
                 &x[r * T * k..(r + 1) * T * k],

@@ -569,7 +569,8 @@ fn a_killed_daemon_s_recording_is_recovered_to_its_last_flush() {
     let total = fixed.forecasts.len()
         + fixed.ship_states.len()
         + fixed.statuses.len()
-        + fixed.wave_fields.len();
+        + fixed.wave_fields.len()
+        + fixed.operabilities.len();
     assert!(said.contains(&format!("kept {total} messages")), "{said}");
     // At most the flush interval (1 s of wall time = 4 s of data at speed 4) plus a tick lost.
     let last_ship = fixed.ship_states.last().unwrap().t;

@@ -299,7 +299,7 @@ pub fn train(a: TrainArgs) -> Result<()> {
         anyhow::bail!("train needs --config and --out (or --from MODEL for an onboard update)");
     };
     let file = TrainFile::load(config)?;
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let ckpt = out.join("checkpoint");
     let pb = epoch_bar(file.train.epochs, "train");
     let command: Vec<String> = std::env::args().collect();
@@ -312,7 +312,7 @@ pub fn train(a: TrainArgs) -> Result<()> {
         &mut |e| show_epoch(&pb, &e),
     )?;
     pb.finish_and_clear();
-    crate::model::dir::save(&out, &files)?;
+    crate::model::dir::save(out, &files)?;
     println!(
         "model written to {} ({}): {} fit + {} validation voyages, {} epochs (best {} with validation loss {:.4}{}), {:.0} s",
         out.display(),

@@ -5,7 +5,7 @@
 //!
 //! `z_d(t) = b_d + Σ_k Σ_{l=0}^{taps−1} w_{d,k,l} x_k(t − l)`, samples before the first step
 //! taken as 0 (every sequence starts from rest, as the LSTM's state does, and as
-//! [`crate::eval::baseline::Fir`] predicts). Tensors `linear.weight` `[outputs, inputs, taps]`
+//! [`super::fir::Fir`] predicts). Tensors `linear.weight` `[outputs, inputs, taps]`
 //! (lag `l` along the last axis; PyTorch's `Conv1d(inputs, outputs, taps)` weight is the same
 //! flipped along that axis, with `taps − 1` zeros of left padding) and `linear.bias`
 //! `[outputs]`.
@@ -17,8 +17,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::fir::Fir;
 use super::{ModelError, NamedTensors, Spec};
-use crate::eval::baseline::Fir;
 
 /// Tensor names of the linear path.
 pub const WEIGHT: &str = "linear.weight";
@@ -356,7 +356,7 @@ mod tests {
     /// A small `lstm_fir` network: its linear path fitted by the baseline's least squares on
     /// random data, `head` zeroed when `silent_head` (the LSTM then adds nothing).
     fn hybrid(silent_head: bool) -> (super::super::Weights, Fir, Vec<f32>) {
-        use crate::eval::baseline::FirConfig;
+        use crate::model::fir::FirConfig;
         let spec = Spec {
             input: 3,
             hidden: 6,

@@ -20,8 +20,8 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::eval::baseline::{Fir, FirConfig};
 use crate::model::adam::{Adam, AdamConfig};
+use crate::model::fir::{Fir, FirConfig};
 use crate::model::linear::LinearWeights;
 use crate::model::lstm::{fill_dropout_mask, gather_time_major};
 use crate::model::{Architecture, ModelError, Spec, Weights};
@@ -74,7 +74,7 @@ pub struct TrainConfig {
     #[serde(default = "d_fir_lags")]
     pub fir_lags: usize,
     /// `lstm_fir`: the relative ridge λ of the initial least-squares fit
-    /// ([`crate::eval::baseline`]). Default 1e-6.
+    /// ([`crate::model::fir`]). Default 1e-6.
     #[serde(default = "d_fir_ridge")]
     pub fir_ridge: f64,
     /// `lstm_fir`: the linear path's learning rate as a multiple of the LSTM's, in [0, 1]
