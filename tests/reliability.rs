@@ -1113,7 +1113,14 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
     let mut replay = spawn_replay(&path, &p, "1", None, &dir.path().join("replay.log"));
     reaper.watch(&replay);
     std::thread::sleep(Duration::from_secs(secs as u64));
-    let (_, _) = stop(&mut serve, libc::SIGTERM, &serve_log);
+    // Within the unit's TimeoutStopSec (30 s): with both cores saturated a tick here has taken
+    // 1 s and the exit once more than 10 s (not yet explained; R12 holds the quick exit).
+    let (exit_s, _) = stop_within(
+        &mut serve,
+        libc::SIGTERM,
+        &serve_log,
+        Duration::from_secs(30),
+    );
     for h in &mut hogs {
         let _ = h.kill();
         let _ = h.wait();
@@ -1139,7 +1146,7 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
         .map(|s| s.tick_compute_p99)
         .fold(0.0, f64::max);
     eprintln!(
-        "R7: {} ticks at N = 16, H = 120, the daemon at nice {} against 2 busy loops at nice 0: {} forecasts, {} skipped, {} late (> 0.5 s); tick compute p99 {:.0} ms",
+        "R7: {} ticks at N = 16, H = 120, the daemon at nice {} against 2 busy loops at nice 0: {} forecasts, {} skipped, {} late (> 0.5 s); tick compute p99 {:.0} ms; exit {exit_s:.1} s after SIGTERM",
         last.ticks,
         got_nice.map_or("?".to_owned(), |n| n.to_string()),
         last.forecasts,

@@ -223,10 +223,20 @@ pub fn signal(child: &Child, sig: libc::c_int) {
 /// Sends `sig` to the daemon `serve` and waits (at most 10 s) for it to exit: the seconds it
 /// took and its log. Fails, showing the log, unless it exited 0.
 pub fn stop(serve: &mut Child, sig: libc::c_int, log: &Path) -> (f64, String) {
+    stop_within(serve, sig, log, Duration::from_secs(10))
+}
+
+/// [`stop`] with another limit on the exit.
+pub fn stop_within(
+    serve: &mut Child,
+    sig: libc::c_int,
+    log: &Path,
+    within: Duration,
+) -> (f64, String) {
     let t0 = Instant::now();
     signal(serve, sig);
     let what = format!("serve after signal {sig}");
-    let status = wait(serve, Duration::from_secs(10), &what, log);
+    let status = wait(serve, within, &what, log);
     let exit_s = t0.elapsed().as_secs_f64();
     let text = std::fs::read_to_string(log).unwrap_or_default();
     assert!(status.success(), "serve exit {status:?}: {text}");
