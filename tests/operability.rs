@@ -6,9 +6,8 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::io::Read;
 use std::mem::{align_of, offset_of, size_of};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 
 use shipcast::features::Outputs;
@@ -307,13 +306,6 @@ fn the_operability_step_allocates_nothing_per_tick() {
     drop(v);
 }
 
-fn python_client(args: &[&str]) -> Command {
-    let mut c = Command::new("python3");
-    c.arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("clients/python/shipcast_client.py"))
-        .args(args);
-    c
-}
-
 /// The Python client's ctypes mirror of `/operability` has the Rust layout (iceoryx2 matches
 /// on type name, size and alignment only; the fields must agree too).
 #[test]
@@ -395,52 +387,24 @@ fn serve_publishes_and_records_operability_every_tick() {
     let serve_log = dir.path().join("serve.log");
     let mut serve = spawn_serve(&p, "lockstep", 8, 80, Some(ticks as u64), &rec, &serve_log);
     wait_listening(&serve_log);
-    let client_log = dir.path().join("client.log");
     let count = ticks.to_string();
-    let mut py = python_client(&[
-        "--prefix",
+    let lines = watched_by_python(
+        &mut serve,
+        &serve_log,
+        &[
+            "--prefix",
+            &p,
+            "--operability",
+            "--json",
+            "--count",
+            &count,
+            "--timeout",
+            "120",
+        ],
         &p,
-        "--operability",
-        "--json",
-        "--count",
-        &count,
-        "--timeout",
-        "120",
-    ])
-    .stdout(Stdio::piped())
-    .stderr(std::fs::File::create(&client_log).unwrap())
-    .spawn()
-    .unwrap();
-    wait_for(
-        || std::fs::read_to_string(&client_log).is_ok_and(|l| l.contains("subscribed")),
-        "the Python client's subscription",
-    );
-    let mut py_out = py.stdout.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        py_out.read_to_string(&mut s).unwrap();
-        s
-    });
-    let replay_log = dir.path().join("replay.log");
-    let mut replay = spawn_replay(&path, &p, "max", None, &replay_log);
-    let status = wait(&mut serve, Duration::from_secs(300), "serve", &serve_log);
-    assert!(
-        status.success(),
-        "serve failed: {}",
-        std::fs::read_to_string(&serve_log).unwrap()
-    );
-    let pstatus = wait(
-        &mut py,
-        Duration::from_secs(60),
-        "the Python client",
-        &client_log,
-    );
-    let lines = reader.join().unwrap();
-    let _ = wait(&mut replay, Duration::from_secs(30), "replay", &replay_log);
-    assert!(
-        pstatus.success(),
-        "the Python client failed: {}",
-        std::fs::read_to_string(&client_log).unwrap()
+        &path,
+        dir.path(),
+        (Duration::from_secs(300), Duration::from_secs(60)),
     );
 
     // Recorded: one per forecast, every tick, with the forecast's seq and time.

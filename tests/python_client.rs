@@ -3,10 +3,7 @@
 //! every forecast of a replayed voyage with the values the daemon recorded, bit for bit (f64 →
 //! Python `repr` in JSON → f64). Needs the `iceoryx2` bindings: `scripts/test` sets them up in `.venv/`.
 
-use std::io::Read;
 use std::mem::{align_of, offset_of, size_of};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use shipcast::msg::{Forecast, ForecastJson, Status};
@@ -15,19 +12,9 @@ use shipcast::voyage::Voyage;
 mod common;
 use common::*;
 
-fn client() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("clients/python/shipcast_client.py")
-}
-
-fn python(args: &[&str]) -> Command {
-    let mut c = Command::new("python3");
-    c.arg(client()).args(args);
-    c
-}
-
 #[test]
 fn the_python_payloads_have_the_rust_layout() {
-    let out = python(&["--layout"]).output().unwrap();
+    let out = python_client(&["--layout"]).output().unwrap();
     assert!(
         out.status.success(),
         "shipcast_client.py --layout failed (the iceoryx2 bindings: run the tests through scripts/test): {}",
@@ -129,52 +116,23 @@ fn the_python_client_receives_the_recorded_forecasts() {
         &serve_log,
     );
     wait_listening(&serve_log);
-    let client_log = dir.path().join("client.log");
     let count = ticks.to_string();
-    let mut py = python(&[
-        "--prefix",
+    let lines = watched_by_python(
+        &mut serve,
+        &serve_log,
+        &[
+            "--prefix",
+            &p,
+            "--json",
+            "--count",
+            &count,
+            "--timeout",
+            "60",
+        ],
         &p,
-        "--json",
-        "--count",
-        &count,
-        "--timeout",
-        "60",
-    ])
-    .stdout(Stdio::piped())
-    .stderr(std::fs::File::create(&client_log).unwrap())
-    .spawn()
-    .unwrap();
-    wait_for(
-        || std::fs::read_to_string(&client_log).is_ok_and(|l| l.contains("subscribed")),
-        "the Python client's subscription",
-    );
-    // Read the client's output as it comes (a full pipe would stall it).
-    let mut py_out = py.stdout.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        py_out.read_to_string(&mut s).unwrap();
-        s
-    });
-    let replay_log = dir.path().join("replay.log");
-    let mut replay = spawn_replay(&path, &p, "max", None, &replay_log);
-    let status = wait(&mut serve, Duration::from_secs(120), "serve", &serve_log);
-    assert!(
-        status.success(),
-        "serve failed: {}",
-        std::fs::read_to_string(&serve_log).unwrap()
-    );
-    let pstatus = wait(
-        &mut py,
-        Duration::from_secs(30),
-        "the Python client",
-        &client_log,
-    );
-    let lines = reader.join().unwrap();
-    let _ = wait(&mut replay, Duration::from_secs(30), "replay", &replay_log);
-    assert!(
-        pstatus.success(),
-        "the Python client failed: {}",
-        std::fs::read_to_string(&client_log).unwrap()
+        &path,
+        dir.path(),
+        (Duration::from_secs(120), Duration::from_secs(30)),
     );
 
     // Every forecast, in order, shaped as the recordings' /forecast JSON.

@@ -249,3 +249,61 @@ pub fn signal_group(child: &Child, sig: libc::c_int) {
     let r = unsafe { libc::kill(-(child.id() as libc::pid_t), sig) };
     assert_eq!(r, 0, "kill(-{}, {sig})", child.id());
 }
+
+/// The project's Python client (`clients/python/shipcast_client.py`) with `args`.
+pub fn python_client(args: &[&str]) -> Command {
+    let mut c = Command::new("python3");
+    c.arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("clients/python/shipcast_client.py"))
+        .args(args);
+    c
+}
+
+/// A lockstep `serve` (already listening, its log `serve_log`) watched live by the Python
+/// client started with `client_args`: once the client has subscribed, `voyage` is replayed at
+/// full speed on prefix `p` until `serve` exits (within `limits.0`) and the client has done
+/// (within `limits.1`); both must succeed. Returns the client's stdout, read as it comes (a
+/// full pipe would stall it). Logs go to `dir`.
+pub fn watched_by_python(
+    serve: &mut Child,
+    serve_log: &Path,
+    client_args: &[&str],
+    p: &str,
+    voyage: &Path,
+    dir: &Path,
+    limits: (Duration, Duration),
+) -> String {
+    use std::io::Read;
+    let client_log = dir.join("client.log");
+    let mut py = python_client(client_args)
+        .stdout(Stdio::piped())
+        .stderr(std::fs::File::create(&client_log).unwrap())
+        .spawn()
+        .unwrap();
+    wait_for(
+        || std::fs::read_to_string(&client_log).is_ok_and(|l| l.contains("subscribed")),
+        "the Python client's subscription",
+    );
+    let mut py_out = py.stdout.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        py_out.read_to_string(&mut s).unwrap();
+        s
+    });
+    let replay_log = dir.join("replay.log");
+    let mut replay = spawn_replay(voyage, p, "max", None, &replay_log);
+    let status = wait(serve, limits.0, "serve", serve_log);
+    assert!(
+        status.success(),
+        "serve failed: {}",
+        std::fs::read_to_string(serve_log).unwrap()
+    );
+    let pstatus = wait(&mut py, limits.1, "the Python client", &client_log);
+    let lines = reader.join().unwrap();
+    let _ = wait(&mut replay, Duration::from_secs(30), "replay", &replay_log);
+    assert!(
+        pstatus.success(),
+        "the Python client failed: {}",
+        std::fs::read_to_string(&client_log).unwrap()
+    );
+    lines
+}
