@@ -12,6 +12,8 @@
 //! dropout off (every member then equals the plain forward pass). Owns no I/O and no scaling
 //! beyond [`to_physical`].
 
+use std::ops::Range;
+
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -318,6 +320,9 @@ fn check_pair(state: &EnsembleState, w: &Prepared, what: &str) -> Result<(), Mod
 struct Engine {
     n: usize,
     hp: usize,
+    /// How the layer steps use the two cores: the weights' [`Prepared::split`], or
+    /// [`Split::None`] for one chunk of members on one task ([`rollout_chunks`]).
+    split: Split,
     /// Rows of layer 1: 1 (common to the members) or `n` (one per member).
     rows0: usize,
     h: Vec<Vec<f32>>,
@@ -336,8 +341,21 @@ struct Engine {
 
 impl Engine {
     fn new(st: &EnsembleState, w: &Prepared, per_member: bool) -> Self {
+        Self::members(st, w, per_member, 0..st.members, w.split)
+    }
+
+    /// The working set of the members `range` (layer 1 per member when `per_member`, else
+    /// common: then `range` must be all members).
+    fn members(
+        st: &EnsembleState,
+        w: &Prepared,
+        per_member: bool,
+        range: Range<usize>,
+        split: Split,
+    ) -> Self {
         let s = w.spec;
-        let (hid, hp, n) = (s.hidden, w.hp(), st.members);
+        let (hid, hp, n) = (s.hidden, w.hp(), range.len());
+        debug_assert!(per_member || range == (0..st.members));
         let rows0 = if per_member { n } else { 1 };
         let mut h = Vec::with_capacity(s.layers);
         let mut c = Vec::with_capacity(s.layers);
@@ -346,7 +364,7 @@ impl Engine {
             let mut hk = vec![0f32; rows * hp];
             let mut ck = vec![0f32; rows * hp];
             for r in 0..rows {
-                let src = if k == 0 { 0 } else { r };
+                let src = if k == 0 { 0 } else { range.start + r };
                 hk[r * hp..r * hp + hid].copy_from_slice(&st.h[k][src * hid..(src + 1) * hid]);
                 ck[r * hp..r * hp + hid].copy_from_slice(&st.c[k][src * hid..(src + 1) * hid]);
             }
@@ -356,6 +374,7 @@ impl Engine {
         Engine {
             n,
             hp,
+            split,
             rows0,
             h_next: h.clone(),
             h,
@@ -399,7 +418,7 @@ impl Engine {
                     }
                 }
             };
-            if w.split != Split::None && n >= 8 && rayon::current_num_threads() > 1 {
+            if self.split != Split::None && n >= 8 && rayon::current_num_threads() > 1 {
                 let half = n / 2;
                 let (r1, r2) = rngs.split_at_mut(half);
                 let (m1, m2) = self.masks.split_at_mut(half * ldm);
@@ -411,7 +430,7 @@ impl Engine {
         let split0 = if self.rows0 == 1 {
             Split::None
         } else {
-            w.split
+            self.split
         };
         let in1 = &mut self.inputs[1];
         if self.rows0 == 1 {
@@ -483,7 +502,7 @@ impl Engine {
                     tanh_c: None,
                 },
                 n,
-                w.split,
+                self.split,
             );
         }
         std::mem::swap(&mut self.h, &mut self.h_next);
@@ -758,17 +777,109 @@ pub fn rollout_closed(
     feed: &mut dyn FnMut(usize, &[f32], &mut [f32]) -> Result<(), ModelError>,
 ) -> Result<MemberPrediction, ModelError> {
     check_pair(state, w, "rollout_closed")?;
+    let n = state.members;
+    let ys = run_chunk(state, w, steps, per_member, 0..n, w.split, feed)?;
+    Ok(member_prediction(ys, n, steps, w.spec.outputs))
+}
+
+/// One chunk of the members for [`rollout_chunks`]: its members and its feed (as
+/// [`rollout_closed`]'s, for these members only: `y_prev` is `[members.len() × outputs]`, `x`
+/// `[members.len() × input]`).
+pub struct MemberChunk<'a> {
+    pub members: Range<usize>,
+    #[allow(clippy::type_complexity)]
+    pub feed: &'a mut (dyn FnMut(usize, &[f32], &mut [f32]) -> Result<(), ModelError> + Send),
+}
+
+/// [`rollout_closed`] per member (layer 1 per member), the members in `chunks` (in order,
+/// together all of them) that roll forward independently: two chunks run on two tasks for the
+/// whole rollout, each on one core (one join per rollout instead of several per step, so a
+/// core taken by another process for a while delays one chunk by that while, not every step).
+/// Each member's outputs are those of [`rollout_closed`] with the same inputs (its masks come
+/// from its own generator; its rows are computed alone).
+pub fn rollout_chunks(
+    state: &EnsembleState,
+    w: &Prepared,
+    steps: usize,
+    chunks: &mut [MemberChunk<'_>],
+) -> Result<MemberPrediction, ModelError> {
+    check_pair(state, w, "rollout_chunks")?;
+    let (n, o) = (state.members, w.spec.outputs);
+    let mut next = 0;
+    for c in chunks.iter() {
+        if c.members.start != next || c.members.is_empty() {
+            return Err(ModelError::Input(format!(
+                "rollout_chunks: chunk {:?} does not follow member {next} (members 0..{n})",
+                c.members
+            )));
+        }
+        next = c.members.end;
+    }
+    if next != n {
+        return Err(ModelError::Input(format!(
+            "rollout_chunks: the chunks end at member {next}, the ensemble has {n}"
+        )));
+    }
+    let run = |c: &mut MemberChunk<'_>, split: Split| {
+        run_chunk(
+            state,
+            w,
+            steps,
+            true,
+            c.members.clone(),
+            split,
+            &mut *c.feed,
+        )
+    };
+    let parts: Vec<Vec<f32>> = match chunks {
+        [a, b] if rayon::current_num_threads() > 1 => {
+            let (ya, yb) = rayon::join(|| run(a, Split::None), || run(b, Split::None));
+            vec![ya?, yb?]
+        }
+        _ => chunks
+            .iter_mut()
+            .map(|c| run(c, w.split))
+            .collect::<Result<_, _>>()?,
+    };
+    // Interleave the chunks' `[steps × members × outputs]` into the ensemble's.
+    let mut ys = vec![0f32; steps * n * o];
+    for (c, y) in chunks.iter().zip(&parts) {
+        let len = c.members.len() * o;
+        for t in 0..steps {
+            let at = (t * n + c.members.start) * o;
+            ys[at..at + len].copy_from_slice(&y[t * len..(t + 1) * len]);
+        }
+    }
+    Ok(member_prediction(ys, n, steps, o))
+}
+
+/// Where a per-member rollout of `members` splits into two chunks for [`rollout_chunks`]
+/// (`None`: one chunk): at half, from 8 members on, when rayon has two threads.
+pub fn chunk_split(members: usize) -> Option<usize> {
+    (members >= 8 && rayon::current_num_threads() > 1).then_some(members / 2)
+}
+
+/// The members `range` rolled forward `steps` steps from a copy of `state`, each step's inputs
+/// from `feed`: their outputs `[steps × range.len() × outputs]`.
+#[allow(clippy::type_complexity)]
+fn run_chunk(
+    state: &EnsembleState,
+    w: &Prepared,
+    steps: usize,
+    per_member: bool,
+    range: Range<usize>,
+    split: Split,
+    feed: &mut dyn FnMut(usize, &[f32], &mut [f32]) -> Result<(), ModelError>,
+) -> Result<Vec<f32>, ModelError> {
     let s = w.spec;
-    let (n, o) = (state.members, s.outputs);
-    let mut rngs = state.rngs.clone();
+    let (n, o) = (range.len(), s.outputs);
+    let mut rngs = state.rngs[range.clone()].to_vec();
     let mc = state.monte_carlo();
-    let mut e = Engine::new(state, w, per_member);
+    let mut linear = state.linear.as_ref().map(|h| h.members(range.clone()));
+    let mut e = Engine::members(state, w, per_member, range, split);
     e.hold = state.rollout_masks == RolloutMasks::Held;
     let mut x = vec![0f32; e.rows0 * s.input];
     let mut ys = vec![0f32; steps * n * o];
-    let mut mean = vec![0f32; steps * o];
-    let mut std = vec![0f32; steps * o];
-    let mut linear = state.linear.clone();
     for t in 0..steps {
         let (done, rest) = ys.split_at_mut(t * n * o);
         let y_prev = if t == 0 {
@@ -785,23 +896,32 @@ pub fn rollout_closed(
         let y = &mut rest[..n * o];
         e.step(&mut rngs, w, mc, &x, y);
         super::linear::advance(&mut linear, w.linear.as_ref(), &x, n, y)?;
+    }
+    Ok(ys)
+}
+
+/// The members' outputs `ys` (`[steps × members × outputs]`) with their mean and std per step.
+fn member_prediction(ys: Vec<f32>, members: usize, steps: usize, o: usize) -> MemberPrediction {
+    let mut mean = vec![0f32; steps * o];
+    let mut std = vec![0f32; steps * o];
+    for (t, y) in ys.chunks_exact(members * o).enumerate() {
         summarise(
             y,
-            n,
+            members,
             &mut mean[t * o..(t + 1) * o],
             &mut std[t * o..(t + 1) * o],
         );
     }
-    Ok(MemberPrediction {
+    MemberPrediction {
         summary: Prediction {
             steps,
             outputs: o,
             mean,
             std,
         },
-        members: n,
+        members,
         y: ys,
-    })
+    }
 }
 
 #[cfg(test)]

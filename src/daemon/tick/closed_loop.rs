@@ -3,7 +3,10 @@
 //! velocity, and yaw or yaw rate) move the ship from the live pose ([`PredictedTrack`]): per
 //! member, each along its own track (layer 1 then runs per member), or one track from the
 //! ensemble mean (layer 1 shared). The probes are sampled with per-component phasors along
-//! the tracks ([`PathSampler`]).
+//! the tracks ([`PathSampler`]). Per-member tracks of 8 members or more roll forward in two
+//! chunks of members, one per core, each with its own tracks and sampler, joined once per tick
+//! ([`ensemble::rollout_chunks`]): a core that another process takes for a while then costs
+//! the tick that while, not a wait at every step's join.
 
 use super::{HorizonFrame, Model};
 use crate::features::Outputs;
@@ -71,37 +74,11 @@ pub fn rollout(
         )));
     }
     let phys = |y: &[f32], d: usize| y[d] as f64 * sy.std[d] + sy.mean[d];
-    // The tracks in one or two chunks (two cores for per-member tracks: the feed runs between
-    // the rollout's steps, when the cores are free), each with its own sampler.
-    let split = if count >= 8 && rayon::current_num_threads() > 1 {
-        count / 2
-    } else {
-        count
-    };
-    let chunks: Vec<std::ops::Range<usize>> = [0..split, split..count]
-        .into_iter()
-        .filter(|r| !r.is_empty())
-        .collect();
-    let mut parts: Vec<Part> = chunks
-        .iter()
-        .map(|r| Part {
-            first: r.start,
-            sampler: PathSampler::new(field, layout, r.len(), live.pose, live.t, dt),
-            tracks: vec![PredictedTrack::start(live.pose, form, live.yaw_rate); r.len()],
-            poses: (0..r.len())
-                .map(|_| {
-                    let mut v = Vec::with_capacity(horizon + 1);
-                    v.push(live.pose);
-                    v
-                })
-                .collect(),
-            raw: vec![0.0; k],
-        })
-        .collect();
-    // The motion `[u, v, yaw or r]` that moves track `p` from the outputs `y` of a step.
-    let motion = |y: &[f32], p: usize| -> [f64; 3] {
+    // The motion `[u, v, yaw or r]` that moves track `i` of a part from the outputs `y` of a
+    // step (the part's members' outputs, or every member's for the mean track).
+    let motion = |y: &[f32], i: usize| -> [f64; 3] {
         if per_member {
-            let m = &y[p * o..(p + 1) * o];
+            let m = &y[i * o..(i + 1) * o];
             [phys(m, U), phys(m, V), phys(m, YAW)]
         } else {
             let mut q = [0.0; 3];
@@ -113,9 +90,12 @@ pub fn rollout(
             q.map(|v| v / n as f64)
         }
     };
-    let step_part = |part: &mut Part, y: &[f32], x: &mut [f32]| {
+    // Step `h`'s inputs of a part's tracks `x` from the previous step's outputs (the nowcast's
+    // for step 0).
+    let feed = |part: &mut Part, h: usize, y_prev: &[f32], x: &mut [f32]| {
+        let y = if h == 0 { part.nowcast_y } else { y_prev };
         for (i, (track, path)) in part.tracks.iter_mut().zip(&mut part.poses).enumerate() {
-            let pose = track.step(motion(y, part.first + i), dt);
+            let pose = track.step(motion(y, i), dt);
             path.push(pose);
             part.sampler.advance(i, pose, &mut part.raw);
             // As `Scaler::apply_f32` on the f32 elevations (the nowcast's path).
@@ -123,25 +103,59 @@ pub fn rollout(
                 *xv = ((f64::from(r as f32) - sx.mean[j]) / sx.std[j]) as f32;
             }
         }
-    };
-    let mut feed = |h: usize, y_prev: &[f32], x: &mut [f32]| {
-        let y = if h == 0 { nowcast_y } else { y_prev };
-        match parts.as_mut_slice() {
-            [a, b] => {
-                let (xa, xb) = x.split_at_mut(b.first * k);
-                rayon::join(|| step_part(a, y, xa), || step_part(b, y, xb));
-            }
-            all => {
-                for part in all {
-                    let at = part.first * k;
-                    step_part(part, y, &mut x[at..]);
-                }
-            }
-        }
         Ok(())
     };
-    let ahead =
-        ensemble::rollout_closed(ensemble, &model.prepared, horizon, per_member, &mut feed)?;
+    let part = |r: std::ops::Range<usize>| Part {
+        // The outputs that move the part's tracks at step 0: its members' (or all, for the
+        // mean track).
+        nowcast_y: if per_member {
+            &nowcast_y[r.start * o..r.end * o]
+        } else {
+            nowcast_y
+        },
+        sampler: PathSampler::new(field, layout, r.len(), live.pose, live.t, dt),
+        tracks: vec![PredictedTrack::start(live.pose, form, live.yaw_rate); r.len()],
+        poses: (0..r.len())
+            .map(|_| {
+                let mut v = Vec::with_capacity(horizon + 1);
+                v.push(live.pose);
+                v
+            })
+            .collect(),
+        raw: vec![0.0; k],
+    };
+    let halves = ensemble::chunk_split(n).filter(|_| per_member);
+    let (ahead, parts) = if let Some(half) = halves {
+        // Per-member tracks: the members in two chunks, each rolled forward on its own core
+        // with its own tracks and sampler (`ensemble::rollout_chunks`).
+        let (mut a, mut b) = (part(0..half), part(half..n));
+        let (mut fa, mut fb) = (
+            |h: usize, y: &[f32], x: &mut [f32]| feed(&mut a, h, y, x),
+            |h: usize, y: &[f32], x: &mut [f32]| feed(&mut b, h, y, x),
+        );
+        let mut chunks = [
+            ensemble::MemberChunk {
+                members: 0..half,
+                feed: &mut fa,
+            },
+            ensemble::MemberChunk {
+                members: half..n,
+                feed: &mut fb,
+            },
+        ];
+        let ahead = ensemble::rollout_chunks(ensemble, &model.prepared, horizon, &mut chunks)?;
+        (ahead, vec![a, b])
+    } else {
+        let mut one = part(0..count);
+        let ahead = ensemble::rollout_closed(
+            ensemble,
+            &model.prepared,
+            horizon,
+            per_member,
+            &mut |h, y, x| feed(&mut one, h, y, x),
+        )?;
+        (ahead, vec![one])
+    };
     Ok(OwnTracks {
         prediction: ahead.summary,
         tracks: parts.into_iter().flat_map(|p| p.poses).collect(),
@@ -150,9 +164,8 @@ pub fn rollout(
 }
 
 /// A chunk of the tracks, stepped by one task.
-struct Part {
-    /// Index of its first track.
-    first: usize,
+struct Part<'a> {
+    nowcast_y: &'a [f32],
     sampler: PathSampler,
     tracks: Vec<PredictedTrack>,
     poses: Vec<Vec<Pose>>,
