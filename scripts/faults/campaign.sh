@@ -104,8 +104,11 @@ for item in "${items[@]}"; do
         run R5 "lockstep replay twice + kill -9, warm restart, equal forecasts" "$REPEAT" X=1 -- \
           --test reliability resumes_warm_from_its_keyframe ;;
     R7) need_build
+        cargo build --release --locked --bin shipcast >/dev/null 2>&1 ||
+          { echo "build failed: cargo build --release"; exit 1; }
         run R7 "defaults (N 16, H 120) live, 2 busy loops, $R7_S s" 1 \
-          SHIPCAST_R7_S="$R7_S" SHIPCAST_R7_STRICT=1 -- --test reliability saturated ;;
+          SHIPCAST_R7_S="$R7_S" SHIPCAST_R7_STRICT=1 SHIPCAST_R7_BIN="$PWD/target/release/shipcast" \
+          -- --test reliability saturated ;;
     R8) need_build
         run R8 "disk full during recording (1 MB tmpfs), then freed" "$REPEAT" X=1 -- \
           --test reliability full_disk ;;
