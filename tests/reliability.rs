@@ -16,9 +16,17 @@ mod common;
 use common::*;
 
 /// `shipcast ARGS` with extra environment variables, stderr to `log`, at the daemon's
-/// deployed priority ([`deployed_nice`]).
+/// deployed priority ([`deployed_nice`]), from [`daemon_bin`].
 fn spawn_env(args: &[&str], env: &[(&str, &str)], log: &Path) -> Child {
-    spawn_at(BIN, args, env, log, deployed_nice())
+    spawn_at(&daemon_bin(), args, env, log, deployed_nice())
+}
+
+/// The binary the daemon's fault tests run: `SHIPCAST_BIN` (the campaign's release build,
+/// the one deployed) or the test build. Timing matters to R2 and R7: the test profile
+/// (opt-level 2 with debug assertions and overflow checks) ticks about 6× slower (N = 16,
+/// H = 120 closed loop: p50 622 ms against 101 ms, `bench tick`), slower than real time.
+fn daemon_bin() -> String {
+    std::env::var("SHIPCAST_BIN").unwrap_or_else(|_| BIN.to_owned())
 }
 
 /// [`spawn_env`] at nice `nice`. A negative nice needs root (as systemd has, and CI is); without
@@ -1097,10 +1105,7 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
         .map(|n| n.parse().unwrap())
         .unwrap_or_else(|_| deployed_nice());
     let reaper = KillOnPanic::default();
-    // The campaign times the binary that is deployed (`SHIPCAST_R7_BIN`, the release build):
-    // the test profile's (opt-level 2 with debug assertions and overflow checks) ticks about
-    // 6× slower (N = 16, H = 120 closed loop: p50 622 ms against 101 ms, `bench tick`).
-    let bin = std::env::var("SHIPCAST_R7_BIN").unwrap_or_else(|_| BIN.to_owned());
+    let bin = daemon_bin();
     let mut serve = spawn_at(&bin, &args, &[], &serve_log, nice);
     reaper.watch(&serve);
     let got_nice = nice_of(&serve);
@@ -1152,7 +1157,11 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
     eprintln!(
         "R7: {} ticks at N = 16, H = 120, the daemon ({}) at nice {} against 2 busy loops at nice 0: {} forecasts, {} skipped, {} late (> 0.5 s); tick compute p99 {:.0} ms; exit {exit_s:.1} s after SIGTERM",
         last.ticks,
-        if bin == BIN { "test build" } else { bin.as_str() },
+        if bin == BIN {
+            "test build"
+        } else {
+            bin.as_str()
+        },
         got_nice.map_or("?".to_owned(), |n| n.to_string()),
         last.forecasts,
         last.ticks - last.forecasts,
@@ -1160,7 +1169,10 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
         p99 * 1e3
     );
     if strict {
-        assert_ne!(bin, BIN, "the campaign times the release build: set SHIPCAST_R7_BIN");
+        assert_ne!(
+            bin, BIN,
+            "the campaign times the release build: set SHIPCAST_BIN"
+        );
         assert_eq!(got_nice, Some(nice), "the daemon's priority (needs root)");
         assert_eq!(last.late_ticks, 0, "late ticks");
     }

@@ -28,6 +28,12 @@ need_build() {
     >/dev/null 2>&1 || { echo "build failed: cargo test --no-run"; exit 1; }
 }
 
+# The daemon the timing items (R2, R7) run: the release build, as deployed.
+release_build() {
+  cargo build --release --locked --bin shipcast >/dev/null 2>&1 ||
+    { echo "build failed: cargo build --release"; exit 1; }
+}
+
 # row NAME WHAT COUNT FAILED SECONDS FIGURE COMMAND
 row() {
   local result=pass
@@ -93,8 +99,10 @@ for item in "${items[@]}"; do
         run R1 "ship publisher kill -9 and restart during a live serve" 1 \
           SHIPCAST_FAULT_PUBLISHER_KILLS=100 -- --test reliability the_ship_s_publisher_killed ;;
     R2) need_build
+        release_build
         run R2 "daemon kill -9 mid-recording, recover, warm restart" 1 \
-          SHIPCAST_FAULT_KILLS=200 -- --test reliability a_daemon_killed_again_and_again ;;
+          SHIPCAST_FAULT_KILLS=200 SHIPCAST_BIN="$PWD/target/release/shipcast" -- \
+          --test reliability a_daemon_killed_again_and_again ;;
     R3) need_build
         run R3 "truncation at every byte of the last 64 KiB" 1 \
           SHIPCAST_FAULT_DENSITY=1024 -- --test faults truncated ;;
@@ -104,10 +112,9 @@ for item in "${items[@]}"; do
         run R5 "lockstep replay twice + kill -9, warm restart, equal forecasts" "$REPEAT" X=1 -- \
           --test reliability resumes_warm_from_its_keyframe ;;
     R7) need_build
-        cargo build --release --locked --bin shipcast >/dev/null 2>&1 ||
-          { echo "build failed: cargo build --release"; exit 1; }
+        release_build
         run R7 "defaults (N 16, H 120) live, 2 busy loops, $R7_S s" 1 \
-          SHIPCAST_R7_S="$R7_S" SHIPCAST_R7_STRICT=1 SHIPCAST_R7_BIN="$PWD/target/release/shipcast" \
+          SHIPCAST_R7_S="$R7_S" SHIPCAST_R7_STRICT=1 SHIPCAST_BIN="$PWD/target/release/shipcast" \
           -- --test reliability saturated ;;
     R8) need_build
         run R8 "disk full during recording (1 MB tmpfs), then freed" "$REPEAT" X=1 -- \
