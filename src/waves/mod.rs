@@ -9,6 +9,7 @@
 
 pub mod dispersion;
 pub mod heading;
+pub mod radar;
 pub mod reconstruct;
 mod sea;
 mod spectrum;
