@@ -357,7 +357,9 @@ pub fn sweep(
 ) -> Result<Sweep, RadarError> {
     cfg.validate()?;
     if !t_start.is_finite() {
-        return Err(RadarError::Input(format!("t_start = {t_start} s is not finite")));
+        return Err(RadarError::Input(format!(
+            "t_start = {t_start} s is not finite"
+        )));
     }
     let n_rays = cfg.rays();
     let n_cells = cfg.cells_per_ray();
@@ -518,8 +520,13 @@ mod tests {
     #[test]
     fn ideal_radar_returns_the_elevation_at_each_cell_and_ray_time() {
         let field = regular(2.0, 0.5, 0.7);
-        let sweep = sweep(&field, &ideal(), straight_track(10.0, -5.0, 8.0, 1.0, 0.3), 12.0)
-            .expect("valid");
+        let sweep = sweep(
+            &field,
+            &ideal(),
+            straight_track(10.0, -5.0, 8.0, 1.0, 0.3),
+            12.0,
+        )
+        .expect("valid");
         assert_eq!(sweep.rays.len(), 12);
         let mut n = 0;
         for c in sweep.cells() {
@@ -548,7 +555,17 @@ mod tests {
             rotation_period_s: 1e-6, // both rays at (nearly) one time
             ..ideal()
         };
-        let s = sweep(&field, &cfg, |_| RadarPose { x: 0.0, y: 0.0, yaw: 0.0 }, 5.0).unwrap();
+        let s = sweep(
+            &field,
+            &cfg,
+            |_| RadarPose {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            },
+            5.0,
+        )
+        .unwrap();
         assert!(s.rays[0].azimuth.abs() < 1e-9);
         let (mut agree, mut total) = (0, 0);
         for (ray, sign) in [(&s.rays[0], 1.0), (&s.rays[1], -1.0)] {
@@ -556,8 +573,9 @@ mod tests {
                 let r = s.range_of(j);
                 let x = sign * r;
                 let h = 1e-3;
-                let slope_x =
-                    (field.elevation(x + h, 0.0, ray.t) - field.elevation(x - h, 0.0, ray.t)) / (2.0 * h);
+                let slope_x = (field.elevation(x + h, 0.0, ray.t)
+                    - field.elevation(x - h, 0.0, ray.t))
+                    / (2.0 * h);
                 let along = sign * slope_x; // slope away from the antenna
                 let v = v.expect("no shadowing");
                 let eps = ((cfg.height_m - field.elevation(x, 0.0, ray.t)) / r).atan();
@@ -586,7 +604,17 @@ mod tests {
             azimuth_step_deg: 10.0,
             ..ideal()
         };
-        let s = sweep(&field, &cfg, |_| RadarPose { x: 0.0, y: 0.0, yaw: 0.0 }, 0.0).unwrap();
+        let s = sweep(
+            &field,
+            &cfg,
+            |_| RadarPose {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            },
+            0.0,
+        )
+        .unwrap();
         let bins = s.shadowed_fraction_by_range(3);
         assert!(bins[0].1 < bins[1].1 && bins[1].1 < bins[2].1, "{bins:?}");
         assert!(bins[2].1 > 0.3, "{bins:?}");
@@ -602,7 +630,17 @@ mod tests {
                 horizon = horizon.max(sight);
             }
         }
-        let off = sweep(&field, &ideal(), |_| RadarPose { x: 0.0, y: 0.0, yaw: 0.0 }, 0.0).unwrap();
+        let off = sweep(
+            &field,
+            &ideal(),
+            |_| RadarPose {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            },
+            0.0,
+        )
+        .unwrap();
         assert!(off.shadowed_fraction_by_range(3).iter().all(|b| b.1 == 0.0));
     }
 
@@ -613,7 +651,11 @@ mod tests {
             noise: 0.2,
             ..ideal()
         };
-        let pose = |_| RadarPose { x: 0.0, y: 0.0, yaw: 0.0 };
+        let pose = |_| RadarPose {
+            x: 0.0,
+            y: 0.0,
+            yaw: 0.0,
+        };
         let a = sweep(&field, &noisy, pose, 3.0).unwrap();
         let b = sweep(&field, &noisy, pose, 3.0).unwrap();
         assert_eq!(a, b);
@@ -632,22 +674,89 @@ mod tests {
     #[test]
     fn bad_config_names_the_key() {
         let cases: Vec<(RadarConfig, &str)> = vec![
-            (RadarConfig { range_min_m: 2000.0, ..Default::default() }, "range_max_m"),
-            (RadarConfig { rotation_period_s: 0.0, ..Default::default() }, "rotation_period_s"),
-            (RadarConfig { height_m: f64::NAN, ..Default::default() }, "height_m"),
-            (RadarConfig { range_cell_m: 5000.0, ..Default::default() }, "range_cell_m"),
-            (RadarConfig { range_cell_m: 1e-4, ..Default::default() }, "range_cell_m"),
-            (RadarConfig { sector_width_deg: 400.0, ..Default::default() }, "sector_width_deg"),
-            (RadarConfig { azimuth_step_deg: -1.0, ..Default::default() }, "azimuth_step_deg"),
-            (RadarConfig { noise: -0.1, ..Default::default() }, "noise"),
+            (
+                RadarConfig {
+                    range_min_m: 2000.0,
+                    ..Default::default()
+                },
+                "range_max_m",
+            ),
+            (
+                RadarConfig {
+                    rotation_period_s: 0.0,
+                    ..Default::default()
+                },
+                "rotation_period_s",
+            ),
+            (
+                RadarConfig {
+                    height_m: f64::NAN,
+                    ..Default::default()
+                },
+                "height_m",
+            ),
+            (
+                RadarConfig {
+                    range_cell_m: 5000.0,
+                    ..Default::default()
+                },
+                "range_cell_m",
+            ),
+            (
+                RadarConfig {
+                    range_cell_m: 1e-4,
+                    ..Default::default()
+                },
+                "range_cell_m",
+            ),
+            (
+                RadarConfig {
+                    sector_width_deg: 400.0,
+                    ..Default::default()
+                },
+                "sector_width_deg",
+            ),
+            (
+                RadarConfig {
+                    azimuth_step_deg: -1.0,
+                    ..Default::default()
+                },
+                "azimuth_step_deg",
+            ),
+            (
+                RadarConfig {
+                    noise: -0.1,
+                    ..Default::default()
+                },
+                "noise",
+            ),
         ];
         for (cfg, key) in cases {
             let err = cfg.validate().unwrap_err();
-            assert!(matches!(&err, RadarError::Config { key: k, .. } if *k == key), "{key}: {err}");
+            assert!(
+                matches!(&err, RadarError::Config { key: k, .. } if *k == key),
+                "{key}: {err}"
+            );
             let field = regular(1.0, 0.5, 0.0);
-            assert!(sweep(&field, &cfg, |_| RadarPose { x: 0.0, y: 0.0, yaw: 0.0 }, 0.0).is_err());
+            assert!(
+                sweep(
+                    &field,
+                    &cfg,
+                    |_| RadarPose {
+                        x: 0.0,
+                        y: 0.0,
+                        yaw: 0.0
+                    },
+                    0.0
+                )
+                .is_err()
+            );
         }
-        let nan_pose = |_| RadarPose { x: f64::NAN, y: 0.0, yaw: 0.0 };
+        let nan_pose = |_| RadarPose {
+            x: f64::NAN,
+            y: 0.0,
+            yaw: 0.0,
+        };
         assert!(sweep(&regular(1.0, 0.5, 0.0), &ideal(), nan_pose, 0.0).is_err());
     }
 

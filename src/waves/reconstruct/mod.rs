@@ -491,6 +491,7 @@ pub fn reconstruct(
     })
 }
 
+pub mod radar;
 mod window;
 use window::{Window, check_geometry, estimate_direction};
 mod zone;

@@ -1,0 +1,595 @@
+//! Inversion of wave-radar sweeps ([`Sweep`]) to a phase-resolved, short-crested
+//! [`WaveField`], and the spatial prediction zone ([`RadarZone`]) in which it is valid.
+//!
+//! Owns the space–time least squares for radar returns and the zone of an observed annulus;
+//! the radar's forward model is [`crate::waves::radar`]'s, the dispersion rule
+//! [`dispersion`]'s and the group velocity [`group_velocity`]'s.
+//!
+//! Method ([`invert`]), least squares over space–time samples as in Naaijen & Wijaya (2014,
+//! OMAE2014-23470) and Wijaya et al. (2015, Ocean Eng. 106, 261–270), rather than the 3-D FFT
+//! with dispersion-shell filter and modulation transfer function of Nieto Borge et al. (2004,
+//! Coastal Eng. 51, 1093) — the FFT needs a full, evenly sampled cube; least squares takes
+//! shadowed cells simply as absent and the tilt return through its own observation operator:
+//!
+//! 1. The rays of the last `window_s` before `t_now`, cells out to `range_max_m`. Every
+//!    returned cell is an observation:
+//!    for an elevation radar ([`ReturnKind::Elevation`]) of `η` itself; for a tilt-modulated one
+//!    ([`ReturnKind::Tilt`]) only the lit cells (value > 0), each of the slope along the look
+//!    direction, `η_r ≈ (v − sin ε) / cos ε` with `tan ε = h / r` (the linearised tilt model of
+//!    [`crate::waves::radar`]: `v = max(0, η_r cos ε + sin ε)` to first order in slope). Dark
+//!    (value ≤ 0) and shadowed cells are left out: they say only that the slope is below
+//!    `−tan ε`, an inequality a least-squares fit cannot use.
+//! 2. A random subsample (seeded) of at most `max_samples` observations, so the normal
+//!    equations stay affordable: the cost is `samples × unknowns²` for the normal matrix and
+//!    `unknowns³ / 3` for its Cholesky factor.
+//! 3. Components on an (ω, θ) grid: `omega_count` wavenumbers evenly over
+//!    `[k(omega_min), k(omega_max)]` (even in k, the resolution of a spatial aperture), times
+//!    `direction_count` directions evenly over
+//!    `θ0 ± direction_half_width_deg` (θ0 the given mean direction of travel), wavenumbers by
+//!    [`dispersion::wavenumber`]. Each has unknowns `A, B` in `A cos ψ + B sin ψ`,
+//!    `ψ = ω (t − t_ref) − k (Δx cos θ + Δy sin θ)` (relative to the newest antenna position
+//!    and `t_now`, for conditioning); the slope operator is `∂/∂r = k cos(θ − α) (A sin ψ −
+//!    B cos ψ)` along azimuth `α`.
+//! 4. Normal equations with a Tikhonov term (`regularisation` × each unknown's own diagonal), Cholesky
+//!    (nalgebra). The grid is deliberately over-complete in direction (neighbouring directions
+//!    are nearly collinear over a 2 km aperture), so the ridge is what keeps it well posed.
+//!
+//! The zone ([`RadarZone`]): linear energy travels along group rays at `c_g(ω)` in direction
+//! `θ`; the field at `(x, y, t)` is determined by the window if, for every retained `(c_g, θ)`,
+//! the ray through `(x, y, t)` passed through the observed annulus during the window — the
+//! spatial form of the predictable region of Wu (2004, MIT PhD thesis, §6), Naaijen, Trulsen &
+//! Blondel-Couprie (2014, Int. Shipbuilding Progress 61, 203–223) and Qi, Wu, Liu & Yue (2018,
+//! Wave Motion 77). The ray test is sampled at each sweep's start and at 16 group velocities
+//! and every grid direction; shadowing is not accounted for (the annulus counts as observed).
+
+use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha20Rng;
+
+use super::group_velocity;
+use crate::waves::radar::{ReturnKind, Sweep};
+use crate::waves::{Component, Depth, WaveField, dispersion, heading};
+
+/// Most unknowns accepted (2 per component): the normal matrix is `unknowns²` doubles.
+pub const MAX_UNKNOWNS: usize = 4096;
+/// Most samples accepted: the design matrix is `samples × unknowns` doubles.
+pub const MAX_SAMPLES: usize = 200_000;
+
+/// How to invert; every key has a default (`RadarInversionConfig::default()`).
+///
+/// ```toml
+/// window_s = 60.0                  # s of sweeps before t_now
+/// omega_min = 0.3                  # rad/s
+/// omega_max = 1.2                  # rad/s
+/// omega_count = 60                 # wavenumbers, evenly spaced in k
+/// range_max_m = 1200.0             # m, cells beyond are not used
+/// direction_half_width_deg = 20.0  # degrees either side of the mean direction
+/// direction_count = 5
+/// max_samples = 6000
+/// regularisation = 1e-3
+/// seed = 7
+/// depth = { kind = "deep" }
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RadarInversionConfig {
+    /// Window (s) of sweeps before `t_now`, > 0; default 60. The zone at the ship itself needs
+    /// the rays through it to have crossed the blind inner radius within the window: about
+    /// `range_min / 7.3 m/s` = 41 s for the issue's case (20 kn, waves from 135°).
+    pub window_s: f64,
+    /// Lowest frequency (rad/s), > 0; default 0.3 (a 21 s period).
+    pub omega_min: f64,
+    /// Highest frequency (rad/s), > `omega_min`; default 1.2 (a 5.2 s period, 43 m long).
+    pub omega_max: f64,
+    /// Components per direction, ≥ 1; default 60. They are evenly spaced in wavenumber
+    /// between `k(omega_min)` and `k(omega_max)`, 0.0023 rad/m apart by default: the
+    /// resolution `2π / L` of the `L` ≈ 2.4 km across the used disc (`2 range_max_m`). A grid
+    /// coarser than `2π / L` cannot represent a component between its nodes over the whole
+    /// disc (measured: with 40 nodes evenly in ω over the full 4 km annulus, the residual was
+    /// half the elevation's std).
+    pub omega_count: usize,
+    /// Cells farther than this from the antenna (m) are not used, > 0; default 1200. The
+    /// rays that reach the ship within a minute cross the annulus at 300–1000 m (see
+    /// `docs/radar.md`), and a smaller disc needs a coarser wavenumber grid.
+    pub range_max_m: f64,
+    /// Half-width (degrees) of the direction fan, in [0, 90]; default 20.
+    pub direction_half_width_deg: f64,
+    /// Directions in the fan, ≥ 1; default 5 (10° apart). 1 is long-crested.
+    pub direction_count: usize,
+    /// Most observations in the fit, ≥ 1; default 6000.
+    pub max_samples: usize,
+    /// Tikhonov regularisation relative to each unknown's diagonal of the normal matrix, in
+    /// [0, 1); default 1e-3.
+    pub regularisation: f64,
+    /// Seed of the subsample; default 7.
+    pub seed: u64,
+    /// Wavenumber rule; default deep water.
+    pub depth: Depth,
+}
+
+impl Default for RadarInversionConfig {
+    fn default() -> Self {
+        Self {
+            window_s: 60.0,
+            omega_min: 0.3,
+            omega_max: 1.2,
+            omega_count: 60,
+            range_max_m: 1200.0,
+            direction_half_width_deg: 20.0,
+            direction_count: 5,
+            max_samples: 6000,
+            regularisation: 1e-3,
+            seed: 7,
+            depth: Depth::Deep,
+        }
+    }
+}
+
+/// What is wrong with an inversion's input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RadarInversionError {
+    /// A key of [`RadarInversionConfig`] is out of range.
+    #[error("radar inversion config: {key}: {reason}")]
+    Config { key: &'static str, reason: String },
+    /// `t_now` or the mean direction is not finite.
+    #[error("radar inversion: {0}")]
+    Input(String),
+    /// Too few observations in the window.
+    #[error(
+        "radar inversion: {got} usable cells in the {window_s} s window before t = {t_now} s; \
+         need at least {need} (twice the unknowns)"
+    )]
+    TooFewSamples {
+        got: usize,
+        need: usize,
+        window_s: f64,
+        t_now: f64,
+    },
+    /// The normal equations are not positive definite.
+    #[error("radar inversion: the least-squares fit is singular ({0}); raise regularisation")]
+    Singular(String),
+}
+
+impl RadarInversionConfig {
+    /// Number of unknowns (2 per component).
+    pub fn unknowns(&self) -> usize {
+        2 * self.omega_count.saturating_mul(self.direction_count)
+    }
+
+    /// Checks every key; the error names it.
+    pub fn validate(&self) -> Result<(), RadarInversionError> {
+        let bad =
+            |key: &'static str, reason: String| Err(RadarInversionError::Config { key, reason });
+        if !(self.window_s.is_finite() && self.window_s > 0.0) {
+            return bad(
+                "window_s",
+                format!("must be finite and > 0 s, got {}", self.window_s),
+            );
+        }
+        if !(self.omega_min.is_finite() && self.omega_min > 0.0) {
+            return bad(
+                "omega_min",
+                format!("must be finite and > 0 rad/s, got {}", self.omega_min),
+            );
+        }
+        if !(self.omega_max.is_finite() && self.omega_max > self.omega_min) {
+            return bad(
+                "omega_max",
+                format!(
+                    "must be finite and > omega_min = {} rad/s, got {}",
+                    self.omega_min, self.omega_max
+                ),
+            );
+        }
+        if !(self.range_max_m.is_finite() && self.range_max_m > 0.0) {
+            return bad(
+                "range_max_m",
+                format!("must be finite and > 0 m, got {}", self.range_max_m),
+            );
+        }
+        if self.omega_count == 0 {
+            return bad("omega_count", "must be >= 1".into());
+        }
+        if self.direction_count == 0 {
+            return bad("direction_count", "must be >= 1".into());
+        }
+        if self.unknowns() > MAX_UNKNOWNS {
+            return bad(
+                "omega_count",
+                format!(
+                    "omega_count × direction_count × 2 = {} unknowns exceed {MAX_UNKNOWNS}",
+                    self.unknowns()
+                ),
+            );
+        }
+        if !(0.0..=90.0).contains(&self.direction_half_width_deg) {
+            return bad(
+                "direction_half_width_deg",
+                format!(
+                    "must be in [0, 90] degrees, got {}",
+                    self.direction_half_width_deg
+                ),
+            );
+        }
+        if !(1..=MAX_SAMPLES).contains(&self.max_samples) {
+            return bad(
+                "max_samples",
+                format!("must be in 1..={MAX_SAMPLES}, got {}", self.max_samples),
+            );
+        }
+        if !(self.regularisation >= 0.0 && self.regularisation < 1.0) {
+            return bad(
+                "regularisation",
+                format!("must be in [0, 1), got {}", self.regularisation),
+            );
+        }
+        if let Depth::Finite { h } = self.depth
+            && !(h.is_finite() && h > 0.0)
+        {
+            return bad("depth", format!("h must be finite and > 0 m, got {h}"));
+        }
+        Ok(())
+    }
+
+    /// The (ω, θ) grid (ω from a grid even in k) around the mean direction of travel
+    /// `direction` (rad).
+    fn grid(&self, direction: f64) -> (Vec<f64>, Vec<f64>) {
+        let spread = |n: usize, lo: f64, hi: f64| -> Vec<f64> {
+            if n == 1 {
+                vec![0.5 * (lo + hi)]
+            } else {
+                (0..n)
+                    .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+                    .collect()
+            }
+        };
+        let half = self.direction_half_width_deg.to_radians();
+        let (k_lo, k_hi) = (
+            dispersion::wavenumber(self.omega_min, self.depth),
+            dispersion::wavenumber(self.omega_max, self.depth),
+        );
+        (
+            spread(self.omega_count, k_lo, k_hi)
+                .into_iter()
+                .map(|k| dispersion::angular_frequency(k, self.depth))
+                .collect(),
+            spread(self.direction_count, direction - half, direction + half)
+                .into_iter()
+                .map(heading::wrap_pi)
+                .collect(),
+        )
+    }
+}
+
+/// A field inverted from radar sweeps and where it is valid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RadarReconstruction {
+    /// The sea, with phases relative to data time 0 and the earth origin (as the simulator's).
+    pub field: WaveField,
+    /// Where and until when the field is valid.
+    pub zone: RadarZone,
+    /// RMS of the fit's residual over the used observations (m, or - for slopes).
+    pub residual_rms: f64,
+    /// Observations used in the fit (after subsampling).
+    pub samples_used: usize,
+    /// Usable observations in the window (before subsampling).
+    pub samples_available: usize,
+}
+
+/// The observed annulus of a window and the group rays that cross it (see the module doc).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RadarZone {
+    /// First and last ray time of the window (s).
+    pub t_start: f64,
+    pub t_end: f64,
+    /// The annulus (m) around the antenna.
+    pub range_min: f64,
+    pub range_max: f64,
+    /// The antenna at each sweep's first ray: `(t s, x m, y m)`.
+    pub track: Vec<[f64; 3]>,
+    /// Earth azimuths (rad) each sweep looked along: min and max of the rays, as
+    /// `[centre, half-width]` (half-width ≥ π for the whole circle).
+    pub sector: [f64; 2],
+    /// The grid's directions of travel (rad).
+    pub directions: Vec<f64>,
+    /// Slowest and fastest group velocity (m/s) of the grid.
+    pub cg_min: f64,
+    pub cg_max: f64,
+}
+
+impl RadarZone {
+    /// Whether every retained group ray through earth point `(x, y)` (m) at data time `t` (s)
+    /// crossed the observed annulus during the window.
+    pub fn contains(&self, x: f64, y: f64, t: f64) -> bool {
+        if !(x.is_finite() && y.is_finite() && t.is_finite()) || self.track.is_empty() {
+            return false;
+        }
+        const SPEEDS: usize = 16;
+        let (centre, half) = (self.sector[0], self.sector[1]);
+        for &theta in &self.directions {
+            let (sd, cd) = theta.sin_cos();
+            for i in 0..SPEEDS {
+                let cg = self.cg_min + (self.cg_max - self.cg_min) * i as f64 / (SPEEDS - 1) as f64;
+                let hit = self.track.iter().any(|&[tau, ax, ay]| {
+                    let back = cg * (t - tau);
+                    let (dx, dy) = (x - back * cd - ax, y - back * sd - ay);
+                    let r = dx.hypot(dy);
+                    let in_sector = half >= std::f64::consts::PI
+                        || heading::wrap_pi(dy.atan2(dx) - centre).abs() <= half;
+                    r >= self.range_min && r <= self.range_max && in_sector
+                });
+                if !hit {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// Until when a point moving as `point(t)` (earth m) is predictable: the last time of the
+    /// run of `t_from, t_from + step, …, ≤ t_from + horizon` (s) inside the zone, `None` if
+    /// `t_from` itself is outside.
+    pub fn valid_until(
+        &self,
+        point: impl Fn(f64) -> [f64; 2],
+        t_from: f64,
+        horizon: f64,
+        step: f64,
+    ) -> Option<f64> {
+        if !(step > 0.0 && horizon >= 0.0 && horizon.is_finite()) {
+            return None;
+        }
+        let steps = (horizon / step).floor() as usize;
+        let mut last = None;
+        for i in 0..=steps {
+            let t = t_from + i as f64 * step;
+            let [x, y] = point(t);
+            if !self.contains(x, y, t) {
+                break;
+            }
+            last = Some(t);
+        }
+        last
+    }
+}
+
+/// One observation: where, when, which operator, what value.
+struct Obs {
+    t: f64,
+    x: f64,
+    y: f64,
+    /// `None` for elevation; `Some(azimuth)` for the slope along it.
+    slope_along: Option<f64>,
+    value: f64,
+}
+
+/// Inverts the rays of `sweeps` in `[t_now − window_s, t_now]` to a field whose components
+/// lie in a fan around `direction` (rad, earth direction of travel, as
+/// [`Component::direction`]). See the module doc for the method.
+pub fn invert(
+    sweeps: &[Sweep],
+    direction: f64,
+    t_now: f64,
+    cfg: &RadarInversionConfig,
+) -> Result<RadarReconstruction, RadarInversionError> {
+    cfg.validate()?;
+    if !(t_now.is_finite() && direction.is_finite()) {
+        return Err(RadarInversionError::Input(format!(
+            "t_now = {t_now} s and direction = {direction} rad must be finite"
+        )));
+    }
+    let t_lo = t_now - cfg.window_s;
+    // 1. Observations, and the zone's geometry.
+    let mut obs = Vec::new();
+    let mut track = Vec::new();
+    let (mut t_first, mut t_last) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut r_lo, mut r_hi) = (f64::INFINITY, 0.0_f64);
+    let mut azimuths = Vec::new();
+    let mut anchor = [0.0, 0.0];
+    for sweep in sweeps {
+        let mut first_in = true;
+        for ray in &sweep.rays {
+            if !(ray.t >= t_lo && ray.t <= t_now) {
+                continue;
+            }
+            if first_in {
+                track.push([ray.t, ray.antenna[0], ray.antenna[1]]);
+                first_in = false;
+            }
+            if ray.t > t_last {
+                anchor = ray.antenna;
+            }
+            t_first = t_first.min(ray.t);
+            t_last = t_last.max(ray.t);
+            azimuths.push(ray.azimuth);
+            let (sa, ca) = ray.azimuth.sin_cos();
+            let n = ray.values.len();
+            if n > 0 {
+                r_lo = r_lo.min(sweep.range_of(0) - 0.5 * sweep.range_cell_m);
+                let outer = sweep.range_of(n - 1) + 0.5 * sweep.range_cell_m;
+                r_hi = r_hi.max(outer.min(cfg.range_max_m));
+            }
+            for (j, v) in ray.values.iter().enumerate() {
+                let Some(v) = *v else { continue };
+                let r = sweep.range_of(j);
+                if !v.is_finite() || r > cfg.range_max_m {
+                    continue;
+                }
+                let (x, y) = (ray.antenna[0] + r * ca, ray.antenna[1] + r * sa);
+                let o = match sweep.kind {
+                    ReturnKind::Elevation => Obs {
+                        t: ray.t,
+                        x,
+                        y,
+                        slope_along: None,
+                        value: v,
+                    },
+                    ReturnKind::Tilt => {
+                        if v <= 0.0 {
+                            continue;
+                        }
+                        let eps = (sweep.height_m / r).atan();
+                        Obs {
+                            t: ray.t,
+                            x,
+                            y,
+                            slope_along: Some(ray.azimuth),
+                            value: (v - eps.sin()) / eps.cos(),
+                        }
+                    }
+                };
+                obs.push(o);
+            }
+        }
+    }
+    let unknowns = cfg.unknowns();
+    let need = 2 * unknowns;
+    let available = obs.len();
+    if available < need {
+        return Err(RadarInversionError::TooFewSamples {
+            got: available,
+            need,
+            window_s: cfg.window_s,
+            t_now,
+        });
+    }
+    // 2. Subsample.
+    if available > cfg.max_samples {
+        let mut rng = ChaCha20Rng::seed_from_u64(cfg.seed);
+        // Partial Fisher–Yates: the first max_samples are a uniform sample without replacement.
+        for i in 0..cfg.max_samples {
+            let j = rng.random_range(i..available);
+            obs.swap(i, j);
+        }
+        obs.truncate(cfg.max_samples);
+    }
+    let m = obs.len();
+    // 3. The grid and the design matrix, transposed (one contiguous column per observation).
+    let (omegas, thetas) = cfg.grid(direction);
+    let comps: Vec<(f64, f64, f64, f64)> = omegas
+        .iter()
+        .flat_map(|&w| {
+            let k = dispersion::wavenumber(w, cfg.depth);
+            thetas.iter().map(move |&th| {
+                let (s, c) = th.sin_cos();
+                (w, k, c, s)
+            })
+        })
+        .collect();
+    let mut ht = DMatrix::<f64>::zeros(unknowns, m);
+    let mut y = DVector::<f64>::zeros(m);
+    for (i, o) in obs.iter().enumerate() {
+        y[i] = o.value;
+        let (dx, dy, tau) = (o.x - anchor[0], o.y - anchor[1], o.t - t_now);
+        let look = o.slope_along.map(f64::sin_cos);
+        let mut col = ht.column_mut(i);
+        for (n, &(w, k, c, s)) in comps.iter().enumerate() {
+            let (sp, cp) = (w * tau - k * (dx * c + dy * s)).sin_cos();
+            match look {
+                None => {
+                    col[2 * n] = cp;
+                    col[2 * n + 1] = sp;
+                }
+                Some((sa, ca)) => {
+                    let kappa = k * (c * ca + s * sa);
+                    col[2 * n] = kappa * sp;
+                    col[2 * n + 1] = -kappa * cp;
+                }
+            }
+        }
+    }
+    // 4. Normal equations, ridge, Cholesky.
+    let mut normal = &ht * ht.transpose();
+    let rhs = &ht * &y;
+    let mean_diag = normal.diagonal().sum() / unknowns as f64;
+    if !(mean_diag.is_finite() && mean_diag > 0.0) {
+        return Err(RadarInversionError::Singular(format!(
+            "no usable observation (mean diagonal {mean_diag})"
+        )));
+    }
+    // The ridge is relative to each unknown's own diagonal (Tikhonov on the Jacobi-scaled
+    // system), plus a floor relative to the mean: with the slope operator a long wave's column
+    // is `k` times smaller than a short one's, and a ridge relative to the mean alone would
+    // damp exactly the long waves that carry most of the elevation.
+    for a in 0..unknowns {
+        let d = normal[(a, a)];
+        normal[(a, a)] += cfg.regularisation * d + 1e-12 * mean_diag;
+    }
+    let chol = normal
+        .cholesky()
+        .ok_or_else(|| RadarInversionError::Singular(format!("{unknowns} unknowns")))?;
+    let coef = chol.solve(&rhs);
+    let resid = &y - ht.tr_mul(&coef);
+    let residual_rms = (resid.norm_squared() / m as f64).sqrt();
+    // η = A cos ψ + B sin ψ = amp cos(ψ − β), β = atan2(B, A); ψ_rel = ψ_abs − ω t_now +
+    // k (x_a cos θ + y_a sin θ) with ψ_abs = ω t − k (x cos θ + y sin θ).
+    let mut components = Vec::with_capacity(comps.len());
+    let (mut cg_min, mut cg_max) = (f64::INFINITY, 0.0_f64);
+    for (n, &(w, k, c, s)) in comps.iter().enumerate() {
+        let (a, b) = (coef[2 * n], coef[2 * n + 1]);
+        let amplitude = a.hypot(b);
+        if !(amplitude.is_finite() && amplitude > 0.0) {
+            continue;
+        }
+        let cg = group_velocity(w, cfg.depth);
+        cg_min = cg_min.min(cg);
+        cg_max = cg_max.max(cg);
+        let phase = -b.atan2(a) - w * t_now + k * (anchor[0] * c + anchor[1] * s);
+        components.push(Component {
+            amplitude,
+            omega: w,
+            k,
+            direction: s.atan2(c),
+            phase: heading::wrap_pi(phase),
+        });
+    }
+    let sector = azimuth_span(&azimuths);
+    Ok(RadarReconstruction {
+        field: WaveField {
+            depth: cfg.depth,
+            components,
+        },
+        zone: RadarZone {
+            t_start: t_first,
+            t_end: t_last,
+            range_min: r_lo,
+            range_max: r_hi,
+            track,
+            sector,
+            directions: thetas,
+            cg_min: if cg_min.is_finite() { cg_min } else { 0.0 },
+            cg_max,
+        },
+        residual_rms,
+        samples_used: m,
+        samples_available: available,
+    })
+}
+
+/// `[centre, half-width]` (rad) of the smallest arc holding every azimuth; half-width π when
+/// the largest gap between neighbours is under 10° (the whole circle).
+fn azimuth_span(azimuths: &[f64]) -> [f64; 2] {
+    let mut a: Vec<f64> = azimuths.iter().map(|&z| heading::wrap_pi(z)).collect();
+    a.sort_by(f64::total_cmp);
+    a.dedup();
+    if a.len() < 2 {
+        return [a.first().copied().unwrap_or(0.0), 0.0];
+    }
+    let tau = std::f64::consts::TAU;
+    let (mut gap, mut after) = (a[0] + tau - a[a.len() - 1], 0);
+    for i in 1..a.len() {
+        if a[i] - a[i - 1] > gap {
+            gap = a[i] - a[i - 1];
+            after = i;
+        }
+    }
+    if gap < 10f64.to_radians() {
+        return [0.0, std::f64::consts::PI];
+    }
+    let start = a[after];
+    let span = tau - gap;
+    [heading::wrap_pi(start + 0.5 * span), 0.5 * span]
+}
+
+#[cfg(test)]
+mod tests;

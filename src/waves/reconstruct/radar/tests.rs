@@ -1,0 +1,311 @@
+//! The inversion against the virtual radar on the issue's sea (SS7 Bretschneider Hs 7.5 m,
+//! Tp 15 s, waves from 135° relative, ship at 20 kn along earth x), with a coarse radar so each
+//! test runs in well under a second at opt-level 2; the measurement at the default resolution
+//! is the ignored `measure_ss7_course_keeping` (docs/radar.md).
+
+use std::time::Instant;
+
+use super::*;
+use crate::waves::radar::{RadarConfig, straight_track, sweep};
+use crate::waves::{SeaConfig, Spectrum, realise, travel_direction};
+
+/// 20 kn in m/s.
+const SPEED: f64 = 20.0 * 1852.0 / 3600.0;
+
+fn sea(seed: u64) -> WaveField {
+    let cfg = SeaConfig::new(Spectrum::Bretschneider { hs: 7.5, tp: 15.0 }, 135.0);
+    realise(&cfg, 0.0, seed).expect("valid sea")
+}
+
+fn direction() -> f64 {
+    travel_direction(0.0, 135f64.to_radians())
+}
+
+fn cg(t: f64) -> [f64; 2] {
+    [SPEED * t, 0.0]
+}
+
+fn sweeps(field: &WaveField, radar: &RadarConfig, t_end: f64) -> Vec<Sweep> {
+    let n = (t_end / radar.rotation_period_s).floor() as usize;
+    (0..n)
+        .map(|i| {
+            let t = i as f64 * radar.rotation_period_s;
+            sweep(field, radar, straight_track(0.0, 0.0, SPEED, 0.0, 0.0), t).expect("valid")
+        })
+        .collect()
+}
+
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma).powi(2);
+        sbb += (y - mb).powi(2);
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+fn coarse(shadowing: bool, tilt: bool, noise: f64) -> RadarConfig {
+    RadarConfig {
+        range_cell_m: 15.0,
+        azimuth_step_deg: 3.0,
+        shadowing,
+        tilt,
+        noise,
+        ..RadarConfig::default()
+    }
+}
+
+fn small_grid() -> RadarInversionConfig {
+    RadarInversionConfig {
+        omega_count: 40,
+        direction_count: 3,
+        direction_half_width_deg: 10.0,
+        max_samples: 3000,
+        ..RadarInversionConfig::default()
+    }
+}
+
+/// Correlation of the reconstructed with the true elevation at the moving CG over
+/// `[t_now, t_now + 60]` s (1 s steps), and the reconstruction.
+fn skill_at_cg(
+    radar: &RadarConfig,
+    inv: &RadarInversionConfig,
+    seed: u64,
+) -> (f64, RadarReconstruction) {
+    let field = sea(seed);
+    let t_now = 60.0;
+    let s = sweeps(&field, radar, t_now);
+    let rec = invert(&s, direction(), t_now, inv).expect("inverts");
+    let (mut truth, mut got) = (vec![], vec![]);
+    for i in 0..=60 {
+        let t = t_now + f64::from(i);
+        let [x, y] = cg(t);
+        truth.push(field.elevation(x, y, t));
+        got.push(rec.field.elevation(x, y, t));
+    }
+    (correlation(&truth, &got), rec)
+}
+
+#[test]
+fn ideal_radar_inversion_recovers_the_elevation_at_the_cg_for_a_minute() {
+    // Measured (seeds 1, 2): 0.99 and 0.98 at this coarse resolution. Threshold with margin.
+    for seed in [1, 2] {
+        let (r, rec) = skill_at_cg(&coarse(false, false, 0.0), &small_grid(), seed);
+        println!(
+            "ideal, seed {seed}: correlation {r:.3}, residual {:.3} m",
+            rec.residual_rms
+        );
+        assert!(r > 0.9, "seed {seed}: correlation {r}");
+        assert_eq!(rec.field.components.len(), 120);
+        rec.field.validate().expect("a valid field");
+    }
+}
+
+#[test]
+fn tilt_returns_through_the_slope_operator_recover_the_elevation() {
+    // Tilt on, shadowing and noise off: only lit cells, each read as a slope along the look
+    // direction. Measured 0.97 (seed 1).
+    let (r, rec) = skill_at_cg(&coarse(false, true, 0.0), &small_grid(), 1);
+    println!(
+        "tilt, seed 1: correlation {r:.3}, {} of {} cells",
+        rec.samples_used, rec.samples_available
+    );
+    assert!(r > 0.85, "correlation {r}");
+}
+
+#[test]
+fn every_imperfection_on_still_gives_a_usable_field() {
+    // Shadowing, tilt and 10 % noise (the defaults), coarse radar. Measured 0.95 (seed 1).
+    let (r, _) = skill_at_cg(&coarse(true, true, 0.1), &small_grid(), 1);
+    println!("all on, seed 1: correlation {r:.3}");
+    assert!(r > 0.8, "correlation {r}");
+}
+
+#[test]
+fn zone_covers_the_ship_for_a_minute_and_not_the_far_future() {
+    let field = sea(1);
+    let s = sweeps(&field, &coarse(false, false, 0.0), 60.0);
+    let rec = invert(&s, direction(), 60.0, &small_grid()).expect("inverts");
+    let z = &rec.zone;
+    // The CG at t_now: every ray through it crossed the annulus 41–60 s ago (see the config doc).
+    let until = z
+        .valid_until(cg, 60.0, 600.0, 1.0)
+        .expect("CG predictable now");
+    println!("CG predictable until t = {until} s");
+    assert!(until >= 120.0, "until {until}");
+    // Far down-wave, long after the window: no ray through it was observed.
+    assert!(!z.contains(20_000.0, 20_000.0, 200.0));
+    // A window shorter than the time the slowest-relative rays need to reach the ship is not
+    // enough for the CG now.
+    let short = RadarInversionConfig {
+        window_s: 20.0,
+        ..small_grid()
+    };
+    let rec = invert(&s, direction(), 60.0, &short).expect("inverts");
+    assert!(!rec.zone.contains(cg(60.0)[0], 0.0, 60.0));
+}
+
+#[test]
+fn bad_input_is_an_error_naming_the_key() {
+    for (cfg, key) in [
+        (
+            RadarInversionConfig {
+                window_s: 0.0,
+                ..Default::default()
+            },
+            "window_s",
+        ),
+        (
+            RadarInversionConfig {
+                omega_max: 0.2,
+                ..Default::default()
+            },
+            "omega_max",
+        ),
+        (
+            RadarInversionConfig {
+                omega_count: 0,
+                ..Default::default()
+            },
+            "omega_count",
+        ),
+        (
+            RadarInversionConfig {
+                omega_count: 5000,
+                ..Default::default()
+            },
+            "omega_count",
+        ),
+        (
+            RadarInversionConfig {
+                max_samples: 0,
+                ..Default::default()
+            },
+            "max_samples",
+        ),
+        (
+            RadarInversionConfig {
+                regularisation: 1.0,
+                ..Default::default()
+            },
+            "regularisation",
+        ),
+        (
+            RadarInversionConfig {
+                direction_half_width_deg: 95.0,
+                ..Default::default()
+            },
+            "direction_half_width_deg",
+        ),
+    ] {
+        let err = cfg.validate().unwrap_err();
+        assert!(
+            matches!(&err, RadarInversionError::Config { key: k, .. } if *k == key),
+            "{key}: {err}"
+        );
+        assert!(invert(&[], 0.0, 0.0, &cfg).is_err());
+    }
+    // No sweep in the window: too few samples, not a panic.
+    let err = invert(&[], 0.0, 10.0, &RadarInversionConfig::default()).unwrap_err();
+    assert!(
+        matches!(err, RadarInversionError::TooFewSamples { got: 0, .. }),
+        "{err}"
+    );
+    assert!(invert(&[], f64::NAN, 10.0, &RadarInversionConfig::default()).is_err());
+}
+
+/// TOML from the environment variable `name` (empty if unset), for the measurement's
+/// overrides.
+fn from_env<T: serde::de::DeserializeOwned>(name: &str) -> T {
+    toml::from_str(&std::env::var(name).unwrap_or_default()).expect("valid TOML override")
+}
+
+/// The issue's measurement at the default radar and inversion: run with
+/// `cargo test --locked --lib waves::reconstruct::radar::tests::measure -- --ignored --nocapture`.
+/// Overrides (TOML, optional): `RADAR_CFG` (a `[radar]` table's keys; the "off" case then
+/// switches its imperfections off), `RADAR_INV` (the inversion's keys), `RADAR_CASES`
+/// (`off,on`), `RADAR_SEEDS` (2), `RADAR_UPDATES` (31, every 2 s from t = 60 s).
+#[test]
+#[ignore = "a measurement (about a minute per case): docs/radar.md"]
+fn measure_ss7_course_keeping() {
+    let inv: RadarInversionConfig = from_env("RADAR_INV");
+    let base: RadarConfig = from_env("RADAR_CFG");
+    let env_n = |name: &str, default: u32| -> u32 {
+        std::env::var(name)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
+    };
+    let cases = std::env::var("RADAR_CASES").unwrap_or_else(|_| "off,on".into());
+    let updates: Vec<f64> = (0..env_n("RADAR_UPDATES", 31))
+        .map(|i| 60.0 + 2.0 * f64::from(i))
+        .collect();
+    println!("radar {base:?}\ninversion {inv:?}");
+    for name in cases.split(',') {
+        let radar = match name {
+            "off" => RadarConfig {
+                shadowing: false,
+                tilt: false,
+                noise: 0.0,
+                ..base
+            },
+            _ => base,
+        };
+        for seed in 1..=u64::from(env_n("RADAR_SEEDS", 2)) {
+            let field = sea(seed);
+            let t0 = Instant::now();
+            let s = sweeps(&field, &radar, updates[updates.len() - 1] + 0.1);
+            let sweep_ms = t0.elapsed().as_secs_f64() * 1e3 / s.len() as f64;
+            if seed == 1 {
+                let bins = s[0].shadowed_fraction_by_range(6);
+                let text: Vec<String> = bins
+                    .iter()
+                    .map(|(r, f)| format!("{r:.0} m {:.3}", f))
+                    .collect();
+                println!("{name}: shadowed fraction by range: {}", text.join(", "));
+            }
+            let leads = [0.0, 30.0, 60.0];
+            let mut truth = vec![vec![]; leads.len()];
+            let mut got = vec![vec![]; leads.len()];
+            let (mut cost, mut covered) = (vec![], 0usize);
+            for &t_now in &updates {
+                let t1 = Instant::now();
+                let rec = invert(&s, direction(), t_now, &inv).expect("inverts");
+                cost.push(t1.elapsed().as_secs_f64() * 1e3);
+                for (l, &lead) in leads.iter().enumerate() {
+                    let t = t_now + lead;
+                    let [x, y] = cg(t);
+                    truth[l].push(field.elevation(x, y, t));
+                    got[l].push(rec.field.elevation(x, y, t));
+                }
+                if rec
+                    .zone
+                    .valid_until(cg, t_now, 60.0, 1.0)
+                    .is_some_and(|u| u >= t_now + 60.0)
+                {
+                    covered += 1;
+                }
+            }
+            cost.sort_by(f64::total_cmp);
+            let corr: Vec<String> = leads
+                .iter()
+                .enumerate()
+                .map(|(l, lead)| format!("{lead:.0} s {:.3}", correlation(&truth[l], &got[l])))
+                .collect();
+            println!(
+                "{name}, seed {seed}: correlation at the CG: {}; zone covers the CG 60 s ahead in \
+                 {covered}/{} updates; inversion median {:.0} ms, max {:.0} ms ({} unknowns, {} \
+                 samples); sweep {sweep_ms:.0} ms",
+                corr.join(", "),
+                updates.len(),
+                cost[cost.len() / 2],
+                cost[cost.len() - 1],
+                inv.unknowns(),
+                inv.max_samples,
+            );
+        }
+    }
+}
