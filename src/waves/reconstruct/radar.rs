@@ -30,17 +30,17 @@
 //!    `ψ = ω (t − t_ref) − k (Δx cos θ + Δy sin θ)` (relative to the newest antenna position
 //!    and `t_now`, for conditioning); the slope operator is `∂/∂r = k cos(θ − α) (A sin ψ −
 //!    B cos ψ)` along azimuth `α`.
-//! 4. Normal equations with a Tikhonov term (`regularisation` × each unknown's own diagonal), Cholesky
-//!    (nalgebra). The grid is deliberately over-complete in direction (neighbouring directions
+//! 4. Normal equations with a Tikhonov term (`regularisation` × each unknown's own
+//!    diagonal), Cholesky (nalgebra). The grid is deliberately over-complete in direction (neighbouring directions
 //!    are nearly collinear over a 2 km aperture), so the ridge is what keeps it well posed.
 //!
 //! The zone ([`RadarZone`]): linear energy travels along group rays at `c_g(ω)` in direction
-//! `θ`; the field at `(x, y, t)` is determined by the window if, for every retained `(c_g, θ)`,
-//! the ray through `(x, y, t)` passed through the observed annulus during the window — the
+//! `θ`; the field at `(x, y, t)` is determined by the window if, for every `(c_g, θ)` of the
+//! components holding `zone_energy` of the fitted variance, the ray through `(x, y, t)` passed through the observed annulus during the window — the
 //! spatial form of the predictable region of Wu (2004, MIT PhD thesis, §6), Naaijen, Trulsen &
 //! Blondel-Couprie (2014, Int. Shipbuilding Progress 61, 203–223) and Qi, Wu, Liu & Yue (2018,
 //! Wave Motion 77). The ray test is sampled at each sweep's start and at 16 group velocities
-//! and every grid direction; shadowing is not accounted for (the annulus counts as observed).
+//! and each of those directions; shadowing is not accounted for (the annulus counts as observed).
 
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
@@ -67,6 +67,7 @@ pub const MAX_SAMPLES: usize = 200_000;
 /// direction_count = 5
 /// max_samples = 6000
 /// regularisation = 1e-3
+/// zone_energy = 0.95               # share of the fitted variance the zone must cover
 /// seed = 7
 /// depth = { kind = "deep" }
 /// ```
@@ -103,6 +104,12 @@ pub struct RadarInversionConfig {
     pub regularisation: f64,
     /// Seed of the subsample; default 7.
     pub seed: u64,
+    /// Share of the fitted variance (-), in (0, 1], whose components the zone must cover:
+    /// the strongest components are taken until their `Σ a²/2` reaches this share, and only
+    /// their group velocities and directions bound the zone. Default 0.95. 1 takes every
+    /// component, which makes the zone as narrow as the widest direction of the fan even when
+    /// the fit puts nearly no energy there.
+    pub zone_energy: f64,
     /// Wavenumber rule; default deep water.
     pub depth: Depth,
 }
@@ -120,6 +127,7 @@ impl Default for RadarInversionConfig {
             max_samples: 6000,
             regularisation: 1e-3,
             seed: 7,
+            zone_energy: 0.95,
             depth: Depth::Deep,
         }
     }
@@ -223,6 +231,12 @@ impl RadarInversionConfig {
                 format!("must be in [0, 1), got {}", self.regularisation),
             );
         }
+        if !(self.zone_energy > 0.0 && self.zone_energy <= 1.0) {
+            return bad(
+                "zone_energy",
+                format!("must be in (0, 1], got {}", self.zone_energy),
+            );
+        }
         if let Depth::Finite { h } = self.depth
             && !(h.is_finite() && h > 0.0)
         {
@@ -290,9 +304,10 @@ pub struct RadarZone {
     /// Earth azimuths (rad) each sweep looked along: min and max of the rays, as
     /// `[centre, half-width]` (half-width ≥ π for the whole circle).
     pub sector: [f64; 2],
-    /// The grid's directions of travel (rad).
+    /// The directions of travel (rad) of the components that carry `zone_energy` of the
+    /// fitted variance.
     pub directions: Vec<f64>,
-    /// Slowest and fastest group velocity (m/s) of the grid.
+    /// Slowest and fastest group velocity (m/s) of those components.
     pub cg_min: f64,
     pub cg_max: f64,
 }
@@ -524,16 +539,12 @@ pub fn invert(
     // η = A cos ψ + B sin ψ = amp cos(ψ − β), β = atan2(B, A); ψ_rel = ψ_abs − ω t_now +
     // k (x_a cos θ + y_a sin θ) with ψ_abs = ω t − k (x cos θ + y sin θ).
     let mut components = Vec::with_capacity(comps.len());
-    let (mut cg_min, mut cg_max) = (f64::INFINITY, 0.0_f64);
     for (n, &(w, k, c, s)) in comps.iter().enumerate() {
         let (a, b) = (coef[2 * n], coef[2 * n + 1]);
         let amplitude = a.hypot(b);
         if !(amplitude.is_finite() && amplitude > 0.0) {
             continue;
         }
-        let cg = group_velocity(w, cfg.depth);
-        cg_min = cg_min.min(cg);
-        cg_max = cg_max.max(cg);
         let phase = -b.atan2(a) - w * t_now + k * (anchor[0] * c + anchor[1] * s);
         components.push(Component {
             amplitude,
@@ -542,6 +553,25 @@ pub fn invert(
             direction: s.atan2(c),
             phase: heading::wrap_pi(phase),
         });
+    }
+    // The zone's components: the strongest, until they hold zone_energy of the variance.
+    let mut order: Vec<usize> = (0..components.len()).collect();
+    order.sort_by(|&a, &b| components[b].amplitude.total_cmp(&components[a].amplitude));
+    let total: f64 = components.iter().map(|c| c.amplitude * c.amplitude).sum();
+    let (mut acc, mut cg_min, mut cg_max) = (0.0, f64::INFINITY, 0.0_f64);
+    let mut directions: Vec<f64> = Vec::new();
+    for &i in &order {
+        if acc >= cfg.zone_energy * total {
+            break;
+        }
+        let c = &components[i];
+        acc += c.amplitude * c.amplitude;
+        let cg = group_velocity(c.omega, cfg.depth);
+        cg_min = cg_min.min(cg);
+        cg_max = cg_max.max(cg);
+        if !directions.iter().any(|&d| (d - c.direction).abs() < 1e-9) {
+            directions.push(c.direction);
+        }
     }
     let sector = azimuth_span(&azimuths);
     Ok(RadarReconstruction {
@@ -556,7 +586,7 @@ pub fn invert(
             range_max: r_hi,
             track,
             sector,
-            directions: thetas,
+            directions,
             cg_min: if cg_min.is_finite() { cg_min } else { 0.0 },
             cg_max,
         },
