@@ -63,8 +63,8 @@ pub const MAX_SAMPLES: usize = 200_000;
 /// omega_max = 1.2                  # rad/s
 /// omega_count = 60                 # wavenumbers, evenly spaced in k
 /// range_max_m = 1200.0             # m, cells beyond are not used
-/// direction_half_width_deg = 20.0  # degrees either side of the mean direction
-/// direction_count = 5
+/// direction_half_width_deg = 10.0  # degrees either side of the mean direction
+/// direction_count = 3
 /// max_samples = 6000
 /// regularisation = 1e-3
 /// zone_energy = 0.95               # share of the fitted variance the zone must cover
@@ -93,9 +93,13 @@ pub struct RadarInversionConfig {
     /// rays that reach the ship within a minute cross the annulus at 300–1000 m (see
     /// `docs/radar.md`), and a smaller disc needs a coarser wavenumber grid.
     pub range_max_m: f64,
-    /// Half-width (degrees) of the direction fan, in [0, 90]; default 20.
+    /// Half-width (degrees) of the direction fan, in [0, 90]; default 10.
     pub direction_half_width_deg: f64,
-    /// Directions in the fan, ≥ 1; default 5 (10° apart). 1 is long-crested.
+    /// Directions in the fan, ≥ 1; default 3 (10° apart). 1 is long-crested. Measured on the
+    /// long-crested SS7 of docs/radar.md: a ±20° fan of 5 did worse with every imperfection on
+    /// (correlation at the CG 0.87–0.95 against 0.88–0.96 now, and the zone never covered the
+    /// CG for 60 s, as noise spread the fitted energy over the outer directions) at 1.7 times
+    /// the unknowns; a short-crested sea needs the wider fan.
     pub direction_count: usize,
     /// Most observations in the fit, ≥ 1; default 6000.
     pub max_samples: usize,
@@ -122,8 +126,8 @@ impl Default for RadarInversionConfig {
             omega_max: 1.2,
             omega_count: 60,
             range_max_m: 1200.0,
-            direction_half_width_deg: 20.0,
-            direction_count: 5,
+            direction_half_width_deg: 10.0,
+            direction_count: 3,
             max_samples: 6000,
             regularisation: 1e-3,
             seed: 7,

@@ -91,7 +91,7 @@ fn skill_at_cg(
 
 #[test]
 fn ideal_radar_inversion_recovers_the_elevation_at_the_cg_for_a_minute() {
-    // Measured (seeds 1, 2): 0.99 and 0.98 at this coarse resolution. Threshold with margin.
+    // Measured (seeds 1, 2): 0.992 and 0.990 at this coarse resolution. Threshold with margin.
     for seed in [1, 2] {
         let (r, rec) = skill_at_cg(&coarse(false, false, 0.0), &small_grid(), seed);
         println!(
@@ -107,7 +107,7 @@ fn ideal_radar_inversion_recovers_the_elevation_at_the_cg_for_a_minute() {
 #[test]
 fn tilt_returns_through_the_slope_operator_recover_the_elevation() {
     // Tilt on, shadowing and noise off: only lit cells, each read as a slope along the look
-    // direction. Measured 0.97 (seed 1).
+    // direction. Measured 0.908 (seed 1).
     let (r, rec) = skill_at_cg(&coarse(false, true, 0.0), &small_grid(), 1);
     println!(
         "tilt, seed 1: correlation {r:.3}, {} of {} cells",
@@ -118,7 +118,7 @@ fn tilt_returns_through_the_slope_operator_recover_the_elevation() {
 
 #[test]
 fn every_imperfection_on_still_gives_a_usable_field() {
-    // Shadowing, tilt and 10 % noise (the defaults), coarse radar. Measured 0.95 (seed 1).
+    // Shadowing, tilt and 10 % noise (the defaults), coarse radar. Measured 0.959 (seed 1).
     let (r, _) = skill_at_cg(&coarse(true, true, 0.1), &small_grid(), 1);
     println!("all on, seed 1: correlation {r:.3}");
     assert!(r > 0.8, "correlation {r}");
