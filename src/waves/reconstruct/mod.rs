@@ -194,20 +194,8 @@ impl ReconstructConfig {
             }
             _ => {}
         }
-        if !(self.omega_min.is_finite() && self.omega_min > 0.0) {
-            return bad(
-                "omega_min",
-                format!("must be finite and > 0 rad/s, got {}", self.omega_min),
-            );
-        }
-        if !(self.omega_max.is_finite() && self.omega_max > self.omega_min) {
-            return bad(
-                "omega_max",
-                format!(
-                    "must be finite and > omega_min = {} rad/s, got {}",
-                    self.omega_min, self.omega_max
-                ),
-            );
+        if let Err((key, reason)) = check_band(self.omega_min, self.omega_max) {
+            return bad(key, reason);
         }
         if !(1..=512).contains(&self.max_components) {
             return bad(
@@ -496,6 +484,24 @@ mod window;
 use window::{Window, check_geometry, estimate_direction};
 mod zone;
 pub use zone::{PredictionZone, SensorTrack, group_velocity};
+
+/// The frequency band of a reconstruction's configuration (the point sensor's and the radar's):
+/// `omega_min` finite and > 0, `omega_max` finite and above it; else the key and why.
+pub(crate) fn check_band(omega_min: f64, omega_max: f64) -> Result<(), (&'static str, String)> {
+    if !(omega_min.is_finite() && omega_min > 0.0) {
+        return Err((
+            "omega_min",
+            format!("must be finite and > 0 rad/s, got {omega_min}"),
+        ));
+    }
+    if !(omega_max.is_finite() && omega_max > omega_min) {
+        return Err((
+            "omega_max",
+            format!("must be finite and > omega_min = {omega_min} rad/s, got {omega_max}"),
+        ));
+    }
+    Ok(())
+}
 
 #[cfg(test)]
 mod tests;

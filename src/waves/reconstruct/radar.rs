@@ -46,7 +46,7 @@ use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 
-use super::group_velocity;
+use super::{check_band, group_velocity};
 use crate::waves::radar::{ReturnKind, Sweep};
 use crate::waves::{Component, Depth, WaveField, dispersion, heading};
 
@@ -178,20 +178,8 @@ impl RadarInversionConfig {
                 format!("must be finite and > 0 s, got {}", self.window_s),
             );
         }
-        if !(self.omega_min.is_finite() && self.omega_min > 0.0) {
-            return bad(
-                "omega_min",
-                format!("must be finite and > 0 rad/s, got {}", self.omega_min),
-            );
-        }
-        if !(self.omega_max.is_finite() && self.omega_max > self.omega_min) {
-            return bad(
-                "omega_max",
-                format!(
-                    "must be finite and > omega_min = {} rad/s, got {}",
-                    self.omega_min, self.omega_max
-                ),
-            );
+        if let Err((key, reason)) = check_band(self.omega_min, self.omega_max) {
+            return bad(key, reason);
         }
         if !(self.range_max_m.is_finite() && self.range_max_m > 0.0) {
             return bad(
