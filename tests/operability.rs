@@ -6,7 +6,6 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::mem::{align_of, offset_of, size_of};
 use std::process::Command;
 use std::time::Duration;
 
@@ -311,34 +310,17 @@ fn the_operability_step_allocates_nothing_per_tick() {
 #[test]
 fn the_python_operability_payload_has_the_rust_layout() {
     use shipcast::msg::{Operability, OperationSlot};
-    let out = python_client(&["--layout"]).output().unwrap();
-    assert!(
-        out.status.success(),
-        "shipcast_client.py --layout failed (the iceoryx2 bindings: run the tests through scripts/test): {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    macro_rules! check {
-        ($t:ty, $name:literal, [$($f:ident),* $(,)?]) => {{
-            let l = &v[$name];
-            assert_eq!(l["size"], size_of::<$t>(), "{} size", $name);
-            assert_eq!(l["align"], align_of::<$t>(), "{} alignment", $name);
-            let fields = l["fields"].as_object().unwrap();
-            let rust = [$((stringify!($f), offset_of!($t, $f))),*];
-            assert_eq!(fields.len(), rust.len(), "{} field count", $name);
-            for (f, off) in rust {
-                assert_eq!(fields[f], off, "{}.{f} offset", $name);
-            }
-        }};
-    }
-    check!(
+    let v = python_layouts();
+    check_layout!(
+        v,
         Operability,
         "shipcast::Operability.v1",
         [
             version, quality, seq, t, dt, samples, members, operations, reserved, model_id, slots
         ]
     );
-    check!(
+    check_layout!(
+        v,
         OperationSlot,
         "shipcast::OperationSlot",
         [

@@ -3,7 +3,6 @@
 //! every forecast of a replayed voyage with the values the daemon recorded, bit for bit (f64 →
 //! Python `repr` in JSON → f64). Needs the `iceoryx2` bindings: `scripts/test` sets them up in `.venv/`.
 
-use std::mem::{align_of, offset_of, size_of};
 use std::time::Duration;
 
 use shipcast::msg::{Forecast, ForecastJson, Status};
@@ -14,27 +13,9 @@ use common::*;
 
 #[test]
 fn the_python_payloads_have_the_rust_layout() {
-    let out = python_client(&["--layout"]).output().unwrap();
-    assert!(
-        out.status.success(),
-        "shipcast_client.py --layout failed (the iceoryx2 bindings: run the tests through scripts/test): {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    macro_rules! check {
-        ($t:ty, $name:literal, [$($f:ident),* $(,)?]) => {{
-            let l = &v[$name];
-            assert_eq!(l["size"], size_of::<$t>(), "{} size", $name);
-            assert_eq!(l["align"], align_of::<$t>(), "{} alignment", $name);
-            let fields = l["fields"].as_object().unwrap();
-            let rust = [$((stringify!($f), offset_of!($t, $f))),*];
-            assert_eq!(fields.len(), rust.len(), "{} field count", $name);
-            for (f, off) in rust {
-                assert_eq!(fields[f], off, "{}.{f} offset", $name);
-            }
-        }};
-    }
-    check!(
+    let v = python_layouts();
+    check_layout!(
+        v,
         Forecast,
         "shipcast::Forecast.v1",
         [
@@ -56,7 +37,8 @@ fn the_python_payloads_have_the_rust_layout() {
             std,
         ]
     );
-    check!(
+    check_layout!(
+        v,
         Status,
         "shipcast::Status.v3",
         [

@@ -258,6 +258,38 @@ pub fn python_client(args: &[&str]) -> Command {
     c
 }
 
+/// The Python client's `--layout` (JSON): per payload type name, its ctypes size, alignment
+/// and field offsets, for [`check_layout!`].
+pub fn python_layouts() -> serde_json::Value {
+    let out = python_client(&["--layout"]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "shipcast_client.py --layout failed (the iceoryx2 bindings: run the tests through scripts/test): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// `check_layout!(layouts, Type, "type name", [fields…])`: the Python mirror of `Type` in
+/// `layouts` ([`python_layouts`]) has its size, alignment and exactly these fields at its
+/// offsets (iceoryx2 matches on type name, size and alignment only; the fields must agree too).
+#[allow(unused_macros)] // the test binaries that check no layout
+macro_rules! check_layout {
+    ($v:expr, $t:ty, $name:literal, [$($f:ident),* $(,)?]) => {{
+        let l = &$v[$name];
+        assert_eq!(l["size"], std::mem::size_of::<$t>(), "{} size", $name);
+        assert_eq!(l["align"], std::mem::align_of::<$t>(), "{} alignment", $name);
+        let fields = l["fields"].as_object().unwrap();
+        let rust = [$((stringify!($f), std::mem::offset_of!($t, $f))),*];
+        assert_eq!(fields.len(), rust.len(), "{} field count", $name);
+        for (f, off) in rust {
+            assert_eq!(fields[f], off, "{}.{f} offset", $name);
+        }
+    }};
+}
+#[allow(unused_imports)] // the test binaries that check no layout
+pub(crate) use check_layout;
+
 /// A lockstep `serve` (already listening, its log `serve_log`) watched live by the Python
 /// client started with `client_args`: once the client has subscribed, `voyage` is replayed at
 /// full speed on prefix `p` until `serve` exits (within `limits.0`) and the client has done
