@@ -6,8 +6,9 @@
 use std::mem::{align_of, offset_of, size_of};
 
 use shipcast::msg::{
-    Forecast, MAX_LIMITS, MAX_OPERATIONS, MAX_SAMPLES, NAME_BYTES, Operability, OperationSlot,
-    POINT_QUANTITIES, ShipState, Status, WaveComponent, WaveField, WaveRecord, WaveSample,
+    self, Forecast, MAX_LIMITS, MAX_OPERATIONS, MAX_SAMPLES, NAME_BYTES, Operability,
+    OperationSlot, POINT_QUANTITIES, ScanRay, ShipState, Status, WaveComponent, WaveField,
+    WaveRecord, WaveSample, WaveScan,
 };
 
 struct Field {
@@ -84,6 +85,20 @@ fn tables() -> String {
     let record = fields!(WaveRecord;
         version: "uint32_t", 4; count: "uint32_t", 4; seq: "uint64_t", d; t: "double", d;
         samples: "WaveSample[64]", 64 * size_of::<WaveSample>());
+    let ray = fields!(ScanRay;
+        t: "double", d; bearing: "double", d; azimuth: "double", d; x: "double", d;
+        y: "double", d);
+    assert_eq!(
+        (msg::MAX_SCAN_RAYS, msg::MAX_SCAN_VALUES),
+        (128, 16384),
+        "the C types below"
+    );
+    let scan = fields!(WaveScan;
+        version: "uint32_t", 4; kind: "uint32_t", 4; seq: "uint64_t", d; t: "double", d;
+        rotation: "uint64_t", d; height_m: "double", d; range_min_m: "double", d;
+        range_cell_m: "double", d; first_ray: "uint32_t", 4; rotation_rays: "uint32_t", 4;
+        ray_count: "uint32_t", 4; cell_count: "uint32_t", 4;
+        rays: "ScanRay[128]", 128 * size_of::<ScanRay>(); values: "float[16384]", 16384 * 4);
     let (l, n, q) = (MAX_LIMITS, MAX_SAMPLES, POINT_QUANTITIES);
     assert_eq!(
         (l, n, q, NAME_BYTES, MAX_OPERATIONS),
@@ -159,6 +174,18 @@ fn tables() -> String {
             size_of::<WaveRecord>(),
             align_of::<WaveRecord>(),
             &record,
+        ),
+        table(
+            "shipcast::ScanRay.v1",
+            size_of::<ScanRay>(),
+            align_of::<ScanRay>(),
+            &ray,
+        ),
+        table(
+            "shipcast::WaveScan.v1",
+            size_of::<WaveScan>(),
+            align_of::<WaveScan>(),
+            &scan,
         ),
     ]
     .join("\n")

@@ -263,8 +263,8 @@ fn every_channel_the_project_writes_parses_in_the_viewers() {
     let c = channels();
     assert_eq!(
         c.len(),
-        7,
-        "ship state, wave field, forecast, status, operability, wave record, band"
+        8,
+        "ship state, wave field, forecast, status, operability, wave record, wave scan, band"
     );
     for (topic, name, schema) in c {
         let types = parse_channel(
@@ -868,6 +868,53 @@ fn real_messages_of_every_channel_are_valid_and_bad_ones_are_not() {
         5,
         "{:#?}",
         errors_of(msg::OPERABILITY_SCHEMA, &bad)
+    );
+
+    // Wave scan: a real sweep's messages (shadowed cells listed, not null) are valid; a
+    // NaN-free JSON cannot carry a shadowed null, and bounds hold.
+    let field = shipcast::waves::realise(
+        &shipcast::waves::SeaConfig::new(
+            shipcast::waves::Spectrum::Bretschneider { hs: 7.5, tp: 15.0 },
+            135.0,
+        ),
+        0.0,
+        3,
+    )
+    .unwrap();
+    let radar = shipcast::waves::radar::RadarConfig {
+        range_max_m: 900.0,
+        azimuth_step_deg: 5.0,
+        ..Default::default()
+    };
+    let sweep = shipcast::waves::radar::sweep(
+        &field,
+        &radar,
+        shipcast::waves::radar::straight_track(0.0, 0.0, 10.0, 0.0, 0.0),
+        2.0,
+    )
+    .unwrap();
+    let scans = msg::scan_messages(&sweep, 0, 0).unwrap();
+    for m in &scans {
+        m.validate().unwrap();
+        let v = serde_json::to_value(m).unwrap();
+        assert_eq!(errors_of(msg::WAVE_SCAN_SCHEMA, &v), Vec::<String>::new());
+        assert!(!v.to_string().contains("null"));
+    }
+    assert!(
+        scans
+            .iter()
+            .any(|m| m.rays.iter().any(|r| !r.shadowed.is_empty()))
+    );
+    let mut bad = serde_json::to_value(&scans[0]).unwrap();
+    bad["kind"] = json!("sonar");
+    bad["rays"][0]["values"][3] = Value::Null;
+    bad["rays"][1]["shadowed"] = json!([-1]);
+    bad["height_m"] = json!(0.0);
+    assert_eq!(
+        errors_of(msg::WAVE_SCAN_SCHEMA, &bad).len(),
+        4,
+        "{:#?}",
+        errors_of(msg::WAVE_SCAN_SCHEMA, &bad)
     );
 
     // Band: a real one (30 s of past, the forecast ahead) is valid and has no null.

@@ -18,6 +18,7 @@ Run as a program::
     python3 shipcast_client.py                      # one line per forecast, until Ctrl-C
     python3 shipcast_client.py --json --count 10    # ten JSON lines, then exit 0
     python3 shipcast_client.py --operability        # go/no-go and next window per operation
+    python3 shipcast_client.py --scans --count 5    # a wave radar's /wave_scan sectors (an input)
     python3 shipcast_client.py --layout             # the payload layouts this file uses
 
 Exit status: 0 when ``--count`` forecasts (or answers, with ``--operability``) arrived (or on Ctrl-C / SIGTERM), 1 on ``--timeout``
@@ -47,6 +48,11 @@ STATUS_VERSION = 3
 FORECAST_DOFS = 6
 MAX_HORIZON = 256
 REJECT_REASON_COUNT = 9
+WAVE_SCAN_VERSION = 1
+MAX_SCAN_RAYS = 128
+MAX_SCAN_VALUES = 16384
+#: ``WaveScan.kind``, by value.
+SCAN_KINDS = ("elevation", "tilt")
 
 #: Bits of ``Forecast.quality`` by name, in bit order. Zero is a good forecast.
 QUALITY_FLAGS = (
@@ -262,6 +268,55 @@ class Operability(ctypes.Structure):
         return "shipcast::Operability.v1"
 
 
+class ScanRay(ctypes.Structure):
+    """``shipcast::ScanRay.v1``: one ray of a radar scan, 40 bytes: its data time (s), bearing
+    (rad, clockwise from the bow), earth azimuth (rad, counter-clockwise from earth x) and the
+    antenna's earth position (m)."""
+
+    _fields_ = [
+        ("t", ctypes.c_double),
+        ("bearing", ctypes.c_double),
+        ("azimuth", ctypes.c_double),
+        ("x", ctypes.c_double),
+        ("y", ctypes.c_double),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "shipcast::ScanRay.v1"
+
+
+class WaveScan(ctypes.Structure):
+    """``shipcast::WaveScan.v1``: a sector of one wave-radar rotation, 70 728 bytes, alignment 8
+    (an input of the daemon, ``src/msg/wave_scan.rs``).
+
+    Ray ``i``'s cell ``j`` is ``values[i * cell_count + j]`` at range
+    ``range_min_m + (j + 0.5) * range_cell_m`` along the ray's azimuth; NaN where shadowed.
+    A rotation spans samples of the same ``rotation``; ``first_ray`` is where this one starts.
+    """
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("kind", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("t", ctypes.c_double),
+        ("rotation", ctypes.c_uint64),
+        ("height_m", ctypes.c_double),
+        ("range_min_m", ctypes.c_double),
+        ("range_cell_m", ctypes.c_double),
+        ("first_ray", ctypes.c_uint32),
+        ("rotation_rays", ctypes.c_uint32),
+        ("ray_count", ctypes.c_uint32),
+        ("cell_count", ctypes.c_uint32),
+        ("rays", ScanRay * MAX_SCAN_RAYS),
+        ("values", ctypes.c_float * MAX_SCAN_VALUES),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "shipcast::WaveScan.v1"
+
+
 # The documented sizes (docs/payloads.md). A mismatch would make iceoryx2 refuse the service;
 # failing here says why.
 assert ctypes.sizeof(Forecast) == 24_744 and ctypes.alignment(Forecast) == 8
@@ -270,13 +325,15 @@ assert Forecast.mean.offset == 168 and Forecast.std.offset == 12_456
 assert Status.record_files.offset == 280 and Status.record_errors.offset == 416
 assert ctypes.sizeof(OperationSlot) == 16_704 and ctypes.sizeof(Operability) == 100_288
 assert ctypes.alignment(Operability) == 8 and Operability.slots.offset == 64
+assert ctypes.sizeof(ScanRay) == 40 and ctypes.sizeof(WaveScan) == 70_728
+assert ctypes.alignment(WaveScan) == 8 and WaveScan.rays.offset == 72
 
 
 def layout() -> dict:
     """Size, alignment and field offsets of every payload here (``--layout``; the Rust test
     ``tests/python_client.rs`` compares them with ``offset_of!``)."""
     out = {}
-    for t in (Forecast, Status, Operability, OperationSlot):
+    for t in (Forecast, Status, Operability, OperationSlot, WaveScan, ScanRay):
         out[t.type_name()] = {
             "size": ctypes.sizeof(t),
             "align": ctypes.alignment(t),
@@ -319,6 +376,49 @@ def forecast_to_dict(f: Forecast) -> dict:
             }
             for d in range(FORECAST_DOFS)
         ],
+    }
+
+
+def wave_scan_to_dict(w: WaveScan) -> dict:
+    """The scan as the recordings' ``/wave_scan`` JSON (``schemas/wave_scan.schema.json``):
+    per ray its values (0 where shadowed) and the shadowed cells' indices."""
+    rays = min(int(w.ray_count), MAX_SCAN_RAYS)
+    cells = min(int(w.cell_count), MAX_SCAN_VALUES // max(rays, 1))
+    out_rays = []
+    for i in range(rays):
+        r = w.rays[i]
+        values, shadowed = [], []
+        for j in range(cells):
+            v = w.values[i * cells + j]
+            if v != v:  # NaN: shadowed
+                values.append(0.0)
+                shadowed.append(j)
+            else:
+                values.append(v)
+        out_rays.append(
+            {
+                "t": r.t,
+                "bearing": r.bearing,
+                "azimuth": r.azimuth,
+                "x": r.x,
+                "y": r.y,
+                "values": values,
+                "shadowed": shadowed,
+            }
+        )
+    return {
+        "version": w.version,
+        "seq": w.seq,
+        "t": w.t,
+        "kind": SCAN_KINDS[w.kind] if w.kind < len(SCAN_KINDS) else f"unknown({w.kind})",
+        "rotation": w.rotation,
+        "first_ray": w.first_ray,
+        "rotation_rays": w.rotation_rays,
+        "height_m": w.height_m,
+        "range_min_m": w.range_min_m,
+        "range_cell_m": w.range_cell_m,
+        "cells": cells,
+        "rays": out_rays,
     }
 
 
@@ -466,6 +566,8 @@ class ClientStats:
     forecasts: int = 0
     operabilities: int = 0
     statuses: int = 0
+    #: ``/wave_scan`` samples (with ``scans=True``).
+    scans: int = 0
     #: Forecasts missed between two received ones (seq gaps): the client was too slow for
     #: its 16-sample buffer, or started late.
     missed: int = 0
@@ -488,7 +590,14 @@ class ShipcastClient:
                 go = [(s.go_now, s.next_start) for s in msg.slots[: msg.operations]]
     """
 
-    def __init__(self, prefix: str = "shipcast/", node_name: str = "shipcast-py-client"):
+    def __init__(
+        self,
+        prefix: str = "shipcast/",
+        node_name: str = "shipcast-py-client",
+        scans: bool = False,
+    ):
+        """``scans``: also subscribe to the daemon's ``<prefix>wave_scan`` input (a wave
+        radar's scan sectors, :class:`WaveScan`)."""
         iox2.set_log_level_from_env_or(iox2.LogLevel.Error)
         self.prefix = prefix
         self.node = (
@@ -503,14 +612,18 @@ class ShipcastClient:
             self._open(prefix + "operability", Operability),
             self._open(prefix + "status", Status),
         ]
+        if scans:
+            # An input of the daemon: no overflow (docs/payloads.md).
+            self._streams.append(self._open(prefix + "wave_scan", WaveScan, overflow=False))
         self._waitset = iox2.WaitSetBuilder.new().create(iox2.ServiceType.Ipc)
         # The guards must live as long as the attachments.
         self._guards = [
             self._waitset.attach_notification(s.listener) for s in self._streams
         ]
 
-    def _open(self, name: str, payload: type) -> _Stream:
-        """Opens a daemon output stream: publish-subscribe plus its event service."""
+    def _open(self, name: str, payload: type, overflow: bool = True) -> _Stream:
+        """Opens a daemon stream (an output unless ``overflow`` is False): publish-subscribe
+        plus its event service."""
         service_name = iox2.ServiceName.new(name)
         pubsub = (
             self.node.service_builder(service_name)
@@ -520,7 +633,7 @@ class ShipcastClient:
             .max_publishers(MAX_PUBLISHERS)
             .max_subscribers(MAX_SUBSCRIBERS)
             .max_nodes(MAX_NODES)
-            .enable_safe_overflow(True)  # outputs overwrite the oldest sample
+            .enable_safe_overflow(overflow)  # outputs overwrite the oldest sample
             .open_or_create()
         )
         event = (
@@ -567,6 +680,8 @@ class ShipcastClient:
                     self._note_forecast(msg)
                 elif isinstance(msg, Operability):
                     self.stats.operabilities += 1
+                elif isinstance(msg, WaveScan):
+                    self.stats.scans += 1
                 else:
                     self.stats.statuses += 1
                     self.latest_status = msg
@@ -617,6 +732,18 @@ def operability_line(o: Operability) -> str:
     return "  ".join(parts)
 
 
+def scan_line(w: WaveScan) -> str:
+    """One human-readable line: the rotation, its rays here and the shadowed share."""
+    n = min(int(w.ray_count) * int(w.cell_count), MAX_SCAN_VALUES)
+    hidden = sum(1 for v in w.values[:n] if v != v)
+    kind = SCAN_KINDS[w.kind] if w.kind < len(SCAN_KINDS) else "?"
+    return (
+        f"t={w.t:8.2f} s  seq={w.seq:<6d} rotation {w.rotation} rays "
+        f"{w.first_ray}..{w.first_ray + w.ray_count} of {w.rotation_rays} "
+        f"({w.cell_count} cells, {kind}), shadowed {hidden / max(n, 1):.0%}"
+    )
+
+
 def main(argv: Optional[list[str]] = None) -> int:
     """Runs the command line (see the module docstring)."""
     p = argparse.ArgumentParser(
@@ -643,6 +770,11 @@ def main(argv: Optional[list[str]] = None) -> int:
         help="print the operability answers instead of the forecasts (--count counts them)",
     )
     p.add_argument(
+        "--scans",
+        action="store_true",
+        help="print the /wave_scan sectors a radar publishes instead (--count counts them)",
+    )
+    p.add_argument(
         "--layout", action="store_true", help="print the payload layouts as JSON and exit"
     )
     p.add_argument("--node-name", default="shipcast-py-client", help="iceoryx2 node name")
@@ -654,7 +786,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         p.error("--count and --timeout must be >= 0")
 
     try:
-        client = ShipcastClient(a.prefix, a.node_name)
+        client = ShipcastClient(a.prefix, a.node_name, scans=a.scans)
     except Exception as e:  # iceoryx2 raises its own exception types
         print(f"shipcast_client: opening {a.prefix}forecast: {e!r}", file=sys.stderr)
         return 2
@@ -667,11 +799,11 @@ def main(argv: Optional[list[str]] = None) -> int:
         flush=True,
     )
     started = time.monotonic()
-    kind = Operability if a.operability else Forecast
+    kind = WaveScan if a.scans else Operability if a.operability else Forecast
 
     def seen() -> int:
         s = client.stats
-        return s.operabilities if a.operability else s.forecasts
+        return s.scans if a.scans else s.operabilities if a.operability else s.forecasts
 
     try:
         while a.count == 0 or seen() < a.count:
@@ -689,8 +821,14 @@ def main(argv: Optional[list[str]] = None) -> int:
                 if not isinstance(msg, kind):
                     continue
                 if a.json:
-                    d = operability_to_dict(msg) if a.operability else forecast_to_dict(msg)
-                    print(json.dumps(d, separators=(",", ":")), flush=True)
+                    to_dict = (
+                        wave_scan_to_dict
+                        if a.scans
+                        else operability_to_dict if a.operability else forecast_to_dict
+                    )
+                    print(json.dumps(to_dict(msg), separators=(",", ":")), flush=True)
+                elif a.scans:
+                    print(scan_line(msg), flush=True)
                 elif a.operability:
                     print(operability_line(msg), flush=True)
                 else:
@@ -708,7 +846,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         recorder = status_to_dict(status)["recorder"]
     print(
         f"shipcast_client: {s.forecasts} forecasts, {s.operabilities} operability answers, "
-        f"{s.statuses} statuses, {s.missed} missed; "
+        f"{s.statuses} statuses, {s.scans} scans, {s.missed} missed; "
         f"recorder {recorder}",
         file=sys.stderr,
     )

@@ -16,8 +16,8 @@
 //! Conventions (`docs/voyage-format.md`): SI units, radians; earth frame right-handed with z up,
 //! body frame x forward, y to port, z up; `t` is data time in seconds.
 //!
-//! One file per message type: [`ship_state`], [`wave_field`], [`wave_record`], [`forecast`],
-//! [`operability`];
+//! One file per message type: [`ship_state`], [`wave_field`], [`wave_record`], [`wave_scan`]
+//! (a wave radar's scan, by sector of a rotation), [`forecast`], [`operability`];
 //! [`check`] holds the errors and the field checks they share.
 
 mod check;
@@ -26,6 +26,7 @@ mod operability;
 mod ship_state;
 mod wave_field;
 mod wave_record;
+mod wave_scan;
 
 pub use check::{ConversionError, MAX_DIRECTION, MAX_POSITION, MAX_T, ValidationError};
 pub use forecast::*;
@@ -33,6 +34,7 @@ pub use operability::*;
 pub use ship_state::*;
 pub use wave_field::*;
 pub use wave_record::*;
+pub use wave_scan::*;
 
 #[cfg(test)]
 mod tests;
