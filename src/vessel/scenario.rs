@@ -13,6 +13,7 @@ use super::hydrostatics;
 use super::sensor::{self, SensorConfig, SensorSample};
 use super::ship::{ShipConfig, ShipError};
 use super::sim::{Control, Offsets, RunSpec, SimError, Simulator};
+use crate::waves::radar::RadarConfig;
 use crate::waves::{Depth, SeaConfig, WaveField, WavesError, realise};
 
 /// Knots to m/s.
@@ -115,6 +116,10 @@ pub struct ScenarioConfig {
     /// A virtual wave sensor on the ship (`/wave_record` in the voyage); default none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensor: Option<SensorConfig>,
+    /// A virtual wave radar on the ship (`/wave_scan` in the voyage: one sweep per rotation
+    /// along the ship's simulated track, `waves::radar`); default none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radar: Option<RadarConfig>,
 }
 
 fn default_output_dt() -> f64 {
@@ -325,6 +330,22 @@ pub fn run_seed(seed: u64, run: u64) -> u64 {
     mix(seed ^ mix(run))
 }
 
+/// `radar.KEY` of a [`RadarConfig`] key (the scenario error names the table).
+fn radar_key(key: &'static str) -> &'static str {
+    match key {
+        "height_m" => "radar.height_m",
+        "rotation_period_s" => "radar.rotation_period_s",
+        "range_min_m" => "radar.range_min_m",
+        "range_max_m" => "radar.range_max_m",
+        "range_cell_m" => "radar.range_cell_m",
+        "azimuth_step_deg" => "radar.azimuth_step_deg",
+        "sector_center_deg" => "radar.sector_center_deg",
+        "sector_width_deg" => "radar.sector_width_deg",
+        "noise" => "radar.noise",
+        _ => "radar",
+    }
+}
+
 fn parse(text: &str, origin: &Path) -> Result<ScenarioConfig, ScenarioError> {
     let c: ScenarioConfig = toml::from_str(text).map_err(|source| ScenarioError::Parse {
         path: origin.to_owned(),
@@ -390,6 +411,15 @@ fn parse(text: &str, origin: &Path) -> Result<ScenarioConfig, ScenarioError> {
         && let Err((key, why)) = sensor.validate()
     {
         return Err(invalid(key, why));
+    }
+    if let Some(radar) = &c.radar
+        && let Err(crate::waves::radar::RadarError::Config { key, reason }) = radar.validate()
+    {
+        return Err(ScenarioError::Invalid {
+            path: origin.to_owned(),
+            key: radar_key(key),
+            why: reason,
+        });
     }
     if let Some(sea) = &c.sea {
         sea.validate().map_err(|source| ScenarioError::Sea {

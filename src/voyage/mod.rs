@@ -5,7 +5,8 @@
 //! the summary and indexes, so that Foxglove and the Python `mcap` package open it without
 //! plugins. Channels: [`SHIP_STATE_TOPIC`] every 0.5 s of data time, [`WAVE_FIELD_TOPIC`] at
 //! the start and whenever the sea changes (the whole component list); a daemon's recording adds
-//! [`FORECAST_TOPIC`], [`STATUS_TOPIC`] and [`OPERABILITY_TOPIC`]. MCAP metadata records
+//! [`FORECAST_TOPIC`], [`STATUS_TOPIC`] and [`OPERABILITY_TOPIC`]; a ship with a wave sensor or
+//! radar adds [`WAVE_RECORD_TOPIC`] or [`WAVE_SCAN_TOPIC`]. MCAP metadata records
 //! hold what the voyage is ([`VoyageMetadata`]: record `shipcast`, the scenario, free-form
 //! records such as `config` or `model`). `log_time` is the data time `t` in nanoseconds, the
 //! MCAP `sequence` the message's `seq` (low 32 bits).
@@ -30,7 +31,7 @@ mod writer;
 pub use metadata::*;
 pub use reader::*;
 pub use recover::*;
-pub use simulated::{ship_state_json, write_voyage};
+pub use simulated::{radar_sweeps, ship_state_json, write_voyage};
 pub use writer::*;
 
 /// Topic of the ship-state channel.
@@ -39,6 +40,8 @@ pub const SHIP_STATE_TOPIC: &str = "/ship_state";
 pub const WAVE_FIELD_TOPIC: &str = "/wave_field";
 /// Topic of the wave-sensor channel (optional: voyages of a ship with a wave sensor).
 pub const WAVE_RECORD_TOPIC: &str = "/wave_record";
+/// Topic of the wave-radar channel (optional: voyages of a ship with a wave radar).
+pub const WAVE_SCAN_TOPIC: &str = "/wave_scan";
 /// Period of `/wave_record` batches in a simulated voyage (s of data time).
 pub const WAVE_RECORD_PERIOD: f64 = 0.5;
 /// Period of `/ship_state` in a simulated voyage (s of data time).
@@ -121,8 +124,14 @@ pub const WAVE_RECORD_CHANNEL: ChannelSpec = ChannelSpec {
     schema_name: msg::WAVE_RECORD_SCHEMA_NAME,
     schema: msg::WAVE_RECORD_SCHEMA,
 };
+/// The `/wave_scan` channel.
+pub const WAVE_SCAN_CHANNEL: ChannelSpec = ChannelSpec {
+    topic: WAVE_SCAN_TOPIC,
+    schema_name: msg::WAVE_SCAN_SCHEMA_NAME,
+    schema: msg::WAVE_SCAN_SCHEMA,
+};
 /// Channels this build knows (checks and reads) that a voyage may leave out.
-pub const OPTIONAL_CHANNELS: [ChannelSpec; 1] = [WAVE_RECORD_CHANNEL];
+pub const OPTIONAL_CHANNELS: [ChannelSpec; 2] = [WAVE_RECORD_CHANNEL, WAVE_SCAN_CHANNEL];
 
 /// The known channel (required or optional) of `topic`.
 pub(super) fn known_channel(topic: &str) -> Option<&'static ChannelSpec> {

@@ -13,8 +13,9 @@ use std::path::{Path, PathBuf};
 
 use crate::msg::{
     ForecastJson, OperabilityJson, SHIP_STATE_DOF_UNITS, SHIP_STATE_DOFS, ShipStateJson,
-    StatusJson, ValidationError, WaveFieldJson, WaveRecordJson,
+    StatusJson, SweepAssembler, ValidationError, WaveFieldJson, WaveRecordJson, WaveScanJson,
 };
+use crate::waves::radar::Sweep;
 
 use super::*;
 
@@ -47,6 +48,9 @@ pub struct Voyage {
     pub operabilities: Vec<OperabilityJson>,
     /// `/wave_record` batches, time ascending (empty when the voyage has no wave sensor).
     pub wave_records: Vec<WaveRecordJson>,
+    /// `/wave_scan` messages (sectors of radar rotations), time ascending (empty when the
+    /// voyage has no wave radar).
+    pub wave_scans: Vec<WaveScanJson>,
     /// Every channel in the file (known or not) with its message count, in channel-id order.
     pub channels: Vec<ChannelInfo>,
     /// With [`ReadOptions::recover`]: where and why reading stopped early, if it did.
@@ -113,6 +117,7 @@ impl Voyage {
                     statuses: parts.statuses,
                     operabilities: parts.operabilities,
                     wave_records: parts.wave_records,
+                    wave_scans: parts.wave_scans,
                     channels: parts.channels,
                     damage: parts.damage,
                 })
@@ -125,6 +130,15 @@ impl Voyage {
     pub fn wave_field_at(&self, t: f64) -> Option<&WaveFieldJson> {
         let n = self.wave_fields.partition_point(|w| w.t <= t);
         n.checked_sub(1).map(|i| &self.wave_fields[i])
+    }
+
+    /// The radar rotations of `/wave_scan`, reassembled from their sectors
+    /// ([`SweepAssembler`]), in time order.
+    pub fn sweeps(&self) -> Vec<Sweep> {
+        let mut asm = SweepAssembler::new();
+        let mut out: Vec<Sweep> = self.wave_scans.iter().flat_map(|s| asm.push(s)).collect();
+        out.extend(asm.finish());
+        out
     }
 
     /// Data time span of `/ship_state` (s): `(first t, last t)`, `None` if there is none.
@@ -369,6 +383,7 @@ pub(super) struct Parts {
     statuses: Vec<StatusJson>,
     operabilities: Vec<OperabilityJson>,
     wave_records: Vec<WaveRecordJson>,
+    wave_scans: Vec<WaveScanJson>,
     channels: Vec<ChannelInfo>,
     damage: Option<String>,
 }
@@ -395,6 +410,7 @@ pub(super) struct Reader {
     statuses: Vec<StatusJson>,
     operabilities: Vec<OperabilityJson>,
     wave_records: Vec<WaveRecordJson>,
+    wave_scans: Vec<WaveScanJson>,
     summary_counts: Option<BTreeMap<u16, u64>>,
     messages: u64,
 }
@@ -559,6 +575,13 @@ impl Reader {
                 self.wave_records.push(w);
                 key
             }
+            WAVE_SCAN_TOPIC => {
+                let w: WaveScanJson = parse_json(spec, data).map_err(fail)?;
+                w.validate().map_err(|e| fail(e.into()))?;
+                let key = (w.seq, w.t);
+                self.wave_scans.push(w);
+                key
+            }
             _ => {
                 let s: StatusJson = parse_json(spec, data).map_err(fail)?;
                 s.validate().map_err(|e| fail(e.into()))?;
@@ -642,6 +665,7 @@ impl Reader {
             statuses: self.statuses,
             operabilities: self.operabilities,
             wave_records: self.wave_records,
+            wave_scans: self.wave_scans,
             channels: channels.into_iter().map(|(_, info)| info).collect(),
             damage,
         })

@@ -78,7 +78,7 @@ pub enum RecoverError {
 /// Writes a complete voyage at `output` (its summary, indexes and end magic) with every
 /// message of `input` up to the last complete record, as `mcap recover` does for a file left
 /// unfinished by `kill -9`, a power cut or a full disk. Messages are written in data-time order
-/// (at equal times: wave field, wave record, ship state, forecast, operability, status, as the daemon
+/// (at equal times: wave field, wave record, wave scan, ship state, forecast, operability, status, as the daemon
 /// records them) with the input's metadata. Fails if nothing can be kept (see
 /// [`RecoverError`]); the input is never modified.
 pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecoverError> {
@@ -96,6 +96,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecoverError> {
         v.statuses.len(),
         v.operabilities.len(),
         v.wave_records.len(),
+        v.wave_scans.len(),
     ]
     .iter()
     .map(|n| *n as u64)
@@ -110,19 +111,21 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecoverError> {
     let mut order: Vec<(f64, u8, usize)> = Vec::with_capacity(known as usize);
     order.extend(v.wave_fields.iter().enumerate().map(|(i, m)| (m.t, 0, i)));
     order.extend(v.wave_records.iter().enumerate().map(|(i, m)| (m.t, 1, i)));
-    order.extend(v.ship_states.iter().enumerate().map(|(i, m)| (m.t, 2, i)));
-    order.extend(v.forecasts.iter().enumerate().map(|(i, m)| (m.t, 3, i)));
-    order.extend(v.operabilities.iter().enumerate().map(|(i, m)| (m.t, 4, i)));
-    order.extend(v.statuses.iter().enumerate().map(|(i, m)| (m.t, 5, i)));
+    order.extend(v.wave_scans.iter().enumerate().map(|(i, m)| (m.t, 2, i)));
+    order.extend(v.ship_states.iter().enumerate().map(|(i, m)| (m.t, 3, i)));
+    order.extend(v.forecasts.iter().enumerate().map(|(i, m)| (m.t, 4, i)));
+    order.extend(v.operabilities.iter().enumerate().map(|(i, m)| (m.t, 5, i)));
+    order.extend(v.statuses.iter().enumerate().map(|(i, m)| (m.t, 6, i)));
     order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
     let mut w = VoyageWriter::create(output, &v.metadata)?;
     for (_, rank, i) in &order {
         match rank {
             0 => w.write_wave_field(&v.wave_fields[*i])?,
             1 => w.write_wave_record(&v.wave_records[*i])?,
-            2 => w.write_ship_state(&v.ship_states[*i])?,
-            3 => w.write_forecast(&v.forecasts[*i])?,
-            4 => w.write_operability(&v.operabilities[*i])?,
+            2 => w.write_wave_scan(&v.wave_scans[*i])?,
+            3 => w.write_ship_state(&v.ship_states[*i])?,
+            4 => w.write_forecast(&v.forecasts[*i])?,
+            5 => w.write_operability(&v.operabilities[*i])?,
             _ => w.write_status(&v.statuses[*i])?,
         }
     }
@@ -134,6 +137,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecoverError> {
         (STATUS_TOPIC.to_owned(), v.statuses.len() as u64),
         (OPERABILITY_TOPIC.to_owned(), v.operabilities.len() as u64),
         (WAVE_RECORD_TOPIC.to_owned(), v.wave_records.len() as u64),
+        (WAVE_SCAN_TOPIC.to_owned(), v.wave_scans.len() as u64),
     ];
     Ok(Recovered {
         output: output.to_path_buf(),

@@ -1,14 +1,16 @@
 //! Voyages from the simulator: a simulated run written as an MCAP voyage (ship states, the
-//! true wave field, the scenario's sensor records interleaved by data time), and the ship-state
-//! message of a simulator sample. Used by `shipcast simulate`, the study, the demo and the tests.
+//! true wave field, the scenario's sensor records and radar scans interleaved by data time),
+//! the radar's sweeps along the simulated track ([`radar_sweeps`]), and the ship-state message
+//! of a simulator sample. Used by `shipcast simulate`, the study, the demo and the tests.
 
 use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use crate::msg::{ShipStateJson, WaveFieldJson};
-use crate::vessel::scenario::Scenario;
+use crate::msg::{ShipStateJson, WaveFieldJson, WaveScanJson};
+use crate::vessel::scenario::{Scenario, run_seed};
 use crate::vessel::sim::{Run, Sample};
+use crate::waves::radar::{self, RadarConfig, RadarError, RadarPose, Sweep};
 
 use super::{ScenarioRecord, VoyageMetadata, VoyageWriter, WAVE_RECORD_PERIOD};
 
@@ -66,6 +68,23 @@ pub fn write_voyage(
         .collect();
     let mut records = crate::msg::batch_samples(&sensor, WAVE_RECORD_PERIOD).into_iter();
     let mut next = records.next();
+    // Radar sweeps are made as the track reaches them (a default sweep is 1.3 MB in memory).
+    let mut sweeps = radar_sweeps(scenario, seed, index, run);
+    let mut scans: std::collections::VecDeque<WaveScanJson> = Default::default();
+    let (mut rotation, mut scan_seq) = (0u64, 0u64);
+    let mut more_scans =
+        |upto: f64, scans: &mut std::collections::VecDeque<WaveScanJson>| -> Result<()> {
+            while scans.back().is_none_or(|m| m.t <= upto) {
+                let Some(sweep) = sweeps.next() else { break };
+                let sweep = sweep.context("simulating the radar")?;
+                let msgs = crate::msg::scan_messages(&sweep, rotation, scan_seq)
+                    .context("splitting a radar sweep into /wave_scan messages")?;
+                rotation += 1;
+                scan_seq += msgs.len() as u64;
+                scans.extend(msgs);
+            }
+            Ok(())
+        };
     for (i, s) in run.samples.iter().enumerate() {
         w.write_ship_state(&ship_state_json(s, i as u64))?;
         // Interleaved by data time, so a file-order reader sees them as they happened.
@@ -73,10 +92,76 @@ pub fn write_voyage(
             w.write_wave_record(&r)?;
             next = records.next();
         }
+        more_scans(s.t, &mut scans)?;
+        while let Some(m) = scans.pop_front_if(|m| m.t <= s.t) {
+            w.write_wave_scan(&m)?;
+        }
     }
     for r in next.into_iter().chain(records) {
         w.write_wave_record(&r)?;
     }
+    for m in scans {
+        w.write_wave_scan(&m)?;
+    }
     w.finish()?;
     Ok(())
+}
+
+/// The antenna's earth pose at `t` on the simulated track: `x`, `y` and yaw interpolated
+/// linearly between output samples (held beyond the ends), the antenna at the CG.
+pub fn track_pose(samples: &[Sample], t: f64) -> RadarPose {
+    let k = samples.partition_point(|s| s.t <= t);
+    let pose = |s: &Sample| RadarPose {
+        x: s.x,
+        y: s.y,
+        yaw: s.yaw,
+    };
+    match (k.checked_sub(1).map(|i| &samples[i]), samples.get(k)) {
+        (Some(a), Some(b)) if b.t > a.t => {
+            let u = (t - a.t) / (b.t - a.t);
+            RadarPose {
+                x: a.x + u * (b.x - a.x),
+                y: a.y + u * (b.y - a.y),
+                yaw: a.yaw + u * (b.yaw - a.yaw),
+            }
+        }
+        (Some(a), _) => pose(a),
+        (None, Some(b)) => pose(b),
+        (None, None) => RadarPose {
+            x: 0.0,
+            y: 0.0,
+            yaw: 0.0,
+        },
+    }
+}
+
+/// The scenario's radar (`[radar]`; none without one) over run `index` of a study seeded
+/// `seed`: one sweep per rotation, rotation `k` started at `k · rotation_period_s` from t = 0,
+/// every rotation that ends within the run, along the ship's simulated track
+/// ([`track_pose`]) over the run's true sea. The noise seed is the table's `seed` mixed with
+/// the run's sea seed (so runs differ). Lazy: each sweep is made when asked for.
+pub fn radar_sweeps<'a>(
+    scenario: &Scenario,
+    seed: u64,
+    index: u64,
+    run: &'a Run,
+) -> impl Iterator<Item = Result<Sweep, RadarError>> + 'a {
+    let cfg = scenario.config.radar.map(|c| RadarConfig {
+        seed: c.seed ^ run_seed(seed, index).rotate_left(23),
+        ..c
+    });
+    let t_last = run.samples.last().map_or(0.0, |s| s.t);
+    let rotations = cfg.map_or(0, |c| {
+        ((t_last / c.rotation_period_s) + 1e-9).floor().max(0.0) as u64
+    });
+    (0..rotations).filter_map(move |k| {
+        let c = cfg.as_ref()?;
+        let start = k as f64 * c.rotation_period_s;
+        Some(radar::sweep(
+            &run.field,
+            c,
+            |t| track_pose(&run.samples, t),
+            start,
+        ))
+    })
 }

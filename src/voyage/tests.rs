@@ -176,3 +176,91 @@ fn time_to_ns_is_checked() {
     assert_eq!(t_to_ns(f64::NAN), None);
     assert_eq!(t_to_ns(1e11), None); // 3169 years
 }
+
+/// A small tilt sweep every 2 s from t = 0 (40 cells, a ray every 4°: 90 rays, one message).
+fn scans(rotations: u64) -> Vec<crate::msg::WaveScanJson> {
+    use crate::waves::radar::{self, RadarConfig};
+    let field = crate::waves::WaveField {
+        depth: crate::waves::Depth::Deep,
+        components: vec![crate::waves::Component {
+            amplitude: 2.0,
+            omega: 0.5,
+            k: 0.25 / crate::waves::G,
+            direction: 0.8,
+            phase: 0.1,
+        }],
+    };
+    let cfg = RadarConfig {
+        range_max_m: 600.0,
+        azimuth_step_deg: 4.0,
+        ..RadarConfig::default()
+    };
+    (0..rotations)
+        .flat_map(|k| {
+            let s = radar::sweep(
+                &field,
+                &cfg,
+                radar::straight_track(0.0, 0.0, 7.0, 0.0, 0.3),
+                2.0 * k as f64,
+            )
+            .unwrap();
+            crate::msg::scan_messages(&s, k, k).unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn wave_scans_are_written_read_back_and_recovered() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("radar.mcap");
+    let all = scans(10);
+    let mut w = VoyageWriter::create(&path, &metadata()).unwrap();
+    w.write_wave_field(&wave_field(0, 0.0, 5)).unwrap();
+    let mut pending = all.iter().peekable();
+    for i in 0..=40 {
+        let s = ship_state(i);
+        while let Some(m) = pending.next_if(|m| m.t <= s.t) {
+            w.write_wave_scan(m).unwrap();
+        }
+        w.write_ship_state(&s).unwrap();
+        if i % 10 == 9 {
+            w.flush().unwrap();
+        }
+    }
+    // The writer refuses a scan the reader would refuse, naming the field.
+    let mut bad = all[9].clone();
+    bad.seq = 100;
+    bad.rays[2].values[5] = f32::NAN;
+    let e = w.write_wave_scan(&bad).unwrap_err().to_string();
+    assert!(
+        e.contains("/wave_scan") && e.contains("rays[2].values[5] is NaN"),
+        "{e}"
+    );
+    w.finish().unwrap();
+    let v = Voyage::read(&path).unwrap();
+    assert_eq!(v.wave_scans, all);
+    let sweeps = v.sweeps();
+    assert_eq!(sweeps.len(), 10);
+    assert!(sweeps.iter().all(|s| s.rays.len() == 90));
+    assert!(
+        v.channels
+            .iter()
+            .any(|c| c.topic == WAVE_SCAN_TOPIC && c.messages == 10)
+    );
+
+    // A torn copy: recover keeps the scans of the complete chunks, in order, with the rest.
+    let bytes = std::fs::read(&path).unwrap();
+    let torn = dir.path().join("torn.mcap");
+    std::fs::write(&torn, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let out = dir.path().join("recovered.mcap");
+    let r = recover(&torn, &out).unwrap();
+    let kept = r
+        .messages
+        .iter()
+        .find(|(t, _)| t == WAVE_SCAN_TOPIC)
+        .map(|(_, n)| *n)
+        .unwrap();
+    assert!(kept > 0 && kept < 10, "{r}");
+    let back = Voyage::read(&out).unwrap();
+    assert_eq!(back.wave_scans[..], all[..kept as usize]);
+}

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use crate::msg::{
     ForecastJson, OperabilityJson, ShipStateJson, StatusJson, ValidationError, WaveFieldJson,
-    WaveRecordJson,
+    WaveRecordJson, WaveScanJson,
 };
 
 use super::*;
@@ -113,6 +113,13 @@ impl VoyageWriter {
             .validate()
             .map_err(|e| self.invalid(WAVE_RECORD_TOPIC, record.seq, e))?;
         self.write_message(&WAVE_RECORD_CHANNEL, record, record.seq, record.t)
+    }
+
+    /// Appends a `/wave_scan` message (validated; ordered as for ship states).
+    pub fn write_wave_scan(&mut self, scan: &WaveScanJson) -> Result<(), WriteError> {
+        scan.validate()
+            .map_err(|e| self.invalid(WAVE_SCAN_TOPIC, scan.seq, e))?;
+        self.write_message(&WAVE_SCAN_CHANNEL, scan, scan.seq, scan.t)
     }
 
     /// Appends a `/forecast` message (validated; ordered as for ship states).
