@@ -101,8 +101,9 @@ pub struct ReplayArgs {
     /// Wait this long (s) for the daemon to subscribe before publishing.
     #[arg(long, default_value_t = 10.0)]
     pub wait: f64,
-    /// Leave a channel out: wave_field or wave_record (repeatable). `--without wave_field`
-    /// makes a daemon with [reconstruction] enabled forecast from /wave_record alone.
+    /// Leave a channel out: wave_field, wave_record or wave_scan (repeatable). `--without
+    /// wave_field` makes a daemon with [reconstruction] enabled forecast from /wave_record (or,
+    /// with source = "radar", /wave_scan) alone.
     #[arg(long, value_name = "CHANNEL")]
     pub without: Vec<Channel>,
     /// Never run more than 8 ship states ahead of the daemon's latest tick (read from its
@@ -203,6 +204,7 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
         ship_states = s.ship_states,
         wave_fields = s.wave_fields,
         wave_records = s.wave_records,
+        wave_scans = s.wave_scans,
         held_back_s = s.held_back_s,
         "replayed {} from t = {} s to {} s{}",
         a.voyage.display(),

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 
 use super::ipc::{self, Direction, Names, Receiver};
-use crate::msg::{Forecast, ForecastJson, ShipState, Status, WaveField, WaveRecord};
+use crate::msg::{Forecast, ForecastJson, ShipState, Status, WaveField, WaveRecord, WaveScan};
 use crate::voyage::Voyage;
 
 /// How fast a replay runs.
@@ -80,6 +80,8 @@ pub enum Channel {
     WaveField,
     /// `/wave_record`.
     WaveRecord,
+    /// `/wave_scan`.
+    WaveScan,
 }
 
 impl std::str::FromStr for Channel {
@@ -88,8 +90,10 @@ impl std::str::FromStr for Channel {
         match s.trim_start_matches('/') {
             "wave_field" => Ok(Channel::WaveField),
             "wave_record" => Ok(Channel::WaveRecord),
+            "wave_scan" => Ok(Channel::WaveScan),
             _ => Err(format!(
-                "channel {s:?}: expected wave_field or wave_record (the ship states always go)"
+                "channel {s:?}: expected wave_field, wave_record or wave_scan (the ship states \
+                 always go)"
             )),
         }
     }
@@ -116,6 +120,7 @@ pub struct ReplaySummary {
     pub ship_states: u64,
     pub wave_fields: u64,
     pub wave_records: u64,
+    pub wave_scans: u64,
     /// Data time span sent (s).
     pub span: (f64, f64),
     /// Stopped by a signal before the end.
@@ -124,9 +129,9 @@ pub struct ReplaySummary {
     pub held_back_s: f64,
 }
 
-/// Publishes `voyage`'s `/ship_state`, `/wave_field` and `/wave_record` (those it has, less
-/// `options.without`) at their data times (scaled by the speed) over iceoryx2; wave fields and
-/// records go out before the ship states from their time on.
+/// Publishes `voyage`'s `/ship_state`, `/wave_field`, `/wave_record` and `/wave_scan` (those it
+/// has, less `options.without`) at their data times (scaled by the speed) over iceoryx2; wave
+/// fields, records and scans go out before the ship states from their time on.
 pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySummary> {
     let voyage = Voyage::read(path)?;
     if voyage.ship_states.is_empty() {
@@ -140,6 +145,8 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
     let ships = ship_stream.sender()?;
     let waves = wave_stream.sender()?;
     let records_out = record_stream.sender()?;
+    let scan_stream = ipc::stream::<WaveScan>(&node, &names.wave_scan(), Direction::Input)?;
+    let scans_out = scan_stream.sender()?;
     // With flow control (always at full speed), stay at most MAX_AHEAD ship states ahead of
     // the daemon's last tick (its status), so its 16-sample buffer never overflows.
     let mut status: Option<Receiver<Status>> =
@@ -178,6 +185,12 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
         &[]
     };
     let mut records = records.iter().filter(|r| r.t >= options.from).peekable();
+    let scans: &[crate::msg::WaveScanJson] = if with(Channel::WaveScan) {
+        &voyage.wave_scans
+    } else {
+        &[]
+    };
+    let mut scans = scans.iter().filter(|r| r.t >= options.from).peekable();
     let states: Vec<_> = voyage
         .ship_states
         .iter()
@@ -253,6 +266,21 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
                 WaveRecord::try_from(r).with_context(|| format!("wave record seq {}", r.seq))?;
             records_out.send(&payload)?;
             summary.wave_records += 1;
+        }
+        while let Some(m) = scans.next_if(|m| m.t <= s.t) {
+            // 70 kB: written in the loaned sample, not copied through the stack.
+            let mut failed = None;
+            scans_out.send_with(|p| match p.fill_from(m) {
+                Ok(()) => true,
+                Err(e) => {
+                    failed = Some(e);
+                    false
+                }
+            })?;
+            if let Some(e) = failed {
+                return Err(anyhow::Error::new(e).context(format!("wave scan seq {}", m.seq)));
+            }
+            summary.wave_scans += 1;
         }
         ships
             .send(&ShipState::try_from(*s).with_context(|| format!("ship state seq {}", s.seq))?)?;

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::tick::{HorizonFrame, TickSettings};
 use crate::model::ensemble::RolloutMasks;
 use crate::operability::{OperabilityConfig, Operation};
+use crate::waves::reconstruct::radar::{RadarInversionConfig, RadarInversionError};
 use crate::waves::reconstruct::{DirectionSetting, MAX_SAMPLES, ReconstructConfig, Taper};
 use crate::waves::{Depth, ReconstructError};
 
@@ -309,14 +310,30 @@ impl Default for FoxgloveConfig {
     }
 }
 
+/// What `[reconstruction]` reconstructs the field from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReconstructionSource {
+    /// A wave sensor's elevation samples (`wave_record`, `waves::reconstruct`).
+    #[default]
+    Sensor,
+    /// A wave radar's scans (`wave_scan`, `waves::reconstruct::radar`, `[reconstruction.radar]`).
+    Radar,
+}
+
 /// `[reconstruction]`: the wave field reconstructed from the `wave_record` input (a wave
-/// sensor's elevation samples, `docs/reconstruction.md`), on its own thread.
+/// sensor's elevation samples, `docs/reconstruction.md`) or, with `source = "radar"`, from the
+/// `wave_scan` input (a wave radar's scans, `docs/radar.md`), on its own thread.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ReconstructionSection {
-    /// Reconstruct the field from `wave_record` and forecast from it; received `wave_field`s
-    /// are then counted but neither used nor recorded. Default false.
+    /// Reconstruct the field from `wave_record` (or `wave_scan`) and forecast from it; received
+    /// `wave_field`s are then counted but neither used nor recorded. Default false.
     pub enabled: bool,
+    /// The input: `"sensor"` (`wave_record`, the keys below) or `"radar"` (`wave_scan`, the
+    /// inversion of `[reconstruction.radar]`, with `direction` and `every_ticks` from here).
+    /// Default sensor. The other input is still gated and recorded, not used.
+    pub source: ReconstructionSource,
     /// Window `T` of records each reconstruction fits (s, > 0). Default 120. No field before
     /// the records span it.
     pub window_s: f64,
@@ -355,6 +372,13 @@ pub struct ReconstructionSection {
     pub taper: Taper,
     /// Wavenumber rule: `{ kind = "deep" }` (default) or `{ kind = "finite", h = … }` (m).
     pub depth: Depth,
+    /// `[reconstruction.radar]`: the radar inversion (`waves::reconstruct::radar::
+    /// RadarInversionConfig`, every key documented there: `window_s` 60 s, `omega_min` 0.3 /
+    /// `omega_max` 1.2 rad/s, `omega_count` 60, `range_max_m` 1200 m,
+    /// `direction_half_width_deg` 10, `direction_count` 3, `max_samples` 6000,
+    /// `regularisation` 1e-3, `zone_energy` 0.95, `seed` 7, `depth` deep). Used with
+    /// `source = "radar"`; the fan is centred on `direction`.
+    pub radar: RadarInversionConfig,
 }
 
 impl Default for ReconstructionSection {
@@ -375,6 +399,8 @@ impl Default for ReconstructionSection {
             regularisation: 1e-2,
             taper: r.taper,
             depth: r.depth,
+            source: ReconstructionSource::Sensor,
+            radar: RadarInversionConfig::default(),
         }
     }
 }
@@ -395,8 +421,34 @@ impl ReconstructionSection {
         }
     }
 
+    /// The radar inversion's mean direction of travel (rad, earth frame): `direction`'s
+    /// given angle (`check` refuses `estimate` for the radar too).
+    pub fn radar_direction(&self) -> f64 {
+        match self.direction {
+            DirectionSetting::Given { direction_deg } => direction_deg.to_radians(),
+            DirectionSetting::Estimate { .. } => 0.0,
+        }
+    }
+
     /// Checks every key; the error names it.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
+        if let Err(RadarInversionError::Config { key, reason }) = self.radar.validate() {
+            let key = match key {
+                "window_s" => "reconstruction.radar.window_s",
+                "omega_min" => "reconstruction.radar.omega_min",
+                "omega_max" => "reconstruction.radar.omega_max",
+                "omega_count" => "reconstruction.radar.omega_count",
+                "range_max_m" => "reconstruction.radar.range_max_m",
+                "direction_half_width_deg" => "reconstruction.radar.direction_half_width_deg",
+                "direction_count" => "reconstruction.radar.direction_count",
+                "max_samples" => "reconstruction.radar.max_samples",
+                "regularisation" => "reconstruction.radar.regularisation",
+                "zone_energy" => "reconstruction.radar.zone_energy",
+                "depth" => "reconstruction.radar.depth",
+                _ => "reconstruction.radar",
+            };
+            return Err((key, reason));
+        }
         if !(self.sample_dt_s.is_finite() && self.sample_dt_s > 0.0) {
             return Err((
                 "reconstruction.sample_dt_s",
@@ -831,6 +883,21 @@ mod tests {
         assert!(e.contains("Nyquist"), "{e}");
         let e = parse("[reconstruction]\ndirection = { kind = \"estimate\" }\n").unwrap_err();
         assert!(e.contains("reconstruction.direction"), "{e}");
+        let e = parse("[reconstruction]\nsource = \"lidar\"\n").unwrap_err();
+        assert!(e.contains("source") && e.contains("radar"), "{e}");
+        let e = parse("[reconstruction.radar]\nomega_count = 0\n").unwrap_err();
+        assert!(e.contains("reconstruction.radar.omega_count"), "{e}");
+        let e = parse("[reconstruction.radar]\nzone_energy = 2.0\n").unwrap_err();
+        assert!(e.contains("reconstruction.radar.zone_energy"), "{e}");
+        let e = parse("[reconstruction.radar]\nwindow = 3\n").unwrap_err();
+        assert!(e.contains("window"), "{e}");
+        let c = parse(
+            "[reconstruction]\nsource = \"radar\"\n[reconstruction.radar]\nwindow_s = 40.0\n",
+        )
+        .unwrap();
+        assert_eq!(c.reconstruction.source, ReconstructionSource::Radar);
+        assert_eq!(c.reconstruction.radar.window_s, 40.0);
+        assert!((c.reconstruction.radar_direction() - 45f64.to_radians()).abs() < 1e-12);
         let e = parse("[reconstruction]\nwindow = 3\n").unwrap_err();
         assert!(e.contains("window"), "{e}");
     }

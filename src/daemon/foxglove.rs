@@ -168,6 +168,7 @@ impl LiveView {
             Item::ShipState(m) => serde_json::to_vec(m),
             Item::WaveField(m) => serde_json::to_vec(m),
             Item::WaveRecord(m) => serde_json::to_vec(m),
+            Item::WaveScan(m) => serde_json::to_vec(m),
             Item::Forecast(m) => serde_json::to_vec(m),
             Item::Operability(m) => serde_json::to_vec(m),
             Item::Status(m) => serde_json::to_vec(m),

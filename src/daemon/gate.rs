@@ -1,5 +1,5 @@
-//! The input gate: what the daemon accepts from `ship_state`, `wave_field` and `wave_record`,
-//! and why it
+//! The input gate: what the daemon accepts from `ship_state`, `wave_field`, `wave_record` and
+//! `wave_scan`, and why it
 //! rejects the rest. Pure (no clock, no I/O): the runtime hands it each received payload with
 //! its publisher's id and gets back an accepted value or a [`Reject`] reason, counted per
 //! stream and reason for the status.
@@ -8,7 +8,11 @@
 //! - the version must be this build's; every number finite; a wave field has 1 to
 //!   [`MAX_WAVE_COMPONENTS`] components, each valid ([`WaveFieldJson::validate`]); a wave
 //!   record at most [`MAX_WAVE_SAMPLES`] samples (`too_many_components`), in time order and not
-//!   after its batch time (`invalid`, [`WaveRecord::validate`]);
+//!   after its batch time (`invalid`, [`WaveRecord::validate`]); a wave scan at most
+//!   [`msg::MAX_SCAN_RAYS`] rays and [`msg::MAX_SCAN_VALUES`] values (`too_many_components`), its
+//!   geometry, ray poses and values finite (`not_finite`) and within their bounds
+//!   (`out_of_range`), its ray times ascending, not after its `t` and within a minute of it, its
+//!   rays within its rotation (`invalid`, [`WaveScan::validate`]);
 //! - per publisher, `seq` must increase: an equal one is `seq_repeated`, a smaller one
 //!   `seq_backwards`; a new publisher (restarted, or a second source) starts its own count;
 //! - a ship state more than `max_time_jump` (s) from the latest accepted one, or going back in
@@ -22,8 +26,9 @@ use std::collections::BTreeMap;
 
 use crate::msg::{
     self, MAX_WAVE_COMPONENTS, MAX_WAVE_SAMPLES, REJECT_REASON_COUNT, SHIP_STATE_VERSION,
-    ShipState, ShipStateJson, ValidationError, WAVE_FIELD_VERSION, WAVE_RECORD_VERSION, WaveField,
-    WaveFieldJson, WaveRecord, WaveRecordJson,
+    ShipState, ShipStateJson, ValidationError, WAVE_FIELD_VERSION, WAVE_RECORD_VERSION,
+    WAVE_SCAN_VERSION, WaveField, WaveFieldJson, WaveRecord, WaveRecordJson, WaveScan,
+    WaveScanJson,
 };
 use crate::waves;
 
@@ -115,6 +120,7 @@ pub struct Gate {
     pub ship_state: Counts,
     pub wave_field: Counts,
     pub wave_record: Counts,
+    pub wave_scan: Counts,
     /// Rejections since the caller last took them ([`Gate::take_rejected`]).
     rejected_since: u64,
 }
@@ -124,6 +130,7 @@ enum Stream {
     ShipState,
     WaveField,
     WaveRecord,
+    WaveScan,
 }
 
 impl Gate {
@@ -176,6 +183,7 @@ impl Gate {
             Stream::ShipState => &mut self.ship_state,
             Stream::WaveField => &mut self.wave_field,
             Stream::WaveRecord => &mut self.wave_record,
+            Stream::WaveScan => &mut self.wave_scan,
         };
         match &r {
             Ok(_) => c.accepted += 1,
@@ -364,6 +372,49 @@ impl Gate {
         self.note_seq(Stream::WaveRecord, publisher, m.seq);
         Ok(WaveRecordJson::from(m))
     }
+
+    /// Checks a received wave-radar scan sector from `publisher`; on success returns its JSON
+    /// twin (for the radar's window and the recording).
+    pub fn wave_scan(&mut self, m: &WaveScan, publisher: u128) -> Result<WaveScanJson, Rejection> {
+        let r = self.wave_scan_inner(m, publisher);
+        let counted = self.count(
+            Stream::WaveScan,
+            r.as_ref().map(|_| Accepted::InLine).map_err(Clone::clone),
+        );
+        counted.and(r)
+    }
+
+    fn wave_scan_inner(
+        &mut self,
+        m: &WaveScan,
+        publisher: u128,
+    ) -> Result<WaveScanJson, Rejection> {
+        if m.version != WAVE_SCAN_VERSION {
+            return Err(reject(
+                Reject::UnknownVersion,
+                format!(
+                    "version {} (this build reads {WAVE_SCAN_VERSION})",
+                    m.version
+                ),
+            ));
+        }
+        m.validate()
+            .map_err(|e| reject(Reject::of(&e), e.to_string()))?;
+        self.check_seq(Stream::WaveScan, publisher, m.seq)?;
+        if let Some(last) = self.last_ship_t
+            && m.t > last + self.max_time_jump
+        {
+            return Err(reject(
+                Reject::TimeOutlier,
+                format!(
+                    "scan at t = {} s, more than {} s after the latest ship state (t = {last} s)",
+                    m.t, self.max_time_jump
+                ),
+            ));
+        }
+        self.note_seq(Stream::WaveScan, publisher, m.seq);
+        Ok(WaveScanJson::from(m))
+    }
 }
 
 #[cfg(test)]
@@ -526,6 +577,139 @@ mod tests {
         assert_eq!(g.wave_record.accepted, 3);
         assert_eq!(g.wave_record.rejected, [1, 1, 1, 1, 1, 0, 1, 1, 0]);
         assert_eq!(g.take_rejected(), 7);
+    }
+
+    fn scan(seq: u64, t: f64) -> WaveScan {
+        let rays = 4;
+        let mut json = msg::WaveScanJson {
+            version: WAVE_SCAN_VERSION,
+            seq,
+            t,
+            kind: crate::waves::radar::ReturnKind::Tilt,
+            rotation: seq,
+            first_ray: 0,
+            rotation_rays: rays,
+            height_m: 25.0,
+            range_min_m: 300.0,
+            range_cell_m: 7.5,
+            cells: 3,
+            rays: Vec::new(),
+        };
+        for i in 0..rays {
+            json.rays.push(msg::ScanRayJson {
+                t: t - 0.1 * f64::from(rays - 1 - i),
+                bearing: 0.1 * f64::from(i),
+                azimuth: -0.1 * f64::from(i),
+                x: 10.0,
+                y: -3.0,
+                values: vec![0.2, 0.0, 0.4],
+                shadowed: vec![1],
+            });
+        }
+        WaveScan::try_from(&json).unwrap()
+    }
+
+    /// Scans: every reason named and counted, a good scan's twin handed on with its shadowed
+    /// cell; never a panic on a payload whose counts lie.
+    #[test]
+    fn wave_scans_are_gated_like_the_other_inputs() {
+        let mut g = Gate::new(5.0);
+        g.ship_state(&state(0, 10.0), 1).unwrap();
+        let w = |g: &mut Gate, m: WaveScan| g.wave_scan(&m, 4).unwrap_err();
+        let ok = g.wave_scan(&scan(0, 10.0), 4).unwrap();
+        assert_eq!(ok.rays.len(), 4);
+        assert_eq!(ok.rays[2].shadowed, vec![1]);
+        assert_eq!(w(&mut g, scan(0, 10.2)).reason, Reject::SeqRepeated);
+        let mut nan = scan(1, 10.2);
+        nan.rays[2].x = f64::NAN;
+        let e = w(&mut g, nan);
+        assert_eq!(
+            (e.reason, e.detail.as_str()),
+            (Reject::NotFinite, "rays[2].x is NaN")
+        );
+        let mut inf = scan(1, 10.2);
+        inf.values[4] = f32::INFINITY;
+        let e = w(&mut g, inf);
+        assert_eq!(e.reason, Reject::NotFinite);
+        assert!(e.detail.contains("rays[1].values[1]"), "{}", e.detail);
+        let mut far = scan(1, 10.2);
+        far.rays[0].azimuth = 90.0; // degrees sent as radians
+        assert_eq!(w(&mut g, far).reason, Reject::OutOfRange);
+        let mut back = scan(1, 10.2);
+        back.rays[3].t = back.rays[2].t;
+        let e = w(&mut g, back);
+        assert_eq!(e.reason, Reject::Invalid);
+        assert!(e.detail.starts_with("rays[3].t"), "{}", e.detail);
+        assert_eq!(
+            w(
+                &mut g,
+                WaveScan {
+                    version: 3,
+                    ..scan(1, 10.2)
+                }
+            )
+            .reason,
+            Reject::UnknownVersion
+        );
+        assert_eq!(
+            w(
+                &mut g,
+                WaveScan {
+                    ray_count: 500,
+                    ..scan(1, 10.2)
+                }
+            )
+            .reason,
+            Reject::TooManyComponents
+        );
+        assert_eq!(
+            w(
+                &mut g,
+                WaveScan {
+                    cell_count: u32::MAX,
+                    ..scan(1, 10.2)
+                }
+            )
+            .reason,
+            Reject::TooManyComponents
+        );
+        assert_eq!(
+            w(
+                &mut g,
+                WaveScan {
+                    kind: 7,
+                    ..scan(1, 10.2)
+                }
+            )
+            .reason,
+            Reject::Invalid
+        );
+        assert_eq!(w(&mut g, scan(1, 60.0)).reason, Reject::TimeOutlier);
+        assert!(g.wave_scan(&scan(1, 10.5), 4).is_ok());
+        assert_eq!(g.wave_scan.accepted, 2);
+        assert_eq!(g.wave_scan.rejected, [2, 1, 1, 0, 1, 0, 2, 2, 1]);
+    }
+
+    proptest! {
+        /// Scan payloads with arbitrary counts, kinds, times and values: never a panic, and
+        /// what is accepted validates as a twin.
+        #[test]
+        fn arbitrary_wave_scans(msgs in proptest::collection::vec(
+            (0u32..300, 0u32..20_000, 0u32..3, any_f64(), any_f64(), 0usize..msg::MAX_SCAN_VALUES), 1..20)) {
+            let mut g = Gate::new(5.0);
+            g.ship_state(&state(0, 10.0), 1).unwrap();
+            for (seq, (rays, cells, kind, t, v, at)) in msgs.iter().enumerate() {
+                let mut m = scan(seq as u64, 10.0);
+                m.ray_count = *rays;
+                m.cell_count = *cells;
+                m.kind = *kind;
+                m.rays[0].t = *t;
+                m.values[*at] = *v as f32;
+                if let Ok(j) = g.wave_scan(&m, 2) {
+                    prop_assert!(j.validate().is_ok());
+                }
+            }
+        }
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //! (iceoryx2 refuses to open a service with other settings): history 1 (a late joiner gets the
 //! latest wave field, forecast, status), subscriber buffer [`SUBSCRIBER_BUFFER`],
 //! [`MAX_PUBLISHERS`] publishers, [`MAX_SUBSCRIBERS`] subscribers, [`MAX_NODES`] nodes. Input
-//! streams (`ship_state`, `wave_field`, `wave_record`) do not overflow (a full subscriber buffer drops the new
+//! streams (`ship_state`, `wave_field`, `wave_record`, `wave_scan`) do not overflow (a full subscriber buffer drops the new
 //! sample, never an old one; a full-speed replay paces itself on the daemon's status instead:
 //! a blocking, `RetryUntilDelivered` publisher was seen to lose samples here); output streams
 //! (`forecast`, `operability`, `status`) overwrite the oldest sample, so a slow client never holds the daemon
@@ -74,6 +74,10 @@ impl Names {
     /// A wave sensor's elevation samples (input of `[reconstruction]`).
     pub fn wave_record(&self) -> String {
         format!("{}wave_record", self.prefix)
+    }
+    /// A wave radar's scan sectors (input of `[reconstruction] source = "radar"`).
+    pub fn wave_scan(&self) -> String {
+        format!("{}wave_scan", self.prefix)
     }
     pub fn forecast(&self) -> String {
         format!("{}forecast", self.prefix)

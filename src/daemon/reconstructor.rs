@@ -182,6 +182,9 @@ impl Reconstructor {
         })
     }
 
+    /// A received (accepted) `wave_scan` sector: used with `source = "radar"` only.
+    pub fn push_scan(&mut self, _scan: &crate::msg::WaveScanJson) {}
+
     /// At a tick at data time `t`: submits a job if one is due and none is running (a job
     /// still running in live mode skips this slot). Returns a window error, if any.
     pub fn on_tick(&mut self, t: f64) -> Option<String> {

@@ -29,7 +29,7 @@ use std::time::{Duration, Instant, SystemTime};
 
 use crate::msg::{
     ForecastJson, OperabilityJson, RECORDER_FAILED, RECORDER_OFF, RECORDER_OK, ShipStateJson,
-    StatusJson, WaveFieldJson, WaveRecordJson,
+    StatusJson, WaveFieldJson, WaveRecordJson, WaveScanJson,
 };
 use crate::voyage::{VoyageKind, VoyageMetadata, VoyageWriter, WriteError, WriteErrorKind};
 
@@ -39,6 +39,7 @@ pub enum Item {
     ShipState(ShipStateJson),
     WaveField(Box<WaveFieldJson>),
     WaveRecord(Box<WaveRecordJson>),
+    WaveScan(Box<WaveScanJson>),
     Forecast(Box<ForecastJson>),
     Operability(Box<OperabilityJson>),
     Status(Box<StatusJson>),
@@ -51,12 +52,13 @@ impl Item {
     pub fn topic(&self) -> Option<&'static str> {
         use crate::voyage::{
             FORECAST_CHANNEL, OPERABILITY_CHANNEL, SHIP_STATE_CHANNEL, STATUS_CHANNEL,
-            WAVE_FIELD_CHANNEL, WAVE_RECORD_CHANNEL,
+            WAVE_FIELD_CHANNEL, WAVE_RECORD_CHANNEL, WAVE_SCAN_CHANNEL,
         };
         match self {
             Item::ShipState(_) => Some(SHIP_STATE_CHANNEL.topic),
             Item::WaveField(_) => Some(WAVE_FIELD_CHANNEL.topic),
             Item::WaveRecord(_) => Some(WAVE_RECORD_CHANNEL.topic),
+            Item::WaveScan(_) => Some(WAVE_SCAN_CHANNEL.topic),
             Item::Forecast(_) => Some(FORECAST_CHANNEL.topic),
             Item::Operability(_) => Some(OPERABILITY_CHANNEL.topic),
             Item::Status(_) => Some(STATUS_CHANNEL.topic),
@@ -70,6 +72,7 @@ impl Item {
             Item::ShipState(m) => Some(m.t),
             Item::WaveField(m) => Some(m.t),
             Item::WaveRecord(m) => Some(m.t),
+            Item::WaveScan(m) => Some(m.t),
             Item::Forecast(m) => Some(m.t),
             Item::Operability(m) => Some(m.t),
             Item::Status(m) => Some(m.t),
@@ -427,6 +430,7 @@ impl Writer {
             Item::WaveField(m) if !fresh => f.writer.write_wave_field(m)?,
             Item::WaveField(_) => {}
             Item::WaveRecord(m) => f.writer.write_wave_record(m)?,
+            Item::WaveScan(m) => f.writer.write_wave_scan(m)?,
             Item::Forecast(m) => f.writer.write_forecast(m)?,
             Item::Operability(m) => f.writer.write_operability(m)?,
             Item::Status(m) => f.writer.write_status(m)?,

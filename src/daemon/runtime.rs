@@ -50,7 +50,7 @@ use super::tick::{
 use crate::frame::Pose;
 use crate::msg::{
     Forecast, ForecastJson, Operability, OperabilityJson, STATUS_VERSION, ShipState, ShipStateJson,
-    Status, StatusJson, WaveField, WaveFieldJson, WaveRecord, validity,
+    Status, StatusJson, WaveField, WaveFieldJson, WaveRecord, WaveScan, validity,
 };
 use crate::operability::{ForecastHead, OperabilityStep, Trajectories};
 use outputs::Answers;
@@ -92,6 +92,16 @@ fn fault_ticks() -> Vec<u64> {
     std::env::var(FAULT_TICKS_ENV)
         .map(|v| v.split(',').filter_map(|n| n.trim().parse().ok()).collect())
         .unwrap_or_default()
+}
+
+/// The non-zero rejection counts by reason name.
+fn msg_reasons(counts: &[u64]) -> Vec<(&'static str, u64)> {
+    crate::msg::REJECT_REASONS
+        .iter()
+        .zip(counts)
+        .filter(|(_, n)| **n > 0)
+        .map(|(r, n)| (*r, *n))
+        .collect()
 }
 
 /// A wall-clock duration from a configuration value in seconds; the error names the key
@@ -202,6 +212,8 @@ fn run(
     let wave_in: Receiver<WaveField> = wave_stream.receiver()?;
     let record_stream = ipc::stream::<WaveRecord>(&node, &names.wave_record(), Direction::Input)?;
     let record_in: Receiver<WaveRecord> = record_stream.receiver()?;
+    let scan_stream = ipc::stream::<WaveScan>(&node, &names.wave_scan(), Direction::Input)?;
+    let scan_in: Receiver<WaveScan> = scan_stream.receiver()?;
     let recon = if config.reconstruction.enabled {
         Some(Reconstructor::start(&config.reconstruction).context("starting the reconstruction")?)
     } else {
@@ -284,7 +296,8 @@ fn run(
         horizon = settings.horizon,
         clock = ?config.clock.mode,
         reconstruction = config.reconstruction.enabled,
-        "shipcast serve: listening on {}ship_state, {}wave_field and {}wave_record",
+        "shipcast serve: listening on {}ship_state, {}wave_field, {}wave_record and {}wave_scan",
+        names.prefix,
         names.prefix,
         names.prefix,
         names.prefix
@@ -305,6 +318,9 @@ fn run(
     let _record_guard = waitset
         .attach_notification(&record_in.listener)
         .map_err(|e| anyhow::anyhow!("iceoryx2: attaching wave_record: {e:?}"))?;
+    let _scan_guard = waitset
+        .attach_notification(&scan_in.listener)
+        .map_err(|e| anyhow::anyhow!("iceoryx2: attaching wave_scan: {e:?}"))?;
     let _interval = waitset
         .attach_interval(seconds("model.json estimated_frame.dt / 5", dt / 5.0)?)
         .map_err(|e| anyhow::anyhow!("iceoryx2: attaching the clock: {e:?}"))?;
@@ -356,12 +372,13 @@ fn run(
                 )
             });
         }
-        d.wake(&ship_in, &wave_in, &record_in);
+        d.wake(&ship_in, &wave_in, &record_in, &scan_in);
         if d.last_housekeeping.elapsed() >= Duration::from_secs(1) {
             d.housekeeping(&[
                 &ship_stream.cleanup_dead_nodes(),
                 &wave_stream.cleanup_dead_nodes(),
                 &record_stream.cleanup_dead_nodes(),
+                &scan_stream.cleanup_dead_nodes(),
             ]);
             let since = d.latest.map(|(_, at)| at.elapsed());
             let (kind, line) = systemd::status_line(&d.status, &names.prefix, since);
@@ -405,6 +422,15 @@ fn run(
             .load(std::sync::atomic::Ordering::Relaxed),
         "counts at the stop"
     );
+    if d.gate.wave_scan.accepted + d.gate.wave_scan.rejected.iter().sum::<u64>() > 0 {
+        // Not in the status (its payload has no wave_scan counters yet): said here.
+        let c = &d.gate.wave_scan;
+        tracing::info!(
+            accepted = c.accepted,
+            rejected = ?msg_reasons(&c.rejected),
+            "wave_scan counts at the stop"
+        );
+    }
     tracing::info!("stopping ({stopped_by}) after {} ticks", s.ticks);
     d.notify.stopping(&stopped_by);
     let summary = ServeSummary {
@@ -412,10 +438,12 @@ fn run(
         forecasts: d.status.forecasts,
         accepted: d.gate.ship_state.accepted
             + d.gate.wave_field.accepted
-            + d.gate.wave_record.accepted,
+            + d.gate.wave_record.accepted
+            + d.gate.wave_scan.accepted,
         rejected: d.gate.ship_state.rejected.iter().sum::<u64>()
             + d.gate.wave_field.rejected.iter().sum::<u64>()
-            + d.gate.wave_record.rejected.iter().sum::<u64>(),
+            + d.gate.wave_record.rejected.iter().sum::<u64>()
+            + d.gate.wave_scan.rejected.iter().sum::<u64>(),
         files: Vec::new(),
         stopped_by,
     };

@@ -11,6 +11,7 @@ impl Daemon {
         ship_in: &Receiver<ShipState>,
         wave_in: &Receiver<WaveField>,
         record_in: &Receiver<WaveRecord>,
+        scan_in: &Receiver<WaveScan>,
     ) {
         // Ship states are taken first: a field or record its publisher sent before a ship state
         // is then taken too, and applied before that ship state's tick.
@@ -24,6 +25,10 @@ impl Daemon {
         }
         for (m, p) in records {
             self.on_wave_record(&m, p);
+        }
+        // 70 kB each: checked in place in shared memory, not copied out first.
+        if let Err(e) = scan_in.drain(|m, p| self.on_wave_scan(m, p)) {
+            self.throttle.warn("ipc", || e.to_string());
         }
         let mut fields = Vec::new();
         if let Err(e) = wave_in.drain(|m, p| fields.push((*m, p))) {
@@ -67,6 +72,18 @@ impl Daemon {
                 self.out(Item::WaveRecord(Box::new(json)));
             }
             Err(r) => self.on_rejected("wave_record", r),
+        }
+    }
+
+    fn on_wave_scan(&mut self, m: &WaveScan, publisher: u128) {
+        match self.gate.wave_scan(m, publisher) {
+            Ok(json) => {
+                if let Some(r) = &mut self.recon {
+                    r.push_scan(&json);
+                }
+                self.out(Item::WaveScan(Box::new(json)));
+            }
+            Err(r) => self.on_rejected("wave_scan", r),
         }
     }
 
