@@ -10,7 +10,7 @@ anything is off, 2 on a usage error or if the `mcap` package is missing.
 Checks (written from the format page, not from the Rust code):
 - the summary's statistics and the messages found agree, every CRC (validate_crcs);
 - metadata record "shipcast" with format "1"; channels /ship_state and /wave_field (and the
-  optional /wave_record and /operability when present) with schema encoding "jsonschema", message encoding
+  optional /wave_record, /wave_scan and /operability when present) with schema encoding "jsonschema", message encoding
   "json" and the v1 schema names;
 - every message is JSON without NaN/Infinity literals and validates against the JSON Schema
   stored in the file (the subset of draft 2020-12 the schemas use), numbers finite;
@@ -41,6 +41,7 @@ REQUIRED = {
 # Known channels a voyage may leave out; checked like the required ones when present.
 OPTIONAL = {
     "/wave_record": "shipcast.WaveRecord.v1",
+    "/wave_scan": "shipcast.WaveScan.v1",
     "/operability": "shipcast.Operability.v1",
 }
 LOG_TIME_TOLERANCE_NS = 1000
