@@ -216,7 +216,7 @@ fn a_voyage_with_only_ship_states_and_wave_records_is_forecast_from_the_reconstr
         let live = tick::live_frame(&model, &track, &ship, f.t);
         let path = tick::frame_path(&model, &live, HORIZON);
         let times: Vec<f64> = (0..=HORIZON).map(|h| f.t + h as f64 * 0.5).collect();
-        let valid = tick::valid_steps(Some(&rec.zone), layout, &path, &times);
+        let valid = tick::valid_steps(Some(&rec.zone.clone().into()), layout, &path, &times);
         assert_eq!(f.valid_steps as usize, valid, "t = {}", f.t);
         let flagged = f.quality.iter().any(|q| q == "outside_prediction_zone");
         assert_eq!(flagged, valid < HORIZON, "t = {}", f.t);

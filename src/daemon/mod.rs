@@ -33,6 +33,7 @@ pub mod ipc;
 pub mod keyframe;
 pub mod operability;
 pub mod output;
+pub mod radar_feed;
 pub mod reconstructor;
 pub mod recorder;
 pub mod runtime;

@@ -232,7 +232,7 @@ impl Reconstructor {
                 FieldSample {
                     t,
                     field: r.field,
-                    zone: Some(r.zone),
+                    zone: Some(r.zone.into()),
                 },
                 Box::new(json),
             ));
@@ -356,7 +356,7 @@ mod tests {
         assert_eq!(json.t, 30.0);
         assert_eq!(json.seq, 0);
         let zone = field.zone.expect("a zone");
-        assert_eq!(zone.t_end, 30.0);
+        assert_eq!(zone.t_end(), 30.0);
         assert!(!field.field.components.is_empty());
         // Nothing pending: a second poll returns nothing, even waiting.
         assert!(r.poll(true).field.is_none());

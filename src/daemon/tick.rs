@@ -234,8 +234,9 @@ pub struct FieldSample {
     pub t: f64,
     pub field: waves::WaveField,
     /// Where and until when the field is valid: `Some` for a field reconstructed from a wave
-    /// sensor, `None` for a received field of components (valid everywhere, always).
-    pub zone: Option<waves::PredictionZone>,
+    /// sensor (a point sensor's or a radar's zone), `None` for a received field of components
+    /// (valid everywhere, always).
+    pub zone: Option<waves::Zone>,
 }
 
 /// One tick's inputs.
@@ -405,23 +406,43 @@ pub fn frame_path(model: &Model, live: &LiveFrame, horizon: usize) -> Vec<Pose> 
 /// nowcast included) every probe's earth position lies inside the zone at that step's time.
 /// 0 when the nowcast itself is outside. No zone (a received field): `H`.
 pub fn valid_steps(
-    zone: Option<&waves::PredictionZone>,
+    zone: Option<&waves::Zone>,
     layout: &probes::ProbeLayout,
     path: &[Pose],
     times: &[f64],
 ) -> usize {
     let horizon = path.len().min(times.len()).saturating_sub(1);
-    let Some(zone) = zone else {
-        return horizon;
-    };
-    let inside = |pose: &Pose, t: f64| {
+    match zone {
+        None => horizon,
+        Some(zone) => valid_steps_upto(&mut zone.checker(), layout, path, times, horizon),
+    }
+}
+
+/// [`valid_steps`] through a zone checker (kept across the members' tracks of one tick: it
+/// remembers which sweep met the last probe), looking no further than `limit` steps: `min(limit,
+/// valid_steps(…))`, so the minimum over tracks checks each track only as far as the shortest
+/// so far.
+pub fn valid_steps_upto(
+    check: &mut waves::ZoneCheck<'_>,
+    layout: &probes::ProbeLayout,
+    path: &[Pose],
+    times: &[f64],
+    limit: usize,
+) -> usize {
+    let horizon = path.len().min(times.len()).saturating_sub(1).min(limit);
+    let mut inside = |pose: &Pose, t: f64| {
         let (s, c) = pose.yaw.sin_cos();
         layout
             .offsets
             .iter()
-            .all(|&o| zone.contains(pose.x + o * c, pose.y + o * s, t))
+            .all(|&o| check.contains(pose.x + o * c, pose.y + o * s, t))
     };
-    match path.iter().zip(times).position(|(p, &t)| !inside(p, t)) {
+    match path
+        .iter()
+        .zip(times)
+        .take(horizon + 1)
+        .position(|(p, &t)| !inside(p, t))
+    {
         None => horizon,
         Some(0) => 0,
         Some(first_out) => first_out - 1,
@@ -663,11 +684,20 @@ pub fn step_with_members(
         q |= quality::DEGRADED;
     }
     // Every member's probes inside the zone (the closed loop: along every track).
-    let valid = tracks
-        .iter()
-        .map(|p| valid_steps(inputs.field.zone.as_ref(), layout, p, &times))
-        .min()
-        .unwrap_or(0);
+    let valid = match &inputs.field.zone {
+        None => tracks
+            .iter()
+            .map(|p| valid_steps(None, layout, p, &times))
+            .min()
+            .unwrap_or(0),
+        Some(zone) => {
+            let mut check = zone.checker();
+            tracks.iter().fold(usize::MAX, |limit, p| {
+                valid_steps_upto(&mut check, layout, p, &times, limit)
+            })
+        }
+    };
+    let valid = if tracks.is_empty() { 0 } else { valid };
     if valid < h {
         q |= quality::OUTSIDE_PREDICTION_ZONE;
     }

@@ -17,7 +17,7 @@ mod spectrum;
 pub use heading::{heading_from_bow, travel_direction};
 pub use reconstruct::{
     ElevationRecords, PointRecord, PredictionZone, ReconstructConfig, ReconstructError,
-    Reconstruction, reconstruct,
+    Reconstruction, Zone, ZoneCheck, reconstruct,
 };
 pub use sea::{
     DEFAULT_BAND_FRACTION, DEFAULT_COMPONENTS, MAX_COMPONENTS, SeaConfig, Spreading, realise,

@@ -42,7 +42,7 @@ fn a_zone_that_ends_mid_horizon_gives_the_steps_before_its_end() {
     // at 80, 100, 120 m are valid until 100 + 80/10 = 108 s (the aft probe ends first), so
     // steps h = 0..=16 (t ≤ 108) are inside and 17.. are not: 16 valid steps.
     let (poses, times) = path(100.0, 0.0, 100.0, 40);
-    let z = zone();
+    let z: waves::Zone = zone().into();
     assert_eq!(valid_steps(Some(&z), &layout, &poses, &times), 16);
     // Moving down-wave at 2 m/s: the aft probe's x = 80 + 2τ is valid while
     // 100 + τ ≤ 100 + (80 + 2τ)/10, τ ≤ 10 s: 20 steps.
@@ -59,7 +59,7 @@ fn a_zone_that_ends_mid_horizon_gives_the_steps_before_its_end() {
     // An empty zone (the sensor moves at a speed among the group velocities): 0.
     let mut moving = zone();
     moving.sensors[0].end = [700.0, 0.0];
-    assert_eq!(valid_steps(Some(&moving), &layout, &poses, &times), 0);
+    assert_eq!(valid_steps(Some(&moving.into()), &layout, &poses, &times), 0);
 }
 
 #[test]
@@ -202,7 +202,7 @@ fn the_forecast_carries_the_zone_s_steps_and_flag() {
     z.t_end = 5.0;
     z.cg_min = 1e3;
     z.cg_max = 1e9;
-    field.zone = Some(z);
+    field.zone = Some(z.into());
     let mut state = TickState::new(&model, &settings).expect("state");
     run(&mut state, &field, &mut out);
     assert_eq!(out.valid_steps, 10);

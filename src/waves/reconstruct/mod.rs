@@ -483,7 +483,7 @@ pub mod radar;
 mod window;
 use window::{Window, check_geometry, estimate_direction};
 mod zone;
-pub use zone::{PredictionZone, SensorTrack, group_velocity};
+pub use zone::{PredictionZone, SensorTrack, Zone, ZoneCheck, group_velocity};
 
 /// The frequency band of a reconstruction's configuration (the point sensor's and the radar's):
 /// `omega_min` finite and > 0, `omega_max` finite and above it; else the key and why.

@@ -42,6 +42,8 @@
 //! Wave Motion 77). The ray test is sampled at each sweep's start and at 16 group velocities
 //! and each of those directions; shadowing is not accounted for (the annulus counts as observed).
 
+use std::borrow::Borrow;
+
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
@@ -333,6 +335,29 @@ impl RadarZone {
         true
     }
 
+    /// A checker for many points in a row: exactly [`RadarZone::contains`], cheaper per
+    /// point. `contains` tries every sweep of the track in order for each of the retained
+    /// `(θ, c_g)` rays; neighbouring points (a ship's probes, the next step of the horizon, the
+    /// next member's track) are met by the same sweep, so the checker tries first, per ray, the
+    /// sweep that met the previous point (then the others in order): the same `any`, the same
+    /// arithmetic, so the same answer, in about one distance per ray instead of a scan.
+    pub fn checker(&self) -> RadarZoneCheck<'_> {
+        const SPEEDS: usize = 16;
+        let mut rays = Vec::with_capacity(self.directions.len() * SPEEDS);
+        for &theta in &self.directions {
+            let (sd, cd) = theta.sin_cos();
+            for i in 0..SPEEDS {
+                let cg = self.cg_min + (self.cg_max - self.cg_min) * i as f64 / (SPEEDS - 1) as f64;
+                rays.push((sd, cd, cg));
+            }
+        }
+        RadarZoneCheck {
+            hint: vec![0; rays.len()],
+            rays,
+            zone: self,
+        }
+    }
+
     /// Until when a point moving as `point(t)` (earth m) is predictable: the last time of the
     /// run of `t_from, t_from + step, …, ≤ t_from + horizon` (s) inside the zone, `None` if
     /// `t_from` itself is outside.
@@ -360,6 +385,48 @@ impl RadarZone {
     }
 }
 
+/// [`RadarZone::checker`].
+#[derive(Debug, Clone)]
+pub struct RadarZoneCheck<'a> {
+    zone: &'a RadarZone,
+    /// Per retained ray: `(sin θ, cos θ, c_g)`, in [`RadarZone::contains`]'s order.
+    rays: Vec<(f64, f64, f64)>,
+    /// Per ray: the sweep of the track that met the last point checked.
+    hint: Vec<usize>,
+}
+
+impl RadarZoneCheck<'_> {
+    /// Exactly [`RadarZone::contains`]`(x, y, t)`.
+    pub fn contains(&mut self, x: f64, y: f64, t: f64) -> bool {
+        let zone = self.zone;
+        if !(x.is_finite() && y.is_finite() && t.is_finite()) || zone.track.is_empty() {
+            return false;
+        }
+        let (centre, half) = (zone.sector[0], zone.sector[1]);
+        let met = |&(sd, cd, cg): &(f64, f64, f64), k: usize| {
+            let [tau, ax, ay] = zone.track[k];
+            let back = cg * (t - tau);
+            let (dx, dy) = (x - back * cd - ax, y - back * sd - ay);
+            let r = dx.hypot(dy);
+            let in_sector = half >= std::f64::consts::PI
+                || heading::wrap_pi(dy.atan2(dx) - centre).abs() <= half;
+            r >= zone.range_min && r <= zone.range_max && in_sector
+        };
+        let n = zone.track.len();
+        for (ray, hint) in self.rays.iter().zip(self.hint.iter_mut()) {
+            let first = (*hint).min(n - 1);
+            if met(ray, first) {
+                continue;
+            }
+            match (0..n).filter(|&k| k != first).find(|&k| met(ray, k)) {
+                Some(k) => *hint = k,
+                None => return false,
+            }
+        }
+        true
+    }
+}
+
 /// One observation: where, when, which operator, what value.
 struct Obs {
     t: f64,
@@ -373,8 +440,8 @@ struct Obs {
 /// Inverts the rays of `sweeps` in `[t_now − window_s, t_now]` to a field whose components
 /// lie in a fan around `direction` (rad, earth direction of travel, as
 /// [`Component::direction`]). See the module doc for the method.
-pub fn invert(
-    sweeps: &[Sweep],
+pub fn invert<S: Borrow<Sweep>>(
+    sweeps: &[S],
     direction: f64,
     t_now: f64,
     cfg: &RadarInversionConfig,
@@ -394,6 +461,7 @@ pub fn invert(
     let mut azimuths = Vec::new();
     let mut anchor = [0.0, 0.0];
     for sweep in sweeps {
+        let sweep: &Sweep = sweep.borrow();
         let mut first_in = true;
         for ray in &sweep.rays {
             if !(ray.t >= t_lo && ray.t <= t_now) {
@@ -586,6 +654,70 @@ pub fn invert(
         samples_used: m,
         samples_available: available,
     })
+}
+
+/// The direction estimate's reduced problem: the last this many seconds of sweeps, …
+const ESTIMATE_WINDOW_S: f64 = 10.0;
+/// … cells out to this range (m), …
+const ESTIMATE_RANGE_M: f64 = 700.0;
+/// … this many wavenumbers (the `2π / L` resolution of the 1.4 km disc over the default band), …
+const ESTIMATE_OMEGAS: usize = 32;
+/// … and at most this many observations.
+const ESTIMATE_SAMPLES: usize = 1000;
+
+/// Estimates the waves' mean direction of travel (rad, as [`Component::direction`]) from the
+/// sweeps in `[t_now − window_s, t_now]`: a fan search minimising the least-squares residual of
+/// a reduced, long-crested [`invert`] (one direction, [`ESTIMATE_OMEGAS`] wavenumbers over the
+/// band of `cfg`, cells out to 700 m of the last 10 s, 1000 observations: the same
+/// observations for every candidate) over the full circle every `step_deg` (degrees, in (0, 30]),
+/// then refined by halving the step three times around the best (to `step_deg / 8`). A wave
+/// going the other way fits neither the time evolution nor (with tilt) the slope's sign, so the
+/// whole circle is searched. Costs about `(360 / step_deg + 6)` small fits (about 0.1–0.2 s at
+/// 10°, docs/radar.md).
+pub fn estimate_direction<S: Borrow<Sweep>>(
+    sweeps: &[S],
+    t_now: f64,
+    cfg: &RadarInversionConfig,
+    step_deg: f64,
+) -> Result<f64, RadarInversionError> {
+    if !(step_deg > 0.0 && step_deg <= 30.0) {
+        return Err(RadarInversionError::Config {
+            key: "step_deg",
+            reason: format!("must be in (0, 30] degrees, got {step_deg}"),
+        });
+    }
+    let probe = RadarInversionConfig {
+        window_s: cfg.window_s.min(ESTIMATE_WINDOW_S),
+        range_max_m: cfg.range_max_m.min(ESTIMATE_RANGE_M),
+        omega_count: ESTIMATE_OMEGAS,
+        direction_count: 1,
+        direction_half_width_deg: 0.0,
+        max_samples: cfg.max_samples.min(ESTIMATE_SAMPLES),
+        ..*cfg
+    };
+    let residual = |d: f64| invert(sweeps, d, t_now, &probe).map(|r| r.residual_rms);
+    let step = step_deg.to_radians();
+    let n = (std::f64::consts::TAU / step).round().max(1.0) as usize;
+    let (mut best, mut best_r) = (0.0, f64::INFINITY);
+    for i in 0..n {
+        let d = i as f64 * std::f64::consts::TAU / n as f64;
+        let r = residual(d)?;
+        if r < best_r {
+            (best, best_r) = (d, r);
+        }
+    }
+    let mut h = 0.5 * std::f64::consts::TAU / n as f64;
+    for _ in 0..3 {
+        let centre = best;
+        for d in [centre - h, centre + h] {
+            let r = residual(d)?;
+            if r < best_r {
+                (best, best_r) = (d, r);
+            }
+        }
+        h *= 0.5;
+    }
+    Ok(heading::wrap_pi(best))
 }
 
 /// `[centre, half-width]` (rad) of the smallest arc holding every azimuth; half-width π when

@@ -1,7 +1,77 @@
-//! Where a reconstructed long-crested sea is valid: the prediction zone ([`PredictionZone`])
-//! of the sensors' tracks ([`SensorTrack`]) and the group velocity that bounds it.
+//! Where a reconstructed sea is valid: the prediction zone ([`PredictionZone`]) of point
+//! sensors' tracks ([`SensorTrack`]), the group velocity that bounds it, and [`Zone`], the one
+//! concept the daemon's tick uses whichever sensor the field came from (a point sensor's
+//! [`PredictionZone`] or a wave radar's [`RadarZone`]).
 
+use super::radar::{RadarZone, RadarZoneCheck};
 use crate::waves::{Depth, G, dispersion};
+
+/// Where and until when a reconstructed field is valid, whichever sensor it came from: what
+/// the tick's `valid_steps` and `outside_prediction_zone` are computed from.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Zone {
+    /// Point sensors' tracks (a long-crested field): [`PredictionZone`].
+    Point(PredictionZone),
+    /// A wave radar's observed annulus and the group rays through it: [`RadarZone`].
+    Radar(RadarZone),
+}
+
+impl Zone {
+    /// Whether the field is valid at earth point `(x, y)` (m) and data time `t` (s).
+    pub fn contains(&self, x: f64, y: f64, t: f64) -> bool {
+        match self {
+            Zone::Point(z) => z.contains(x, y, t),
+            Zone::Radar(z) => z.contains(x, y, t),
+        }
+    }
+
+    /// Data time of the window's last observation (s).
+    pub fn t_end(&self) -> f64 {
+        match self {
+            Zone::Point(z) => z.t_end,
+            Zone::Radar(z) => z.t_end,
+        }
+    }
+
+    /// A checker for many points in a row (the tick's probes over the horizon): the same
+    /// answers as [`Zone::contains`], cheaper per point ([`RadarZone::checker`]).
+    pub fn checker(&self) -> ZoneCheck<'_> {
+        match self {
+            Zone::Point(z) => ZoneCheck::Point(z),
+            Zone::Radar(z) => ZoneCheck::Radar(z.checker()),
+        }
+    }
+}
+
+impl From<PredictionZone> for Zone {
+    fn from(z: PredictionZone) -> Self {
+        Zone::Point(z)
+    }
+}
+
+impl From<RadarZone> for Zone {
+    fn from(z: RadarZone) -> Self {
+        Zone::Radar(z)
+    }
+}
+
+/// [`Zone::checker`]: [`Zone::contains`] for many points in a row.
+#[derive(Debug, Clone)]
+pub enum ZoneCheck<'a> {
+    Point(&'a PredictionZone),
+    Radar(RadarZoneCheck<'a>),
+}
+
+impl ZoneCheck<'_> {
+    /// Exactly [`Zone::contains`].
+    pub fn contains(&mut self, x: f64, y: f64, t: f64) -> bool {
+        match self {
+            ZoneCheck::Point(z) => z.contains(x, y, t),
+            ZoneCheck::Radar(c) => c.contains(x, y, t),
+        }
+    }
+}
 
 /// One sensor's track over the window, for [`PredictionZone`].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

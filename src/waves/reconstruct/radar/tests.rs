@@ -148,6 +148,139 @@ fn zone_covers_the_ship_for_a_minute_and_not_the_far_future() {
     assert!(!rec.zone.contains(cg(60.0)[0], 0.0, 60.0));
 }
 
+/// A hand-made zone of a ship at 20 kn along earth x: sweeps every 2 s over [0, 60] s, waves
+/// toward 45° ± 10°, group velocities 4.3–18.7 m/s; `sector` as [`RadarZone::sector`].
+fn moving_zone(sector: [f64; 2]) -> RadarZone {
+    RadarZone {
+        t_start: 0.0,
+        t_end: 60.0,
+        range_min: 300.0,
+        range_max: 1200.0,
+        track: (0..30)
+            .map(|k| {
+                let t = 2.0 * f64::from(k);
+                [t, SPEED * t, 0.0]
+            })
+            .collect(),
+        sector,
+        directions: [35.0f64, 45.0, 55.0].iter().map(|d| d.to_radians()).collect(),
+        cg_min: 4.3,
+        cg_max: 18.7,
+    }
+}
+
+#[test]
+fn the_zone_checker_answers_exactly_as_the_zone() {
+    // Points of a ship's 27 probes along ±80 m over a minute ahead, from several forecasts and
+    // tracks, then points scattered over 4 km and 200 s: the checker (one per zone, kept
+    // across the points, its hints carried over) says what `contains` says, point by point.
+    let mut rng = ChaCha20Rng::seed_from_u64(3);
+    for sector in [[0.0, std::f64::consts::PI], [0.8, 1.2]] {
+        let zone = moving_zone(sector);
+        let mut check = zone.checker();
+        let (mut inside, mut n) = (0, 0);
+        for t0 in [40.0, 60.0, 61.0, 75.0] {
+            for yaw in [0.0, 0.05, -0.1] {
+                for h in 0..=120 {
+                    let t = t0 + 0.5 * f64::from(h);
+                    for p in 0..27 {
+                        let o = -80.0 + 160.0 * f64::from(p) / 26.0;
+                        let (x, y) = (SPEED * t + o * f64::cos(yaw), o * f64::sin(yaw));
+                        let slow = zone.contains(x, y, t);
+                        assert_eq!(check.contains(x, y, t), slow, "({x}, {y}, {t})");
+                        inside += usize::from(slow);
+                        n += 1;
+                    }
+                }
+            }
+        }
+        for _ in 0..20_000 {
+            let (x, y, t) = (
+                rng.random_range(-1000.0..3000.0),
+                rng.random_range(-2000.0..2000.0),
+                rng.random_range(-20.0..200.0),
+            );
+            let slow = zone.contains(x, y, t);
+            assert_eq!(check.contains(x, y, t), slow, "({x}, {y}, {t})");
+            inside += usize::from(slow);
+            n += 1;
+        }
+        // Both answers occur (the comparison is not vacuous).
+        assert!(inside > 1000 && inside < n - 1000, "{inside} of {n} inside");
+        assert!(!check.contains(f64::NAN, 0.0, 60.0));
+    }
+}
+
+/// The tick's zone check per forecast: 16 member tracks × 27 probes × 121 steps, each point
+/// by `RadarZone::contains` against the checker kept across the members (`valid_steps_upto`).
+/// `cargo test --release --lib waves::reconstruct::radar::tests::measure_zone_check -- --ignored --nocapture`
+#[test]
+#[ignore = "a measurement (docs/radar.md)"]
+fn measure_zone_check() {
+    use crate::daemon::tick::{valid_steps, valid_steps_upto};
+    use crate::frame::Pose;
+    use crate::probes::ProbeLayout;
+    let zone: crate::waves::Zone = moving_zone([0.0, std::f64::consts::PI]).into();
+    let layout = ProbeLayout {
+        offsets: (0..27).map(|p| -80.0 + 160.0 * f64::from(p) / 26.0).collect(),
+    };
+    let times: Vec<f64> = (0..=120).map(|h| 60.0 + 0.5 * f64::from(h)).collect();
+    let tracks: Vec<Vec<Pose>> = (0..16)
+        .map(|m| {
+            let yaw = 0.002 * f64::from(m);
+            times
+                .iter()
+                .map(|t| Pose {
+                    x: SPEED * t,
+                    y: 0.1 * f64::from(m) * (t - 60.0),
+                    yaw,
+                })
+                .collect()
+        })
+        .collect();
+    let reps = 5;
+    let start = Instant::now();
+    let mut slow = 0;
+    for _ in 0..reps {
+        slow = tracks
+            .iter()
+            .map(|p| {
+                // The per-point reference: `contains` at every probe and step.
+                let inside = |pose: &Pose, t: f64| {
+                    layout.offsets.iter().all(|&o| {
+                        zone.contains(pose.x + o * pose.yaw.cos(), pose.y + o * pose.yaw.sin(), t)
+                    })
+                };
+                match p.iter().zip(&times).position(|(q, &t)| !inside(q, t)) {
+                    None => 120,
+                    Some(0) => 0,
+                    Some(k) => k - 1,
+                }
+            })
+            .min()
+            .unwrap_or(0);
+    }
+    let slow_s = start.elapsed().as_secs_f64() / reps as f64;
+    let start = Instant::now();
+    let mut fast = 0;
+    for _ in 0..reps {
+        let mut check = zone.checker();
+        fast = tracks
+            .iter()
+            .fold(usize::MAX, |l, p| valid_steps_upto(&mut check, &layout, p, &times, l));
+    }
+    let fast_s = start.elapsed().as_secs_f64() / reps as f64;
+    let one = valid_steps(Some(&zone), &layout, &tracks[0], &times);
+    println!(
+        "valid_steps over 16 tracks × 27 probes × 121 steps: per-point contains {:.2} ms, \
+         checker {:.3} ms ({:.0}×); valid {slow} = {fast} (track 0 alone {one})",
+        1e3 * slow_s,
+        1e3 * fast_s,
+        slow_s / fast_s
+    );
+    assert_eq!(slow, fast);
+}
+
 #[test]
 fn bad_input_is_an_error_naming_the_key() {
     for (cfg, key) in [
@@ -206,15 +339,15 @@ fn bad_input_is_an_error_naming_the_key() {
             matches!(&err, RadarInversionError::Config { key: k, .. } if *k == key),
             "{key}: {err}"
         );
-        assert!(invert(&[], 0.0, 0.0, &cfg).is_err());
+        assert!(invert::<Sweep>(&[], 0.0, 0.0, &cfg).is_err());
     }
     // No sweep in the window: too few samples, not a panic.
-    let err = invert(&[], 0.0, 10.0, &RadarInversionConfig::default()).unwrap_err();
+    let err = invert::<Sweep>(&[], 0.0, 10.0, &RadarInversionConfig::default()).unwrap_err();
     assert!(
         matches!(err, RadarInversionError::TooFewSamples { got: 0, .. }),
         "{err}"
     );
-    assert!(invert(&[], f64::NAN, 10.0, &RadarInversionConfig::default()).is_err());
+    assert!(invert::<Sweep>(&[], f64::NAN, 10.0, &RadarInversionConfig::default()).is_err());
 }
 
 /// TOML from the environment variable `name` (empty if unset), for the measurement's
