@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::radar_feed::RadarFeedConfig;
 use super::tick::{HorizonFrame, TickSettings};
 use crate::model::ensemble::RolloutMasks;
 use crate::operability::{OperabilityConfig, Operation};
-use crate::waves::reconstruct::radar::{RadarInversionConfig, RadarInversionError};
 use crate::waves::reconstruct::{DirectionSetting, MAX_SAMPLES, ReconstructConfig, Taper};
 use crate::waves::{Depth, ReconstructError};
 
@@ -372,13 +372,16 @@ pub struct ReconstructionSection {
     pub taper: Taper,
     /// Wavenumber rule: `{ kind = "deep" }` (default) or `{ kind = "finite", h = … }` (m).
     pub depth: Depth,
-    /// `[reconstruction.radar]`: the radar inversion (`waves::reconstruct::radar::
-    /// RadarInversionConfig`, every key documented there: `window_s` 60 s, `omega_min` 0.3 /
-    /// `omega_max` 1.2 rad/s, `omega_count` 60, `range_max_m` 1200 m,
-    /// `direction_half_width_deg` 10, `direction_count` 3, `max_samples` 6000,
-    /// `regularisation` 1e-3, `zone_energy` 0.95, `seed` 7, `depth` deep). Used with
-    /// `source = "radar"`; the fan is centred on `direction`.
-    pub radar: RadarInversionConfig,
+    /// `[reconstruction.radar]`: the radar's feed and inversion (`daemon::radar_feed::
+    /// RadarFeedConfig`, every key documented there): `every_s` (s of data time between
+    /// inversions, default 2), `direction` (given or estimated from the scans; default
+    /// estimate) and `[reconstruction.radar.inversion]` (`waves::reconstruct::radar::
+    /// RadarInversionConfig`: `window_s` 60 s, `omega_min` 0.3 / `omega_max` 1.2 rad/s,
+    /// `omega_count` 60, `range_max_m` 1200 m, `direction_half_width_deg` 10,
+    /// `direction_count` 3, `max_samples` 6000, `regularisation` 1e-3, `zone_energy` 0.95,
+    /// `seed` 7, `depth` deep). Used with `source = "radar"` (instead of this section's sensor
+    /// keys, `direction` and `every_ticks`).
+    pub radar: RadarFeedConfig,
 }
 
 impl Default for ReconstructionSection {
@@ -400,7 +403,7 @@ impl Default for ReconstructionSection {
             taper: r.taper,
             depth: r.depth,
             source: ReconstructionSource::Sensor,
-            radar: RadarInversionConfig::default(),
+            radar: RadarFeedConfig::default(),
         }
     }
 }
@@ -421,30 +424,25 @@ impl ReconstructionSection {
         }
     }
 
-    /// The radar inversion's mean direction of travel (rad, earth frame): `direction`'s
-    /// given angle (`check` refuses `estimate` for the radar too).
-    pub fn radar_direction(&self) -> f64 {
-        match self.direction {
-            DirectionSetting::Given { direction_deg } => direction_deg.to_radians(),
-            DirectionSetting::Estimate { .. } => 0.0,
-        }
-    }
-
     /// Checks every key; the error names it.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
-        if let Err(RadarInversionError::Config { key, reason }) = self.radar.validate() {
-            let key = match key {
-                "window_s" => "reconstruction.radar.window_s",
-                "omega_min" => "reconstruction.radar.omega_min",
-                "omega_max" => "reconstruction.radar.omega_max",
-                "omega_count" => "reconstruction.radar.omega_count",
-                "range_max_m" => "reconstruction.radar.range_max_m",
-                "direction_half_width_deg" => "reconstruction.radar.direction_half_width_deg",
-                "direction_count" => "reconstruction.radar.direction_count",
-                "max_samples" => "reconstruction.radar.max_samples",
-                "regularisation" => "reconstruction.radar.regularisation",
-                "zone_energy" => "reconstruction.radar.zone_energy",
-                "depth" => "reconstruction.radar.depth",
+        if let Err((key, reason)) = self.radar.validate() {
+            let key = match key.as_str() {
+                "every_s" => "reconstruction.radar.every_s",
+                "direction" => "reconstruction.radar.direction",
+                "inversion.window_s" => "reconstruction.radar.inversion.window_s",
+                "inversion.omega_min" => "reconstruction.radar.inversion.omega_min",
+                "inversion.omega_max" => "reconstruction.radar.inversion.omega_max",
+                "inversion.omega_count" => "reconstruction.radar.inversion.omega_count",
+                "inversion.range_max_m" => "reconstruction.radar.inversion.range_max_m",
+                "inversion.direction_half_width_deg" => {
+                    "reconstruction.radar.inversion.direction_half_width_deg"
+                }
+                "inversion.direction_count" => "reconstruction.radar.inversion.direction_count",
+                "inversion.max_samples" => "reconstruction.radar.inversion.max_samples",
+                "inversion.regularisation" => "reconstruction.radar.inversion.regularisation",
+                "inversion.zone_energy" => "reconstruction.radar.inversion.zone_energy",
+                "inversion.depth" => "reconstruction.radar.inversion.depth",
                 _ => "reconstruction.radar",
             };
             return Err((key, reason));
@@ -885,19 +883,26 @@ mod tests {
         assert!(e.contains("reconstruction.direction"), "{e}");
         let e = parse("[reconstruction]\nsource = \"lidar\"\n").unwrap_err();
         assert!(e.contains("source") && e.contains("radar"), "{e}");
-        let e = parse("[reconstruction.radar]\nomega_count = 0\n").unwrap_err();
-        assert!(e.contains("reconstruction.radar.omega_count"), "{e}");
-        let e = parse("[reconstruction.radar]\nzone_energy = 2.0\n").unwrap_err();
-        assert!(e.contains("reconstruction.radar.zone_energy"), "{e}");
-        let e = parse("[reconstruction.radar]\nwindow = 3\n").unwrap_err();
-        assert!(e.contains("window"), "{e}");
+        let e = parse("[reconstruction.radar.inversion]\nomega_count = 0\n").unwrap_err();
+        assert!(
+            e.contains("reconstruction.radar.inversion.omega_count"),
+            "{e}"
+        );
+        let e = parse("[reconstruction.radar.inversion]\nzone_energy = 2.0\n").unwrap_err();
+        assert!(
+            e.contains("reconstruction.radar.inversion.zone_energy"),
+            "{e}"
+        );
+        let e = parse("[reconstruction.radar]\nevery_s = 0.0\n").unwrap_err();
+        assert!(e.contains("reconstruction.radar.every_s"), "{e}");
+        let e = parse("[reconstruction.radar]\nwindow_s = 3\n").unwrap_err();
+        assert!(e.contains("window_s"), "{e}");
         let c = parse(
-            "[reconstruction]\nsource = \"radar\"\n[reconstruction.radar]\nwindow_s = 40.0\n",
+            "[reconstruction]\nsource = \"radar\"\n[reconstruction.radar.inversion]\nwindow_s = 40.0\n",
         )
         .unwrap();
         assert_eq!(c.reconstruction.source, ReconstructionSource::Radar);
-        assert_eq!(c.reconstruction.radar.window_s, 40.0);
-        assert!((c.reconstruction.radar_direction() - 45f64.to_radians()).abs() < 1e-12);
+        assert_eq!(c.reconstruction.radar.inversion.window_s, 40.0);
         let e = parse("[reconstruction]\nwindow = 3\n").unwrap_err();
         assert!(e.contains("window"), "{e}");
     }

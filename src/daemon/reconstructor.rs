@@ -1,6 +1,7 @@
 //! The daemon's wave reconstruction (`[reconstruction]`): a rolling window of the received
-//! `wave_record` samples, a cadence, and a worker thread that turns windows into
-//! [`Reconstruction`]s off the tick's critical path.
+//! `wave_record` samples (or, with `source = "radar"`, of the received `wave_scan` rotations), a
+//! cadence, and a worker thread that turns windows into fields with their prediction zones off
+//! the tick's critical path.
 //!
 //! - [`Feed`] (pure, no thread): keeps the window ([`WaveRecordWindow`]) and says when a
 //!   reconstruction is due: every `every_ticks` ticks once the records span `window_s`. The
@@ -8,9 +9,11 @@
 //!   are not used before their time, so a lockstep replay at any speed reconstructs the same).
 //! - [`reconstruct_job`]: one reconstruction ([`waves::reconstruct`]), timed. The offline skill
 //!   report calls it with the same [`Feed`], so it sees what the daemon sees.
-//! - [`Reconstructor`]: the [`Feed`] plus the worker thread (`shipcast-reconstruct`): the
-//!   runtime submits a job at a tick and takes the newest finished field at the next one (in
-//!   lockstep it waits for it there, so forecasts follow data time only).
+//! - [`Reconstructor`]: the [`Feed`] (or the radar's: the received sectors reassembled into
+//!   rotations by [`SweepAssembler`], then [`RadarFeed`] and [`radar_job`], which are
+//!   [`super::radar_feed`]'s) plus the worker thread (`shipcast-reconstruct`): the runtime
+//!   submits a job at a tick and takes the newest finished field at the next one (in lockstep
+//!   it waits for it there, so forecasts follow data time only).
 //!
 //! Owns no iceoryx2 and no recording; the field goes to the tick as a [`FieldSample`] with its
 //! [`waves::PredictionZone`], and to the recording as a `/wave_field` message whose `t` is the
@@ -21,9 +24,10 @@ use std::sync::mpsc::{self, Receiver, Sender};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
-use super::config::ReconstructionSection;
+use super::config::{ReconstructionSection, ReconstructionSource};
+use super::radar_feed::{RadarFeed, RadarJob, radar_job};
 use super::tick::FieldSample;
-use crate::msg::{WaveFieldJson, WaveRecordJson, WaveRecordWindow};
+use crate::msg::{SweepAssembler, WaveFieldJson, WaveRecordJson, WaveRecordWindow, WaveScanJson};
 use crate::waves::{self, ElevationRecords, ReconstructConfig, Reconstruction};
 
 /// Seconds of sample times kept to find the newest sample at or before a tick.
@@ -147,11 +151,32 @@ pub struct Polled {
     pub compute_s: Option<f64>,
 }
 
+/// A job for the worker thread: a sensor's window or a radar's.
+enum AnyJob {
+    Sensor(Job),
+    Radar(RadarJob),
+}
+
+/// What the worker gives back: the window's end, the field (or why not), the compute time.
+struct AnyFinished {
+    t_end: f64,
+    result: Result<FieldSample, String>,
+    compute_s: f64,
+}
+
+/// With `source = "radar"`: the rotations being reassembled and the radar's feed.
+struct Radar {
+    scans: SweepAssembler,
+    feed: RadarFeed,
+}
+
 /// The feed and its worker thread.
 pub struct Reconstructor {
+    /// The point sensor's feed (`source = "sensor"`; unused with the radar).
     pub feed: Feed,
-    jobs: Option<Sender<Job>>,
-    done: Receiver<Finished>,
+    radar: Option<Radar>,
+    jobs: Option<Sender<AnyJob>>,
+    done: Receiver<AnyFinished>,
     pending: usize,
     seq: u64,
     thread: Option<JoinHandle<()>>,
@@ -160,20 +185,50 @@ pub struct Reconstructor {
 impl Reconstructor {
     /// Starts the worker thread.
     pub fn start(cfg: &ReconstructionSection) -> std::io::Result<Self> {
-        let (jobs, rx) = mpsc::channel::<Job>();
-        let (tx, done) = mpsc::channel::<Finished>();
+        let (jobs, rx) = mpsc::channel::<AnyJob>();
+        let (tx, done) = mpsc::channel::<AnyFinished>();
         let rc = cfg.reconstruct_config();
+        let radar_cfg = cfg.radar;
         let thread = std::thread::Builder::new()
             .name("shipcast-reconstruct".to_owned())
             .spawn(move || {
                 for job in rx.iter() {
-                    if tx.send(reconstruct_job(&job, &rc)).is_err() {
+                    let done = match job {
+                        AnyJob::Sensor(job) => {
+                            let f = reconstruct_job(&job, &rc);
+                            AnyFinished {
+                                t_end: f.t_end,
+                                compute_s: f.compute_s,
+                                result: f
+                                    .result
+                                    .map(|r| FieldSample {
+                                        t: f.t_end,
+                                        field: r.field,
+                                        zone: Some(r.zone.into()),
+                                    })
+                                    .map_err(|e| e.to_string()),
+                            }
+                        }
+                        AnyJob::Radar(job) => {
+                            let f = radar_job(&job, &radar_cfg);
+                            AnyFinished {
+                                t_end: f.t_end,
+                                compute_s: f.compute_s,
+                                result: f.into_sample().map_err(|e| e.to_string()),
+                            }
+                        }
+                    };
+                    if tx.send(done).is_err() {
                         break;
                     }
                 }
             })?;
         Ok(Self {
             feed: Feed::new(cfg),
+            radar: (cfg.source == ReconstructionSource::Radar).then(|| Radar {
+                scans: SweepAssembler::new(),
+                feed: RadarFeed::new(&cfg.radar),
+            }),
             jobs: Some(jobs),
             done,
             pending: 0,
@@ -182,13 +237,45 @@ impl Reconstructor {
         })
     }
 
-    /// A received (accepted) `wave_scan` sector: used with `source = "radar"` only.
-    pub fn push_scan(&mut self, _scan: &crate::msg::WaveScanJson) {}
+    /// A received (accepted) `wave_record` batch: used with `source = "sensor"` only.
+    pub fn push_record(&mut self, record: &WaveRecordJson) {
+        if self.radar.is_none() {
+            self.feed.push(record);
+        }
+    }
+
+    /// A received (accepted) `wave_scan` sector: used with `source = "radar"` only; each
+    /// rotation goes to the radar's feed once reassembled.
+    pub fn push_scan(&mut self, scan: &WaveScanJson) {
+        if let Some(r) = &mut self.radar {
+            for sweep in r.scans.push(scan) {
+                r.feed.push(sweep);
+            }
+        }
+    }
+
+    /// Forgets every window (a new time line).
+    pub fn restart(&mut self) {
+        self.feed.restart();
+        if let Some(r) = &mut self.radar {
+            r.scans.restart();
+            r.feed.restart();
+        }
+    }
+
+    /// Rotations given to the radar's feed with rays missing (a sector lost), if radar.
+    pub fn incomplete_rotations(&self) -> Option<u64> {
+        self.radar.as_ref().map(|r| r.scans.incomplete)
+    }
 
     /// At a tick at data time `t`: submits a job if one is due and none is running (a job
     /// still running in live mode skips this slot). Returns a window error, if any.
     pub fn on_tick(&mut self, t: f64) -> Option<String> {
-        match self.feed.due(t)? {
+        let due = match &mut self.radar {
+            Some(r) => Ok(AnyJob::Radar(r.feed.due(t)?)),
+            None => self.feed.due(t)?.map(AnyJob::Sensor),
+        };
+        match due {
             Ok(job) if self.pending == 0 => {
                 if self.jobs.as_ref().is_some_and(|j| j.send(job).is_ok()) {
                     self.pending += 1;
@@ -222,23 +309,16 @@ impl Reconstructor {
         for f in finished {
             out.compute_s = Some(f.compute_s);
             match f.result {
-                Ok(r) => newest = Some((f.t_end, r)),
+                Ok(sample) => newest = Some(sample),
                 Err(e) => out
                     .failures
                     .push(format!("window ending t = {} s: {e}", f.t_end)),
             }
         }
-        if let Some((t, r)) = newest {
-            let json = WaveFieldJson::from_field(&r.field, self.seq, t);
+        if let Some(sample) = newest {
+            let json = WaveFieldJson::from_field(&sample.field, self.seq, sample.t);
             self.seq += 1;
-            out.field = Some((
-                FieldSample {
-                    t,
-                    field: r.field,
-                    zone: Some(r.zone.into()),
-                },
-                Box::new(json),
-            ));
+            out.field = Some((sample, Box::new(json)));
         }
         out
     }

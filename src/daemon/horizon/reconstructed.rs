@@ -72,7 +72,7 @@ impl<'a> Feeder<'a> {
                     self.field = Some(FieldSample {
                         t: done.t_end,
                         field: r.field,
-                        zone: Some(r.zone),
+                        zone: Some(r.zone.into()),
                     })
                 }
                 Err(_) => stats.failures += 1,

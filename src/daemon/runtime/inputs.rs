@@ -67,7 +67,7 @@ impl Daemon {
         match self.gate.wave_record(m, publisher) {
             Ok(json) => {
                 if let Some(r) = &mut self.recon {
-                    r.feed.push(&json);
+                    r.push_record(&json);
                 }
                 self.out(Item::WaveRecord(Box::new(json)));
             }
@@ -132,7 +132,7 @@ impl Daemon {
         if self.recon.is_some() {
             if verdict.is_ok() {
                 self.throttle.warn("wave_field_ignored", || {
-                    "a wave_field arrived: ignored, the field is reconstructed from wave_record ([reconstruction] enabled)".to_owned()
+                    "a wave_field arrived: ignored, the field is reconstructed ([reconstruction] enabled)".to_owned()
                 });
             }
             return;
@@ -217,7 +217,7 @@ impl Daemon {
                     self.pending_fields.clear();
                     self.next_due = None;
                     if let Some(r) = &mut self.recon {
-                        r.feed.restart();
+                        r.restart();
                     }
                     self.status.resyncs += 1;
                     self.recorder.rotate();
