@@ -1,0 +1,473 @@
+//! `shipcast serve` forecasting from a wave radar (issue 16): a small voyage of the radar
+//! scenario (`config/scenarios/course-keeping-radar.toml` at CI size: 60 s, coarse rays, a
+//! narrower annulus) replayed with only `/ship_state` and `/wave_scan` (`--without wave_field`),
+//! the daemon reassembling the scans into rotations and inverting them (`[reconstruction]
+//! source = "radar"`) on its own thread. The recording read back: the scans as published, the
+//! forecasts' `valid_steps` from the radar's zone (> 0 once warm) and equal to what the same
+//! feed and inversion give here from the recorded scans. And the message's payload layout
+//! against the Python client's, and bad scans rejected and counted. Processes one at a time
+//! ([`SERIAL`]), each test its own prefix.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use shipcast::daemon::config::{ReconstructionSection, ReconstructionSource, ServeConfig};
+use shipcast::daemon::ipc::{self, Direction, Names};
+use shipcast::daemon::radar_feed::{RadarFeed, RadarFeedConfig, radar_job};
+use shipcast::daemon::tick::{self, Model, ShipSample};
+use shipcast::frame::Pose;
+use shipcast::msg::{self, ScanRay, ShipState, WaveScan, WaveScanJson};
+use shipcast::vessel::scenario::Scenario;
+use shipcast::voyage::Voyage;
+use shipcast::waves::radar::RadarConfig;
+use shipcast::waves::reconstruct::DirectionSetting;
+
+mod common;
+use common::*;
+
+const DURATION_S: f64 = 60.0;
+const WINDOW_S: f64 = 30.0;
+const HORIZON: usize = 20;
+
+/// The scenario's radar at CI size: 150–750 m in 7.5 m cells (80), a ray every 2° (180), so a
+/// rotation is two messages (128 + 52 rays); shadowing, tilt and noise on as in the scenario.
+fn ci_radar(cfg: RadarConfig) -> RadarConfig {
+    RadarConfig {
+        range_min_m: 150.0,
+        range_max_m: 750.0,
+        azimuth_step_deg: 2.0,
+        ..cfg
+    }
+}
+
+/// A 60 s voyage of the radar scenario (seed 5, run 0) at CI size.
+fn radar_voyage(dir: &Path) -> PathBuf {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("config/scenarios/course-keeping-radar.toml");
+    let mut sc = Scenario::load(&path).unwrap();
+    sc.config.duration = DURATION_S;
+    sc.config.radar = sc.config.radar.map(ci_radar);
+    let run = sc.run(5, 0).unwrap();
+    let out = dir.join("radar.mcap");
+    shipcast::voyage::write_voyage(&out, &sc, 5, 0, &run).unwrap();
+    out
+}
+
+/// The daemon's radar feed: a 30 s window out to the annulus' 750 m every 2 s, the direction
+/// given (the sea's, 45°: waves from 135° off a ship heading along earth x), a grid of 40
+/// wavenumbers (the `2π / 1.5 km` resolution of the disc) × 3 directions.
+fn feed_config() -> RadarFeedConfig {
+    let mut c = RadarFeedConfig {
+        every_s: 2.0,
+        direction: DirectionSetting::Given {
+            direction_deg: 45.0,
+        },
+        ..RadarFeedConfig::default()
+    };
+    c.inversion.window_s = WINDOW_S;
+    c.inversion.range_max_m = 750.0;
+    c.inversion.omega_count = 40;
+    c.inversion.max_samples = 3000;
+    c
+}
+
+fn section() -> ReconstructionSection {
+    ReconstructionSection {
+        enabled: true,
+        source: ReconstructionSource::Radar,
+        radar: feed_config(),
+        ..ReconstructionSection::default()
+    }
+}
+
+fn config_file(dir: &Path) -> PathBuf {
+    let c = ServeConfig {
+        reconstruction: section(),
+        ..Default::default()
+    };
+    let path = dir.join("serve.toml");
+    std::fs::write(&path, toml::to_string(&c).unwrap()).unwrap();
+    path
+}
+
+fn spawn_radar_serve(
+    config: &Path,
+    p: &str,
+    ticks: u64,
+    rec: &Path,
+    log: &Path,
+) -> std::process::Child {
+    let ticks = ticks.to_string();
+    let horizon = HORIZON.to_string();
+    spawn(
+        &[
+            "serve",
+            "--config",
+            config.to_str().unwrap(),
+            "--model",
+            MODEL,
+            "--prefix",
+            p,
+            "--clock",
+            "lockstep",
+            "--members",
+            "4",
+            "--horizon",
+            &horizon,
+            "--record-dir",
+            rec.to_str().unwrap(),
+            "--ticks",
+            &ticks,
+        ],
+        log,
+    )
+}
+
+#[test]
+fn a_voyage_with_only_ship_states_and_wave_scans_is_forecast_from_the_radar() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let voyage = radar_voyage(dir.path());
+    let source = Voyage::read(&voyage).unwrap();
+    let sweeps = source.sweeps();
+    // 60 s of 2 s rotations: 30, each two messages, reassembled whole.
+    assert_eq!(sweeps.len(), 30);
+    assert_eq!(source.wave_scans.len(), 60);
+    assert!(sweeps.iter().all(|s| s.rays.len() == 180));
+    assert!(source.wave_records.is_empty());
+    let ticks = source.ship_states.len() as u64; // 121: t = 0 … 60 s
+    let rec = dir.path().join("rec");
+    let p = prefix("radar");
+    let serve_log = dir.path().join("serve.log");
+    let mut serve = spawn_radar_serve(&config_file(dir.path()), &p, ticks, &rec, &serve_log);
+    wait_listening(&serve_log);
+    let replay_log = dir.path().join("replay.log");
+    let v = voyage.display().to_string();
+    let mut replay = spawn(
+        &[
+            "replay",
+            &v,
+            "--prefix",
+            &p,
+            "--speed",
+            "max",
+            "--without",
+            "wave_field",
+        ],
+        &replay_log,
+    );
+    let status = wait(&mut serve, Duration::from_secs(180), "serve", &serve_log);
+    let log = std::fs::read_to_string(&serve_log).unwrap();
+    assert!(status.success(), "serve failed: {log}");
+    let rstatus = wait(&mut replay, Duration::from_secs(30), "replay", &replay_log);
+    let replay_text = std::fs::read_to_string(&replay_log).unwrap();
+    assert!(rstatus.success(), "replay failed: {replay_text}");
+
+    let files = recordings(&rec);
+    assert_eq!(files.len(), 1, "{files:?}");
+    let r = Voyage::read(&files[0]).unwrap();
+    // Every input recorded: the ship states and the scans as published.
+    assert_eq!(r.ship_states.len(), source.ship_states.len());
+    assert_eq!(r.wave_scans, source.wave_scans);
+    assert!(r.wave_records.is_empty());
+    let last = r.statuses.last().unwrap();
+    assert_eq!(last.reconstruction_failures, 0, "{log}");
+    assert_eq!(last.wave_field_accepted, 0);
+    assert!(last.reconstructions > 0, "{log}");
+    assert!(log.contains("wave_scan counts at the stop"), "{log}");
+
+    // The same feed and inversion here, from the recorded scans as the daemon got them (each
+    // rotation once its last sector is in, before the ship state of its time).
+    let cfg = feed_config();
+    let mut feed = RadarFeed::new(&cfg);
+    let mut asm = msg::SweepAssembler::new();
+    let mut scans = r.wave_scans.iter().peekable();
+    let mut expected = Vec::new();
+    for s in &r.ship_states {
+        while let Some(m) = scans.next_if(|m| m.t <= s.t) {
+            for sweep in asm.push(m) {
+                feed.push(sweep);
+            }
+        }
+        if let Some(job) = feed.due(s.t) {
+            let done = radar_job(&job, &cfg);
+            expected.push((job.t_end, done.into_sample().unwrap()));
+        }
+    }
+    assert!(!expected.is_empty());
+    // The recorded /wave_field is the inversion: each exactly the one computed here (the last
+    // job may have finished after the last tick).
+    assert!(r.wave_fields.len() + 1 >= expected.len() && r.wave_fields.len() <= expected.len());
+    assert_eq!(last.reconstructions, r.wave_fields.len() as u64);
+    for (w, (t, e)) in r.wave_fields.iter().zip(&expected) {
+        assert_eq!(w.t, *t);
+        assert_eq!(
+            w.to_field(),
+            e.field,
+            "field of the window ending t = {t} s"
+        );
+    }
+
+    // valid_steps and the flag: the radar zone of the field in effect at each tick (the
+    // newest inversion of a window ending before the tick), over the model's frame path.
+    assert!(!r.forecasts.is_empty(), "no forecast: {log}");
+    assert!(r.forecasts[0].t > expected[0].0);
+    let model = Model::load(Path::new(MODEL)).unwrap();
+    let layout = &model.meta.probes;
+    let mut inside = 0;
+    for f in &r.forecasts {
+        let (_, field) = expected
+            .iter()
+            .rev()
+            .find(|(t, _)| *t < f.t - 1e-9)
+            .unwrap();
+        let pose = |x: &msg::ShipStateJson| ShipSample {
+            t: x.t,
+            pose: Pose {
+                x: x.x,
+                y: x.y,
+                yaw: x.yaw,
+            },
+        };
+        let s = r.ship_states.iter().find(|s| s.t == f.t).unwrap();
+        let track: std::collections::VecDeque<ShipSample> = r
+            .ship_states
+            .iter()
+            .filter(|x| x.t <= f.t && x.t >= f.t - tick::MOTION_WINDOW_S - 1e-9)
+            .map(pose)
+            .collect();
+        let live = tick::live_frame(&model, &track, &pose(s), f.t);
+        let path = tick::frame_path(&model, &live, HORIZON);
+        let times: Vec<f64> = (0..=HORIZON).map(|h| f.t + h as f64 * 0.5).collect();
+        let valid = tick::valid_steps(field.zone.as_ref(), layout, &path, &times);
+        assert!(
+            matches!(field.zone, Some(shipcast::waves::Zone::Radar(_))),
+            "a radar zone"
+        );
+        assert_eq!(f.valid_steps as usize, valid, "t = {}", f.t);
+        let flagged = f.quality.iter().any(|q| q == "outside_prediction_zone");
+        assert_eq!(flagged, valid < HORIZON, "t = {}", f.t);
+        inside += usize::from(valid > 0);
+    }
+    // Once warm, the radar's zone reaches the ship: valid steps in every forecast.
+    assert_eq!(
+        inside,
+        r.forecasts.len(),
+        "valid_steps: {:?}",
+        r.forecasts
+            .iter()
+            .map(|f| f.valid_steps)
+            .collect::<Vec<_>>()
+    );
+    python_reads(&files[0]);
+}
+
+/// Bad scans over real iceoryx2: rejected with a named reason and counted (the stop line),
+/// the good one recorded; the daemon keeps ticking.
+#[test]
+fn bad_wave_scans_are_rejected_and_counted() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let p = prefix("badscan");
+    let ticks = 8;
+    let serve_log = dir.path().join("serve.log");
+    let mut serve = spawn_serve(&p, "lockstep", 2, 2, Some(ticks as u64), &rec, &serve_log);
+    wait_listening(&serve_log);
+    let node = ipc::node("shipcast-test-radar").unwrap();
+    let names = Names::new(&p);
+    let ships_stream =
+        ipc::stream::<ShipState>(&node, &names.ship_state(), Direction::Input).unwrap();
+    let scans_stream =
+        ipc::stream::<WaveScan>(&node, &names.wave_scan(), Direction::Input).unwrap();
+    let t0 = Instant::now();
+    while ships_stream.subscribers() == 0 || scans_stream.subscribers() == 0 {
+        assert!(t0.elapsed() < Duration::from_secs(60), "never subscribed");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let ships = ships_stream.sender().unwrap();
+    let scans = scans_stream.sender().unwrap();
+    let pace = || std::thread::sleep(Duration::from_millis(25));
+    let scan = |seq: u64, t: f64| WaveScanJson {
+        version: msg::WAVE_SCAN_VERSION,
+        seq,
+        t,
+        kind: shipcast::waves::radar::ReturnKind::Tilt,
+        rotation: seq,
+        first_ray: 0,
+        rotation_rays: 2,
+        height_m: 25.0,
+        range_min_m: 300.0,
+        range_cell_m: 7.5,
+        cells: 2,
+        rays: (0..2)
+            .map(|i| msg::ScanRayJson {
+                t: t - 0.1 * f64::from(1 - i),
+                bearing: 0.0,
+                azimuth: 0.0,
+                x: 0.0,
+                y: 0.0,
+                values: vec![0.3, 0.0],
+                shadowed: vec![1],
+            })
+            .collect(),
+    };
+    let send = |m: &WaveScanJson, f: &dyn Fn(&mut WaveScan)| {
+        scans
+            .send_with(|p| {
+                p.fill_from(m).unwrap();
+                f(p);
+                true
+            })
+            .unwrap();
+    };
+    ships
+        .send(&ShipState {
+            seq: 0,
+            t: 0.0,
+            validity: msg::validity::ALL,
+            ..ShipState::default()
+        })
+        .unwrap();
+    pace();
+    send(&scan(0, 0.5), &|_| {});
+    pace();
+    send(&scan(0, 0.5), &|_| {}); // seq repeated
+    pace();
+    send(&scan(1, 0.5), &|p| p.values[0] = f32::INFINITY);
+    pace();
+    send(&scan(2, 0.5), &|p| {
+        p.rays[1] = ScanRay {
+            t: -1.0,
+            ..p.rays[1]
+        }
+    });
+    pace();
+    send(&scan(3, 0.5), &|p| p.ray_count = 1000);
+    pace();
+    send(&scan(4, 500.0), &|_| {}); // far ahead of the ship state
+    pace();
+    for i in 1..ticks as u64 + 2 {
+        ships
+            .send(&ShipState {
+                seq: i,
+                t: i as f64 * 0.5,
+                validity: msg::validity::ALL,
+                ..ShipState::default()
+            })
+            .unwrap();
+        pace();
+    }
+    let status = wait(&mut serve, Duration::from_secs(60), "serve", &serve_log);
+    let log = std::fs::read_to_string(&serve_log).unwrap();
+    assert!(status.success(), "serve failed: {log}");
+    let v = Voyage::read(&recordings(&rec)[0]).unwrap();
+    assert_eq!(v.wave_scans.len(), 1, "only the good scan is recorded");
+    assert_eq!(v.wave_scans[0], scan(0, 0.5));
+    assert_eq!(v.statuses.len(), ticks);
+    for reason in [
+        "not_finite",
+        "invalid",
+        "too_many_components",
+        "time_outlier",
+    ] {
+        assert!(
+            log.contains(&format!("wave_scan rejected ({reason})")),
+            "{reason}: {log}"
+        );
+    }
+    assert!(log.contains("rays[0].values[0] is inf"), "{log}");
+    assert!(log.contains("rays[1].t"), "{log}");
+    // The counts at the stop: 1 accepted; seq_repeated, not_finite, invalid,
+    // too_many_components, time_outlier one each.
+    let line = log
+        .lines()
+        .find(|l| l.contains("wave_scan counts at the stop"))
+        .unwrap_or_else(|| panic!("{log}"));
+    assert!(line.contains("accepted=1"), "{line}");
+    for reason in [
+        "seq_repeated",
+        "not_finite",
+        "invalid",
+        "too_many_components",
+        "time_outlier",
+    ] {
+        assert!(
+            line.contains(&format!("(\"{reason}\", 1)")),
+            "{reason}: {line}"
+        );
+    }
+}
+
+/// The Python client's `WaveScan` / `ScanRay` mirror the Rust layout.
+#[test]
+fn the_python_scan_payload_has_the_rust_layout() {
+    let v = python_layouts();
+    check_layout!(
+        v,
+        ScanRay,
+        "shipcast::ScanRay.v1",
+        [t, bearing, azimuth, x, y]
+    );
+    check_layout!(
+        v,
+        WaveScan,
+        "shipcast::WaveScan.v1",
+        [
+            version,
+            kind,
+            seq,
+            t,
+            rotation,
+            height_m,
+            range_min_m,
+            range_cell_m,
+            first_ray,
+            rotation_rays,
+            ray_count,
+            cell_count,
+            rays,
+            values,
+        ]
+    );
+}
+
+/// What a minute of the scenario's radar costs on disk (printed; `--nocapture`), at its full
+/// size (360 rays × 120 cells every 2 s) and with the radar's default 2000 m annulus.
+#[test]
+#[ignore = "a measurement: cargo test --test radar radar_voyage_size -- --ignored --nocapture"]
+fn radar_voyage_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("config/scenarios/course-keeping-radar.toml");
+    for range_max_m in [1200.0, 2000.0] {
+        let mut sc = Scenario::load(&path).unwrap();
+        sc.config.duration = 60.0;
+        sc.config.radar = sc.config.radar.map(|r| RadarConfig { range_max_m, ..r });
+        let run = sc.run(1, 0).unwrap();
+        let with = dir.path().join("with.mcap");
+        let started = Instant::now();
+        shipcast::voyage::write_voyage(&with, &sc, 1, 0, &run).unwrap();
+        let write_s = started.elapsed().as_secs_f64();
+        sc.config.radar = None;
+        let without = dir.path().join("without.mcap");
+        shipcast::voyage::write_voyage(&without, &sc, 1, 0, &run).unwrap();
+        let size = |p: &Path| std::fs::metadata(p).unwrap().len() as f64;
+        let v = Voyage::read(&with).unwrap();
+        let cells: usize = v
+            .wave_scans
+            .iter()
+            .map(|m| m.rays.len() * m.cells as usize)
+            .sum();
+        println!(
+            "radar 300-{range_max_m} m: {} messages, {cells} cells in 60 s; voyage {:.2} MB \
+             (without the radar {:.3} MB): {:.2} MB per minute of radar, {:.2} bytes per cell; \
+             written in {write_s:.1} s",
+            v.wave_scans.len(),
+            size(&with) / 1e6,
+            size(&without) / 1e6,
+            (size(&with) - size(&without)) / 1e6,
+            (size(&with) - size(&without)) / cells as f64,
+        );
+    }
+}
