@@ -1,5 +1,5 @@
 //! `shipcast serve` forecasting from a wave radar (issue 16): a small voyage of the radar
-//! scenario (`config/scenarios/course-keeping-radar.toml` at CI size: 60 s, coarse rays, a
+//! scenario (`config/scenarios/course-keeping-radar.toml` at CI size: 80 s, coarse rays, a
 //! narrower annulus) replayed with only `/ship_state` and `/wave_scan` (`--without wave_field`),
 //! the daemon reassembling the scans into rotations and inverting them (`[reconstruction]
 //! source = "radar"`) on its own thread. The recording read back: the scans as published, the
@@ -25,8 +25,8 @@ use shipcast::waves::reconstruct::DirectionSetting;
 mod common;
 use common::*;
 
-const DURATION_S: f64 = 60.0;
-const WINDOW_S: f64 = 30.0;
+const DURATION_S: f64 = 80.0;
+const WINDOW_S: f64 = 50.0;
 const HORIZON: usize = 20;
 
 /// The scenario's radar at CI size: 150–750 m in 7.5 m cells (80), a ray every 2° (180), so a
@@ -40,7 +40,7 @@ fn ci_radar(cfg: RadarConfig) -> RadarConfig {
     }
 }
 
-/// A 60 s voyage of the radar scenario (seed 5, run 0) at CI size.
+/// An 80 s voyage of the radar scenario (seed 5, run 0) at CI size.
 fn radar_voyage(dir: &Path) -> PathBuf {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("config/scenarios/course-keeping-radar.toml");
@@ -53,7 +53,7 @@ fn radar_voyage(dir: &Path) -> PathBuf {
     out
 }
 
-/// The daemon's radar feed: a 30 s window out to the annulus' 750 m every 2 s, the direction
+/// The daemon's radar feed: a 50 s window out to the annulus' 750 m every 2 s, the direction
 /// given (the sea's, 45°: waves from 135° off a ship heading along earth x), a grid of 40
 /// wavenumbers (the `2π / 1.5 km` resolution of the disc) × 3 directions.
 fn feed_config() -> RadarFeedConfig {
@@ -130,12 +130,12 @@ fn a_voyage_with_only_ship_states_and_wave_scans_is_forecast_from_the_radar() {
     let voyage = radar_voyage(dir.path());
     let source = Voyage::read(&voyage).unwrap();
     let sweeps = source.sweeps();
-    // 60 s of 2 s rotations: 30, each two messages, reassembled whole.
-    assert_eq!(sweeps.len(), 30);
-    assert_eq!(source.wave_scans.len(), 60);
+    // 80 s of 2 s rotations: 40, each two messages, reassembled whole.
+    assert_eq!(sweeps.len(), 40);
+    assert_eq!(source.wave_scans.len(), 80);
     assert!(sweeps.iter().all(|s| s.rays.len() == 180));
     assert!(source.wave_records.is_empty());
-    let ticks = source.ship_states.len() as u64; // 121: t = 0 … 60 s
+    let ticks = source.ship_states.len() as u64; // 161: t = 0 … 80 s
     let rec = dir.path().join("rec");
     let p = prefix("radar");
     let serve_log = dir.path().join("serve.log");
