@@ -224,8 +224,8 @@ fn secs(n: u64, mean: f64, median: f64) -> String {
 pub fn markdown(r: &OperabilityReport) -> String {
     let mut md = format!(
         "{} voyages, N = {}, H = {} ({:.0} s), frame {}, rollout masks {}, first {:.0} s of each voyage not scored.\n\n\
-         | operation | window | required | forecasts | really quiet | precision | recall | go now: precision / recall | reactive go now: precision / recall | next window: found, really quiet, mean lead | quiet spells: announced / real | announced ahead: mean, median | lead time gained vs. waiting: mean, median |\n\
-         | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- | --- | ---: | --- | --- |\n",
+         | operation | window | required | forecasts | really quiet | precision | recall | go now: precision / recall | reactive go now: precision / recall | next window: found, really quiet, mean lead | quiet spells: announced (at their start) / real | announced ahead: mean, median | lead time gained vs. waiting: mean, median | starts earlier than waiting: mean |\n\
+         | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- | --- | ---: | --- | --- | ---: |\n",
         r.voyages,
         r.members,
         r.horizon,
@@ -237,7 +237,7 @@ pub fn markdown(r: &OperabilityReport) -> String {
     for s in &r.operations {
         let (w, g) = s.at_required();
         md.push_str(&format!(
-            "| {} | {:.0} s | {:.2} | {} | {:.0} % | {} | {} | {} / {} | {} / {} | {}, {}, {:.1} s | {} / {} | {} | {} |\n",
+            "| {} | {:.0} s | {:.2} | {} | {:.0} % | {} | {} | {} / {} | {} / {} | {}, {}, {:.1} s | {} ({}) / {} | {} | {} | {} |\n",
             s.name,
             s.window_s,
             s.probability_required,
@@ -253,9 +253,15 @@ pub fn markdown(r: &OperabilityReport) -> String {
             s.next_windows_quiet,
             s.next_window_mean_lead_s,
             s.spells_announced,
+            s.spells_announced_at_start,
             s.spells,
             secs(s.spells_announced, s.announce_lead_mean_s, s.announce_lead_median_s),
             secs(s.spells_announced, s.gain_mean_s, s.gain_median_s),
+            if s.spells_announced == 0 {
+                "–".to_string()
+            } else {
+                format!("{:.1} s", s.start_gain_mean_s)
+            },
         ));
     }
     md

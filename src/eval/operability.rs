@@ -7,13 +7,17 @@
 //! the forecast announces the windows it finds.
 //!
 //! The lead time gained ([`OperationScores::add_spells`]): for each real quiet spell (a
-//! maximal run of window starts whose window really was quiet), its start `S` is announced by
-//! the first scored forecast, issued at `τ ≤ S`, whose probability for the window starting at
-//! `S` reaches the required one; the announcement lead is `S − τ`. Waiting for the motions to
-//! settle — the reactive rule, go once the measured motion has stayed within every limit for
-//! the window's length — first says go for that spell at `S + window`. The lead time gained
-//! is `S + window − τ`: how much earlier the crew knows it can go (and the operation can start
-//! `window` seconds earlier, at `S`).
+//! maximal run of window starts whose window really was quiet) starting at `S`, waiting for
+//! the motions to settle — the reactive rule, go once the measured motion has stayed within
+//! every limit for the window's length — first says go at `S + window`, and starts then. The
+//! forecast announces the spell if a scored forecast, issued at `τ`, gives some start `s'` of
+//! the spell's first window (`S ≤ s' ≤ S + window`, `τ ≤ s'`, the window at `s'` really quiet)
+//! the required probability; the earliest such forecast counts (its earliest such `s'`). Then
+//! the crew knows `S + window − τ` earlier than by waiting (the **lead time gained**), `s' − τ`
+//! ahead of the promised start (the announcement lead), and the operation starts
+//! `S + window − s'` earlier. A promise at `s' = S` itself (the spell announced at its very
+//! start) is counted apart: with N members and a required 0.95 every member must hold, so the
+//! promise tends to come a little after the spell really opens.
 
 use serde::Serialize;
 
@@ -74,21 +78,27 @@ pub struct OperationScores {
     pub forecasts: u64,
     pub quiet_share: f64,
     /// Real quiet spells whose start a scored forecast could have announced (the start within
-    /// the scored forecasts' reach), and those it did announce at or before their start.
+    /// the scored forecasts' reach); those it announced within their first window; those
+    /// announced for their very first start.
     pub spells: u64,
     pub spells_announced: u64,
-    /// Over the announced spells: the announcement lead `S − τ` (s), mean and median.
+    pub spells_announced_at_start: u64,
+    /// Over the announced spells: the announcement lead `s' − τ` (s), mean and median.
     pub announce_lead_mean_s: f64,
     pub announce_lead_median_s: f64,
     /// Over the announced spells: the lead time gained against the reactive rule,
     /// `S + window − τ` (s), mean and median.
     pub gain_mean_s: f64,
     pub gain_median_s: f64,
+    /// Over the announced spells: how much earlier the operation starts than the reactive
+    /// rule's, `S + window − s'` (s), mean.
+    pub start_gain_mean_s: f64,
     quiet_pairs: u64,
     pairs: u64,
     lead_sum: f64,
+    /// Per announced spell: `(s' − τ, S + window − τ, S + window − s')` (s).
     #[serde(skip)]
-    announce_leads: Vec<f64>,
+    announcements: Vec<[f64; 3]>,
 }
 
 impl OperationScores {
@@ -117,14 +127,16 @@ impl OperationScores {
             quiet_share: 0.0,
             spells: 0,
             spells_announced: 0,
+            spells_announced_at_start: 0,
             announce_lead_mean_s: 0.0,
             announce_lead_median_s: 0.0,
             gain_mean_s: 0.0,
             gain_median_s: 0.0,
+            start_gain_mean_s: 0.0,
             quiet_pairs: 0,
             pairs: 0,
             lead_sum: 0.0,
-            announce_leads: Vec::new(),
+            announcements: Vec::new(),
         }
     }
 
@@ -164,7 +176,7 @@ impl OperationScores {
     /// really quiet; `announced[s]` the sample of the first scored forecast (`≤ s`) whose
     /// probability for the window starting at `s` reached the required one; the spells counted
     /// start within `reach` (samples `reach.0..=reach.1`: from the first scored forecast to the
-    /// last one's farthest window start), `dt` the sample step (s).
+    /// last one's farthest window start), `dt` the sample step (s). See the module doc.
     pub fn add_spells(
         &mut self,
         truth: &[bool],
@@ -172,28 +184,44 @@ impl OperationScores {
         reach: (usize, usize),
         dt: f64,
     ) {
+        let w = (self.window_s / dt).round() as usize;
         let (from, to) = reach;
-        for s in from..=to.min(truth.len().saturating_sub(1)) {
-            let starts_spell = truth[s] && (s == 0 || !truth[s - 1]);
+        for start in from..=to.min(truth.len().saturating_sub(1)) {
+            let starts_spell = truth[start] && (start == 0 || !truth[start - 1]);
             if !starts_spell {
                 continue;
             }
             self.spells += 1;
-            if let Some(tau) = announced.get(s).copied().flatten().filter(|&tau| tau <= s) {
+            // The earliest forecast promising a start of the spell's first window.
+            let promise = (start..=start + w)
+                .take_while(|&s| truth.get(s).copied().unwrap_or(false))
+                .filter_map(|s| {
+                    let tau = announced.get(s).copied().flatten()?;
+                    (tau <= s).then_some((tau, s))
+                })
+                .min();
+            if let Some((tau, s)) = promise {
                 self.spells_announced += 1;
-                self.announce_leads.push((s - tau) as f64 * dt);
+                self.spells_announced_at_start += (s == start) as u64;
+                let go = (start + w) as f64;
+                self.announcements.push([
+                    (s - tau) as f64 * dt,
+                    (go - tau as f64) * dt,
+                    (go - s as f64) * dt,
+                ]);
             }
         }
-        let leads = &self.announce_leads;
-        if leads.is_empty() {
+        if self.announcements.is_empty() {
             return;
         }
-        let mean = leads.iter().sum::<f64>() / leads.len() as f64;
-        let median = crate::eval::metrics::quantile(leads, 0.5);
-        self.announce_lead_mean_s = mean;
-        self.announce_lead_median_s = median;
-        self.gain_mean_s = mean + self.window_s;
-        self.gain_median_s = median + self.window_s;
+        let n = self.announcements.len() as f64;
+        let column = |k: usize| -> Vec<f64> { self.announcements.iter().map(|a| a[k]).collect() };
+        let (leads, gains, starts) = (column(0), column(1), column(2));
+        self.announce_lead_mean_s = leads.iter().sum::<f64>() / n;
+        self.announce_lead_median_s = crate::eval::metrics::quantile(&leads, 0.5);
+        self.gain_mean_s = gains.iter().sum::<f64>() / n;
+        self.gain_median_s = crate::eval::metrics::quantile(&gains, 0.5);
+        self.start_gain_mean_s = starts.iter().sum::<f64>() / n;
     }
 
     /// The counts at the operation's required probability.
@@ -242,26 +270,36 @@ mod tests {
     }
 
     #[test]
-    fn spells_are_announced_ahead_and_the_gain_adds_the_window() {
-        let mut s = OperationScores::new("op", 10.0, 0.9);
-        // Quiet spells start at samples 3 (before the reach: not counted), 8 and 15.
-        let truth: Vec<bool> = (0..20)
-            .map(|i| (3..5).contains(&i) || (8..12).contains(&i) || i >= 15)
+    fn spells_are_announced_within_their_first_window_and_the_gain_counts_from_the_promise() {
+        // dt 0.5 s, window 2 s = 4 samples.
+        let mut s = OperationScores::new("op", 2.0, 0.9);
+        // Quiet spells start at samples 3 (before the reach: not counted), 8, 15 and 24.
+        let truth: Vec<bool> = (0..30)
+            .map(|i| {
+                (3..5).contains(&i) || (8..12).contains(&i) || (15..20).contains(&i) || i >= 24
+            })
             .collect();
-        let mut announced = vec![None; 20];
-        announced[8] = Some(2); // six samples ahead
-        announced[15] = Some(16); // "announced" after its start: missed
-        s.add_spells(&truth, &announced, (5, 19), 0.5);
-        assert_eq!((s.spells, s.spells_announced), (2, 1));
-        assert_eq!(s.announce_lead_mean_s, 3.0);
+        let mut announced = vec![None; 30];
+        announced[8] = Some(2); // at its start, six samples ahead
+        announced[10] = Some(1); // a later start promised earlier: this forecast counts
+        announced[17] = Some(16); // one sample ahead of a start inside the first window
+        announced[15] = Some(16); // after its start: not a promise
+        announced[29] = Some(20); // beyond the first window (24..=28): not this spell's
+        s.add_spells(&truth, &announced, (5, 29), 0.5);
         assert_eq!(
-            s.gain_mean_s, 13.0,
-            "3 s ahead of its start + the 10 s wait"
+            (s.spells, s.spells_announced, s.spells_announced_at_start),
+            (3, 2, 0)
         );
-        assert_eq!(s.gain_median_s, 13.0);
-        // A second voyage adds to the same tallies.
-        s.add_spells(&[false, true], &[None, Some(1)], (0, 1), 0.5);
-        assert_eq!((s.spells, s.spells_announced), (3, 2));
-        assert_eq!(s.announce_lead_mean_s, 1.5);
+        // Spell 8: tau 1, s' 10, go 12. Spell 15: tau 16, s' 17, go 19.
+        assert_eq!(s.announce_lead_mean_s, (4.5 + 0.5) / 2.0);
+        assert_eq!(s.gain_mean_s, (5.5 + 1.5) / 2.0);
+        assert_eq!(s.start_gain_mean_s, (1.0 + 1.0) / 2.0);
+        // A second voyage adds to the same tallies; a promise at the start is counted apart.
+        s.add_spells(&[false, true, true], &[None, Some(1), None], (0, 2), 0.5);
+        assert_eq!(
+            (s.spells, s.spells_announced, s.spells_announced_at_start),
+            (4, 3, 1)
+        );
+        assert_eq!(s.gain_median_s, 2.0, "gains 5.5, 1.5, 2.0");
     }
 }
