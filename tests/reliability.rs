@@ -1154,8 +1154,18 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
         .iter()
         .map(|s| s.tick_compute_p99)
         .fold(0.0, f64::max);
+    // When the late ticks happened: the statuses at which the count grew (data time, s).
+    let late_at: Vec<String> = statuses
+        .iter()
+        .scan(0, |before, s| {
+            let grew = s.late_ticks > *before;
+            *before = s.late_ticks;
+            Some(grew.then(|| format!("{:.1}", s.t)))
+        })
+        .flatten()
+        .collect();
     eprintln!(
-        "R7: {} ticks at N = 16, H = 120, the daemon ({}) at nice {} against 2 busy loops at nice 0: {} forecasts, {} skipped, {} late (> 0.5 s); tick compute p99 {:.0} ms; exit {exit_s:.1} s after SIGTERM",
+        "R7: {} ticks at N = 16, H = 120, the daemon ({}) at nice {} against 2 busy loops at nice 0: {} forecasts, {} skipped, {} late (> 0.5 s{}); tick compute p99 {:.0} ms; exit {exit_s:.1} s after SIGTERM",
         last.ticks,
         if bin == BIN {
             "test build"
@@ -1166,6 +1176,11 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
         last.forecasts,
         last.ticks - last.forecasts,
         last.late_ticks,
+        if late_at.is_empty() {
+            String::new()
+        } else {
+            format!(", at t = {} s", late_at.join(", "))
+        },
         p99 * 1e3
     );
     if strict {
