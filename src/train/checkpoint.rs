@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 use candle_core::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
-use super::fit::{EpochReport, FitError, LoopState, TrainConfig, candle};
 use super::hybrid::Hybrid;
+use super::run::{EpochReport, FitError, LoopState, TrainConfig, candle};
 use crate::model::adam::{Adam, AdamConfig};
 use crate::model::ensemble::RngState;
 use crate::model::{NamedTensors, Spec, Weights, read_safetensors};

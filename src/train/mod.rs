@@ -8,3 +8,4 @@ pub mod dataset;
 pub mod finetune;
 pub mod fit;
 pub mod hybrid;
+pub mod run;
