@@ -172,6 +172,17 @@ pub enum Command {
         /// With --forecast-skill: the model directory.
         #[arg(long, default_value = "config/models/course-keeping")]
         model: PathBuf,
+        /// With --forecast-skill: the wave source scored beside the true field. `sensor`: the
+        /// scenario's point sensor (docs/reconstruction-skill.md). `radar`: a wave radar (the
+        /// default `[radar]`: 300–2000 m, 2 s rotation, shadowing, tilt and 10 % noise on)
+        /// swept along each voyage's realised track from its true sea and inverted as the
+        /// lockstep daemon would (60 s window, every 2 s, direction estimated), side by side
+        /// with the true field and, if the scenario has one, the point sensor; writes
+        /// radar-skill.md, skill-sources.svg and eta-at-ship.svg (use --out docs/radar).
+        /// Example: shipcast reconstruct-check --forecast-skill --source radar --voyages 3
+        /// --duration 480 --out docs/radar
+        #[arg(long, value_enum, default_value_t = reconstruct::Source::Sensor, verbatim_doc_comment)]
+        source: reconstruct::Source,
     },
 }
 
@@ -258,8 +269,9 @@ fn run(cli: Cli) -> Result<()> {
             duration,
             scenario,
             model,
+            source,
             ..
-        } => reconstruct::forecast_skill(&scenario, &model, &out, voyages, duration),
+        } => reconstruct::forecast_skill(&scenario, &model, &out, voyages, duration, source),
         Command::ReconstructCheck { out, seeds, .. } => reconstruct::check(&out, seeds),
         Command::Bench(BenchCommand::Model) => learn::bench_model(),
         Command::Bench(BenchCommand::Tick {

@@ -1,7 +1,8 @@
 //! `shipcast reconstruct-check`: the reconstruction's skill on simulated seas
 //! ([`crate::eval::reconstruction::check`]), or with `--forecast-skill` the daemon's forecast
 //! skill from the true against the reconstructed field
-//! ([`crate::daemon::horizon::reconstructed::report`]).
+//! ([`crate::daemon::horizon::reconstructed::report`]; with `--source radar` the field inverted
+//! from a wave radar, [`crate::daemon::horizon::radar::report`]).
 
 use std::path::Path;
 
@@ -12,6 +13,15 @@ pub fn check(out: &Path, seeds: u64) -> Result<()> {
     crate::eval::reconstruction::check(out, seeds, &mut |line| println!("{line}"))
 }
 
+/// The wave source `--forecast-skill` scores beside the true field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Source {
+    /// The scenario's point sensor ([`crate::daemon::horizon::reconstructed::report`]).
+    Sensor,
+    /// A wave radar swept along the realised track ([`crate::daemon::horizon::radar::report`]).
+    Radar,
+}
+
 /// The forecast-skill report of `--forecast-skill`: the table and the zone's figures on stdout.
 pub fn forecast_skill(
     scenario: &Path,
@@ -19,8 +29,22 @@ pub fn forecast_skill(
     out: &Path,
     voyages: u64,
     duration: f64,
+    source: Source,
 ) -> Result<()> {
-    let r = crate::daemon::horizon::reconstructed::report(scenario, model, out, voyages, duration)?;
+    let r = match source {
+        Source::Sensor => {
+            crate::daemon::horizon::reconstructed::report(scenario, model, out, voyages, duration)?
+        }
+        Source::Radar => crate::daemon::horizon::radar::report(
+            scenario,
+            model,
+            out,
+            voyages,
+            duration,
+            &crate::waves::radar::RadarConfig::default(),
+            &crate::daemon::radar_feed::RadarFeedConfig::default(),
+        )?,
+    };
     println!(
         "skill / correlation of the ensemble mean by lead:\n{}",
         r.markdown

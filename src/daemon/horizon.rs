@@ -203,6 +203,8 @@ pub struct HorizonReport {
     pub start_anchored: Option<Scores>,
     /// With a reconstructed input field ([`add_voyage_with`]): what the reconstruction gave.
     pub reconstruction: Option<reconstructed::Stats>,
+    /// With a radar as the input field ([`Source::Radar`]): what only the radar gives.
+    pub radar: Option<radar::Stats>,
     /// With [`HorizonOptions::keep_z`]: `[dof][lead]` normalised errors with the raw σ.
     #[serde(skip)]
     pub z: Vec<Vec<Vec<f64>>>,
@@ -242,6 +244,7 @@ impl HorizonReport {
                 Vec::new()
             },
             reconstruction: None,
+            radar: None,
             seconds: 0.0,
         }
     }
@@ -304,8 +307,39 @@ pub fn add_voyage(
     add_voyage_with(report, model, opts, states, field, None, score_from)
 }
 
+/// Where the wave field a harness's tick receives comes from, instead of the true sea.
+#[derive(Debug, Clone, Copy)]
+pub enum Source<'a> {
+    /// The point sensor's wave records ([`reconstructed`]).
+    Sensor(reconstructed::Input<'a>),
+    /// The wave radar's sweeps ([`radar`]).
+    Radar(radar::Input<'a>),
+}
+
+/// A [`Source`]'s lockstep reconstruction over one voyage.
+enum Feeding<'a> {
+    Sensor(reconstructed::Feeder<'a>),
+    Radar(radar::Feeder<'a>),
+}
+
+impl<'a> Feeding<'a> {
+    fn new(source: &Source<'a>) -> Self {
+        match source {
+            Source::Sensor(i) => Feeding::Sensor(reconstructed::Feeder::new(i)),
+            Source::Radar(i) => Feeding::Radar(radar::Feeder::new(i)),
+        }
+    }
+
+    fn at(&mut self, t: f64, report: &mut HorizonReport) -> Option<&FieldSample> {
+        match self {
+            Feeding::Sensor(f) => f.at(t, report),
+            Feeding::Radar(f) => f.at(t, report),
+        }
+    }
+}
+
 /// [`add_voyage`] with the wave field the tick receives reconstructed from the voyage's wave
-/// records (`input`: as the lockstep daemon's reconstruction thread gives it, from the tick
+/// records or radar sweeps (`input`: as the lockstep daemon's reconstruction thread gives it, from the tick
 /// after each window ends, with its prediction zone) instead of the true sea `field`; the tick
 /// runs from the first reconstructed field on, and `report.reconstruction` gathers the zone's
 /// reach and the reconstructed elevation's own skill. `None`: [`add_voyage`].
@@ -315,7 +349,7 @@ pub fn add_voyage_with(
     opts: &HorizonOptions,
     states: &[ShipStateJson],
     field: &WaveField,
-    input: Option<&reconstructed::Input<'_>>,
+    input: Option<&Source<'_>>,
     score_from: Option<f64>,
 ) -> Result<(), ModelError> {
     let started = std::time::Instant::now();
@@ -335,7 +369,7 @@ pub fn add_voyage_with(
     };
     let from = score_from.unwrap_or(first.t + opts.warmup_s);
     let mut state = TickState::new(model, &opts.settings)?;
-    let mut feed = input.map(reconstructed::Feeder::new);
+    let mut feed = input.map(Feeding::new);
     let mut out = Box::<Forecast>::default();
     let scale = |d: usize, lead: usize| {
         model
@@ -384,6 +418,9 @@ pub fn add_voyage_with(
                 &states[i..=i + h],
                 &out,
             );
+        }
+        if let Some(Source::Radar(_)) = input {
+            radar::score(report, model, received, field, &states[i..=i + h]);
         }
         report.forecasts += 1;
         let truth_at = |lead: usize, d: usize| labels[i + lead][d];
@@ -501,6 +538,7 @@ pub fn calibration(
     }
 }
 
+pub mod radar;
 pub mod reconstructed;
 mod report;
 pub use report::{TABLE_LEADS_S, markdown, to_json, write};

@@ -252,7 +252,10 @@ impl RadarFeed {
         if self.first.is_none_or(|f| t_end - f < window - 0.5 * every) {
             return None; // still filling the window
         }
-        if self.last_job.is_some_and(|l| t_end < l + every - 1e-3 * every) {
+        if self
+            .last_job
+            .is_some_and(|l| t_end < l + every - 1e-3 * every)
+        {
             return None;
         }
         self.last_job = Some(t_end);

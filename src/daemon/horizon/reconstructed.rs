@@ -72,7 +72,7 @@ impl<'a> Feeder<'a> {
                     self.field = Some(FieldSample {
                         t: done.t_end,
                         field: r.field,
-                        zone: Some(r.zone),
+                        zone: Some(r.zone.into()),
                     })
                 }
                 Err(_) => stats.failures += 1,
@@ -212,9 +212,11 @@ pub fn report(
         let records = batch_samples(&samples, crate::voyage::WAVE_RECORD_PERIOD);
         let from = states.first().map_or(0.0, |s| s.t) + score_from;
         for (src, rep) in sources.iter().zip(&mut reports) {
-            let input = src.section.as_ref().map(|section| Input {
-                section,
-                records: &records,
+            let input = src.section.as_ref().map(|section| {
+                super::Source::Sensor(Input {
+                    section,
+                    records: &records,
+                })
             });
             add_voyage_with(
                 rep,
@@ -236,7 +238,8 @@ pub fn report(
                 .with_context(|| format!("writing {}", p.display()))?;
         }
     }
-    let md = table(&sources, &reports);
+    let labels: Vec<String> = sources.iter().map(|s| s.label.clone()).collect();
+    let md = table(&labels, &reports);
     std::fs::write(out.join("forecast-skill.md"), &md)
         .with_context(|| format!("writing {}", out.join("forecast-skill.md").display()))?;
     let mut lines = Vec::new();
@@ -269,7 +272,7 @@ pub fn report(
 
 /// Skill / correlation of the ensemble mean per DoF and field at the table's leads, then the
 /// reconstructed η at the CG and the share of forecasts inside the zone.
-fn table(sources: &[Source], reports: &[HorizonReport]) -> String {
+pub(super) fn table(labels: &[String], reports: &[HorizonReport]) -> String {
     let r0 = &reports[0];
     let steps: Vec<usize> = super::TABLE_LEADS_S
         .iter()
@@ -284,8 +287,8 @@ fn table(sources: &[Source], reports: &[HorizonReport]) -> String {
     md.push_str(&" ---: |".repeat(steps.len()));
     md.push('\n');
     for (d, name) in r0.dof_names.iter().enumerate() {
-        for (src, rep) in sources.iter().zip(reports) {
-            md.push_str(&format!("| {name} | {} |", src.label));
+        for (label, rep) in labels.iter().zip(reports) {
+            md.push_str(&format!("| {name} | {label} |"));
             for &h in &steps {
                 let c = &rep.main[d][h];
                 md.push_str(&format!(" {:.2} / {:.2} |", c.skill(), c.correlation()));
@@ -293,17 +296,17 @@ fn table(sources: &[Source], reports: &[HorizonReport]) -> String {
             md.push('\n');
         }
     }
-    for (src, rep) in sources.iter().zip(reports) {
+    for (label, rep) in labels.iter().zip(reports) {
         let Some(st) = &rep.reconstruction else {
             continue;
         };
-        md.push_str(&format!("| (η at the CG) | {} |", src.label));
+        md.push_str(&format!("| (η at the CG) | {label} |"));
         for &h in &steps {
             let c = &st.eta[h];
             md.push_str(&format!(" {:.2} / {:.2} |", c.skill(), c.correlation()));
         }
         md.push('\n');
-        md.push_str(&format!("| (inside the zone) | {} |", src.label));
+        md.push_str(&format!("| (inside the zone) | {label} |"));
         let n = st.valid_steps.len().max(1) as f64;
         for &h in &steps {
             let share = if h == 0 {

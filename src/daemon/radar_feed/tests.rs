@@ -52,10 +52,17 @@ fn the_feed_waits_for_a_full_window_then_inverts_every_two_seconds() {
     // the first job is at the tick t = 20 s, window end 19.97 s; then one per new sweep.
     let (t, job) = &due[0];
     assert_eq!(*t, 20.0);
-    assert!((job.t_end - (18.0 + 2.0 * 35.5 / 36.0)).abs() < 1e-9, "{}", job.t_end);
+    assert!(
+        (job.t_end - (18.0 + 2.0 * 35.5 / 36.0)).abs() < 1e-9,
+        "{}",
+        job.t_end
+    );
     assert_eq!(job.sweeps.len(), 10);
     assert!(due.windows(2).all(|w| (w[1].0 - w[0].0 - 2.0).abs() < 1e-9));
-    assert!(due.windows(2).all(|w| (w[1].1.t_end - w[0].1.t_end - 2.0).abs() < 1e-9));
+    assert!(
+        due.windows(2)
+            .all(|w| (w[1].1.t_end - w[0].1.t_end - 2.0).abs() < 1e-9)
+    );
     // Each job holds the complete sweeps overlapping its window, none after its end.
     for (_, job) in &due {
         for s in &job.sweeps {
@@ -74,7 +81,9 @@ fn the_feed_waits_for_a_full_window_then_inverts_every_two_seconds() {
 fn sweeps_that_arrive_early_are_not_used_before_their_time() {
     // A full-speed replay delivers sweeps ahead of the ticks; a lockstep one at their time.
     // The same jobs come out at the same ticks, whatever the ticks' phase against the rotation.
-    let sweeps: Vec<Arc<Sweep>> = (0..40).map(|k| Arc::new(fake(2.0 * k as f64, 12))).collect();
+    let sweeps: Vec<Arc<Sweep>> = (0..40)
+        .map(|k| Arc::new(fake(2.0 * k as f64, 12)))
+        .collect();
     for phase in [0.0, 0.13, 0.37] {
         let mut early = RadarFeed::new(&cfg());
         let mut step = RadarFeed::new(&cfg());
@@ -100,7 +109,12 @@ fn sweeps_that_arrive_early_are_not_used_before_their_time() {
                 jobs += 1;
                 assert_eq!(a.t_end, b.t_end);
                 assert_eq!(a.sweeps.len(), b.sweeps.len());
-                assert!(a.sweeps.iter().zip(&b.sweeps).all(|(x, y)| Arc::ptr_eq(x, y)));
+                assert!(
+                    a.sweeps
+                        .iter()
+                        .zip(&b.sweeps)
+                        .all(|(x, y)| Arc::ptr_eq(x, y))
+                );
             }
         }
         assert!(jobs >= 25, "phase {phase}: {jobs} jobs");
@@ -167,14 +181,27 @@ fn a_job_on_the_issue_s_sea_estimates_the_direction_and_gives_a_field_with_its_z
     let mut job = None;
     for k in 0..20 {
         let t0 = 2.0 * f64::from(k);
-        feed.push(sweep(&field, &radar, straight_track(0.0, 0.0, speed, 0.0, 0.0), t0).unwrap());
+        feed.push(
+            sweep(
+                &field,
+                &radar,
+                straight_track(0.0, 0.0, speed, 0.0, 0.0),
+                t0,
+            )
+            .unwrap(),
+        );
         job = feed.due(t0 + 2.0).or(job);
     }
     let job = job.expect("a job once the window is full");
     let done = radar_job(&job, feed.config());
     let truth = travel_direction(0.0, 135f64.to_radians());
     let err = heading::wrap_pi(done.direction - truth).abs().to_degrees();
-    assert!(err < 8.0, "estimated {}°, true {}°", done.direction.to_degrees(), truth.to_degrees());
+    assert!(
+        err < 8.0,
+        "estimated {}°, true {}°",
+        done.direction.to_degrees(),
+        truth.to_degrees()
+    );
     assert!(done.compute_s >= 0.0);
     let t_end = done.t_end;
     let sample = done.into_sample().expect("a field");
@@ -195,5 +222,9 @@ fn a_job_on_the_issue_s_sea_estimates_the_direction_and_gives_a_field_with_its_z
     let cov: f64 = a.iter().zip(&b).map(|(x, y)| (x - ma) * (y - mb)).sum();
     let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
     let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
-    assert!(cov / (va * vb).sqrt() > 0.7, "correlation {}", cov / (va * vb).sqrt());
+    assert!(
+        cov / (va * vb).sqrt() > 0.7,
+        "correlation {}",
+        cov / (va * vb).sqrt()
+    );
 }

@@ -59,7 +59,10 @@ fn a_zone_that_ends_mid_horizon_gives_the_steps_before_its_end() {
     // An empty zone (the sensor moves at a speed among the group velocities): 0.
     let mut moving = zone();
     moving.sensors[0].end = [700.0, 0.0];
-    assert_eq!(valid_steps(Some(&moving.into()), &layout, &poses, &times), 0);
+    assert_eq!(
+        valid_steps(Some(&moving.into()), &layout, &poses, &times),
+        0
+    );
 }
 
 #[test]

@@ -315,6 +315,10 @@ impl RadarZone {
         }
         const SPEEDS: usize = 16;
         let (centre, half) = (self.sector[0], self.sector[1]);
+        let (r2_min, r2_max) = (
+            self.range_min * self.range_min,
+            self.range_max * self.range_max,
+        );
         for &theta in &self.directions {
             let (sd, cd) = theta.sin_cos();
             for i in 0..SPEEDS {
@@ -322,10 +326,11 @@ impl RadarZone {
                 let hit = self.track.iter().any(|&[tau, ax, ay]| {
                     let back = cg * (t - tau);
                     let (dx, dy) = (x - back * cd - ax, y - back * sd - ay);
-                    let r = dx.hypot(dy);
-                    let in_sector = half >= std::f64::consts::PI
-                        || heading::wrap_pi(dy.atan2(dx) - centre).abs() <= half;
-                    r >= self.range_min && r <= self.range_max && in_sector
+                    let r2 = dx * dx + dy * dy;
+                    r2 >= r2_min
+                        && r2 <= r2_max
+                        && (half >= std::f64::consts::PI
+                            || heading::wrap_pi(dy.atan2(dx) - centre).abs() <= half)
                 });
                 if !hit {
                     return false;
@@ -403,22 +408,28 @@ impl RadarZoneCheck<'_> {
             return false;
         }
         let (centre, half) = (zone.sector[0], zone.sector[1]);
-        let met = |&(sd, cd, cg): &(f64, f64, f64), k: usize| {
-            let [tau, ax, ay] = zone.track[k];
-            let back = cg * (t - tau);
-            let (dx, dy) = (x - back * cd - ax, y - back * sd - ay);
-            let r = dx.hypot(dy);
-            let in_sector = half >= std::f64::consts::PI
-                || heading::wrap_pi(dy.atan2(dx) - centre).abs() <= half;
-            r >= zone.range_min && r <= zone.range_max && in_sector
-        };
-        let n = zone.track.len();
-        for (ray, hint) in self.rays.iter().zip(self.hint.iter_mut()) {
+        let (r2_min, r2_max) = (
+            zone.range_min * zone.range_min,
+            zone.range_max * zone.range_max,
+        );
+        let full = half >= std::f64::consts::PI;
+        let track = &zone.track;
+        let n = track.len();
+        for (&(sd, cd, cg), hint) in self.rays.iter().zip(self.hint.iter_mut()) {
+            let met = |k: usize| {
+                let [tau, ax, ay] = track[k];
+                let back = cg * (t - tau);
+                let (dx, dy) = (x - back * cd - ax, y - back * sd - ay);
+                let r2 = dx * dx + dy * dy;
+                r2 >= r2_min
+                    && r2 <= r2_max
+                    && (full || heading::wrap_pi(dy.atan2(dx) - centre).abs() <= half)
+            };
             let first = (*hint).min(n - 1);
-            if met(ray, first) {
+            if met(first) {
                 continue;
             }
-            match (0..n).filter(|&k| k != first).find(|&k| met(ray, k)) {
+            match (0..n).find(|&k| k != first && met(k)) {
                 Some(k) => *hint = k,
                 None => return false,
             }
