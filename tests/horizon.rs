@@ -144,10 +144,10 @@ fn a_reconstructed_input_without_records_refuses_to_score() {
         enabled: true,
         ..Default::default()
     };
-    let input = horizon::reconstructed::Input {
+    let input = horizon::Source::Sensor(horizon::reconstructed::Input {
         section: &section,
         records: &[],
-    };
+    });
     let mut rep = HorizonReport::new(&model, &opts);
     let e = horizon::add_voyage_with(
         &mut rep,
