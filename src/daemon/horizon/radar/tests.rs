@@ -149,7 +149,8 @@ fn a_tiny_radar_voyage_is_scored_with_the_zone_and_the_elevation_at_the_ship() {
 /// The evidence of docs/radar.md where no release build is at hand: [`report`] from the test
 /// binary, sized by the environment (`RADAR_VOYAGES` 1, `RADAR_DURATION` 360 s, `RADAR_OUT`
 /// target/radar-eval, `RADAR_SCENARIO` config/scenarios/course-keeping-sensor.toml,
-/// `RADAR_MODEL` config/models/course-keeping). The release binary's
+/// `RADAR_MODEL` config/models/course-keeping, `RADAR_WINDOW` the inversion's window, default
+/// 60 s). The release binary's
 /// `reconstruct-check --forecast-skill --source radar` runs the same function.
 #[test]
 #[ignore = "an evaluation (minutes): docs/radar.md"]
@@ -165,6 +166,10 @@ fn evaluate_radar_forecast_skill() {
         "config/scenarios/course-keeping-sensor.toml",
     );
     let model = var("RADAR_MODEL", "config/models/course-keeping");
+    let mut feed = RadarFeedConfig::default();
+    if let Ok(w) = std::env::var("RADAR_WINDOW") {
+        feed.inversion.window_s = w.parse().expect("RADAR_WINDOW (s)");
+    }
     let started = std::time::Instant::now();
     let r = report(
         std::path::Path::new(&scenario),
@@ -173,7 +178,7 @@ fn evaluate_radar_forecast_skill() {
         voyages,
         duration,
         &RadarConfig::default(),
-        &RadarFeedConfig::default(),
+        &feed,
     )
     .expect("report");
     println!("{}", r.markdown);
