@@ -183,6 +183,12 @@ pub enum Command {
         /// --duration 480 --out docs/radar
         #[arg(long, value_enum, default_value_t = reconstruct::Source::Sensor, verbatim_doc_comment)]
         source: reconstruct::Source,
+        /// With --source radar: seconds of sweeps each inversion uses (the daemon's
+        /// [reconstruction.radar.inversion] window_s, default 60). A longer window lets the
+        /// slowest wave groups reach the hull's aft probes from the radar's 300 m blind disc
+        /// (docs/radar.md: 80 s covers every probe for the minute ahead).
+        #[arg(long)]
+        radar_window_s: Option<f64>,
     },
 }
 
@@ -270,8 +276,17 @@ fn run(cli: Cli) -> Result<()> {
             scenario,
             model,
             source,
+            radar_window_s,
             ..
-        } => reconstruct::forecast_skill(&scenario, &model, &out, voyages, duration, source),
+        } => reconstruct::forecast_skill(
+            &scenario,
+            &model,
+            &out,
+            voyages,
+            duration,
+            source,
+            radar_window_s,
+        ),
         Command::ReconstructCheck { out, seeds, .. } => reconstruct::check(&out, seeds),
         Command::Bench(BenchCommand::Model) => learn::bench_model(),
         Command::Bench(BenchCommand::Tick {

@@ -30,7 +30,12 @@ pub fn forecast_skill(
     voyages: u64,
     duration: f64,
     source: Source,
+    radar_window_s: Option<f64>,
 ) -> Result<()> {
+    let mut feed = crate::daemon::radar_feed::RadarFeedConfig::default();
+    if let Some(w) = radar_window_s {
+        feed.inversion.window_s = w;
+    }
     let r = match source {
         Source::Sensor => {
             crate::daemon::horizon::reconstructed::report(scenario, model, out, voyages, duration)?
@@ -42,7 +47,7 @@ pub fn forecast_skill(
             voyages,
             duration,
             &crate::waves::radar::RadarConfig::default(),
-            &crate::daemon::radar_feed::RadarFeedConfig::default(),
+            &feed,
         )?,
     };
     println!(
