@@ -103,31 +103,15 @@ fn a_voyage_with_only_ship_states_and_wave_records_is_forecast_from_the_reconstr
     let serve_log = dir.path().join("serve.log");
     let mut serve = spawn_serve_with(&config_file(dir.path()), &p, ticks, &rec, &serve_log);
     wait_listening(&serve_log);
-    let replay_log = dir.path().join("replay.log");
-    let v = voyage.display().to_string();
-    let mut replay = spawn(
-        &[
-            "replay",
-            &v,
-            "--prefix",
-            &p,
-            "--speed",
-            "max",
-            "--without",
-            "wave_field",
-        ],
-        &replay_log,
+    let r = replay_without_field(
+        &mut serve,
+        &serve_log,
+        Duration::from_secs(120),
+        &voyage,
+        &p,
+        &rec,
     );
-    let status = wait(&mut serve, Duration::from_secs(120), "serve", &serve_log);
     let log = std::fs::read_to_string(&serve_log).unwrap();
-    assert!(status.success(), "serve failed: {log}");
-    let rstatus = wait(&mut replay, Duration::from_secs(30), "replay", &replay_log);
-    let replay_text = std::fs::read_to_string(&replay_log).unwrap();
-    assert!(rstatus.success(), "replay failed: {replay_text}");
-
-    let files = recordings(&rec);
-    assert_eq!(files.len(), 1, "{files:?}");
-    let r = Voyage::read(&files[0]).unwrap();
     // Every input recorded: the ship states and the wave records as published.
     assert_eq!(r.ship_states.len(), source.ship_states.len());
     assert_eq!(r.wave_records, source.wave_records);
@@ -226,7 +210,7 @@ fn a_voyage_with_only_ship_states_and_wave_records_is_forecast_from_the_reconstr
     // band's group velocities: the zone is empty (docs/reconstruction.md), every forecast is
     // flagged.
     assert_eq!(short, r.forecasts.len());
-    python_reads(&files[0]);
+    python_reads(&recordings(&rec)[0]);
 }
 
 #[test]

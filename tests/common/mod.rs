@@ -150,6 +150,42 @@ pub fn wait_for(mut ready: impl FnMut() -> bool, what: &str) {
     }
 }
 
+/// Replays `voyage` at full speed without its `/wave_field` into a `serve` (lockstep, already
+/// listening on prefix `p`, so it forecasts from the waves it reconstructs from what is left),
+/// waits for both to exit successfully (serve within `serve_within`) and reads back the one
+/// recording in `rec`.
+pub fn replay_without_field(
+    serve: &mut Child,
+    serve_log: &Path,
+    serve_within: Duration,
+    voyage: &Path,
+    p: &str,
+    rec: &Path,
+) -> Voyage {
+    let replay_log = serve_log.with_file_name("replay.log");
+    let v = voyage.display().to_string();
+    let args = [
+        "replay",
+        &v,
+        "--prefix",
+        p,
+        "--speed",
+        "max",
+        "--without",
+        "wave_field",
+    ];
+    let mut replay = spawn(&args, &replay_log);
+    let status = wait(serve, serve_within, "serve", serve_log);
+    let log = std::fs::read_to_string(serve_log).unwrap();
+    assert!(status.success(), "serve failed: {log}");
+    let rstatus = wait(&mut replay, Duration::from_secs(30), "replay", &replay_log);
+    let replay_text = std::fs::read_to_string(&replay_log).unwrap();
+    assert!(rstatus.success(), "replay failed: {replay_text}");
+    let files = recordings(rec);
+    assert_eq!(files.len(), 1, "{files:?}");
+    Voyage::read(&files[0]).unwrap()
+}
+
 pub fn recordings(dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()

@@ -211,3 +211,77 @@ fn the_forecast_carries_the_zone_s_steps_and_flag() {
     assert_eq!(out.valid_steps, 10);
     assert_ne!(out.quality & quality::OUTSIDE_PREDICTION_ZONE, 0);
 }
+
+/// The tick's zone check per forecast: 16 member tracks × 27 probes × 121 steps, each point
+/// by `RadarZone::contains` against the checker kept across the members (`valid_steps_upto`).
+/// `cargo test --release --lib daemon::tick::tests::measure_zone_check -- --ignored --nocapture`
+#[test]
+#[ignore = "a measurement (docs/radar.md)"]
+fn measure_zone_check() {
+    use std::time::Instant;
+
+    use crate::frame::Pose;
+    use crate::probes::ProbeLayout;
+    use crate::waves::reconstruct::radar::tests::{SPEED, moving_zone};
+    let zone: crate::waves::Zone = moving_zone([0.0, std::f64::consts::PI]).into();
+    let layout = ProbeLayout {
+        offsets: (0..27)
+            .map(|p| -80.0 + 160.0 * f64::from(p) / 26.0)
+            .collect(),
+    };
+    let times: Vec<f64> = (0..=120).map(|h| 60.0 + 0.5 * f64::from(h)).collect();
+    let tracks: Vec<Vec<Pose>> = (0..16)
+        .map(|m| {
+            let yaw = 0.002 * f64::from(m);
+            times
+                .iter()
+                .map(|t| Pose {
+                    x: SPEED * t,
+                    y: 0.1 * f64::from(m) * (t - 60.0),
+                    yaw,
+                })
+                .collect()
+        })
+        .collect();
+    let reps = 5;
+    let start = Instant::now();
+    let mut slow = 0;
+    for _ in 0..reps {
+        slow = tracks
+            .iter()
+            .map(|p| {
+                // The per-point reference: `contains` at every probe and step.
+                let inside = |pose: &Pose, t: f64| {
+                    layout.offsets.iter().all(|&o| {
+                        zone.contains(pose.x + o * pose.yaw.cos(), pose.y + o * pose.yaw.sin(), t)
+                    })
+                };
+                match p.iter().zip(&times).position(|(q, &t)| !inside(q, t)) {
+                    None => 120,
+                    Some(0) => 0,
+                    Some(k) => k - 1,
+                }
+            })
+            .min()
+            .unwrap_or(0);
+    }
+    let slow_s = start.elapsed().as_secs_f64() / reps as f64;
+    let start = Instant::now();
+    let mut fast = 0;
+    for _ in 0..reps {
+        let mut check = zone.checker();
+        fast = tracks.iter().fold(usize::MAX, |l, p| {
+            valid_steps_upto(&mut check, &layout, p, &times, l)
+        });
+    }
+    let fast_s = start.elapsed().as_secs_f64() / reps as f64;
+    let one = valid_steps(Some(&zone), &layout, &tracks[0], &times);
+    println!(
+        "valid_steps over 16 tracks × 27 probes × 121 steps: per-point contains {:.2} ms, \
+         checker {:.3} ms ({:.0}×); valid {slow} = {fast} (track 0 alone {one})",
+        1e3 * slow_s,
+        1e3 * fast_s,
+        slow_s / fast_s
+    );
+    assert_eq!(slow, fast);
+}

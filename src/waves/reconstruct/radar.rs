@@ -757,4 +757,4 @@ fn azimuth_span(azimuths: &[f64]) -> [f64; 2] {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -10,7 +10,7 @@ use crate::waves::radar::{RadarConfig, straight_track, sweep};
 use crate::waves::{SeaConfig, Spectrum, realise, travel_direction};
 
 /// 20 kn in m/s.
-const SPEED: f64 = 20.0 * 1852.0 / 3600.0;
+pub(crate) const SPEED: f64 = 20.0 * 1852.0 / 3600.0;
 
 fn sea(seed: u64) -> WaveField {
     let cfg = SeaConfig::new(Spectrum::Bretschneider { hs: 7.5, tp: 15.0 }, 135.0);
@@ -150,7 +150,9 @@ fn zone_covers_the_ship_for_a_minute_and_not_the_far_future() {
 
 /// A hand-made zone of a ship at 20 kn along earth x: sweeps every 2 s over [0, 60] s, waves
 /// toward 45° ± 10°, group velocities 4.3–18.7 m/s; `sector` as [`RadarZone::sector`].
-fn moving_zone(sector: [f64; 2]) -> RadarZone {
+/// A zone of a ship at 20 kn along earth x over a 60 s window, 300–1200 m, waves towards
+/// 35–55°: also the tick's zone-check measurement's (`daemon::tick::tests`).
+pub(crate) fn moving_zone(sector: [f64; 2]) -> RadarZone {
     RadarZone {
         t_start: 0.0,
         t_end: 60.0,
@@ -212,78 +214,6 @@ fn the_zone_checker_answers_exactly_as_the_zone() {
         assert!(inside > 500 && inside < n - 500, "{inside} of {n} inside");
         assert!(!check.contains(f64::NAN, 0.0, 60.0));
     }
-}
-
-/// The tick's zone check per forecast: 16 member tracks × 27 probes × 121 steps, each point
-/// by `RadarZone::contains` against the checker kept across the members (`valid_steps_upto`).
-/// `cargo test --release --lib waves::reconstruct::radar::tests::measure_zone_check -- --ignored --nocapture`
-#[test]
-#[ignore = "a measurement (docs/radar.md)"]
-fn measure_zone_check() {
-    use crate::daemon::tick::{valid_steps, valid_steps_upto};
-    use crate::frame::Pose;
-    use crate::probes::ProbeLayout;
-    let zone: crate::waves::Zone = moving_zone([0.0, std::f64::consts::PI]).into();
-    let layout = ProbeLayout {
-        offsets: (0..27)
-            .map(|p| -80.0 + 160.0 * f64::from(p) / 26.0)
-            .collect(),
-    };
-    let times: Vec<f64> = (0..=120).map(|h| 60.0 + 0.5 * f64::from(h)).collect();
-    let tracks: Vec<Vec<Pose>> = (0..16)
-        .map(|m| {
-            let yaw = 0.002 * f64::from(m);
-            times
-                .iter()
-                .map(|t| Pose {
-                    x: SPEED * t,
-                    y: 0.1 * f64::from(m) * (t - 60.0),
-                    yaw,
-                })
-                .collect()
-        })
-        .collect();
-    let reps = 5;
-    let start = Instant::now();
-    let mut slow = 0;
-    for _ in 0..reps {
-        slow = tracks
-            .iter()
-            .map(|p| {
-                // The per-point reference: `contains` at every probe and step.
-                let inside = |pose: &Pose, t: f64| {
-                    layout.offsets.iter().all(|&o| {
-                        zone.contains(pose.x + o * pose.yaw.cos(), pose.y + o * pose.yaw.sin(), t)
-                    })
-                };
-                match p.iter().zip(&times).position(|(q, &t)| !inside(q, t)) {
-                    None => 120,
-                    Some(0) => 0,
-                    Some(k) => k - 1,
-                }
-            })
-            .min()
-            .unwrap_or(0);
-    }
-    let slow_s = start.elapsed().as_secs_f64() / reps as f64;
-    let start = Instant::now();
-    let mut fast = 0;
-    for _ in 0..reps {
-        let mut check = zone.checker();
-        fast = tracks.iter().fold(usize::MAX, |l, p| {
-            valid_steps_upto(&mut check, &layout, p, &times, l)
-        });
-    }
-    let fast_s = start.elapsed().as_secs_f64() / reps as f64;
-    let one = valid_steps(Some(&zone), &layout, &tracks[0], &times);
-    println!(
-        "valid_steps over 16 tracks × 27 probes × 121 steps: per-point contains {:.2} ms, \
-         checker {:.3} ms ({:.0}×); valid {slow} = {fast} (track 0 alone {one})",
-        1e3 * slow_s,
-        1e3 * fast_s,
-        slow_s / fast_s
-    );
-    assert_eq!(slow, fast);
 }
 
 #[test]
