@@ -176,7 +176,7 @@ pub enum Command {
         /// scenario's point sensor (docs/reconstruction-skill.md). `radar`: a wave radar (the
         /// default `[radar]`: 300–2000 m, 2 s rotation, shadowing, tilt and 10 % noise on)
         /// swept along each voyage's realised track from its true sea and inverted as the
-        /// lockstep daemon would (60 s window, every 2 s, direction estimated), side by side
+        /// lockstep daemon would (80 s window, every 2 s, direction estimated), side by side
         /// with the true field and, if the scenario has one, the point sensor; writes
         /// radar-skill.md, skill-sources.svg and eta-at-ship.svg (use --out docs/radar).
         /// Example: shipcast reconstruct-check --forecast-skill --source radar --voyages 3
@@ -184,9 +184,9 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = reconstruct::Source::Sensor, verbatim_doc_comment)]
         source: reconstruct::Source,
         /// With --source radar: seconds of sweeps each inversion uses (the daemon's
-        /// [reconstruction.radar.inversion] window_s, default 60). A longer window lets the
-        /// slowest wave groups reach the hull's aft probes from the radar's 300 m blind disc
-        /// (docs/radar.md: 80 s covers every probe for the minute ahead).
+        /// [reconstruction.radar.inversion] window_s, default 80). With 60 the slowest wave
+        /// groups do not reach the hull's aft probes from the radar's 300 m blind disc within
+        /// the window (docs/radar.md: the zone covered no forecast at 60 s, every one at 80 s).
         #[arg(long)]
         radar_window_s: Option<f64>,
     },

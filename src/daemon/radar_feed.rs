@@ -39,7 +39,7 @@ use crate::waves::{self, heading};
 /// every_s = 2.0                                    # s of data time between inversions
 /// direction = { kind = "estimate", step_deg = 10.0 }  # or { kind = "given", direction_deg = 45.0 }
 /// [inversion]                                      # waves::reconstruct::radar's keys
-/// window_s = 60.0
+/// window_s = 80.0
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -60,7 +60,7 @@ pub const MAX_SAMPLES: usize = 200_000;
 /// How to invert; every key has a default (`RadarInversionConfig::default()`).
 ///
 /// ```toml
-/// window_s = 60.0                  # s of sweeps before t_now
+/// window_s = 80.0                  # s of sweeps before t_now (60 s leaves the aft probes outside the zone at 20 kn)
 /// omega_min = 0.3                  # rad/s
 /// omega_max = 1.2                  # rad/s
 /// omega_count = 60                 # wavenumbers, evenly spaced in k
@@ -123,7 +123,7 @@ pub struct RadarInversionConfig {
 impl Default for RadarInversionConfig {
     fn default() -> Self {
         Self {
-            window_s: 60.0,
+            window_s: 80.0,
             omega_min: 0.3,
             omega_max: 1.2,
             omega_count: 60,
