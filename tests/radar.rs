@@ -416,6 +416,54 @@ fn the_python_scan_payload_has_the_rust_layout() {
     );
 }
 
+#[test]
+fn inspect_draws_a_rotation_beside_the_true_sea() {
+    let dir = tempfile::tempdir().unwrap();
+    let voyage = radar_voyage(dir.path());
+    let svg = dir.path().join("scan.svg");
+    let run = |at: &str| {
+        std::process::Command::new(BIN)
+            .args(["inspect", voyage.to_str().unwrap(), "--scan-image"])
+            .arg(&svg)
+            .args(["--scan-at", at])
+            .output()
+            .unwrap()
+    };
+    let out = run("41.3");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    // Rotations start every 2 s: the one drawn is the last starting at or before 41.3 s.
+    assert!(
+        stdout.contains("radar rotation from t = 40.0 s drawn into")
+            && stdout.contains("beside the true sea"),
+        "{stdout}"
+    );
+    let image = std::fs::read_to_string(&svg).unwrap();
+    assert!(image.starts_with("<svg") && image.trim_end().ends_with("</svg>"));
+    assert!(
+        image.contains("radar return: tilt modulation"),
+        "the scenario's return is the tilt"
+    );
+    assert!(image.contains("true elevation at the same cells and times"));
+    assert!(
+        image.contains("hidden"),
+        "shadowing is on: some cells are grey"
+    );
+    // Before the first rotation there is nothing to draw: an error that says so.
+    let out = run("-1");
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("no radar rotation to draw starting at or before t = -1 s")
+            && stderr.contains("80 /wave_scan messages, 40 rotations"),
+        "{stderr}"
+    );
+}
+
 /// What a minute of the scenario's radar costs on disk (printed; `--nocapture`), at its full
 /// size (360 rays × 120 cells every 2 s) and with the radar's default 2000 m annulus.
 #[test]

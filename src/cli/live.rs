@@ -361,6 +361,28 @@ pub fn bench_tick(
             r.runs
         );
     }
+    // The radar inversion at the daemon's defaults (issue 16's budget: one update per rotation
+    // on at most one core).
+    let feed = crate::daemon::radar_feed::RadarFeedConfig::default();
+    let radar = crate::daemon::bench::radar(
+        &crate::waves::radar::RadarConfig::default(),
+        &feed,
+        (ticks / 4).clamp(3, 20),
+    )?;
+    println!(
+        "radar inversion per update ([reconstruction.radar] defaults, default radar: {} rays × {} cells a sweep, SS7, 20 kn; own thread): window {:.0} s, {} components from {} observations, p50 {:.0} ms, p99 {:.0} ms = {:.0} % of the {:.0} s update period ({} updates)",
+        radar.rays_per_sweep,
+        radar.cells_per_sweep / radar.rays_per_sweep.max(1),
+        radar.window_s,
+        radar.components,
+        radar.samples_used,
+        radar.p50_ms,
+        radar.p99_ms,
+        100.0 * radar.budget_share,
+        radar.every_s,
+        radar.runs
+    );
+    println!("{}", serde_json::json!({ "radar": radar }));
     // The operability step at the daemon's defaults (issue 17's target: ≤ 5 % of the tick).
     let d = crate::daemon::config::ServeConfig::default().ensemble;
     let o = crate::daemon::operability::bench(d.members, d.horizon, ticks.max(1))?;

@@ -44,9 +44,26 @@ pub enum Command {
     #[command(verbatim_doc_comment)]
     Simulate(sim::SimulateArgs),
     /// Print a voyage's channels, duration and the statistics of each degree of freedom.
+    ///
+    /// Examples:
+    ///   shipcast inspect replay/course-keeping-0000.mcap
+    ///   shipcast inspect data/radar/course-keeping-radar-0000.mcap --scan-image scan.svg --scan-at 120
+    #[command(verbatim_doc_comment)]
     Inspect {
         /// The voyage (.mcap).
         file: PathBuf,
+        /// Draw one radar rotation of `/wave_scan` seen from above into this SVG: the return
+        /// (shadowed cells grey) and, when the voyage holds the true sea (`/wave_field`, a
+        /// simulated voyage), the true elevation at the same cells and times beside it.
+        #[arg(long)]
+        scan_image: Option<PathBuf>,
+        /// Data time (s) of the rotation to draw: the last one starting at or before it.
+        /// Default: the last rotation.
+        #[arg(long, requires = "scan_image", allow_negative_numbers = true)]
+        scan_at: Option<f64>,
+        /// Grid cell of the image (m).
+        #[arg(long, default_value_t = 20.0, requires = "scan_image")]
+        scan_cell_m: f64,
     },
     /// Write a complete copy of a voyage left unfinished (kill -9, a power cut, a full disk)
     /// with every message up to the last complete record, and say how many were kept.
@@ -198,7 +215,9 @@ pub enum BenchCommand {
     /// MC-dropout ensemble inference (32 members over 720 ticks).
     Model,
     /// The daemon's tick compute (3×250 LSTM, 27 probes) over ensemble sizes and horizons:
-    /// p50/p99, FLOPs per tick, achieved GFLOP/s, beside the machine's sgemm rate.
+    /// p50/p99, FLOPs per tick, achieved GFLOP/s, beside the machine's sgemm rate; then the
+    /// jobs beside the tick at the daemon's defaults: the point-sensor reconstruction and the
+    /// radar inversion per update (their own thread), and the operability step.
     Tick {
         /// Ensemble sizes N.
         #[arg(long, value_delimiter = ',', default_values_t = [16, 32, 64])]
@@ -261,7 +280,19 @@ fn describe(e: &anyhow::Error) -> String {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Simulate(a) => sim::simulate(a),
-        Command::Inspect { file } => sim::inspect(&file),
+        Command::Inspect {
+            file,
+            scan_image,
+            scan_at,
+            scan_cell_m,
+        } => sim::inspect(
+            &file,
+            scan_image.map(|out| sim::ScanImage {
+                out,
+                at: scan_at,
+                cell_m: scan_cell_m,
+            }),
+        ),
         Command::Recover { file, out } => sim::recover(&file, out.as_deref()),
         Command::Hull(sim::HullCommand::Import { stl, out, stations }) => {
             sim::hull_import(&stl, &out, stations)

@@ -150,7 +150,16 @@ pub fn recover(file: &Path, out: Option<&Path>) -> Result<()> {
     Ok(())
 }
 
-pub fn inspect(file: &Path) -> Result<()> {
+/// What `inspect --scan-image` draws.
+#[derive(Debug, Clone)]
+pub struct ScanImage {
+    pub out: PathBuf,
+    /// The last rotation starting at or before this data time; `None`: the last one.
+    pub at: Option<f64>,
+    pub cell_m: f64,
+}
+
+pub fn inspect(file: &Path, scan: Option<ScanImage>) -> Result<()> {
     let v = match voyage::Voyage::read(file) {
         Ok(v) => v,
         Err(e)
@@ -199,6 +208,55 @@ pub fn inspect(file: &Path) -> Result<()> {
             d.name, d.min, d.max, d.mean, d.std, d.unit
         );
     }
+    match scan {
+        Some(s) => scan_image(&v, file, &s),
+        None => Ok(()),
+    }
+}
+
+fn scan_image(v: &voyage::Voyage, file: &Path, s: &ScanImage) -> Result<()> {
+    if !(s.cell_m.is_finite() && s.cell_m >= 1.0) {
+        bail!("--scan-cell-m must be at least 1 m, got {}", s.cell_m);
+    }
+    let sweeps = v.sweeps();
+    let start = |w: &crate::waves::radar::Sweep| w.rays.first().map_or(f64::NAN, |r| r.t);
+    let sweep = match s.at {
+        Some(at) => sweeps.iter().rev().find(|w| start(w) <= at),
+        None => sweeps.last(),
+    };
+    let Some(sweep) = sweep else {
+        bail!(
+            "{}: no radar rotation to draw{} ({} /wave_scan messages, {} rotations)",
+            file.display(),
+            s.at.map_or(String::new(), |t| format!(
+                " starting at or before t = {t} s"
+            )),
+            v.wave_scans.len(),
+            sweeps.len()
+        );
+    };
+    let t0 = start(sweep);
+    let truth = v.wave_field_at(t0).map(crate::waves::WaveField::from);
+    let title = format!(
+        "{}: radar rotation from t = {t0:.1} s ({} rays × {} cells)",
+        file.file_name().map_or_else(
+            || file.display().to_string(),
+            |n| n.to_string_lossy().into_owned()
+        ),
+        sweep.rays.len(),
+        sweep.rays.first().map_or(0, |r| r.values.len())
+    );
+    let svg = crate::eval::plots::scan_figure(sweep, truth.as_ref(), s.cell_m, &title);
+    std::fs::write(&s.out, svg).with_context(|| format!("writing {}", s.out.display()))?;
+    println!(
+        "  radar rotation from t = {t0:.1} s drawn into {}{}",
+        s.out.display(),
+        if truth.is_some() {
+            " (beside the true sea)"
+        } else {
+            ""
+        }
+    );
     Ok(())
 }
 

@@ -179,6 +179,95 @@ pub fn reconstruction(
     })
 }
 
+/// The radar inversion per update (issue 16's budget: one update every `every_s` on at most one
+/// core, the daemon's reconstruction thread).
+#[derive(Debug, Clone, Serialize)]
+pub struct RadarFigures {
+    /// The inversion's window (s) and the update period (s).
+    pub window_s: f64,
+    pub every_s: f64,
+    /// Rays and range cells of one sweep of the radar timed.
+    pub rays_per_sweep: usize,
+    pub cells_per_sweep: usize,
+    /// Components of the reconstructed field and observations the fit used.
+    pub components: usize,
+    pub samples_used: usize,
+    pub runs: usize,
+    /// Per update, direction estimate included (ms).
+    pub p50_ms: f64,
+    pub p99_ms: f64,
+    /// p99 as a share of `every_s`.
+    pub budget_share: f64,
+}
+
+/// Times `runs` radar updates ([`super::radar_feed::radar_job`], direction estimate included)
+/// of the feed configuration `feed_cfg` on sweeps of `radar`: the issue's sea (SS7
+/// Bretschneider Hs 7.5 m, Tp 15 s, 200 components, from 135° relative), the ship at 20 kn
+/// along earth x with the antenna at the CG, every imperfection of `radar` as configured. The
+/// sweeps are made first (simulator side, not timed), then the same [`super::radar_feed::RadarFeed`]
+/// the daemon uses says when each update is due.
+pub fn radar(
+    radar: &waves::radar::RadarConfig,
+    feed_cfg: &super::radar_feed::RadarFeedConfig,
+    runs: usize,
+) -> Result<RadarFigures, ModelError> {
+    use super::radar_feed::{RadarFeed, radar_job};
+    let bad = |e: String| ModelError::Input(format!("radar bench: {e}"));
+    feed_cfg
+        .validate()
+        .map_err(|(k, r)| bad(format!("{k}: {r}")))?;
+    let sea = SeaConfig::new(Spectrum::Bretschneider { hs: 7.5, tp: 15.0 }, 135.0);
+    let field = waves::realise(&sea, 0.0, 1).map_err(|e| bad(e.to_string()))?;
+    let speed = 20.0 * 1852.0 / 3600.0;
+    let period = radar.rotation_period_s;
+    let until = feed_cfg.inversion.window_s + feed_cfg.every_s * (runs as f64 + 1.0);
+    let mut feed = RadarFeed::new(feed_cfg);
+    let (mut times, mut components, mut samples_used) = (Vec::with_capacity(runs), 0, 0);
+    let (mut rays_per_sweep, mut cells_per_sweep) = (0, 0);
+    let mut k = 0u32;
+    while times.len() < runs {
+        let t0 = period * f64::from(k);
+        if t0 > until {
+            return Err(bad(format!(
+                "no update due in {until:.0} s of sweeps (window {} s, every {} s)",
+                feed_cfg.inversion.window_s, feed_cfg.every_s
+            )));
+        }
+        let s = waves::radar::sweep(
+            &field,
+            radar,
+            waves::radar::straight_track(0.0, 0.0, speed, 0.0, 0.0),
+            t0,
+        )
+        .map_err(|e| bad(e.to_string()))?;
+        rays_per_sweep = s.rays.len();
+        cells_per_sweep = s.rays.iter().map(|r| r.values.len()).sum();
+        feed.push(s);
+        k += 1;
+        if let Some(job) = feed.due(period * f64::from(k)) {
+            let started = Instant::now();
+            let done = radar_job(&job, feed.config());
+            times.push(started.elapsed().as_secs_f64());
+            let r = done.result.map_err(|e| bad(e.to_string()))?;
+            components = r.field.components.len();
+            samples_used = r.samples_used;
+        }
+    }
+    let p = |q: f64| crate::eval::metrics::quantile(&times, q);
+    Ok(RadarFigures {
+        window_s: feed_cfg.inversion.window_s,
+        every_s: feed_cfg.every_s,
+        rays_per_sweep,
+        cells_per_sweep,
+        components,
+        samples_used,
+        runs: times.len(),
+        p50_ms: p(0.5) * 1e3,
+        p99_ms: p(0.99) * 1e3,
+        budget_share: p(0.99) / feed_cfg.every_s,
+    })
+}
+
 /// GEMM FLOPs of one ensemble step of `members` (layer 1 shared).
 pub fn step_flop(s: &Spec, members: usize) -> f64 {
     let h4 = 4 * s.hidden;
@@ -573,4 +662,39 @@ pub fn warmup_ticks(
         .iter()
         .rposition(|&b| b)
         .map_or(Some(0), |last| (last + 1 < bad.len()).then_some(last + 1)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::daemon::radar_feed::RadarFeedConfig;
+    use crate::waves::reconstruct::radar::RadarInversionConfig;
+
+    #[test]
+    fn the_radar_bench_times_the_updates_the_feed_asks_for() {
+        // A coarse radar and a short window (fast at opt-level 2); the figures are the
+        // daemon's own feed and job, so the count and the field's size are what it would use.
+        let coarse = waves::radar::RadarConfig {
+            range_cell_m: 15.0,
+            azimuth_step_deg: 4.0,
+            range_max_m: 1200.0,
+            ..waves::radar::RadarConfig::default()
+        };
+        let cfg = RadarFeedConfig {
+            inversion: RadarInversionConfig {
+                window_s: 30.0,
+                omega_count: 40,
+                max_samples: 2000,
+                ..RadarInversionConfig::default()
+            },
+            ..RadarFeedConfig::default()
+        };
+        let f = radar(&coarse, &cfg, 2).expect("bench");
+        assert_eq!(f.runs, 2);
+        assert_eq!(f.rays_per_sweep, coarse.rays());
+        assert_eq!(f.cells_per_sweep, coarse.rays() * coarse.cells_per_ray());
+        assert!(f.components > 0 && f.samples_used > 0 && f.samples_used <= 2000);
+        assert!(f.p50_ms > 0.0 && f.p99_ms >= f.p50_ms);
+        assert!((f.budget_share - f.p99_ms / 2000.0).abs() < 1e-12);
+    }
 }

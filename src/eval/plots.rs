@@ -279,3 +279,56 @@ mod tests {
         assert_eq!(short(2.5e-5), "2.50e-5");
     }
 }
+
+/// A radar sweep as seen from above ([`crate::waves::radar::Sweep::plan_view`] on `cell_m`
+/// cells): the return (shadowed cells grey), and beside it, when the true sea is known (a
+/// simulated voyage), its elevation at the same cells and ray times, so shadowing and the tilt
+/// modulation can be seen against what they hide. The antenna is the dot at the centre.
+pub fn scan_figure(
+    sweep: &crate::waves::radar::Sweep,
+    truth: Option<&crate::waves::WaveField>,
+    cell_m: f64,
+    title: &str,
+) -> String {
+    use crate::plot::{Map, Pixel, maps};
+    use crate::waves::radar::ReturnKind;
+    let view = sweep.plan_view(cell_m);
+    let returned: Vec<Pixel> = view
+        .cells
+        .iter()
+        .map(|c| match c {
+            None => Pixel::Empty,
+            Some(c) => c.value.map_or(Pixel::Masked, Pixel::Value),
+        })
+        .collect();
+    let true_eta: Option<Vec<Pixel>> = truth.map(|f| {
+        view.cells
+            .iter()
+            .map(|c| c.map_or(Pixel::Empty, |c| Pixel::Value(f.elevation(c.x, c.y, c.t))))
+            .collect()
+    });
+    let (caption, unit) = match sweep.kind {
+        ReturnKind::Elevation => ("radar return: elevation (shadowed grey)", "m"),
+        ReturnKind::Tilt => ("radar return: tilt modulation (shadowed grey)", "-"),
+    };
+    let centre = sweep
+        .rays
+        .first()
+        .map_or((0.0, 0.0), |r| (r.antenna[0], r.antenna[1]));
+    let map = |caption, unit, pixels| Map {
+        caption,
+        unit,
+        x0: view.x0,
+        y0: view.y0,
+        cell: view.cell_m,
+        nx: view.n,
+        ny: view.n,
+        pixels,
+        marks: std::slice::from_ref(&centre),
+    };
+    let mut panels = vec![map(caption, unit, &returned)];
+    if let Some(t) = &true_eta {
+        panels.push(map("true elevation at the same cells and times", "m", t));
+    }
+    maps(title, "earth x (m)", "earth y (m)", &panels)
+}

@@ -227,6 +227,77 @@ impl Sweep {
         })
     }
 
+    /// The sweep resampled on a square earth grid of `cell_m` cells centred on the first ray's
+    /// antenna, `n × n` cells covering the annulus (row-major from the lower left, earth x to
+    /// the right, earth y up): each grid cell takes the sweep cell its centre falls in (nearest
+    /// ray in azimuth, within one azimuth step), `None` outside what the sweep looked at.
+    pub fn plan_view(&self, cell_m: f64) -> PlanView {
+        let cells = self.rays.first().map_or(0, |r| r.values.len());
+        let reach = self.range_min_m + cells as f64 * self.range_cell_m;
+        let n = if cell_m > 0.0 && reach.is_finite() {
+            (2.0 * (reach / cell_m).ceil()) as usize
+        } else {
+            0
+        };
+        let centre = self.rays.first().map_or([0.0, 0.0], |r| r.antenna);
+        let half = 0.5 * n as f64 * cell_m;
+        // Rays by azimuth, for the nearest-ray search; the step bounds a gap (a sector's edge).
+        let mut by_az: Vec<(f64, usize)> = self
+            .rays
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (r.azimuth.rem_euclid(std::f64::consts::TAU), i))
+            .collect();
+        by_az.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut gaps: Vec<f64> = by_az.windows(2).map(|w| w[1].0 - w[0].0).collect();
+        gaps.sort_by(f64::total_cmp);
+        let step = gaps
+            .get(gaps.len() / 2)
+            .copied()
+            .unwrap_or(std::f64::consts::TAU);
+        let nearest = |az: f64| -> Option<usize> {
+            if by_az.is_empty() {
+                return None;
+            }
+            let k = by_az.partition_point(|p| p.0 < az);
+            let cand = [k % by_az.len(), (k + by_az.len() - 1) % by_az.len()];
+            cand.into_iter()
+                .map(|c| (super::heading::wrap_pi(by_az[c].0 - az).abs(), by_az[c].1))
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .filter(|(d, _)| *d <= 1.5 * step)
+                .map(|(_, i)| i)
+        };
+        let mut out = Vec::with_capacity(n * n);
+        for row in 0..n {
+            for col in 0..n {
+                let x = centre[0] - half + (col as f64 + 0.5) * cell_m;
+                let y = centre[1] - half + (row as f64 + 0.5) * cell_m;
+                let az = (y - centre[1])
+                    .atan2(x - centre[0])
+                    .rem_euclid(std::f64::consts::TAU);
+                let cell = nearest(az).and_then(|i| {
+                    let ray = &self.rays[i];
+                    let r = (x - ray.antenna[0]).hypot(y - ray.antenna[1]);
+                    let j = ((r - self.range_min_m) / self.range_cell_m).floor();
+                    (j >= 0.0 && (j as usize) < ray.values.len()).then(|| PlanCell {
+                        x,
+                        y,
+                        t: ray.t,
+                        value: ray.values[j as usize],
+                    })
+                });
+                out.push(cell);
+            }
+        }
+        PlanView {
+            x0: centre[0] - half,
+            y0: centre[1] - half,
+            cell_m,
+            n,
+            cells: out,
+        }
+    }
+
     /// Fraction of cells shadowed per range bin: `bins` equal bins over the annulus, each
     /// `(centre range m, fraction)`.
     pub fn shadowed_fraction_by_range(&self, bins: usize) -> Vec<(f64, f64)> {
@@ -249,6 +320,28 @@ impl Sweep {
             })
             .collect()
     }
+}
+
+/// A sweep on a square earth grid ([`Sweep::plan_view`]), for images.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanView {
+    /// Earth position (m) of the grid's lower left corner, the cell size (m), cells per side.
+    pub x0: f64,
+    pub y0: f64,
+    pub cell_m: f64,
+    pub n: usize,
+    /// Row-major from the lower left; `None` outside the sweep.
+    pub cells: Vec<Option<PlanCell>>,
+}
+
+/// One grid cell of a [`PlanView`]: its centre, the time its ray was fired, the return
+/// (`None` where shadowed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanCell {
+    pub x: f64,
+    pub y: f64,
+    pub t: f64,
+    pub value: Option<f64>,
 }
 
 impl RadarConfig {
@@ -539,6 +632,70 @@ mod tests {
         let r = &sweep.rays;
         assert!((r[1].t - r[0].t - 2.0 / 12.0).abs() < 1e-12);
         assert!(r.last().unwrap().t < 14.0);
+    }
+
+    #[test]
+    fn the_plan_view_puts_each_cell_where_its_ray_looked_and_nothing_outside() {
+        // An ideal radar at 5° steps: every grid cell inside the annulus carries the elevation
+        // of the sweep cell under its centre (within the cell's own extent), those inside the
+        // blind disc or beyond the last range cell are empty. A sector leaves the rest empty.
+        let field = regular(2.0, 0.5, 0.7);
+        let cfg = RadarConfig {
+            azimuth_step_deg: 5.0,
+            ..ideal()
+        };
+        let s = sweep(
+            &field,
+            &cfg,
+            straight_track(10.0, -5.0, 0.0, 0.0, 0.3),
+            12.0,
+        )
+        .expect("valid");
+        let view = s.plan_view(50.0);
+        assert_eq!(view.n, 2 * (2000.0f64 / 50.0).ceil() as usize);
+        assert_eq!((view.x0, view.y0), (10.0 - 2000.0, -5.0 - 2000.0));
+        let (mut inside, mut empty) = (0, 0);
+        for (i, c) in view.cells.iter().enumerate() {
+            let (row, col) = (i / view.n, i % view.n);
+            let x = view.x0 + (col as f64 + 0.5) * 50.0;
+            let y = view.y0 + (row as f64 + 0.5) * 50.0;
+            let r = (x - 10.0).hypot(y + 5.0);
+            match c {
+                Some(c) => {
+                    assert!(
+                        (c.x, c.y) == (x, y) && (300.0..2000.0).contains(&r),
+                        "r {r}"
+                    );
+                    // The sweep cell is ≤ 7.5 m in range and 5° (≤ 175 m at 2 km) in azimuth
+                    // away: the elevation agrees to the wave's slope times that.
+                    let truth = field.elevation(x, y, c.t);
+                    let slope = 2.0 * 0.5 * 0.5 / G;
+                    assert!(
+                        (c.value.expect("ideal") - truth).abs() < 2.0 * slope * (7.5 + r * 0.05)
+                    );
+                    inside += 1;
+                }
+                None => {
+                    assert!(!(305.0..1995.0).contains(&r), "r {r} empty");
+                    empty += 1;
+                }
+            }
+        }
+        assert!(inside > 0 && empty > 0);
+        // A 90° sector ahead: cells well outside it are empty.
+        let cfg = RadarConfig {
+            sector_width_deg: 90.0,
+            ..cfg
+        };
+        let s = sweep(&field, &cfg, straight_track(0.0, 0.0, 0.0, 0.0, 0.0), 0.0).expect("valid");
+        let view = s.plan_view(50.0);
+        let at = |x: f64, y: f64| {
+            let col = ((x - view.x0) / 50.0) as usize;
+            let row = ((y - view.y0) / 50.0) as usize;
+            view.cells[row * view.n + col]
+        };
+        assert!(at(1000.0, 10.0).is_some());
+        assert!(at(-1000.0, 10.0).is_none());
     }
 
     #[test]
