@@ -2,10 +2,10 @@
 //! trained on the reference DTMB 5415, fine-tuned on recordings of a ship whose viscous roll
 //! damping is half the reference's (the ship file's `[roll_damping]`, the scenario otherwise
 //! the course-keeping one): on the latest recordings, held out, its loss and its roll error
-//! fall, and the update is kept only because it scores better there. (Small for CI: five
-//! recordings of 150 s, five epochs, where the gain is about 1 %. With eight of 200 s and ten
-//! epochs `shipcast train --from` cuts the held-out loss by 28 % and the roll RMS by 17 %, short
-//! of the 30 %: docs/hybrid.md.)
+//! fall, and the update is kept only because it scores better there. (Small for CI: eight
+//! recordings of 300 s, six fitted, eight epochs: roll RMS −15 %. With 32 recordings and the
+//! defaults `shipcast train --from` cuts the roll RMS by 23 %, short of the 30 %:
+//! docs/hybrid.md.)
 
 use std::path::{Path, PathBuf};
 
@@ -49,12 +49,13 @@ pub fn low_damping_scenario(dir: &Path, scale: f64) -> PathBuf {
 fn fine_tuning_on_a_ship_with_half_the_roll_damping_cuts_its_roll_error() {
     let tmp = tempfile::tempdir().unwrap();
     let mut sc = Scenario::load(&low_damping_scenario(tmp.path(), 0.5)).unwrap();
-    sc.config.duration = 150.0;
+    sc.config.duration = 300.0;
     let rec = tmp.path().join("recordings");
     std::fs::create_dir_all(&rec).unwrap();
-    // Five recordings of the ship's own voyages (seed 21, never trained on); the latest two are
-    // held out.
-    for i in 0..5 {
+    // Eight recordings of the ship's own voyages (seed 21, never trained on); the latest two are
+    // held out. (Five of 150 s were too few for the bundled lstm_fir model: every epoch made
+    // the held-out loss worse, and the update was rightly not kept.)
+    for i in 0..8 {
         let run = sc.run(21, i).unwrap();
         let path = rec.join(format!("rec-{i:02}.mcap"));
         shipcast::voyage::write_voyage(&path, &sc, 21, i, &run).unwrap();
@@ -62,13 +63,9 @@ fn fine_tuning_on_a_ship_with_half_the_roll_damping_cuts_its_roll_error() {
     let voyages = load_voyages(&[&rec]).unwrap();
     let model = dir::load(&Path::new(ROOT).join("config/models/course-keeping")).unwrap();
     let cfg = FineTuneConfig {
-        epochs: 5,
-        learning_rate: 1e-4,
-        holdout_fraction: 0.4,
-        window_s: 150.0,
-        batch_size: 4,
-        patience: 5,
-        seed: 0,
+        epochs: 8,
+        window_s: 300.0,
+        ..FineTuneConfig::default()
     };
     let out = fine_tune(&model, &voyages, &cfg, &mut |_| {}).unwrap();
     let roll = model
@@ -91,20 +88,21 @@ fn fine_tuning_on_a_ship_with_half_the_roll_damping_cuts_its_roll_error() {
     assert_eq!(out.held_out.len(), 2);
     assert_eq!(out.held_windows, 2);
     assert!(out.improved, "{:?} → {:?}", out.before, out.after);
-    // At this CI size the gain is small (measured: held-out loss 0.01571 → 0.01554, roll RMS
-    // 1.43° → 1.41°); what must hold is the direction and that only a better model is kept.
+    // Measured at this size (shipcast train --from with the same settings): held-out loss
+    // 0.0541 → 0.0410, roll RMS 2.78° → 2.37° (−15 %); what must hold is a real gain in roll
+    // and that only a better model is kept.
     assert!(
         out.after.loss < out.before.loss,
         "{:?} → {:?}",
         out.before,
         out.after
     );
-    assert!(after < before, "roll RMS {before} → {after}");
+    assert!(after < 0.95 * before, "roll RMS {before} → {after}");
     // The update is a loadable model that says what it was tuned on, without the stale
     // calibration.
     let d = tmp.path().join("updated");
     dir::save(&d, &out.files).unwrap();
     let back = dir::load(&d).unwrap();
     assert!(back.meta.calibration.is_none());
-    assert_eq!(back.meta.training["fine_tunes"][0]["held_out"][0], "rec-03");
+    assert_eq!(back.meta.training["fine_tunes"][0]["held_out"][0], "rec-06");
 }

@@ -36,10 +36,10 @@ pub struct TrainArgs {
 #[derive(Debug, Args)]
 pub struct FineTuneArgs {
     /// With --from: epochs at most.
-    #[arg(long, requires = "from", default_value_t = 20)]
+    #[arg(long, requires = "from", default_value_t = 40)]
     pub epochs: usize,
     /// With --from: Adam's learning rate.
-    #[arg(long, requires = "from", default_value_t = 1e-4)]
+    #[arg(long, requires = "from", default_value_t = 3e-5)]
     pub learning_rate: f64,
     /// With --from: share of the recordings, the latest by data time, held out to score on.
     #[arg(long, requires = "from", default_value_t = 0.25)]

@@ -23,9 +23,11 @@ use crate::train::hybrid::Hybrid;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FineTuneConfig {
-    /// Epochs at most. Default 20.
+    /// Epochs at most (the early stop usually ends it sooner). Default 40.
     pub epochs: usize,
-    /// Adam's learning rate (below the training's: the model is close already). Default 1e-4.
+    /// Adam's learning rate (below the training's: the model is close already; at 1e-4 the
+    /// bundled model's held-out loss rises after one epoch on a few recordings, docs/hybrid.md).
+    /// Default 3e-5.
     pub learning_rate: f64,
     /// Share of the recordings, the latest by data time, held out to score on. Default 0.25.
     pub holdout_fraction: f64,
@@ -43,8 +45,8 @@ pub struct FineTuneConfig {
 impl Default for FineTuneConfig {
     fn default() -> Self {
         FineTuneConfig {
-            epochs: 20,
-            learning_rate: 1e-4,
+            epochs: 40,
+            learning_rate: 3e-5,
             holdout_fraction: 0.25,
             window_s: 360.0,
             batch_size: 8,
