@@ -265,21 +265,6 @@ pub fn pdf_figure(pdfs: &[DofPdf], log: bool) -> String {
     charts(title, XAxis::PerPanel, &panels)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn radians_are_shown_in_degrees() {
-        let (f, u) = display_unit("rad/s");
-        assert!((f * std::f64::consts::PI - 180.0).abs() < 1e-12 && u == "deg/s");
-        assert_eq!(display_unit("m").1, "m");
-        assert_eq!(short(0.012345), "0.0123");
-        assert_eq!(short(123.456), "123");
-        assert_eq!(short(2.5e-5), "2.50e-5");
-    }
-}
-
 /// A radar sweep as seen from above ([`crate::waves::radar::Sweep::plan_view`] on `cell_m`
 /// cells): the return (shadowed cells grey), and beside it, when the true sea is known (a
 /// simulated voyage), its elevation at the same cells and ray times, so shadowing and the tilt
@@ -331,4 +316,19 @@ pub fn scan_figure(
         panels.push(map("true elevation at the same cells and times", "m", t));
     }
     maps(title, "earth x (m)", "earth y (m)", &panels)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn radians_are_shown_in_degrees() {
+        let (f, u) = display_unit("rad/s");
+        assert!((f * std::f64::consts::PI - 180.0).abs() < 1e-12 && u == "deg/s");
+        assert_eq!(display_unit("m").1, "m");
+        assert_eq!(short(0.012345), "0.0123");
+        assert_eq!(short(123.456), "123");
+        assert_eq!(short(2.5e-5), "2.50e-5");
+    }
 }
