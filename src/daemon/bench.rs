@@ -667,28 +667,12 @@ pub fn warmup_ticks(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::daemon::radar_feed::RadarFeedConfig;
-    use crate::waves::reconstruct::radar::RadarInversionConfig;
 
     #[test]
     fn the_radar_bench_times_the_updates_the_feed_asks_for() {
-        // A coarse radar and a short window (fast at opt-level 2); the figures are the
-        // daemon's own feed and job, so the count and the field's size are what it would use.
-        let coarse = waves::radar::RadarConfig {
-            range_cell_m: 15.0,
-            azimuth_step_deg: 4.0,
-            range_max_m: 1200.0,
-            ..waves::radar::RadarConfig::default()
-        };
-        let cfg = RadarFeedConfig {
-            inversion: RadarInversionConfig {
-                window_s: 30.0,
-                omega_count: 40,
-                max_samples: 2000,
-                ..RadarInversionConfig::default()
-            },
-            ..RadarFeedConfig::default()
-        };
+        // The coarse radar of the feed's tests; the figures are the daemon's own feed and job,
+        // so the count and the field's size are what it would use.
+        let (coarse, cfg) = crate::daemon::radar_feed::tests::coarse();
         let f = radar(&coarse, &cfg, 2).expect("bench");
         assert_eq!(f.runs, 2);
         assert_eq!(f.rays_per_sweep, coarse.rays());

@@ -274,4 +274,4 @@ impl RadarFeed {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -155,13 +155,10 @@ fn repeats_empty_and_non_finite_sweeps_are_ignored_and_config_is_checked() {
     assert!(toml::from_str::<RadarFeedConfig>("evry_s = 4.0").is_err());
 }
 
-#[test]
-fn a_job_on_the_issue_s_sea_estimates_the_direction_and_gives_a_field_with_its_zone() {
-    // SS7 from 135° relative, ship at 20 kn along earth x, a coarse radar with every
-    // imperfection on; 40 s of sweeps, the window 30 s.
-    let sea = SeaConfig::new(Spectrum::Bretschneider { hs: 7.5, tp: 15.0 }, 135.0);
-    let field = realise(&sea, 0.0, 1).expect("sea");
-    let speed = 20.0 * 1852.0 / 3600.0;
+/// A coarse radar (15 m cells to 1200 m, a ray every 4°, every imperfection on) and a feed with
+/// a 30 s window, 40 wavenumbers and 2000 observations: fast at opt-level 2. Also the radar
+/// bench's test case (`daemon::bench`).
+pub(crate) fn coarse() -> (RadarConfig, RadarFeedConfig) {
     let radar = RadarConfig {
         range_cell_m: 15.0,
         azimuth_step_deg: 4.0,
@@ -177,6 +174,17 @@ fn a_job_on_the_issue_s_sea_estimates_the_direction_and_gives_a_field_with_its_z
         },
         ..RadarFeedConfig::default()
     };
+    (radar, cfg)
+}
+
+#[test]
+fn a_job_on_the_issue_s_sea_estimates_the_direction_and_gives_a_field_with_its_zone() {
+    // SS7 from 135° relative, ship at 20 kn along earth x, a coarse radar with every
+    // imperfection on; 40 s of sweeps, the window 30 s.
+    let sea = SeaConfig::new(Spectrum::Bretschneider { hs: 7.5, tp: 15.0 }, 135.0);
+    let field = realise(&sea, 0.0, 1).expect("sea");
+    let speed = 20.0 * 1852.0 / 3600.0;
+    let (radar, cfg) = coarse();
     let mut feed = RadarFeed::new(&cfg);
     let mut job = None;
     for k in 0..20 {
