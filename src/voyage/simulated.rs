@@ -107,32 +107,19 @@ pub fn write_voyage(
     Ok(())
 }
 
-/// The antenna's earth pose at `t` on the simulated track: `x`, `y` and yaw interpolated
-/// linearly between output samples (held beyond the ends), the antenna at the CG.
+/// The antenna's earth pose at `t` on the simulated track, the antenna at the CG
+/// ([`crate::waves::radar::pose_on_track`] over the output samples).
 pub fn track_pose(samples: &[Sample], t: f64) -> RadarPose {
-    let k = samples.partition_point(|s| s.t <= t);
-    let pose = |s: &Sample| RadarPose {
-        x: s.x,
-        y: s.y,
-        yaw: s.yaw,
-    };
-    match (k.checked_sub(1).map(|i| &samples[i]), samples.get(k)) {
-        (Some(a), Some(b)) if b.t > a.t => {
-            let u = (t - a.t) / (b.t - a.t);
+    crate::waves::radar::pose_on_track(samples, t, |s| {
+        (
+            s.t,
             RadarPose {
-                x: a.x + u * (b.x - a.x),
-                y: a.y + u * (b.y - a.y),
-                yaw: a.yaw + u * (b.yaw - a.yaw),
-            }
-        }
-        (Some(a), _) => pose(a),
-        (None, Some(b)) => pose(b),
-        (None, None) => RadarPose {
-            x: 0.0,
-            y: 0.0,
-            yaw: 0.0,
-        },
-    }
+                x: s.x,
+                y: s.y,
+                yaw: s.yaw,
+            },
+        )
+    })
 }
 
 /// The scenario's radar (`[radar]`; none without one) over run `index` of a study seeded

@@ -574,6 +574,33 @@ pub fn sweep(
 
 /// A pose moving at constant velocity `(vx, vy)` (m/s) and fixed yaw from `(x0, y0)` at `t = 0`:
 /// the course-keeping ship's antenna.
+/// The antenna's earth pose at `t` on a sampled track (`at` gives each sample's time and pose,
+/// times ascending): linear between the two samples around `t`, the yaw along the shorter arc,
+/// held beyond the ends; the origin for an empty track.
+pub fn pose_on_track<S>(track: &[S], t: f64, at: impl Fn(&S) -> (f64, RadarPose)) -> RadarPose {
+    let i = track.partition_point(|s| at(s).0 <= t);
+    match (
+        i.checked_sub(1).and_then(|j| track.get(j)).map(&at),
+        track.get(i).map(&at),
+    ) {
+        (Some((ta, a)), Some((tb, b))) if tb > ta => {
+            let w = (t - ta) / (tb - ta);
+            RadarPose {
+                x: a.x + w * (b.x - a.x),
+                y: a.y + w * (b.y - a.y),
+                yaw: a.yaw + w * super::heading::wrap_pi(b.yaw - a.yaw),
+            }
+        }
+        (Some((_, a)), _) => a,
+        (None, Some((_, b))) => b,
+        (None, None) => RadarPose {
+            x: 0.0,
+            y: 0.0,
+            yaw: 0.0,
+        },
+    }
+}
+
 pub fn straight_track(x0: f64, y0: f64, vx: f64, vy: f64, yaw: f64) -> impl Fn(f64) -> RadarPose {
     move |t| RadarPose {
         x: x0 + vx * t,

@@ -22,8 +22,8 @@ use super::super::radar_feed::{RadarFeed, RadarFeedConfig, RadarJob, radar_job};
 use super::{HorizonOptions, HorizonReport, RunConfig, Source, add_voyage_with, reconstructed};
 use crate::daemon::tick::{FieldSample, Model};
 use crate::msg::ShipStateJson;
+use crate::waves::WaveField;
 use crate::waves::radar::{RadarConfig, RadarPose, Sweep};
-use crate::waves::{WaveField, heading};
 
 /// A voyage's sweeps (time ascending) and how the daemon inverts them.
 #[derive(Debug, Clone, Copy)]
@@ -161,32 +161,19 @@ pub fn score(
     }
 }
 
-/// The antenna's earth pose at `t` on the realised track `states` (time ascending): linear
-/// between the two states around `t` (the yaw along the shorter arc), held beyond the ends.
+/// The antenna's earth pose at `t` on the realised track `states` (time ascending), the
+/// antenna at the CG ([`crate::waves::radar::pose_on_track`]).
 pub fn pose_on_track(states: &[ShipStateJson], t: f64) -> RadarPose {
-    let i = states.partition_point(|s| s.t <= t);
-    let pose = |s: &ShipStateJson| RadarPose {
-        x: s.x,
-        y: s.y,
-        yaw: s.yaw,
-    };
-    match (i.checked_sub(1).and_then(|j| states.get(j)), states.get(i)) {
-        (Some(a), Some(b)) if b.t > a.t => {
-            let w = (t - a.t) / (b.t - a.t);
+    crate::waves::radar::pose_on_track(states, t, |s| {
+        (
+            s.t,
             RadarPose {
-                x: a.x + w * (b.x - a.x),
-                y: a.y + w * (b.y - a.y),
-                yaw: a.yaw + w * heading::wrap_pi(b.yaw - a.yaw),
-            }
-        }
-        (Some(a), _) => pose(a),
-        (None, Some(b)) => pose(b),
-        (None, None) => RadarPose {
-            x: 0.0,
-            y: 0.0,
-            yaw: 0.0,
-        },
-    }
+                x: s.x,
+                y: s.y,
+                yaw: s.yaw,
+            },
+        )
+    })
 }
 
 /// The radar's sweeps over a voyage: one per rotation from the first ship state's time until

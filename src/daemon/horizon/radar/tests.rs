@@ -7,7 +7,7 @@ use crate::daemon::radar_feed::RadarFeedConfig;
 use crate::msg::SHIP_STATE_VERSION;
 use crate::waves::reconstruct::DirectionSetting;
 use crate::waves::reconstruct::radar::RadarInversionConfig;
-use crate::waves::{SeaConfig, Spectrum, realise, travel_direction};
+use crate::waves::{SeaConfig, Spectrum, heading, realise, travel_direction};
 
 const SPEED: f64 = 10.29;
 
