@@ -11,7 +11,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use shipcast::daemon::config::{ReconstructionSection, ReconstructionSource, ServeConfig};
+use shipcast::daemon::config::{ReconstructionSection, ReconstructionSource};
 use shipcast::daemon::ipc::{self, Direction, Names};
 use shipcast::daemon::radar_feed::{RadarFeed, RadarFeedConfig, radar_job};
 use shipcast::daemon::tick::{self, Model, ShipSample};
@@ -80,49 +80,6 @@ fn section() -> ReconstructionSection {
     }
 }
 
-fn config_file(dir: &Path) -> PathBuf {
-    let c = ServeConfig {
-        reconstruction: section(),
-        ..Default::default()
-    };
-    let path = dir.join("serve.toml");
-    std::fs::write(&path, toml::to_string(&c).unwrap()).unwrap();
-    path
-}
-
-fn spawn_radar_serve(
-    config: &Path,
-    p: &str,
-    ticks: u64,
-    rec: &Path,
-    log: &Path,
-) -> std::process::Child {
-    let ticks = ticks.to_string();
-    let horizon = HORIZON.to_string();
-    spawn(
-        &[
-            "serve",
-            "--config",
-            config.to_str().unwrap(),
-            "--model",
-            MODEL,
-            "--prefix",
-            p,
-            "--clock",
-            "lockstep",
-            "--members",
-            "4",
-            "--horizon",
-            &horizon,
-            "--record-dir",
-            rec.to_str().unwrap(),
-            "--ticks",
-            &ticks,
-        ],
-        log,
-    )
-}
-
 #[test]
 fn a_voyage_with_only_ship_states_and_wave_scans_is_forecast_from_the_radar() {
     let _serial = serial();
@@ -139,7 +96,8 @@ fn a_voyage_with_only_ship_states_and_wave_scans_is_forecast_from_the_radar() {
     let rec = dir.path().join("rec");
     let p = prefix("radar");
     let serve_log = dir.path().join("serve.log");
-    let mut serve = spawn_radar_serve(&config_file(dir.path()), &p, ticks, &rec, &serve_log);
+    let mut serve =
+        spawn_reconstructing_serve(dir.path(), section(), &p, HORIZON, ticks, &rec, &serve_log);
     wait_listening(&serve_log);
     let r = replay_without_field(
         &mut serve,

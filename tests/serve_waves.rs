@@ -48,48 +48,6 @@ fn section() -> ReconstructionSection {
     }
 }
 
-fn config_file(dir: &Path) -> PathBuf {
-    let c = shipcast::daemon::config::ServeConfig {
-        reconstruction: section(),
-        ..Default::default()
-    };
-    let path = dir.join("serve.toml");
-    std::fs::write(&path, toml::to_string(&c).unwrap()).unwrap();
-    path
-}
-
-fn spawn_serve_with(
-    config: &Path,
-    p: &str,
-    ticks: u64,
-    rec: &Path,
-    log: &Path,
-) -> std::process::Child {
-    let ticks = ticks.to_string();
-    spawn(
-        &[
-            "serve",
-            "--config",
-            config.to_str().unwrap(),
-            "--model",
-            MODEL,
-            "--prefix",
-            p,
-            "--clock",
-            "lockstep",
-            "--members",
-            "4",
-            "--horizon",
-            &HORIZON.to_string(),
-            "--record-dir",
-            rec.to_str().unwrap(),
-            "--ticks",
-            &ticks,
-        ],
-        log,
-    )
-}
-
 #[test]
 fn a_voyage_with_only_ship_states_and_wave_records_is_forecast_from_the_reconstruction() {
     let _serial = serial();
@@ -101,7 +59,8 @@ fn a_voyage_with_only_ship_states_and_wave_records_is_forecast_from_the_reconstr
     let rec = dir.path().join("rec");
     let p = prefix("waves");
     let serve_log = dir.path().join("serve.log");
-    let mut serve = spawn_serve_with(&config_file(dir.path()), &p, ticks, &rec, &serve_log);
+    let mut serve =
+        spawn_reconstructing_serve(dir.path(), section(), &p, HORIZON, ticks, &rec, &serve_log);
     wait_listening(&serve_log);
     let r = replay_without_field(
         &mut serve,

@@ -108,6 +108,49 @@ pub fn spawn_serve_with(
     spawn(&args, log)
 }
 
+/// Starts a lockstep `shipcast serve` with the bundled course-keeping model, N = 4, H =
+/// `horizon`, the `[reconstruction]` section given (written into `dir/serve.toml`), on prefix
+/// `p`, recording into `rec`, stopping after `ticks` ticks.
+pub fn spawn_reconstructing_serve(
+    dir: &Path,
+    reconstruction: shipcast::daemon::config::ReconstructionSection,
+    p: &str,
+    horizon: usize,
+    ticks: u64,
+    rec: &Path,
+    log: &Path,
+) -> Child {
+    let c = shipcast::daemon::config::ServeConfig {
+        reconstruction,
+        ..Default::default()
+    };
+    let config = dir.join("serve.toml");
+    std::fs::write(&config, toml::to_string(&c).unwrap()).unwrap();
+    let (h, t) = (horizon.to_string(), ticks.to_string());
+    spawn(
+        &[
+            "serve",
+            "--config",
+            config.to_str().unwrap(),
+            "--model",
+            MODEL,
+            "--prefix",
+            p,
+            "--clock",
+            "lockstep",
+            "--members",
+            "4",
+            "--horizon",
+            &h,
+            "--record-dir",
+            rec.to_str().unwrap(),
+            "--ticks",
+            &t,
+        ],
+        log,
+    )
+}
+
 pub fn wait(
     child: &mut Child,
     within: Duration,
