@@ -79,7 +79,9 @@ fn tables() -> String {
         reconstructions: "uint64_t", d; reconstruction_failures: "uint64_t", d;
         reconstruction_compute: "double", d; tick_failures: "uint64_t", d;
         forecasts_withheld: "uint64_t", d; ship_state_pose_invalid: "uint64_t", d;
-        record_errors: "uint64_t", d);
+        record_errors: "uint64_t", d; wave_scan_accepted: "uint64_t", d;
+        wave_scan_rejected: "uint64_t[9]", 72; operability_withheld: "uint64_t", d;
+        ticks_caught_up: "uint64_t", d);
     let sample =
         fields!(WaveSample; t: "double", d; x: "double", d; y: "double", d; eta: "double", d);
     let record = fields!(WaveRecord;
@@ -146,7 +148,7 @@ fn tables() -> String {
             &fc,
         ),
         table(
-            "shipcast::Status.v3",
+            "shipcast::Status.v4",
             size_of::<Status>(),
             align_of::<Status>(),
             &st,

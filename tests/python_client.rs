@@ -40,7 +40,7 @@ fn the_python_payloads_have_the_rust_layout() {
     check_layout!(
         v,
         Status,
-        "shipcast::Status.v3",
+        "shipcast::Status.v4",
         [
             version,
             quality,
@@ -73,6 +73,10 @@ fn the_python_payloads_have_the_rust_layout() {
             forecasts_withheld,
             ship_state_pose_invalid,
             record_errors,
+            wave_scan_accepted,
+            wave_scan_rejected,
+            operability_withheld,
+            ticks_caught_up,
         ]
     );
 }

@@ -116,7 +116,9 @@ fn a_voyage_with_only_ship_states_and_wave_scans_is_forecast_from_the_radar() {
     assert_eq!(last.reconstruction_failures, 0, "{log}");
     assert_eq!(last.wave_field_accepted, 0);
     assert!(last.reconstructions > 0, "{log}");
-    assert!(log.contains("wave_scan counts at the stop"), "{log}");
+    // Every scan accepted and counted in the status.
+    assert_eq!(last.wave_scan_accepted as usize, source.wave_scans.len());
+    assert_eq!(last.wave_scan_rejected.values().sum::<u64>(), 0, "{log}");
 
     // The same feed and inversion here, from the recorded scans as the daemon got them (each
     // rotation once its last sector is in, before the ship state of its time).
@@ -320,25 +322,25 @@ fn bad_wave_scans_are_rejected_and_counted() {
     }
     assert!(log.contains("rays[0].values[0] is inf"), "{log}");
     assert!(log.contains("rays[1].t"), "{log}");
-    // The counts at the stop: 1 accepted; seq_repeated, not_finite, invalid,
-    // too_many_components, time_outlier one each.
-    let line = log
-        .lines()
-        .find(|l| l.contains("wave_scan counts at the stop"))
-        .unwrap_or_else(|| panic!("{log}"));
-    assert!(line.contains("accepted=1"), "{line}");
-    for reason in [
-        "seq_repeated",
-        "not_finite",
-        "invalid",
-        "too_many_components",
-        "time_outlier",
-    ] {
-        assert!(
-            line.contains(&format!("(\"{reason}\", 1)")),
-            "{reason}: {line}"
-        );
-    }
+    // The status counts: 1 accepted; seq_repeated, not_finite, invalid,
+    // too_many_components, time_outlier one each, nothing else.
+    let last = v.statuses.last().unwrap();
+    assert_eq!(last.wave_scan_accepted, 1);
+    let rejected: Vec<(&str, u64)> = last
+        .wave_scan_rejected
+        .iter()
+        .filter(|(_, n)| **n > 0)
+        .map(|(r, n)| (r.as_str(), *n))
+        .collect();
+    // (a BTreeMap: by name)
+    let expected = [
+        ("invalid", 1),
+        ("not_finite", 1),
+        ("seq_repeated", 1),
+        ("time_outlier", 1),
+        ("too_many_components", 1),
+    ];
+    assert_eq!(rejected, expected, "{log}");
 }
 
 /// The Python client's `WaveScan` / `ScanRay` mirror the Rust layout.

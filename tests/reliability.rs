@@ -247,6 +247,86 @@ fn a_failed_tick_is_skipped_counted_and_publishes_nothing() {
     assert!(log.contains("tick t = 1 s failed"), "{log}");
 }
 
+/// A live tick that takes 3 s (six periods; `SHIPCAST_FAULT_STALL`, as a tick starved of the
+/// CPU): the ticks that fell due meanwhile are caught up (their ensemble step taken, nothing
+/// published, counted in `ticks_caught_up`) and the next forecast is on the data clock again,
+/// instead of every later forecast being seconds late. The LSTM missed no step: the warm-up
+/// count goes down by one per period across the gap.
+#[test]
+fn a_live_daemon_that_fell_behind_catches_up_instead_of_publishing_late() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let p = prefix("catchup");
+    let serve_log = dir.path().join("serve.log");
+    let mut serve = spawn_env(
+        &serve_args(&p, "live", "", &rec),
+        &[("SHIPCAST_FAULT_STALL", "5:3.0")],
+        &serve_log,
+    );
+    wait_listening(&serve_log);
+    let ship = Ship::new(&p);
+    ship.waves.send(&field(3, 0.0)).unwrap();
+    pace();
+    // Real time: one state per 0.5 s, each sent when its time comes.
+    let t0 = Instant::now();
+    let n = 24u64;
+    for i in 0..n {
+        let at = Duration::from_millis(500 * i);
+        if let Some(wait) = at.checked_sub(t0.elapsed()) {
+            std::thread::sleep(wait);
+        }
+        ship.ships.send(&state(i, i as f64 * 0.5)).unwrap();
+    }
+    // Less than a period (and its live latency) after the last state: no dead-reckoned tick.
+    std::thread::sleep(Duration::from_millis(300));
+    stop_within(
+        &mut serve,
+        libc::SIGTERM,
+        &serve_log,
+        Duration::from_secs(30),
+    );
+    let log = std::fs::read_to_string(&serve_log).unwrap();
+    let (forecasts, statuses) = read_all(&recordings(&rec));
+    let last = statuses.last().unwrap();
+    let times: Vec<f64> = forecasts.iter().map(|f| f.t).collect();
+    // The stalled tick is the 5th (t = 2 s); the states of t = 2.5 … 5 s arrive while it runs.
+    let gaps: Vec<(f64, f64)> = times
+        .windows(2)
+        .filter(|w| w[1] - w[0] > 0.5 + 1e-9)
+        .map(|w| (w[0], w[1]))
+        .collect();
+    assert_eq!(gaps.len(), 1, "one gap, after the stalled tick: {times:?}");
+    let (before, after) = gaps[0];
+    assert_eq!(before, 2.0, "{times:?}");
+    let skipped = ((after - before) / 0.5).round() as u64 - 1;
+    assert!(
+        (4..=6).contains(&skipped),
+        "{skipped} ticks caught up after a 3 s stall: {times:?}"
+    );
+    assert_eq!(last.ticks_caught_up, skipped, "{log}");
+    assert!(last.late_ticks >= 1);
+    assert_eq!(last.forecasts, last.ticks);
+    assert_eq!(
+        last.ticks + last.ticks_caught_up,
+        n,
+        "every tick of the 0.5 s grid stepped: {times:?}"
+    );
+    // The LSTM stepped through the gap: the warm-up count fell by one per period.
+    let w = |t: f64| {
+        forecasts
+            .iter()
+            .find(|f| f.t == t)
+            .map(|f| f.warmup_remaining)
+            .unwrap()
+    };
+    assert_eq!(w(before) - w(after), skipped as u32 + 1);
+    assert!(
+        log.contains("behind the data clock: tick t = 2.5 s overtaken"),
+        "{log}"
+    );
+}
+
 /// A model whose output scale is absurd (a corrupt or mistrained scaler): every forecast it
 /// makes is beyond physical bounds, so none is published or recorded; all are counted.
 #[test]
@@ -1139,15 +1219,26 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
     let (forecasts, statuses) = read_all(&recordings(&rec));
     let last = statuses.last().unwrap();
     let times: Vec<f64> = forecasts.iter().map(|f| f.t).collect();
+    // On the 0.5 s grid; a gap only where ticks were caught up (the daemon behind the data
+    // clock: the test build on a loaded machine), each counted.
+    let missing: f64 = times.windows(2).map(|w| (w[1] - w[0]) / 0.5 - 1.0).sum();
     assert!(
-        times.windows(2).all(|w| (w[1] - w[0] - 0.5).abs() < 1e-9),
-        "a tick was skipped: {times:?}"
+        times
+            .iter()
+            .all(|t| (t * 2.0 - (t * 2.0).round()).abs() < 1e-9),
+        "off the tick grid: {times:?}"
+    );
+    assert_eq!(
+        missing.round() as u64,
+        last.ticks_caught_up,
+        "a gap not caught up: {times:?}"
     );
     assert_eq!(last.forecasts, last.ticks);
     assert!(
-        last.ticks as usize >= 2 * secs - 6,
-        "{} ticks in {secs} s",
-        last.ticks
+        (last.ticks + last.ticks_caught_up) as usize >= 2 * secs - 6,
+        "{} ticks and {} caught up in {secs} s",
+        last.ticks,
+        last.ticks_caught_up
     );
     assert_eq!(forecasts.first().unwrap().members, 16);
     let p99 = statuses
@@ -1165,7 +1256,7 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
         .flatten()
         .collect();
     eprintln!(
-        "R7: {} ticks at N = 16, H = 120, the daemon ({}) at nice {} against 2 busy loops at nice 0: {} forecasts, {} skipped, {} late (> 0.5 s{}); tick compute p99 {:.0} ms; exit {exit_s:.1} s after SIGTERM",
+        "R7: {} ticks at N = 16, H = 120, the daemon ({}) at nice {} against 2 busy loops at nice 0: {} forecasts, {} skipped, {} caught up, {} late (> 0.5 s{}); tick compute p99 {:.0} ms; exit {exit_s:.1} s after SIGTERM",
         last.ticks,
         if bin == BIN {
             "test build"
@@ -1175,6 +1266,7 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
         got_nice.map_or("?".to_owned(), |n| n.to_string()),
         last.forecasts,
         last.ticks - last.forecasts,
+        last.ticks_caught_up,
         last.late_ticks,
         if late_at.is_empty() {
             String::new()
@@ -1190,5 +1282,6 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
         );
         assert_eq!(got_nice, Some(nice), "the daemon's priority (needs root)");
         assert_eq!(last.late_ticks, 0, "late ticks");
+        assert_eq!(last.ticks_caught_up, 0, "ticks caught up");
     }
 }

@@ -135,7 +135,7 @@ class Forecast(ctypes.Structure):
 
 
 class Status(ctypes.Structure):
-    """``shipcast::Status.v3``: the daemon's health after a tick, 424 bytes, alignment 8.
+    """``shipcast::Status.v4``: the daemon's health after a tick, 520 bytes, alignment 8.
 
     Ages are seconds of data time since the latest accepted input (NaN before the first);
     compute times are seconds of wall time.
@@ -173,12 +173,16 @@ class Status(ctypes.Structure):
         ("forecasts_withheld", ctypes.c_uint64),
         ("ship_state_pose_invalid", ctypes.c_uint64),
         ("record_errors", ctypes.c_uint64),
+        ("wave_scan_accepted", ctypes.c_uint64),
+        ("wave_scan_rejected", ctypes.c_uint64 * REJECT_REASON_COUNT),
+        ("operability_withheld", ctypes.c_uint64),
+        ("ticks_caught_up", ctypes.c_uint64),
     ]
 
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name the Rust side registers (``#[type_name(...)]``)."""
-        return "shipcast::Status.v3"
+        return "shipcast::Status.v4"
 
 
 # /operability (src/msg/operability.rs): per operation go/no-go, the quiet probability per
@@ -320,9 +324,10 @@ class WaveScan(ctypes.Structure):
 # The documented sizes (docs/payloads.md). A mismatch would make iceoryx2 refuse the service;
 # failing here says why.
 assert ctypes.sizeof(Forecast) == 24_744 and ctypes.alignment(Forecast) == 8
-assert ctypes.sizeof(Status) == 424 and ctypes.alignment(Status) == 8
+assert ctypes.sizeof(Status) == 520 and ctypes.alignment(Status) == 8
 assert Forecast.mean.offset == 168 and Forecast.std.offset == 12_456
 assert Status.record_files.offset == 280 and Status.record_errors.offset == 416
+assert Status.wave_scan_rejected.offset == 432 and Status.ticks_caught_up.offset == 512
 assert ctypes.sizeof(OperationSlot) == 16_704 and ctypes.sizeof(Operability) == 100_288
 assert ctypes.alignment(Operability) == 8 and Operability.slots.offset == 64
 assert ctypes.sizeof(ScanRay) == 40 and ctypes.sizeof(WaveScan) == 70_728
@@ -532,6 +537,10 @@ def status_to_dict(s: Status) -> dict:
         "forecasts_withheld": s.forecasts_withheld,
         "ship_state_pose_invalid": s.ship_state_pose_invalid,
         "record_errors": s.record_errors,
+        "wave_scan_accepted": s.wave_scan_accepted,
+        "wave_scan_rejected": dict(zip(REJECT_REASONS, s.wave_scan_rejected)),
+        "operability_withheld": s.operability_withheld,
+        "ticks_caught_up": s.ticks_caught_up,
     }
 
 

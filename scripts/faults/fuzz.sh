@@ -9,6 +9,7 @@
 # on a crash (the input is in fuzz/artifacts/TARGET/).
 #
 #   FUZZ_SECONDS=240 scripts/faults/fuzz.sh          # seconds per target (default 240)
+#   FUZZ_TARGETS="model_loader gate" scripts/faults/fuzz.sh   # some targets only, in this order
 #
 # Needs: rustup's nightly toolchain and `cargo install cargo-fuzz`.
 set -u
@@ -19,7 +20,10 @@ export CARGO_BUILD_JOBS=1
 nice -n 19 cargo +nightly fuzz build -O -s none --target-dir "$TARGET_DIR" >/tmp/fuzz-build.log 2>&1 ||
   { echo "cargo fuzz build failed: /tmp/fuzz-build.log"; tail -20 /tmp/fuzz-build.log; exit 1; }
 total_runs=0 total_s=0 crashes=0
-for t in mcap_reader gate config model_loader; do
+TARGETS=${FUZZ_TARGETS:-mcap_reader gate config model_loader}
+ntargets=0
+for t in $TARGETS; do
+  ntargets=$((ntargets + 1))
   work=../target/fuzz-corpus/$t
   mkdir -p "$work"
   max_len=65536
@@ -43,5 +47,5 @@ for t in mcap_reader gate config model_loader; do
   total_runs=$((total_runs + ${runs:-0}))
   total_s=$((total_s + s))
 done
-echo "R10: 4 targets fuzzed for $total_s s in all (${SECS} s each), $total_runs executions, $crashes crashes"
+echo "R10: $ntargets targets ($TARGETS) fuzzed for $total_s s in all (${SECS} s each), $total_runs executions, $crashes crashes"
 [ "$crashes" -eq 0 ]

@@ -94,14 +94,18 @@ fn fault_ticks() -> Vec<u64> {
         .unwrap_or_default()
 }
 
-/// The non-zero rejection counts by reason name.
-fn msg_reasons(counts: &[u64]) -> Vec<(&'static str, u64)> {
-    crate::msg::REJECT_REASONS
-        .iter()
-        .zip(counts)
-        .filter(|(_, n)| **n > 0)
-        .map(|(r, n)| (*r, *n))
-        .collect()
+/// `SHIPCAST_FAULT_STALL=TICK:SECONDS`: tick number TICK (1 = the first) takes SECONDS longer,
+/// as a tick starved of the CPU would. A test hook for catching up (`tests/reliability.rs`);
+/// unset in production.
+pub const FAULT_STALL_ENV: &str = "SHIPCAST_FAULT_STALL";
+
+fn fault_stall() -> Option<(u64, Duration)> {
+    let v = std::env::var(FAULT_STALL_ENV).ok()?;
+    let (tick, secs) = v.split_once(':')?;
+    Some((
+        tick.trim().parse().ok()?,
+        Duration::try_from_secs_f64(secs.trim().parse().ok()?).ok()?,
+    ))
 }
 
 /// A wall-clock duration from a configuration value in seconds; the error names the key
@@ -173,6 +177,7 @@ struct Daemon {
     limits: RunLimits,
     notify: Notifier,
     fault_ticks: Vec<u64>,
+    fault_stall: Option<(u64, Duration)>,
     done: bool,
     error: Option<anyhow::Error>,
 }
@@ -355,6 +360,7 @@ fn run(
         limits,
         notify: Notifier::from_env(),
         fault_ticks: fault_ticks(),
+        fault_stall: fault_stall(),
         done: false,
         error: None,
         config,
@@ -410,6 +416,8 @@ fn run(
         forecasts = s.forecasts,
         tick_failures = s.tick_failures,
         forecasts_withheld = s.forecasts_withheld,
+        operability_withheld = s.operability_withheld,
+        ticks_caught_up = s.ticks_caught_up,
         record_errors = d
             .recorder
             .stats
@@ -422,15 +430,6 @@ fn run(
             .load(std::sync::atomic::Ordering::Relaxed),
         "counts at the stop"
     );
-    if d.gate.wave_scan.accepted + d.gate.wave_scan.rejected.iter().sum::<u64>() > 0 {
-        // Not in the status (its payload has no wave_scan counters yet): said here.
-        let c = &d.gate.wave_scan;
-        tracing::info!(
-            accepted = c.accepted,
-            rejected = ?msg_reasons(&c.rejected),
-            "wave_scan counts at the stop"
-        );
-    }
     tracing::info!("stopping ({stopped_by}) after {} ticks", s.ticks);
     d.notify.stopping(&stopped_by);
     let summary = ServeSummary {

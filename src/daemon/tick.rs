@@ -579,6 +579,39 @@ pub fn step(
     step_with_members(state, inputs, model, settings, out, None)
 }
 
+/// Whether the horizon rolls forward in closed loop (each member's probes along its own
+/// predicted track) rather than along the mean-motion path.
+fn rolls_closed(model: &Model, settings: &TickSettings) -> bool {
+    settings.frame != HorizonFrame::MeanMotion
+        && model.meta.frame_mode != FrameMode::Estimated
+        && settings.horizon > 0
+}
+
+/// A tick overtaken by a later due one (the live daemon fell behind the data clock): the
+/// ensemble takes the nowcast input [`step`] would have given it, so that the LSTM's state
+/// misses no step, but no rollout runs and no forecast is written. Costs one ensemble step
+/// (about a hundredth of a tick), which is how a daemon that fell behind catches up.
+pub fn catch_up(
+    state: &mut TickState,
+    inputs: &TickInputs<'_>,
+    model: &Model,
+    settings: &TickSettings,
+) -> Result<(), ModelError> {
+    let t = inputs.t;
+    state.start.get_or_insert(t);
+    state.observe(inputs.ship);
+    let live = live_frame(model, &state.track, inputs.ship, t);
+    let pose = if rolls_closed(model, settings) {
+        live.pose
+    } else {
+        frame_path(model, &live, 0)[0]
+    };
+    let x = probe_inputs(model, &inputs.field.field, &[pose], &[t])?;
+    ensemble::step(&mut state.ensemble, &model.prepared, &x)?;
+    state.ticks += 1;
+    Ok(())
+}
+
 /// [`step`], and with `members` every member's trajectory ([`Members`]).
 pub fn step_with_members(
     state: &mut TickState,
@@ -597,9 +630,7 @@ pub fn step_with_members(
     let layout = &model.meta.probes;
     let k = layout.len();
     let field = &inputs.field.field;
-    let closed = settings.frame != HorizonFrame::MeanMotion
-        && model.meta.frame_mode != FrameMode::Estimated
-        && h > 0;
+    let closed = rolls_closed(model, settings);
     // The mean-motion path (the nowcast's frame, its first pose, in every mode).
     let path = if closed {
         vec![live.pose]

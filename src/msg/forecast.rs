@@ -17,7 +17,7 @@ use super::{ConversionError, ValidationError};
 /// Version of the forecast message this build writes.
 pub const FORECAST_VERSION: u32 = 1;
 /// Version of the status message this build writes.
-pub const STATUS_VERSION: u32 = 3;
+pub const STATUS_VERSION: u32 = 4;
 /// DoFs in a forecast.
 pub const FORECAST_DOFS: usize = 6;
 /// Most horizon steps a forecast holds (payload array length).
@@ -29,7 +29,7 @@ pub const STATUS_SCHEMA: &str = include_str!("../../schemas/status.schema.json")
 /// Schema name of [`FORECAST_SCHEMA`].
 pub const FORECAST_SCHEMA_NAME: &str = "shipcast.Forecast.v1";
 /// Schema name of [`STATUS_SCHEMA`].
-pub const STATUS_SCHEMA_NAME: &str = "shipcast.Status.v3";
+pub const STATUS_SCHEMA_NAME: &str = "shipcast.Status.v4";
 
 /// Bits of [`Forecast::quality`]. Zero means a good forecast.
 pub mod quality {
@@ -193,7 +193,7 @@ pub const RECORDER_FAILED: u32 = 2;
 ///
 /// Ages are in seconds of data time since the latest accepted message (NaN before the first).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("shipcast::Status.v3")]
+#[type_name("shipcast::Status.v4")]
 #[repr(C)]
 pub struct Status {
     /// [`STATUS_VERSION`].
@@ -262,6 +262,18 @@ pub struct Status {
     /// Recorder write failures (disk full, I/O error); the recorder retries, the messages
     /// meanwhile are counted in `record_dropped`.
     pub record_errors: u64,
+    /// Radar scans accepted (`/wave_scan`).
+    pub wave_scan_accepted: u64,
+    /// Radar scans rejected, per [`REJECT_REASONS`].
+    pub wave_scan_rejected: [u64; REJECT_REASON_COUNT],
+    /// Operability answers computed but not published because they failed their check
+    /// (the forecast they answer was published); logged.
+    pub operability_withheld: u64,
+    /// Live ticks that came due while an earlier one was still running and were overtaken
+    /// by a later due tick: the ensemble took their input step (its state misses no step),
+    /// no forecast was computed or published, so the daemon catches up with the data clock
+    /// instead of falling behind it.
+    pub ticks_caught_up: u64,
 }
 
 impl Default for Status {
@@ -298,6 +310,10 @@ impl Default for Status {
             forecasts_withheld: 0,
             ship_state_pose_invalid: 0,
             record_errors: 0,
+            wave_scan_accepted: 0,
+            wave_scan_rejected: [0; REJECT_REASON_COUNT],
+            operability_withheld: 0,
+            ticks_caught_up: 0,
         }
     }
 }
@@ -574,6 +590,10 @@ pub struct StatusJson {
     pub forecasts_withheld: u64,
     pub ship_state_pose_invalid: u64,
     pub record_errors: u64,
+    pub wave_scan_accepted: u64,
+    pub wave_scan_rejected: RejectCounts,
+    pub operability_withheld: u64,
+    pub ticks_caught_up: u64,
 }
 
 const RECORDER_STATES: [&str; 3] = ["off", "ok", "failed"];
@@ -617,6 +637,10 @@ impl From<&Status> for StatusJson {
             forecasts_withheld: s.forecasts_withheld,
             ship_state_pose_invalid: s.ship_state_pose_invalid,
             record_errors: s.record_errors,
+            wave_scan_accepted: s.wave_scan_accepted,
+            wave_scan_rejected: reject_map(&s.wave_scan_rejected),
+            operability_withheld: s.operability_withheld,
+            ticks_caught_up: s.ticks_caught_up,
         }
     }
 }
@@ -693,6 +717,10 @@ impl TryFrom<&StatusJson> for Status {
             forecasts_withheld: j.forecasts_withheld,
             ship_state_pose_invalid: j.ship_state_pose_invalid,
             record_errors: j.record_errors,
+            wave_scan_accepted: j.wave_scan_accepted,
+            wave_scan_rejected: reject_array(&j.wave_scan_rejected),
+            operability_withheld: j.operability_withheld,
+            ticks_caught_up: j.ticks_caught_up,
         })
     }
 }

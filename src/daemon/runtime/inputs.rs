@@ -39,20 +39,26 @@ impl Daemon {
             self.on_wave_field(&m, p);
         }
         tracing::trace!(fields = fields_n, ships = ships.len(), "woke");
+        let live = self.config.clock.mode == ClockMode::Live;
+        // Live: the newest accepted ship state of this wake (a backlog is taken whole, then
+        // the ticks it makes due run, all but the last caught up).
+        let mut front = None;
         for (m, p) in ships {
             if self.done {
                 break;
             }
             // Only an accepted ship state moves the data clock.
             if self.on_ship_state(&m, p) {
-                self.run_due(Some(m.t));
+                if live {
+                    front = Some(m.t);
+                } else {
+                    self.run_due(Some(m.t));
+                }
             }
         }
-        if self.config.clock.mode == ClockMode::Live
-            && let Some((last, at)) = self.latest
-        {
-            let data_now = last + at.elapsed().as_secs_f64();
-            self.run_due(Some(data_now - self.config.clock.live_latency_s));
+        if live && let Some((last, at)) = self.latest {
+            let data_now = last + at.elapsed().as_secs_f64() - self.config.clock.live_latency_s;
+            self.run_due(Some(front.map_or(data_now, |f: f64| f.max(data_now))));
         }
     }
 
@@ -258,14 +264,22 @@ impl Daemon {
         }
     }
 
-    /// Runs the ticks due up to data time `until`.
+    /// Runs the ticks due up to data time `until`. Live, a tick whose successor is due as well
+    /// is already overtaken: it is caught up (its ensemble step only, no forecast), so a daemon
+    /// that fell behind the data clock is back on it at the next tick instead of publishing
+    /// forecasts that are late by more and more. Lockstep, every tick runs in full.
     fn run_due(&mut self, until: Option<f64>) {
         let Some(until) = until else { return };
         let dt = self.model.dt();
+        let live = self.config.clock.mode == ClockMode::Live;
         for _ in 0..MAX_TICKS_PER_WAKE {
             match self.next_due {
                 Some(t) if t <= until + 1e-9 && !self.done => {
-                    self.tick(t);
+                    if live && t + dt <= until + 1e-9 {
+                        self.catch_up(t);
+                    } else {
+                        self.tick(t);
+                    }
                     self.next_due = Some(t + dt);
                 }
                 _ => return,

@@ -20,10 +20,11 @@ pub(super) enum TickProblem {
 }
 
 impl Daemon {
-    pub(super) fn tick(&mut self, t: f64) {
-        let _span = tracing::debug_span!("tick", t).entered();
+    /// What every tick at `t` does first, full or caught up: resume a keyframe, take the
+    /// fields due, run the reconstruction. False: the tick is one the keyframe already holds.
+    fn begin_tick(&mut self, t: f64) -> bool {
         let json = match self.keyframes.before_tick(t, &mut self.state) {
-            Resume::Skip => return,
+            Resume::Skip => return false,
             Resume::Warm(json) => json,
             Resume::Tick => None,
         };
@@ -43,6 +44,49 @@ impl Daemon {
         }
         self.take_due_fields(t);
         self.reconstruction(t);
+        true
+    }
+
+    /// A live tick at `t` overtaken by a later due one: the ensemble takes its input step
+    /// ([`tick::catch_up`]), nothing is computed ahead or published, it is counted in
+    /// `Status::ticks_caught_up`.
+    pub(super) fn catch_up(&mut self, t: f64) {
+        let _span = tracing::debug_span!("catch_up", t).entered();
+        if !self.begin_tick(t) {
+            return;
+        }
+        let ship = self.ships.iter().rev().find(|s| s.t <= t + 1e-9).copied();
+        if let (Some(field), Some(ship)) = (&self.field, &ship) {
+            let inputs = TickInputs {
+                t,
+                ship,
+                field,
+                degraded: false,
+            };
+            if let Err(e) = tick::catch_up(&mut self.state, &inputs, &self.model, &self.settings) {
+                self.on_tick_problem(t, TickProblem::Failed(e.to_string()));
+            }
+        }
+        self.status.ticks_caught_up += 1;
+        self.throttle.warn("caught_up", || {
+            format!(
+                "behind the data clock: tick t = {t} s overtaken by a later due tick, stepped without a forecast"
+            )
+        });
+        self.keyframes.after_tick(
+            t,
+            &self.state,
+            self.field_json.as_deref(),
+            &self.model,
+            &self.settings,
+        );
+    }
+
+    pub(super) fn tick(&mut self, t: f64) {
+        let _span = tracing::debug_span!("tick", t).entered();
+        if !self.begin_tick(t) {
+            return;
+        }
         self.status.ticks += 1;
         self.status.t = t;
         let ship = self.ships.iter().rev().find(|s| s.t <= t + 1e-9).copied();
@@ -94,6 +138,11 @@ impl Daemon {
                         published = Some((json, head.quality));
                     }
                     Err(problem) => self.on_tick_problem(t, problem),
+                }
+                if let Some((n, stall)) = self.fault_stall
+                    && n == self.status.ticks
+                {
+                    std::thread::sleep(stall);
                 }
                 // The operability step is part of the tick's compute.
                 self.note_compute(started.elapsed().as_secs_f64());
@@ -153,6 +202,7 @@ impl Daemon {
         match checked? {
             Ok(json) => Some(Box::new(json)),
             Err(why) => {
+                self.status.operability_withheld += 1;
                 self.throttle.warn("operability_withheld", || {
                     format!(
                         "operability t = {} s withheld (not published): {why}",
@@ -218,6 +268,8 @@ impl Daemon {
         s.wave_field_rejected = self.gate.wave_field.rejected;
         s.wave_record_accepted = self.gate.wave_record.accepted;
         s.wave_record_rejected = self.gate.wave_record.rejected;
+        s.wave_scan_accepted = self.gate.wave_scan.accepted;
+        s.wave_scan_rejected = self.gate.wave_scan.rejected;
         s.recorder = self.recorder.state();
         let st = &self.recorder.stats;
         s.recorded = st.written.load(std::sync::atomic::Ordering::Relaxed);

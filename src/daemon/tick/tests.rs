@@ -285,3 +285,59 @@ fn measure_zone_check() {
     );
     assert_eq!(slow, fast);
 }
+
+/// A caught-up tick leaves the state as a full tick would: the forecasts after it equal, bit
+/// for bit, those of a daemon that ran every tick in full (in every horizon frame), and it
+/// counts toward the warm-up; only the forecast numbering differs.
+#[test]
+fn a_caught_up_tick_leaves_the_state_as_a_full_tick() {
+    let model = crate::daemon::bench::synthetic_model(3).expect("model");
+    let sea = waves::SeaConfig::new(waves::Spectrum::Bretschneider { hs: 2.0, tp: 10.0 }, 0.0);
+    let field = FieldSample {
+        t: 0.0,
+        field: waves::realise(&sea, 0.0, 1).expect("sea"),
+        zone: None,
+    };
+    for frame in HorizonFrame::ALL {
+        let settings = TickSettings {
+            members: 4,
+            horizon: 8,
+            seed: 3,
+            monte_carlo: true,
+            warmup_ticks: 10,
+            ship_state_max_age: 1.0,
+            wave_field_max_age: 0.0,
+            frame,
+            rollout_masks: RolloutMasks::Held,
+        };
+        let mut full = TickState::new(&model, &settings).expect("state");
+        let mut caught = TickState::new(&model, &settings).expect("state");
+        let (mut a, mut b) = (Forecast::default(), Forecast::default());
+        for i in 0..7 {
+            let t = i as f64 * 0.5;
+            let ship = ShipSample {
+                t,
+                pose: model.meta.estimated_frame.pose_at(t),
+            };
+            let inputs = TickInputs {
+                t,
+                ship: &ship,
+                field: &field,
+                degraded: false,
+            };
+            step(&mut full, &inputs, &model, &settings, &mut a).expect("tick");
+            if (2..5).contains(&i) {
+                catch_up(&mut caught, &inputs, &model, &settings).expect("catch up");
+            } else {
+                step(&mut caught, &inputs, &model, &settings, &mut b).expect("tick");
+            }
+        }
+        assert_eq!(a.nowcast_mean, b.nowcast_mean, "{frame:?}");
+        assert_eq!(a.nowcast_std, b.nowcast_std, "{frame:?}");
+        assert_eq!(a.mean, b.mean, "{frame:?}");
+        assert_eq!(a.std, b.std, "{frame:?}");
+        assert_eq!(a.warmup_remaining, 3, "{frame:?}");
+        assert_eq!(b.warmup_remaining, 3, "{frame:?}");
+        assert_eq!((a.seq, b.seq), (6, 3), "{frame:?}");
+    }
+}
