@@ -33,6 +33,44 @@ fn path(x0: f64, speed: f64, t0: f64, steps: usize) -> (Vec<Pose>, Vec<f64>) {
     (poses, times)
 }
 
+/// A 2 m, 10 s sea (seed 1) in effect from t = 0.
+fn sea() -> FieldSample {
+    let sea = waves::SeaConfig::new(waves::Spectrum::Bretschneider { hs: 2.0, tp: 10.0 }, 0.0);
+    FieldSample {
+        t: 0.0,
+        field: waves::realise(&sea, 0.0, 1).expect("sea"),
+        zone: None,
+    }
+}
+
+/// Monte Carlo settings with held masks.
+fn settings(
+    members: usize,
+    horizon: usize,
+    warmup_ticks: u64,
+    frame: HorizonFrame,
+) -> TickSettings {
+    TickSettings {
+        members,
+        horizon,
+        seed: 0,
+        monte_carlo: true,
+        warmup_ticks,
+        ship_state_max_age: 1.0,
+        wave_field_max_age: 0.0,
+        frame,
+        rollout_masks: RolloutMasks::Held,
+    }
+}
+
+/// The ship on the model's estimated frame at `t`.
+fn on_frame(model: &Model, t: f64) -> ShipSample {
+    ShipSample {
+        t,
+        pose: model.meta.estimated_frame.pose_at(t),
+    }
+}
+
 #[test]
 fn a_zone_that_ends_mid_horizon_gives_the_steps_before_its_end() {
     let layout = probes::ProbeLayout {
@@ -88,33 +126,15 @@ fn the_members_trajectories_give_the_published_mean_and_sigma() {
             .collect(),
         info: serde_json::Value::Null,
     });
-    let sea = waves::SeaConfig::new(waves::Spectrum::Bretschneider { hs: 2.0, tp: 10.0 }, 0.0);
-    let field = FieldSample {
-        t: 0.0,
-        field: waves::realise(&sea, 0.0, 1).expect("sea"),
-        zone: None,
-    };
+    let field = sea();
     for frame in HorizonFrame::ALL {
-        let settings = TickSettings {
-            members: 5,
-            horizon: h,
-            seed: 0,
-            monte_carlo: true,
-            warmup_ticks: 0,
-            ship_state_max_age: 1.0,
-            wave_field_max_age: 0.0,
-            frame,
-            rollout_masks: RolloutMasks::Held,
-        };
+        let settings = settings(5, h, 0, frame);
         let mut state = TickState::new(&model, &settings).expect("state");
         let mut members = Members::default();
         let mut out = Forecast::default();
         for i in 0..4 {
             let t = i as f64 * 0.5;
-            let ship = ShipSample {
-                t,
-                pose: model.meta.estimated_frame.pose_at(t),
-            };
+            let ship = on_frame(&model, t);
             let inputs = TickInputs {
                 t,
                 ship: &ship,
@@ -160,27 +180,12 @@ fn the_members_trajectories_give_the_published_mean_and_sigma() {
 fn the_forecast_carries_the_zone_s_steps_and_flag() {
     let model = crate::daemon::bench::synthetic_model(3).expect("model");
     let settings = TickSettings {
-        members: 2,
-        horizon: 40,
-        seed: 0,
-        monte_carlo: true,
-        warmup_ticks: 0,
-        ship_state_max_age: 1.0,
-        wave_field_max_age: 0.0,
-        frame: HorizonFrame::MeanMotion,
         rollout_masks: RolloutMasks::PerStep,
+        ..settings(2, 40, 0, HorizonFrame::MeanMotion)
     };
     let mut state = TickState::new(&model, &settings).expect("state");
-    let sea = waves::SeaConfig::new(waves::Spectrum::Bretschneider { hs: 2.0, tp: 10.0 }, 0.0);
-    let mut field = FieldSample {
-        t: 0.0,
-        field: waves::realise(&sea, 0.0, 1).expect("sea"),
-        zone: None,
-    };
-    let ship = ShipSample {
-        t: 0.0,
-        pose: model.meta.estimated_frame.pose_at(0.0),
-    };
+    let mut field = sea();
+    let ship = on_frame(&model, 0.0);
     let mut out = Forecast::default();
     let run = |state: &mut TickState, field: &FieldSample, out: &mut Forecast| {
         let inputs = TickInputs {
@@ -292,33 +297,18 @@ fn measure_zone_check() {
 #[test]
 fn a_caught_up_tick_leaves_the_state_as_a_full_tick() {
     let model = crate::daemon::bench::synthetic_model(3).expect("model");
-    let sea = waves::SeaConfig::new(waves::Spectrum::Bretschneider { hs: 2.0, tp: 10.0 }, 0.0);
-    let field = FieldSample {
-        t: 0.0,
-        field: waves::realise(&sea, 0.0, 1).expect("sea"),
-        zone: None,
-    };
+    let field = sea();
     for frame in HorizonFrame::ALL {
         let settings = TickSettings {
-            members: 4,
-            horizon: 8,
             seed: 3,
-            monte_carlo: true,
-            warmup_ticks: 10,
-            ship_state_max_age: 1.0,
-            wave_field_max_age: 0.0,
-            frame,
-            rollout_masks: RolloutMasks::Held,
+            ..settings(4, 8, 10, frame)
         };
         let mut full = TickState::new(&model, &settings).expect("state");
         let mut caught = TickState::new(&model, &settings).expect("state");
         let (mut a, mut b) = (Forecast::default(), Forecast::default());
         for i in 0..7 {
             let t = i as f64 * 0.5;
-            let ship = ShipSample {
-                t,
-                pose: model.meta.estimated_frame.pose_at(t),
-            };
+            let ship = on_frame(&model, t);
             let inputs = TickInputs {
                 t,
                 ship: &ship,
