@@ -149,6 +149,22 @@ impl TrainFile {
         f.train
             .validate()
             .map_err(|e| invalid("train", e.to_string()))?;
+        let names = f.data.outputs.names();
+        if let Some(n) = f
+            .train
+            .linear_outputs
+            .iter()
+            .find(|n| !names.contains(&n.as_str()))
+        {
+            return Err(invalid(
+                "train.linear_outputs",
+                format!(
+                    "{n:?} is not an output of data.outputs = {:?}: {}",
+                    f.data.outputs,
+                    names.join(", ")
+                ),
+            ));
+        }
         Ok(f)
     }
 }

@@ -134,3 +134,35 @@ fn train_then_evaluate_a_small_model() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("weights.safetensors"), "{err}");
 }
+
+/// `train.linear_outputs` names outputs of the data's kind: `yaw` in a turning model (whose
+/// last output is `yaw_rate`) is refused before any voyage is read, naming the key.
+#[test]
+fn a_linear_output_of_the_other_kind_is_refused_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let cfg = std::fs::read_to_string(root.join("config/train/turning-circle-hybrid.toml"))
+        .unwrap()
+        .replace(
+            "linear_lr_scale = 0.1",
+            "linear_outputs = [\"heave\", \"yaw\"]\nlinear_lr_scale = 0.1",
+        );
+    assert!(cfg.contains("linear_outputs"));
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, cfg).unwrap();
+    let o = shipcast(&[
+        "train",
+        "--config",
+        path.to_str().unwrap(),
+        "--voyages",
+        dir.path().join("none").to_str().unwrap(),
+        "--out",
+        dir.path().join("model").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("train.linear_outputs") && err.contains("\"yaw\"") && err.contains("yaw_rate"),
+        "{err}"
+    );
+}

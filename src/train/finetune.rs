@@ -206,6 +206,7 @@ pub fn fine_tune(
         shuffle: true,
         checkpoint_every: 0,
         architecture: model.weights.architecture(),
+        linear_outputs: linear_outputs_of(&model.weights, m.outputs),
         ..TrainConfig::default()
     };
     let start = Hybrid::new(&model.weights)?;
@@ -263,4 +264,23 @@ pub fn fine_tune(
         held_out,
         window_steps: len,
     })
+}
+
+/// The outputs a model's linear path predicts, as `train.linear_outputs` (empty: all, or no
+/// linear path): the rows trained without one (all zero) stay zero through the update.
+fn linear_outputs_of(w: &crate::model::Weights, outputs: crate::features::Outputs) -> Vec<String> {
+    let Some(l) = &w.linear else {
+        return Vec::new();
+    };
+    let row = l.inputs * l.taps;
+    let names = outputs.names();
+    let kept: Vec<String> = (0..l.outputs)
+        .filter(|&d| l.bias[d] != 0.0 || l.weight[d * row..(d + 1) * row].iter().any(|v| *v != 0.0))
+        .map(|d| names[d].to_owned())
+        .collect();
+    if kept.len() == l.outputs {
+        Vec::new()
+    } else {
+        kept
+    }
 }

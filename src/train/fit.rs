@@ -83,6 +83,7 @@ fn run_epoch(
         order.shuffle(&mut st.rng);
     }
     let mut sum = 0f64;
+    let kept = cfg.linear_kept(spec.outputs);
     for batch in order.chunks(cfg.batch_size) {
         let b = batch.len();
         let rows = train.steps * b;
@@ -119,7 +120,7 @@ fn run_epoch(
         let grads = loss.backward().map_err(candle("backward pass"))?;
         let before = linear_values(net)?;
         st.adam.step(&net.vars, &grads)?;
-        scale_linear_update(net, &before, cfg.linear_lr_scale)?;
+        scale_linear_update(net, &before, cfg.linear_lr_scale, &kept)?;
         sum += lv as f64 * b as f64;
     }
     Ok(sum / train.runs as f64)
@@ -139,9 +140,15 @@ fn linear_values(net: &Hybrid) -> Result<Vec<Vec<f32>>, FitError> {
 }
 
 /// Scales the optimiser's last update of the linear path by `scale` (Adam's step is
-/// proportional to its learning rate, so this is Adam at `scale` times the rate for it).
-fn scale_linear_update(net: &Hybrid, before: &[Vec<f32>], scale: f64) -> Result<(), FitError> {
-    if scale == 1.0 {
+/// proportional to its learning rate, so this is Adam at `scale` times the rate for it), and
+/// undoes it for the outputs not `kept` (`train.linear_outputs`: their rows stay as fitted).
+fn scale_linear_update(
+    net: &Hybrid,
+    before: &[Vec<f32>],
+    scale: f64,
+    kept: &[bool],
+) -> Result<(), FitError> {
+    if scale == 1.0 && kept.iter().all(|k| *k) {
         return Ok(());
     }
     let s = scale as f32;
@@ -151,7 +158,14 @@ fn scale_linear_update(net: &Hybrid, before: &[Vec<f32>], scale: f64) -> Result<
             .flatten_all()
             .and_then(|t| t.to_vec1::<f32>())
             .map_err(candle("linear path"))?;
-        let mixed: Vec<f32> = old.iter().zip(&new).map(|(a, b)| a + s * (b - a)).collect();
+        // weight [outputs, inputs, taps] and bias [outputs]: row d is one contiguous block.
+        let row = new.len() / kept.len().max(1);
+        let mixed: Vec<f32> = old
+            .iter()
+            .zip(&new)
+            .enumerate()
+            .map(|(i, (a, b))| if kept[i / row] { a + s * (b - a) } else { *a })
+            .collect();
         Tensor::from_vec(mixed, v.shape(), &Device::Cpu)
             .and_then(|t| v.set(&t))
             .map_err(candle("linear path"))?;
@@ -179,7 +193,15 @@ pub fn initial_weights(train: &Dataset, cfg: &TrainConfig) -> Result<Weights, Fi
             },
         )
         .map_err(|e| FitError::Data(format!("the linear path's least-squares fit: {e}")))?;
-        w.linear = Some(LinearWeights::from_fir(&fir));
+        let mut lin = LinearWeights::from_fir(&fir);
+        let row = lin.inputs * lin.taps;
+        for (d, kept) in cfg.linear_kept(lin.outputs).into_iter().enumerate() {
+            if !kept {
+                lin.weight[d * row..(d + 1) * row].fill(0.0);
+                lin.bias[d] = 0.0;
+            }
+        }
+        w.linear = Some(lin);
     }
     Ok(w)
 }
@@ -474,6 +496,42 @@ mod tests {
         let net = Hybrid::new(&f.weights).unwrap();
         let end = evaluate_loss(&net, &ds).unwrap();
         assert!(end * 10.0 < first, "loss {first} → {end}");
+    }
+
+    /// `linear_outputs`: the outputs left out get no linear part, from the fit through
+    /// training; the others keep theirs.
+    #[test]
+    fn outputs_left_out_of_the_linear_path_stay_zero() {
+        let one = tiny(6, 30);
+        // Two outputs: the tiny one and its negative.
+        let y: Vec<f32> = one.y.iter().flat_map(|v| [*v, -*v]).collect();
+        let ds = Dataset {
+            outputs: 2,
+            y,
+            ..one
+        };
+        let (tr, va) = split_validation(&ds, 0.25, 1).unwrap();
+        let c = TrainConfig {
+            architecture: Architecture::LstmFir,
+            fir_lags: 3,
+            linear_outputs: vec!["v".into()],
+            ..cfg(3)
+        };
+        c.validate().unwrap();
+        let f = fit(&tr, &va, &c, None, &mut |_| {}).unwrap();
+        let l = f.weights.linear.expect("a linear path");
+        let row = l.inputs * l.taps;
+        assert!(l.weight[..row].iter().all(|v| *v == 0.0) && l.bias[0] == 0.0);
+        assert!(l.weight[row..].iter().any(|v| *v != 0.0));
+        let bad = TrainConfig {
+            linear_outputs: vec!["sway".into()],
+            ..c
+        };
+        let e = bad.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("linear_outputs") && e.contains("\"sway\""),
+            "{e}"
+        );
     }
 
     #[test]

@@ -61,6 +61,12 @@ pub struct TrainConfig {
     /// (0 keeps the least-squares fit). Default 0.1.
     #[serde(default = "d_linear_lr_scale")]
     pub linear_lr_scale: f64,
+    /// `lstm_fir`: the outputs the linear path predicts, by name (`u`, `v`, `heave`, `roll`,
+    /// `pitch`, `yaw` or `yaw_rate`); the others get no linear part (their rows stay zero,
+    /// from the fit on). Default: all. A turning ship's surge, sway and yaw rate follow the
+    /// manoeuvre, not the waves: a linear filter of the wave probes only adds noise there.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub linear_outputs: Vec<String>,
     /// Multiply the learning rate by `lr_factor` after this many epochs without a better
     /// validation loss (and again after as many more); 0 = a constant rate. Default 0.
     #[serde(default)]
@@ -71,6 +77,16 @@ pub struct TrainConfig {
     /// The learning rate is never reduced below this (> 0). Default 1e-5.
     #[serde(default = "d_min_lr")]
     pub min_learning_rate: f64,
+}
+
+/// The label index of an output name of either kind (`yaw` and `yaw_rate` are both the last).
+fn output_index(name: &str) -> Option<usize> {
+    match name {
+        "yaw" | "yaw_rate" => Some(5),
+        _ => ["u", "v", "heave", "roll", "pitch"]
+            .iter()
+            .position(|n| *n == name),
+    }
 }
 
 fn d_fir_lags() -> usize {
@@ -134,6 +150,7 @@ impl Default for TrainConfig {
             fir_lags: d_fir_lags(),
             fir_ridge: d_fir_ridge(),
             linear_lr_scale: d_linear_lr_scale(),
+            linear_outputs: Vec::new(),
             lr_patience: 0,
             lr_factor: d_lr_factor(),
             min_learning_rate: d_min_lr(),
@@ -151,6 +168,20 @@ impl TrainConfig {
             dropout: self.dropout,
             outputs,
         }
+    }
+
+    /// Per output (label order), whether the linear path predicts it ([`Self::linear_outputs`]).
+    pub fn linear_kept(&self, outputs: usize) -> Vec<bool> {
+        if self.linear_outputs.is_empty() {
+            return vec![true; outputs];
+        }
+        (0..outputs)
+            .map(|d| {
+                self.linear_outputs
+                    .iter()
+                    .any(|n| output_index(n) == Some(d))
+            })
+            .collect()
     }
 
     /// Checks every key (the spec's keys are checked with the data's sizes in [`fit`]).
@@ -186,6 +217,13 @@ impl TrainConfig {
                 "linear_lr_scale = {}, expected in [0, 1]",
                 self.linear_lr_scale
             ));
+        }
+        for name in &self.linear_outputs {
+            if output_index(name).is_none() {
+                return bad(format!(
+                    "linear_outputs: unknown output {name:?}, expected u, v, heave, roll, pitch, yaw or yaw_rate"
+                ));
+            }
         }
         if !(self.lr_factor > 0.0 && self.lr_factor < 1.0) {
             return bad(format!(
