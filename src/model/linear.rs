@@ -40,6 +40,15 @@ pub struct LinearWeights {
 }
 
 impl LinearWeights {
+    /// Zeroes the rows (weights and bias) of the outputs not `kept`: no linear part for them.
+    pub fn keep_outputs(&mut self, kept: &[bool]) {
+        let row = self.inputs * self.taps;
+        for (d, _) in kept.iter().enumerate().filter(|(_, k)| !**k) {
+            self.weight[d * row..(d + 1) * row].fill(0.0);
+            self.bias[d] = 0.0;
+        }
+    }
+
     /// All zeros (the path contributes nothing).
     pub fn zeros(inputs: usize, outputs: usize, taps: usize) -> Self {
         LinearWeights {

@@ -194,13 +194,7 @@ pub fn initial_weights(train: &Dataset, cfg: &TrainConfig) -> Result<Weights, Fi
         )
         .map_err(|e| FitError::Data(format!("the linear path's least-squares fit: {e}")))?;
         let mut lin = LinearWeights::from_fir(&fir);
-        let row = lin.inputs * lin.taps;
-        for (d, kept) in cfg.linear_kept(lin.outputs).into_iter().enumerate() {
-            if !kept {
-                lin.weight[d * row..(d + 1) * row].fill(0.0);
-                lin.bias[d] = 0.0;
-            }
-        }
+        lin.keep_outputs(&cfg.linear_kept(lin.outputs));
         w.linear = Some(lin);
     }
     Ok(w)
