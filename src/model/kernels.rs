@@ -46,6 +46,23 @@ fn isa() -> Isa {
     }
 }
 
+/// Every instruction set this CPU can run, portable first (the tests run each path).
+#[cfg(test)]
+fn isas_here() -> Vec<Isa> {
+    let mut v = vec![Isa::Portable];
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::is_x86_feature_detected as has;
+        if has!("avx2") && has!("fma") {
+            v.push(Isa::Avx2);
+        }
+        if has!("avx512f") && has!("fma") {
+            v.push(Isa::Avx512);
+        }
+    }
+    v
+}
+
 /// Name of the instruction set the kernels use here (for benchmark reports).
 pub fn isa_name() -> &'static str {
     match isa() {
@@ -122,11 +139,7 @@ unsafe fn matmul_simd<V: Simd, const MR: usize, const FMA: bool>(
             unsafe {
                 let o = out.as_mut_ptr().add(i0 * n + j0);
                 let (a, b) = (a.as_ptr().add(i0 * k), b.as_ptr().add(j0));
-                match len {
-                    1 => simd::matmul_block::<V, 1>(o, n, a, k, b, n, k),
-                    2 if MR > 2 => simd::matmul_block::<V, 2>(o, n, a, k, b, n, k),
-                    _ => simd::matmul_block::<V, MR>(o, n, a, k, b, n, k),
-                }
+                simd::matmul_rows::<V, MR>(len, o, n, a, k, b, n, k);
             }
         }
     }
@@ -174,7 +187,12 @@ unsafe fn matmul_acc_avx2(out: &mut [f32], a: &[f32], b: &[f32], m: usize, k: us
 /// `out[m×n] += a[m×k] · b[k×n]`, all row-major, one thread. Each element sums its `k`
 /// products in order, whatever the ISA's blocking.
 pub fn matmul_acc(out: &mut [f32], a: &[f32], b: &[f32], m: usize, k: usize, n: usize) {
-    match isa() {
+    matmul_acc_on(isa(), out, a, b, m, k, n)
+}
+
+/// [`matmul_acc`] on the instruction set `i` (which the CPU must have: [`isa`] or one below it).
+fn matmul_acc_on(i: Isa, out: &mut [f32], a: &[f32], b: &[f32], m: usize, k: usize, n: usize) {
+    match i {
         // SAFETY: the CPU has the features (checked at run time in `isa`).
         #[cfg(target_arch = "x86_64")]
         Isa::Avx512 => unsafe { matmul_acc_avx512(out, a, b, m, k, n) },
@@ -318,11 +336,7 @@ unsafe fn matmul_packed_simd<V: Simd, const MR: usize>(
                     }
                     (tmp.as_mut_ptr(), w)
                 };
-                match len {
-                    1 => simd::matmul_block::<V, 1>(o, ldo, ap, k, panel, w, k),
-                    2 if MR > 2 => simd::matmul_block::<V, 2>(o, ldo, ap, k, panel, w, k),
-                    _ => simd::matmul_block::<V, MR>(o, ldo, ap, k, panel, w, k),
-                }
+                simd::matmul_rows::<V, MR>(len, o, ldo, ap, k, panel, w, k);
                 if !full {
                     for r in 0..len {
                         let dst = out.add((i0 + r) * n + j0);
@@ -599,6 +613,41 @@ mod tests {
                 assert!(
                     (x - y).abs() <= 1e-4 * (1.0 + y.abs()),
                     "{m}x{k}x{n}: {x} vs {y}"
+                );
+            }
+        }
+    }
+
+    /// Every row count from 1 to past two blocks on every path this CPU has: a block shorter
+    /// than the kernel's MR must touch its own rows only (the AVX-512 path once wrote past
+    /// them, corrupting the heap). The rows after `m` are a guard that must stay as it was.
+    #[test]
+    fn every_row_count_on_every_path_writes_its_rows_only() {
+        let (k, n) = (19, 150);
+        for &i in &isas_here() {
+            for m in 1..=14 {
+                let (a, b) = operands(m, k, n);
+                let guard = 4 * n;
+                let mut out: Vec<f32> = (0..m * n + guard).map(|j| (j % 5) as f32).collect();
+                let before = out.clone();
+                matmul_acc_on(i, &mut out, &a[..m * k], &b, m, k, n);
+                for r in 0..m {
+                    for j in 0..n {
+                        let s: f64 = (0..k)
+                            .map(|kk| (a[r * k + kk] * b[kk * n + j]) as f64)
+                            .sum();
+                        let want = before[r * n + j] + s as f32;
+                        let got = out[r * n + j];
+                        assert!(
+                            (got - want).abs() <= 1e-4 * (1.0 + want.abs()),
+                            "{i:?} m {m} [{r},{j}]"
+                        );
+                    }
+                }
+                assert_eq!(
+                    out[m * n..],
+                    before[m * n..],
+                    "{i:?} m {m}: wrote past the rows"
                 );
             }
         }

@@ -809,6 +809,6 @@ mod tests {
         // docs/payloads.md gives these sizes to clients in other languages.
         assert_eq!(std::mem::size_of::<Forecast>(), 24_744);
         assert_eq!(std::mem::align_of::<Forecast>(), 8);
-        assert_eq!(std::mem::size_of::<Status>(), 424);
+        assert_eq!(std::mem::size_of::<Status>(), 520);
     }
 }

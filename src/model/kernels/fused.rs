@@ -398,18 +398,7 @@ mod tests {
 
     #[test]
     fn fused_step_equals_products_and_gates_on_every_path() {
-        let mut isas = vec![Isa::Portable];
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                isas.push(Isa::Avx2);
-            }
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                isas.push(Isa::Avx512);
-            }
-        }
+        let isas = super::super::isas_here();
         let val = |i: usize, m: usize| ((i * 2654435761 % m) as f32 / m as f32 - 0.5) * 0.4;
         for &(input, hid, rows) in &[(27, 250, 13), (250, 250, 7), (5, 24, 1), (3, 17, 6)] {
             let w_ih: Vec<f32> = (0..4 * hid * input).map(|i| val(i, 1009)).collect();

@@ -88,9 +88,41 @@ pub(super) unsafe fn rank1_updates<V: Simd, const MR: usize>(
     }
 }
 
+/// [`matmul_block`] on a block of `rows` rows, `1 ≤ rows ≤ MR`: each row count has its own
+/// instantiation, so no row past the block is read or written (a block of 3–5 rows on AVX-512,
+/// MR = 6, once fell through to the 6-row kernel and wrote past the end of `o`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)] // the block's three operands with their strides
+pub(super) unsafe fn matmul_rows<V: Simd, const MR: usize>(
+    rows: usize,
+    o: *mut f32,
+    ldo: usize,
+    a: *const f32,
+    lda: usize,
+    b: *const f32,
+    ldb: usize,
+    k: usize,
+) {
+    assert!(
+        (1..=MR).contains(&rows),
+        "block of {rows} rows, kernel of at most {MR}"
+    );
+    // SAFETY: forwarded from the caller, for exactly `rows` rows.
+    unsafe {
+        match rows {
+            1 => matmul_block::<V, 1>(o, ldo, a, lda, b, ldb, k),
+            2 if MR > 2 => matmul_block::<V, 2>(o, ldo, a, lda, b, ldb, k),
+            3 if MR > 3 => matmul_block::<V, 3>(o, ldo, a, lda, b, ldb, k),
+            4 if MR > 4 => matmul_block::<V, 4>(o, ldo, a, lda, b, ldb, k),
+            5 if MR > 5 => matmul_block::<V, 5>(o, ldo, a, lda, b, ldb, k),
+            _ => matmul_block::<V, MR>(o, ldo, a, lda, b, ldb, k),
+        }
+    }
+}
+
 /// `o[MR × 4L] += a[MR × k] · b[k × 4L]` (row strides `ldo`, `lda`, `ldb`).
 #[inline(always)]
-pub(super) unsafe fn matmul_block<V: Simd, const MR: usize>(
+unsafe fn matmul_block<V: Simd, const MR: usize>(
     o: *mut f32,
     ldo: usize,
     a: *const f32,
