@@ -40,8 +40,13 @@ impl Daemon {
         }
         tracing::trace!(fields = fields_n, ships = ships.len(), "woke");
         let live = self.config.clock.mode == ClockMode::Live;
+        // Live: where the daemon's own clock had run to before this wake's ship states. A tick
+        // a period older than that was overtaken while the daemon was busy (caught up); ticks
+        // made due only by this wake's ship states (a publisher restarted ahead of the clock)
+        // run in full.
+        let (clock_before, resyncs) = (self.live_clock(), self.status.resyncs);
         // Live: the newest accepted ship state of this wake (a backlog is taken whole, then
-        // the ticks it makes due run, all but the last caught up).
+        // the ticks it makes due run).
         let mut front = None;
         for (m, p) in ships {
             if self.done {
@@ -52,14 +57,22 @@ impl Daemon {
                 if live {
                     front = Some(m.t);
                 } else {
-                    self.run_due(Some(m.t));
+                    self.run_due(Some(m.t), None);
                 }
             }
         }
-        if live && let Some((last, at)) = self.latest {
-            let data_now = last + at.elapsed().as_secs_f64() - self.config.clock.live_latency_s;
-            self.run_due(Some(front.map_or(data_now, |f: f64| f.max(data_now))));
+        if live && let Some(now) = self.live_clock() {
+            // A new time line makes the old clock meaningless: nothing of it is overtaken.
+            let overtaken = clock_before.filter(|_| self.status.resyncs == resyncs);
+            self.run_due(Some(front.map_or(now, |f: f64| f.max(now))), overtaken);
         }
+    }
+
+    /// Live data time: the newest ship state's time plus the wall time since it arrived, less
+    /// `clock.live_latency_s`.
+    fn live_clock(&self) -> Option<f64> {
+        let (last, at) = self.latest?;
+        Some(last + at.elapsed().as_secs_f64() - self.config.clock.live_latency_s)
     }
 
     fn on_rejected(&mut self, stream: &str, r: Rejection) {
@@ -264,18 +277,19 @@ impl Daemon {
         }
     }
 
-    /// Runs the ticks due up to data time `until`. Live, a tick whose successor is due as well
-    /// is already overtaken: it is caught up (its ensemble step only, no forecast), so a daemon
-    /// that fell behind the data clock is back on it at the next tick instead of publishing
-    /// forecasts that are late by more and more. Lockstep, every tick runs in full.
-    fn run_due(&mut self, until: Option<f64>) {
+    /// Runs the ticks due up to data time `until`. A tick whose successor was due as well by
+    /// `overtaken` (live: the daemon's clock before this wake) is caught up (its ensemble step
+    /// only, no forecast), so a daemon that fell behind the data clock is back on it at the
+    /// next tick instead of publishing forecasts that are late by more and more. Lockstep
+    /// (`overtaken` none), every tick runs in full.
+    fn run_due(&mut self, until: Option<f64>, overtaken: Option<f64>) {
         let Some(until) = until else { return };
         let dt = self.model.dt();
-        let live = self.config.clock.mode == ClockMode::Live;
         for _ in 0..MAX_TICKS_PER_WAKE {
             match self.next_due {
                 Some(t) if t <= until + 1e-9 && !self.done => {
-                    if live && t + dt <= until + 1e-9 {
+                    let successor_due = t + dt <= until + 1e-9;
+                    if successor_due && overtaken.is_some_and(|o| t + dt <= o + 1e-9) {
                         self.catch_up(t);
                     } else {
                         self.tick(t);
