@@ -144,10 +144,10 @@ fn a_linear_output_of_the_other_kind_is_refused_naming_the_key() {
     let cfg = std::fs::read_to_string(root.join("config/train/turning-circle-hybrid.toml"))
         .unwrap()
         .replace(
-            "linear_lr_scale = 0.1",
-            "linear_outputs = [\"heave\", \"yaw\"]\nlinear_lr_scale = 0.1",
+            "linear_outputs = [\"heave\", \"pitch\"]",
+            "linear_outputs = [\"heave\", \"yaw\"]",
         );
-    assert!(cfg.contains("linear_outputs"));
+    assert!(cfg.contains("linear_outputs = [\"heave\", \"yaw\"]"));
     let path = dir.path().join("bad.toml");
     std::fs::write(&path, cfg).unwrap();
     let o = shipcast(&[
