@@ -40,13 +40,24 @@ pub struct LinearWeights {
 }
 
 impl LinearWeights {
+    /// The weights of output `d` in [`Self::weight`]: one contiguous row of inputs × taps.
+    fn row(&self, d: usize) -> std::ops::Range<usize> {
+        let n = self.inputs * self.taps;
+        d * n..(d + 1) * n
+    }
+
     /// Zeroes the rows (weights and bias) of the outputs not `kept`: no linear part for them.
     pub fn keep_outputs(&mut self, kept: &[bool]) {
-        let row = self.inputs * self.taps;
         for (d, _) in kept.iter().enumerate().filter(|(_, k)| !**k) {
-            self.weight[d * row..(d + 1) * row].fill(0.0);
+            let r = self.row(d);
+            self.weight[r].fill(0.0);
             self.bias[d] = 0.0;
         }
+    }
+
+    /// Whether output `d` has a linear part (a non-zero weight or bias).
+    pub fn predicts(&self, d: usize) -> bool {
+        self.bias[d] != 0.0 || self.weight[self.row(d)].iter().any(|v| *v != 0.0)
     }
 
     /// All zeros (the path contributes nothing).

@@ -272,10 +272,9 @@ fn linear_outputs_of(w: &crate::model::Weights, outputs: crate::features::Output
     let Some(l) = &w.linear else {
         return Vec::new();
     };
-    let row = l.inputs * l.taps;
     let names = outputs.names();
     let kept: Vec<String> = (0..l.outputs)
-        .filter(|&d| l.bias[d] != 0.0 || l.weight[d * row..(d + 1) * row].iter().any(|v| *v != 0.0))
+        .filter(|&d| l.predicts(d))
         .map(|d| names[d].to_owned())
         .collect();
     if kept.len() == l.outputs {

@@ -81,12 +81,10 @@ pub struct TrainConfig {
 
 /// The label index of an output name of either kind (`yaw` and `yaw_rate` are both the last).
 fn output_index(name: &str) -> Option<usize> {
-    match name {
-        "yaw" | "yaw_rate" => Some(5),
-        _ => ["u", "v", "heave", "roll", "pitch"]
-            .iter()
-            .position(|n| *n == name),
-    }
+    use crate::features::Outputs;
+    [Outputs::CourseKeeping, Outputs::Turning]
+        .iter()
+        .find_map(|o| o.names().iter().position(|n| *n == name))
 }
 
 fn d_fir_lags() -> usize {

@@ -47,6 +47,11 @@ impl Daemon {
         true
     }
 
+    /// The newest ship state at or before data time `t`.
+    fn ship_at(&self, t: f64) -> Option<ShipSample> {
+        self.ships.iter().rev().find(|s| s.t <= t + 1e-9).copied()
+    }
+
     /// A live tick at `t` overtaken by a later due one: the ensemble takes its input step
     /// ([`tick::catch_up`]), nothing is computed ahead or published, it is counted in
     /// `Status::ticks_caught_up`.
@@ -55,7 +60,7 @@ impl Daemon {
         if !self.begin_tick(t) {
             return;
         }
-        let ship = self.ships.iter().rev().find(|s| s.t <= t + 1e-9).copied();
+        let ship = self.ship_at(t);
         if let (Some(field), Some(ship)) = (&self.field, &ship) {
             let inputs = TickInputs {
                 t,
@@ -89,7 +94,7 @@ impl Daemon {
         }
         self.status.ticks += 1;
         self.status.t = t;
-        let ship = self.ships.iter().rev().find(|s| s.t <= t + 1e-9).copied();
+        let ship = self.ship_at(t);
         self.status.ship_state_age = ship.map_or(f64::NAN, |s| t - s.t);
         self.status.wave_field_age = self.field.as_ref().map_or(f64::NAN, |f| t - f.t);
         let degraded = self.gate.take_rejected() > 0;

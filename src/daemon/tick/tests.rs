@@ -63,6 +63,16 @@ fn settings(
     }
 }
 
+/// The inputs of a tick at `t` with nothing rejected.
+fn clean<'a>(t: f64, ship: &'a ShipSample, field: &'a FieldSample) -> TickInputs<'a> {
+    TickInputs {
+        t,
+        ship,
+        field,
+        degraded: false,
+    }
+}
+
 /// The ship on the model's estimated frame at `t`.
 fn on_frame(model: &Model, t: f64) -> ShipSample {
     ShipSample {
@@ -135,12 +145,7 @@ fn the_members_trajectories_give_the_published_mean_and_sigma() {
         for i in 0..4 {
             let t = i as f64 * 0.5;
             let ship = on_frame(&model, t);
-            let inputs = TickInputs {
-                t,
-                ship: &ship,
-                field: &field,
-                degraded: false,
-            };
+            let inputs = clean(t, &ship, &field);
             step_with_members(
                 &mut state,
                 &inputs,
@@ -188,12 +193,7 @@ fn the_forecast_carries_the_zone_s_steps_and_flag() {
     let ship = on_frame(&model, 0.0);
     let mut out = Forecast::default();
     let run = |state: &mut TickState, field: &FieldSample, out: &mut Forecast| {
-        let inputs = TickInputs {
-            t: 0.0,
-            ship: &ship,
-            field,
-            degraded: false,
-        };
+        let inputs = clean(0.0, &ship, field);
         step(state, &inputs, &model, &settings, out).expect("tick");
     };
     run(&mut state, &field, &mut out);
@@ -309,12 +309,7 @@ fn a_caught_up_tick_leaves_the_state_as_a_full_tick() {
         for i in 0..7 {
             let t = i as f64 * 0.5;
             let ship = on_frame(&model, t);
-            let inputs = TickInputs {
-                t,
-                ship: &ship,
-                field: &field,
-                degraded: false,
-            };
+            let inputs = clean(t, &ship, &field);
             step(&mut full, &inputs, &model, &settings, &mut a).expect("tick");
             if (2..5).contains(&i) {
                 catch_up(&mut caught, &inputs, &model, &settings).expect("catch up");
