@@ -3,9 +3,8 @@
 //! damping is half the reference's (the ship file's `[roll_damping]`, the scenario otherwise
 //! the course-keeping one): on the latest recordings, held out, its loss and its roll error
 //! fall, and the update is kept only because it scores better there. (Small for CI: eight
-//! recordings of 300 s, six fitted, eight epochs: roll RMS −15 %. With 32 recordings and the
-//! defaults `shipcast train --from` cuts the roll RMS by 23 %, short of the 30 %:
-//! docs/hybrid.md.)
+//! recordings of 300 s, six fitted, eight epochs: roll RMS −16 %. With 32 recordings and the
+//! defaults `shipcast train --from` cuts the roll RMS by 33 %, the 30 %: docs/hybrid.md.)
 
 use std::path::{Path, PathBuf};
 
@@ -88,16 +87,16 @@ fn fine_tuning_on_a_ship_with_half_the_roll_damping_cuts_its_roll_error() {
     assert_eq!(out.held_out.len(), 2);
     assert_eq!(out.held_windows, 2);
     assert!(out.improved, "{:?} → {:?}", out.before, out.after);
-    // Measured at this size (shipcast train --from with the same settings): held-out loss
-    // 0.0541 → 0.0410, roll RMS 2.78° → 2.37° (−15 %); what must hold is a real gain in roll
-    // and that only a better model is kept.
+    // Measured at this size (the bundled model of 2026-12-18): held-out loss 0.0486 → 0.0364,
+    // roll RMS 2.59° → 2.17° (−16 %); what must hold is a real gain in roll and that only a
+    // better model is kept.
     assert!(
         out.after.loss < out.before.loss,
         "{:?} → {:?}",
         out.before,
         out.after
     );
-    assert!(after < 0.95 * before, "roll RMS {before} → {after}");
+    assert!(after < 0.9 * before, "roll RMS {before} → {after}");
     // The update is a loadable model that says what it was tuned on, without the stale
     // calibration.
     let d = tmp.path().join("updated");
