@@ -292,6 +292,7 @@ fn fine_tune(a: &TrainArgs, from: &Path) -> Result<()> {
 
 pub fn train(a: TrainArgs) -> Result<()> {
     use crate::workflow::{TrainFile, train_model};
+    crate::train::heap::keep_large_buffers_on_the_heap();
     if let Some(from) = &a.from {
         return fine_tune(&a, from);
     }
@@ -415,6 +416,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
 
 pub fn study(config: &Path, out: &Path) -> Result<()> {
     use crate::study::{Observer, Progress, StudyConfig};
+    crate::train::heap::keep_large_buffers_on_the_heap();
     struct Bar(ProgressBar);
     impl Observer for Bar {
         fn progress(&mut self, p: Progress) {
@@ -455,6 +457,7 @@ pub fn study(config: &Path, out: &Path) -> Result<()> {
 }
 
 pub fn bench_model() -> Result<()> {
+    crate::train::heap::keep_large_buffers_on_the_heap(); // as `train` runs
     let cfg = crate::model::bench::BenchConfig::default();
     let f = crate::model::bench::run(&cfg)?;
     println!("LSTM benchmark ({} threads, {}):", f.threads, f.isa);

@@ -7,5 +7,6 @@ pub mod checkpoint;
 pub mod dataset;
 pub mod finetune;
 pub mod fit;
+pub mod heap;
 pub mod hybrid;
 pub mod run;
