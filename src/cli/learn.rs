@@ -9,6 +9,8 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::train::finetune::FineTuneConfig;
+
 #[derive(Debug, Args)]
 pub struct TrainArgs {
     /// Training file (TOML: [data], [train], [ensemble], [baseline]).
@@ -36,19 +38,19 @@ pub struct TrainArgs {
 #[derive(Debug, Args)]
 pub struct FineTuneArgs {
     /// With --from: epochs at most.
-    #[arg(long, requires = "from", default_value_t = 40)]
+    #[arg(long, requires = "from", default_value_t = FineTuneConfig::default().epochs)]
     pub epochs: usize,
     /// With --from: Adam's learning rate.
-    #[arg(long, requires = "from", default_value_t = 3e-5)]
+    #[arg(long, requires = "from", default_value_t = FineTuneConfig::default().learning_rate)]
     pub learning_rate: f64,
     /// With --from: share of the recordings, the latest by data time, held out to score on.
-    #[arg(long, requires = "from", default_value_t = 0.25)]
+    #[arg(long, requires = "from", default_value_t = FineTuneConfig::default().holdout_fraction)]
     pub holdout: f64,
     /// With --from: windows the recordings are cut into (s).
-    #[arg(long, requires = "from", default_value_t = 360.0)]
+    #[arg(long, requires = "from", default_value_t = FineTuneConfig::default().window_s)]
     pub window_s: f64,
     /// With --from: seed of shuffling and dropout masks.
-    #[arg(long, requires = "from", default_value_t = 0)]
+    #[arg(long, requires = "from", default_value_t = FineTuneConfig::default().seed)]
     pub seed: u64,
 }
 
@@ -237,7 +239,7 @@ fn show_epoch(pb: &ProgressBar, e: &crate::train::fit::EpochReport) {
 
 /// `train --from MODEL`: the onboard update.
 fn fine_tune(a: &TrainArgs, from: &Path) -> Result<()> {
-    use crate::train::finetune::{FineTuneConfig, fine_tune};
+    use crate::train::finetune::fine_tune;
     let model = crate::model::dir::load(from)?;
     let voyages = crate::train::dataset::load_voyages(&[&a.voyages])?;
     let f = &a.fine_tune;
