@@ -10,11 +10,15 @@
 #
 #   FUZZ_SECONDS=240 scripts/faults/fuzz.sh          # seconds per target (default 240)
 #   FUZZ_TARGETS="model_loader gate" scripts/faults/fuzz.sh   # some targets only, in this order
+#   FUZZ_TIMEOUT=600 scripts/faults/fuzz.sh          # libFuzzer's per-input -timeout (default 20 s);
+#                                                    # it is wall clock: raise it when the run may
+#                                                    # be paused (SIGSTOP) for a benchmark
 #
 # Needs: rustup's nightly toolchain and `cargo install cargo-fuzz`.
 set -u
 cd "$(dirname "$0")/../../fuzz"
 SECS=${FUZZ_SECONDS:-240}
+TIMEOUT=${FUZZ_TIMEOUT:-20}
 TARGET_DIR=../target/fuzz
 export CARGO_BUILD_JOBS=1
 nice -n 19 cargo +nightly fuzz build -O -s none --target-dir "$TARGET_DIR" >/tmp/fuzz-build.log 2>&1 ||
@@ -28,10 +32,10 @@ for t in $TARGETS; do
   mkdir -p "$work"
   max_len=65536
   [ "$t" = model_loader ] && max_len=262144
-  log=/tmp/fuzz-$t.log
+  log=${FUZZ_LOG_DIR:-/tmp}/fuzz-$t.log
   t0=$(date +%s)
   if nice -n 19 cargo +nightly fuzz run -O -s none --target-dir "$TARGET_DIR" "$t" "$work" "corpus/$t" -- \
-      -max_total_time="$SECS" -max_len=$max_len -rss_limit_mb=2048 -timeout=20 -print_final_stats=1 \
+      -max_total_time="$SECS" -max_len=$max_len -rss_limit_mb=2048 -timeout="$TIMEOUT" -print_final_stats=1 \
       >"$log" 2>&1; then
     status=ok
   else

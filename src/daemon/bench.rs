@@ -49,8 +49,8 @@ pub struct TickFigures {
 }
 
 /// One closed-loop (N, H) cell: the nowcast step of the live ensemble, then an H-step
-/// [`ensemble::rollout_closed`] of a copy (per member: [`ensemble::rollout_chunks`], as the
-/// daemon) whose feed hands out precomputed inputs (the model's
+/// [`ensemble::rollout_closed`] of a copy (layer steps split by units, as the daemon) whose
+/// feed hands out precomputed inputs (the model's
 /// compute alone: the probe sampling from the outputs is the caller's). The peer is ONNX
 /// Runtime's step loop (`peers.py` `lstm_step`).
 #[derive(Debug, Clone, Serialize)]
@@ -570,31 +570,12 @@ fn closed_cell(
         let t0 = Instant::now();
         ensemble::step(&mut live, w, &xt[..s.input])?;
         let ahead = &xt[rows * s.input..];
-        // Step `h`'s inputs of the rows from `first` on (the daemon's per-member chunks).
-        let inputs = |first: usize| {
-            move |h: usize, _: &[f32], xs: &mut [f32]| {
-                let at = (h * rows + first) * s.input;
-                xs.copy_from_slice(&ahead[at..at + xs.len()]);
-                Ok(())
-            }
+        let mut inputs = |h: usize, _: &[f32], xs: &mut [f32]| {
+            let at = h * rows * s.input;
+            xs.copy_from_slice(&ahead[at..at + xs.len()]);
+            Ok(())
         };
-        let p = match ensemble::chunk_split(members).filter(|_| per_member) {
-            Some(half) => {
-                let (mut fa, mut fb) = (inputs(0), inputs(half));
-                let mut chunks = [
-                    ensemble::MemberChunk {
-                        members: 0..half,
-                        feed: &mut fa,
-                    },
-                    ensemble::MemberChunk {
-                        members: half..members,
-                        feed: &mut fb,
-                    },
-                ];
-                ensemble::rollout_chunks(&live, w, horizon, &mut chunks)?
-            }
-            None => ensemble::rollout_closed(&live, w, horizon, per_member, &mut inputs(0))?,
-        };
+        let p = ensemble::rollout_closed(&live, w, horizon, per_member, &mut inputs)?;
         std::hint::black_box(&p);
         if i >= 3 {
             times.push(t0.elapsed().as_secs_f64());

@@ -41,6 +41,10 @@ pub struct Prepared {
     packed: Vec<fused::PackedLayer>,
     /// `head.weightᵀ` padded to `[hp × outputs]` (zero rows past H).
     head_w_p: Vec<f32>,
+    /// Per layer from the second, for the open-loop rollout's whole-sequence input products
+    /// ([`rollout`]): `W_ihᵀ` packed as `[hp × 4·hp]` (gate blocks `hp` wide, zero past H),
+    /// the bias in the same blocks, and the layer's recurrence alone (input width 0).
+    by_layer: Vec<ByLayer>,
     /// How the fused layer steps use the two cores (default [`Split::Units`]).
     pub split: Split,
     /// The linear path of an `lstm_fir` model (hook: [`super::linear::advance`]).
@@ -82,6 +86,7 @@ impl Prepared {
                 m.resize(fused::padded(s.hidden) * s.outputs, 0.0);
                 m
             },
+            by_layer: (1..s.layers).map(|k| ByLayer::new(w, k)).collect(),
             split: Split::Units,
             linear: w.linear.as_ref().map(super::linear::PreparedLinear::new),
         }
@@ -90,6 +95,44 @@ impl Prepared {
     /// Padded hidden width of the fused kernel's state rows.
     fn hp(&self) -> usize {
         self.packed.first().map_or(self.spec.hidden, |l| l.hp())
+    }
+}
+
+/// One layer's weights for a whole sequence's input product ahead of its recurrence.
+#[derive(Debug, Clone)]
+struct ByLayer {
+    /// `W_ihᵀ` `[hp × 4·hp]`, packed for [`kernels::matmul_packed`].
+    w_ih: kernels::PackedB,
+    /// `b_ih + b_hh` `[4·hp]` in gate blocks.
+    bias: Vec<f32>,
+    /// `W_hh` alone (input width 0, zero bias): the step adds the precomputed products.
+    recurrence: fused::PackedLayer,
+}
+
+impl ByLayer {
+    fn new(w: &Weights, k: usize) -> Self {
+        let (hid, hp) = (w.spec.hidden, fused::padded(w.spec.hidden));
+        let (l, input) = (&w.layers[k], w.spec.layer_input(k));
+        debug_assert_eq!(
+            input, hid,
+            "layers from the second take the previous one's h"
+        );
+        let mut b = vec![0f32; hp * 4 * hp];
+        let mut bias = vec![0f32; 4 * hp];
+        for g in 0..4 {
+            for j in 0..hid {
+                let row = g * hid + j;
+                bias[g * hp + j] = l.b_ih[row] + l.b_hh[row];
+                for i in 0..input {
+                    b[i * 4 * hp + g * hp + j] = l.w_ih[row * input + i];
+                }
+            }
+        }
+        ByLayer {
+            w_ih: kernels::PackedB::new(&b, hp, 4 * hp),
+            bias,
+            recurrence: fused::PackedLayer::new(&[], &l.w_hh, &vec![0f32; 4 * hid], 0, hid),
+        }
     }
 }
 
@@ -320,8 +363,7 @@ fn check_pair(state: &EnsembleState, w: &Prepared, what: &str) -> Result<(), Mod
 struct Engine {
     n: usize,
     hp: usize,
-    /// How the layer steps use the two cores: the weights' [`Prepared::split`], or
-    /// [`Split::None`] for one chunk of members on one task ([`rollout_chunks`]).
+    /// How the layer steps use the two cores (the weights' [`Prepared::split`]).
     split: Split,
     /// Rows of layer 1: 1 (common to the members) or `n` (one per member).
     rows0: usize,
@@ -401,31 +443,40 @@ impl Engine {
         }
     }
 
+    /// Draws one step's masks into `masks`: each member's generator gives layer 1's mask,
+    /// then layer 2's, …: per member the order of `draw_masks` once per layer. Members split
+    /// over two tasks.
+    fn draw_masks(&mut self, rngs: &mut [ChaCha8Rng], w: &Prepared, mc: bool) {
+        let s = w.spec;
+        let (hid, hp, n) = (s.hidden, self.hp, self.n);
+        let ldm = s.layers * hp;
+        debug_assert!(mc);
+        let draw = |rngs: &mut [ChaCha8Rng], masks: &mut [f32]| {
+            for (r, mk) in rngs.iter_mut().zip(masks.chunks_mut(ldm)) {
+                for layer in mk.chunks_mut(hp) {
+                    fill_dropout_mask(r, s.dropout, &mut layer[..hid]);
+                }
+            }
+        };
+        if self.split != Split::None && n >= 8 && rayon::current_num_threads() > 1 {
+            let half = n / 2;
+            let (r1, r2) = rngs.split_at_mut(half);
+            let (m1, m2) = self.masks.split_at_mut(half * ldm);
+            kernels::pair::join(|| draw(r1, m1), || draw(r2, m2));
+        } else {
+            draw(rngs, &mut self.masks);
+        }
+    }
+
     /// One step with inputs `x` (`[rows0 × input]`): the members' outputs into `y`
     /// (`[n × outputs]`). Masks come from `rngs` in the order of [`step_reference`].
     fn step(&mut self, rngs: &mut [ChaCha8Rng], w: &Prepared, mc: bool, x: &[f32], y: &mut [f32]) {
         let s = w.spec;
-        let (hid, hp, n, o) = (s.hidden, self.hp, self.n, s.outputs);
+        let (hp, n, o) = (self.hp, self.n, s.outputs);
         let ldm = s.layers * hp;
         if mc && !(self.hold && self.drawn) {
             self.drawn = true;
-            // Each member's generator gives layer 1's mask, then layer 2's, …: per member the
-            // order of `draw_masks` once per layer. Members split over two tasks.
-            let draw = |rngs: &mut [ChaCha8Rng], masks: &mut [f32]| {
-                for (r, mk) in rngs.iter_mut().zip(masks.chunks_mut(ldm)) {
-                    for layer in mk.chunks_mut(hp) {
-                        fill_dropout_mask(r, s.dropout, &mut layer[..hid]);
-                    }
-                }
-            };
-            if self.split != Split::None && n >= 8 && rayon::current_num_threads() > 1 {
-                let half = n / 2;
-                let (r1, r2) = rngs.split_at_mut(half);
-                let (m1, m2) = self.masks.split_at_mut(half * ldm);
-                rayon::join(|| draw(r1, m1), || draw(r2, m2));
-            } else {
-                draw(rngs, &mut self.masks);
-            }
+            self.draw_masks(rngs, w, mc);
         }
         let split0 = if self.rows0 == 1 {
             Split::None
@@ -713,20 +764,16 @@ pub fn rollout(
         )));
     }
     let (n, o) = (state.members, s.outputs);
-    let mut rngs = state.rngs.clone();
-    let mc = state.monte_carlo();
-    let mut e = Engine::new(state, w, false);
-    e.hold = state.rollout_masks == RolloutMasks::Held;
+    let mut y = by_layer(state, w, x, steps);
+    let mut linear = state.linear.clone();
     let mut mean = vec![0f32; steps * o];
     let mut std = vec![0f32; steps * o];
-    let mut y = vec![0f32; n * o];
-    let mut linear = state.linear.clone();
     for t in 0..steps {
         let x_t = &x[t * s.input..(t + 1) * s.input];
-        e.step(&mut rngs, w, mc, x_t, &mut y);
-        super::linear::advance(&mut linear, w.linear.as_ref(), x_t, n, &mut y)?;
+        let y_t = &mut y[t * n * o..(t + 1) * n * o];
+        super::linear::advance(&mut linear, w.linear.as_ref(), x_t, n, y_t)?;
         summarise(
-            &y,
+            y_t,
             n,
             &mut mean[t * o..(t + 1) * o],
             &mut std[t * o..(t + 1) * o],
@@ -738,6 +785,115 @@ pub fn rollout(
         mean,
         std,
     })
+}
+
+/// The LSTM part of [`rollout`], layer after layer over the whole sequence (the inputs are all
+/// known, so nothing of a layer waits for the layers above): layer 1 (common to the members)
+/// steps through the sequence; then for each further layer its input products of every step
+/// and member are one large product ([`kernels::matmul_packed`]) and only the recurrence
+/// (`W_hh`, 1 MB at 3×250, which then stays in each core's L2) runs step by step; the head is
+/// one product at the end. The masks are drawn first, in [`Engine::step`]'s order, so the
+/// result equals stepping the members one step at a time up to float summation order.
+/// Returns every member's outputs `[steps × members × outputs]` without the linear path.
+fn by_layer(state: &EnsembleState, w: &Prepared, x: &[f32], steps: usize) -> Vec<f32> {
+    let s = w.spec;
+    let (n, o, layers) = (state.members, s.outputs, s.layers);
+    let mc = state.monte_carlo();
+    let mut e = Engine::new(state, w, false);
+    let hp = e.hp;
+    let ldm = layers * hp;
+    // The masks of every step (one set when they are held), member-major per step as drawn
+    // by `Engine::step`.
+    let held = state.rollout_masks == RolloutMasks::Held;
+    let draws = if !mc {
+        0
+    } else if held {
+        1
+    } else {
+        steps
+    };
+    let mut masks = vec![0f32; draws * n * ldm];
+    let mut rngs = state.rngs.clone();
+    for d in 0..draws {
+        e.draw_masks(&mut rngs, w, mc);
+        masks[d * n * ldm..(d + 1) * n * ldm].copy_from_slice(&e.masks);
+    }
+    let mask_at = |t: usize, k: usize| -> Option<&[f32]> {
+        mc.then(|| &masks[(if held { 0 } else { t }) * n * ldm + k * hp..])
+    };
+    // Layer 1, common: its h of every step, then each member's input to layer 2.
+    let mut xs = vec![0f32; steps * n * hp];
+    for t in 0..steps {
+        fused::layer_step(
+            &w.packed[0],
+            fused::LayerIo {
+                x: &x[t * s.input..(t + 1) * s.input],
+                ldx: s.input,
+                h_prev: &e.h[0],
+                c: &mut e.c[0],
+                h_out: &mut e.h_next[0],
+                mask: None,
+                ldm,
+                x_next: None,
+                pre: None,
+                act: None,
+                tanh_c: None,
+            },
+            1,
+            Split::None,
+        );
+        std::mem::swap(&mut e.h[0], &mut e.h_next[0]);
+        let h0 = &e.h[0][..hp];
+        for m in 0..n {
+            let row = &mut xs[(t * n + m) * hp..(t * n + m + 1) * hp];
+            match mask_at(t, 0) {
+                Some(mk) => row
+                    .iter_mut()
+                    .zip(h0.iter().zip(&mk[m * ldm..m * ldm + hp]))
+                    .for_each(|(v, (a, b))| *v = a * b),
+                None => row.copy_from_slice(h0),
+            }
+        }
+    }
+    let rows = steps * n;
+    let mut pre = vec![0f32; rows * 4 * hp];
+    let mut xs_next = vec![0f32; rows * hp];
+    for k in 1..layers {
+        let bl = &w.by_layer[k - 1];
+        for r in pre.chunks_exact_mut(4 * hp) {
+            r.copy_from_slice(&bl.bias);
+        }
+        kernels::matmul_packed(&mut pre, &xs, &bl.w_ih, rows, true);
+        for t in 0..steps {
+            let (a, b) = (t * n * hp, (t + 1) * n * hp);
+            fused::layer_step(
+                &bl.recurrence,
+                fused::LayerIo {
+                    x: &[],
+                    ldx: 0,
+                    h_prev: &e.h[k],
+                    c: &mut e.c[k],
+                    h_out: &mut e.h_next[k],
+                    mask: mask_at(t, k),
+                    ldm,
+                    x_next: Some(&mut xs_next[a..b]),
+                    pre: Some(&pre[4 * a..4 * b]),
+                    act: None,
+                    tanh_c: None,
+                },
+                n,
+                w.split,
+            );
+            std::mem::swap(&mut e.h[k], &mut e.h_next[k]);
+        }
+        std::mem::swap(&mut xs, &mut xs_next);
+    }
+    let mut y = vec![0f32; rows * o];
+    for r in y.chunks_exact_mut(o) {
+        r.copy_from_slice(&w.head_b);
+    }
+    kernels::matmul_acc_par(&mut y, &xs, &w.head_w_p, rows, hp, o);
+    y
 }
 
 /// A forecast with every member's trajectory: the members' mean and std per step (as
@@ -782,79 +938,9 @@ pub fn rollout_closed(
     Ok(member_prediction(ys, n, steps, w.spec.outputs))
 }
 
-/// One chunk of the members for [`rollout_chunks`]: its members and its feed (as
-/// [`rollout_closed`]'s, for these members only: `y_prev` is `[members.len() × outputs]`, `x`
-/// `[members.len() × input]`).
-pub struct MemberChunk<'a> {
-    pub members: Range<usize>,
-    #[allow(clippy::type_complexity)]
-    pub feed: &'a mut (dyn FnMut(usize, &[f32], &mut [f32]) -> Result<(), ModelError> + Send),
-}
-
-/// [`rollout_closed`] per member (layer 1 per member), the members in `chunks` (in order,
-/// together all of them) that roll forward independently: two chunks run on two tasks for the
-/// whole rollout, each on one core (one join per rollout instead of several per step, so a
-/// core taken by another process for a while delays one chunk by that while, not every step).
-/// Each member's outputs are those of [`rollout_closed`] with the same inputs (its masks come
-/// from its own generator; its rows are computed alone).
-pub fn rollout_chunks(
-    state: &EnsembleState,
-    w: &Prepared,
-    steps: usize,
-    chunks: &mut [MemberChunk<'_>],
-) -> Result<MemberPrediction, ModelError> {
-    check_pair(state, w, "rollout_chunks")?;
-    let (n, o) = (state.members, w.spec.outputs);
-    let mut next = 0;
-    for c in chunks.iter() {
-        if c.members.start != next || c.members.is_empty() {
-            return Err(ModelError::Input(format!(
-                "rollout_chunks: chunk {:?} does not follow member {next} (members 0..{n})",
-                c.members
-            )));
-        }
-        next = c.members.end;
-    }
-    if next != n {
-        return Err(ModelError::Input(format!(
-            "rollout_chunks: the chunks end at member {next}, the ensemble has {n}"
-        )));
-    }
-    let run = |c: &mut MemberChunk<'_>, split: Split| {
-        run_chunk(
-            state,
-            w,
-            steps,
-            true,
-            c.members.clone(),
-            split,
-            &mut *c.feed,
-        )
-    };
-    let parts: Vec<Vec<f32>> = match chunks {
-        [a, b] if rayon::current_num_threads() > 1 => {
-            let (ya, yb) = rayon::join(|| run(a, Split::None), || run(b, Split::None));
-            vec![ya?, yb?]
-        }
-        _ => chunks
-            .iter_mut()
-            .map(|c| run(c, w.split))
-            .collect::<Result<_, _>>()?,
-    };
-    // Interleave the chunks' `[steps × members × outputs]` into the ensemble's.
-    let mut ys = vec![0f32; steps * n * o];
-    for (c, y) in chunks.iter().zip(&parts) {
-        let len = c.members.len() * o;
-        for t in 0..steps {
-            let at = (t * n + c.members.start) * o;
-            ys[at..at + len].copy_from_slice(&y[t * len..(t + 1) * len]);
-        }
-    }
-    Ok(member_prediction(ys, n, steps, o))
-}
-
-/// Where a per-member rollout of `members` splits into two chunks for [`rollout_chunks`]
-/// (`None`: one chunk): at half, from 8 members on, when rayon has two threads.
+/// Where the per-member work of a closed-loop rollout of `members` beside the LSTM (the
+/// tracks and their probes: `daemon::tick::closed_loop`) splits over the two cores (`None`:
+/// not split): at half, from 8 members on, when rayon has two threads.
 pub fn chunk_split(members: usize) -> Option<usize> {
     (members >= 8 && rayon::current_num_threads() > 1).then_some(members / 2)
 }

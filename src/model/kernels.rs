@@ -9,6 +9,7 @@
 //! always the same. Owns no model logic: callers pass row-major slices and sizes.
 
 pub mod fused;
+pub mod pair;
 mod simd;
 
 use simd::Simd;
@@ -243,17 +244,17 @@ impl PackedB {
 
 /// `out[m×n] += a[m×k] · b` for a [`PackedB`] `b`; each element sums its `k` products in
 /// order (as [`matmul_acc`]), so the result does not depend on `par`. With `par` (and two
-/// rayon threads) the panels split over two tasks: each core reads half of `b`, which then
+/// rayon threads) the panels split over two tasks ([`pair::join`]): each core reads half of `b`, which then
 /// stays in its L2 from one call to the next (the backward recurrence's `W_hh`).
 pub fn matmul_packed(out: &mut [f32], a: &[f32], b: &PackedB, m: usize, par: bool) {
     assert!(out.len() >= m * b.n && a.len() >= m * b.k);
     let panels = b.n.div_ceil(b.width);
     let o = OutPtr(out.as_mut_ptr());
     // SAFETY (all): sizes asserted above, `b.isa` detected on this CPU; two tasks write
-    // disjoint columns (panels) of `out`, which outlives `rayon::join`.
+    // disjoint columns (panels) of `out`, which outlives `pair::join`.
     let run = |p0, p1| unsafe { matmul_packed_isa(&o, a, b, m, p0, p1) };
     if par && panels >= 2 && rayon::current_num_threads() > 1 {
-        rayon::join(|| run(0, panels / 2), || run(panels / 2, panels));
+        pair::join(|| run(0, panels / 2), || run(panels / 2, panels));
     } else {
         run(0, panels);
     }
@@ -314,13 +315,41 @@ unsafe fn matmul_packed_simd<V: Simd, const MR: usize>(
     p0: usize,
     p1: usize,
 ) {
+    debug_assert_eq!(b.width, 4 * V::L);
+    // Rows in chunks of `MC` (whole row blocks), each chunk through every panel: a chunk of
+    // `a` stays in L2 while the panels pass, instead of all of `a` streaming once per panel.
+    let mc = MC_ROWS / MR * MR;
+    for c0 in (0..m).step_by(mc) {
+        let cm = mc.min(m - c0);
+        for p in p0..p1 {
+            // SAFETY: forwarded from the caller.
+            unsafe { panel_rows::<V, MR>(out, a, b, c0, cm, p) };
+        }
+    }
+}
+
+/// Rows of `a` per chunk in [`matmul_packed_simd`]: 120 rows of 256 floats are 120 KB.
+const MC_ROWS: usize = 120;
+
+/// Rows `c0..c0 + cm` of `out` for panel `p` of `b`, in row blocks of at most `MR`.
+///
+/// # Safety
+/// As [`matmul_packed_simd`].
+#[inline(always)]
+unsafe fn panel_rows<V: Simd, const MR: usize>(
+    out: *mut f32,
+    a: &[f32],
+    b: &PackedB,
+    c0: usize,
+    cm: usize,
+    p: usize,
+) {
     let (k, n, w) = (b.k, b.n, b.width);
-    debug_assert_eq!(w, 4 * V::L);
-    for p in p0..p1 {
+    {
         let j0 = p * w;
         let cols = w.min(n - j0);
         let panel = b.data[p * k * w..].as_ptr();
-        for (i0, len) in blocks(m, MR) {
+        for (i0, len) in blocks(cm, MR).map(|(i, l)| (c0 + i, l)) {
             // SAFETY: rows i0..i0+len of `a` and `out`, panel p of `b` (the caller's
             // contract); the scratch holds MR·4L ≤ 6·64 floats.
             unsafe {
@@ -348,7 +377,7 @@ unsafe fn matmul_packed_simd<V: Simd, const MR: usize>(
     }
 }
 
-/// [`matmul_acc`] with the rows of `out` split over two rayon tasks when the product is large
+/// [`matmul_acc`] with the rows of `out` split over two tasks ([`pair::join`]) when the product is large
 /// enough to pay for it. Each output element is computed by one task in the same order, so the
 /// result does not depend on the split.
 pub fn matmul_acc_par(out: &mut [f32], a: &[f32], b: &[f32], m: usize, k: usize, n: usize) {
@@ -357,7 +386,7 @@ pub fn matmul_acc_par(out: &mut [f32], a: &[f32], b: &[f32], m: usize, k: usize,
         let top = (m / 2).div_ceil(4) * 4;
         let (o1, o2) = out[..m * n].split_at_mut(top * n);
         let (a1, a2) = a[..m * k].split_at(top * k);
-        rayon::join(
+        pair::join(
             || matmul_acc(o1, a1, b, top, k, n),
             || matmul_acc(o2, a2, b, m - top, k, n),
         );

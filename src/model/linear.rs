@@ -444,10 +444,7 @@ mod tests {
 
     #[test]
     fn rollouts_and_keyframes_carry_the_history() {
-        use crate::model::ensemble::{
-            EnsembleState, MemberChunk, Mode, Prepared, rollout, rollout_chunks, rollout_closed,
-            run,
-        };
+        use crate::model::ensemble::{EnsembleState, Mode, Prepared, rollout, rollout_closed, run};
         let (w, _, x) = hybrid(false);
         let p = Prepared::new(&w);
         let k = 3;
@@ -473,22 +470,6 @@ mod tests {
         };
         let c = rollout_closed(&thawed, &p, 20, true, &mut feed).unwrap();
         for (u, v) in a.mean.iter().zip(&c.summary.mean) {
-            assert!((u - v).abs() < 1e-5, "{u} vs {v}");
-        }
-        // In two chunks of members each chunk carries its members' history.
-        let (mut fa, mut fb) = (feed, feed);
-        let mut chunks = [
-            MemberChunk {
-                members: 0..1,
-                feed: &mut fa,
-            },
-            MemberChunk {
-                members: 1..4,
-                feed: &mut fb,
-            },
-        ];
-        let e = rollout_chunks(&thawed, &p, 20, &mut chunks).unwrap();
-        for (u, v) in c.y.iter().zip(&e.y) {
             assert!((u - v).abs() < 1e-5, "{u} vs {v}");
         }
         // Without the history the forecast differs: it is part of the state.

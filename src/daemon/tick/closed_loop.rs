@@ -3,16 +3,16 @@
 //! velocity, and yaw or yaw rate) move the ship from the live pose ([`PredictedTrack`]): per
 //! member, each along its own track (layer 1 then runs per member), or one track from the
 //! ensemble mean (layer 1 shared). The probes are sampled with per-component phasors along
-//! the tracks ([`PathSampler`]). Per-member tracks of 8 members or more roll forward in two
-//! chunks of members, one per core, each with its own tracks and sampler, joined once per tick
-//! ([`ensemble::rollout_chunks`]): a core that another process takes for a while then costs
-//! the tick that while, not a wait at every step's join.
+//! the tracks ([`PathSampler`]). The LSTM's layer steps split over the two cores by units
+//! (`kernels::pair`); per-member tracks of 8 members or more are stepped and sampled in two
+//! halves of the members, one per core, each with its own tracks and sampler.
 
 use super::{HorizonFrame, Model};
 use crate::features::Outputs;
 use crate::frame::{Pose, PredictedTrack, YawForm};
 use crate::model::ModelError;
 use crate::model::ensemble::{self, EnsembleState, Prediction};
+use crate::model::kernels::pair;
 use crate::probes::PathSampler;
 use crate::waves::WaveField;
 
@@ -126,24 +126,21 @@ pub fn rollout(
     };
     let halves = ensemble::chunk_split(n).filter(|_| per_member);
     let (ahead, parts) = if let Some(half) = halves {
-        // Per-member tracks: the members in two chunks, each rolled forward on its own core
-        // with its own tracks and sampler (`ensemble::rollout_chunks`).
+        // Per-member tracks: one rollout over all members (its layer steps split over the two
+        // cores by units), each step's inputs sampled in two halves of the members, one per
+        // core, each half with its own tracks and sampler.
         let (mut a, mut b) = (part(0..half), part(half..n));
-        let (mut fa, mut fb) = (
-            |h: usize, y: &[f32], x: &mut [f32]| feed(&mut a, h, y, x),
-            |h: usize, y: &[f32], x: &mut [f32]| feed(&mut b, h, y, x),
-        );
-        let mut chunks = [
-            ensemble::MemberChunk {
-                members: 0..half,
-                feed: &mut fa,
-            },
-            ensemble::MemberChunk {
-                members: half..n,
-                feed: &mut fb,
-            },
-        ];
-        let ahead = ensemble::rollout_chunks(ensemble, &model.prepared, horizon, &mut chunks)?;
+        let ahead =
+            ensemble::rollout_closed(ensemble, &model.prepared, horizon, true, &mut |h, y, x| {
+                let (ya, yb) = if h == 0 {
+                    (&[][..], &[][..])
+                } else {
+                    y.split_at(half * o)
+                };
+                let (xa, xb) = x.split_at_mut(half * k);
+                let (ra, rb) = pair::join(|| feed(&mut a, h, ya, xa), || feed(&mut b, h, yb, xb));
+                ra.and(rb)
+            })?;
         (ahead, vec![a, b])
     } else {
         let mut one = part(0..count);

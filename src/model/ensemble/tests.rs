@@ -118,44 +118,6 @@ fn closed_rollout_with_precomputed_inputs_equals_rollout_and_run() {
             close(&got.summary.std, &reference.std, "std");
             close(&got.summary.mean, &slow.mean, "mean vs run");
         }
-        // Per member in two chunks (two tasks): the same members' outputs.
-        let (ref_y, ahead) = (&ref_y, ahead);
-        let copy_ahead = |first: usize| {
-            move |h: usize, y_prev: &[f32], xs: &mut [f32]| {
-                assert_eq!(y_prev.len(), if h == 0 { 0 } else { xs.len() / 5 * 6 });
-                if h > 0 {
-                    let at = (h - 1) * n * 6 + first * 6;
-                    close(y_prev, &ref_y[at..at + y_prev.len()], "chunk y_prev");
-                }
-                for row in xs.chunks_mut(5) {
-                    row.copy_from_slice(&ahead[h * 5..(h + 1) * 5]);
-                }
-                Ok(())
-            }
-        };
-        let (mut fa, mut fb) = (copy_ahead(0), copy_ahead(3));
-        let mut chunks = [
-            MemberChunk {
-                members: 0..3,
-                feed: &mut fa,
-            },
-            MemberChunk {
-                members: 3..n,
-                feed: &mut fb,
-            },
-        ];
-        let got = rollout_chunks(&live, &w, steps, &mut chunks).unwrap();
-        assert_eq!(live, before, "rollout_chunks must not touch the live state");
-        close(&got.y, ref_y, "chunks' members' outputs");
-        close(&got.summary.mean, &slow.mean, "chunks' mean");
-        close(&got.summary.std, &slow.std, "chunks' std");
-        // Chunks that leave a member out, or overlap, are refused.
-        let mut bad = [MemberChunk {
-            members: 0..n - 1,
-            feed: &mut fa,
-        }];
-        let e = rollout_chunks(&live, &w, steps, &mut bad).unwrap_err();
-        assert!(e.to_string().contains("end at member 6"), "{e}");
     }
 }
 
@@ -229,28 +191,6 @@ fn fused_paths_equal_the_reference_at_production_size() {
             close(&got.y, &ref_y, "closed members' outputs");
             close(&got.summary.std, &reference.std, "closed std");
         }
-        let copy_ahead = || {
-            |h: usize, _: &[f32], xs: &mut [f32]| {
-                for row in xs.chunks_mut(i) {
-                    row.copy_from_slice(&ahead[h * i..(h + 1) * i]);
-                }
-                Ok(())
-            }
-        };
-        let (mut fa, mut fb) = (copy_ahead(), copy_ahead());
-        let mut chunks = [
-            MemberChunk {
-                members: 0..6,
-                feed: &mut fa,
-            },
-            MemberChunk {
-                members: 6..n,
-                feed: &mut fb,
-            },
-        ];
-        let got = rollout_chunks(&fast, &w, steps, &mut chunks).unwrap();
-        close(&got.y, &ref_y, "chunks' members' outputs");
-        close(&got.summary.std, &reference.std, "chunks' std");
     }
 }
 

@@ -12,14 +12,14 @@
 //! exactly 0, so the state buffers can use the padded width `hp` as their row stride.
 //!
 //! The loop runs panels outer and row blocks inner (a panel, 64 KB at 3×250 on AVX2, stays in L2
-//! while every row block uses it). Rows can be split over two rayon tasks by units (each core
+//! while every row block uses it). Rows can be split over two tasks ([`super::pair`]) by units (each core
 //! reads half the weights) or by rows ([`Split`]). Each output element is computed by one task
 //! in one fixed order, so the result does not depend on the split. Owns no model logic.
 
 #[cfg(target_arch = "x86_64")]
 use super::simd::{Avx2, Avx512};
 use super::simd::{Portable, Simd, rank1_updates, sigmoid_v, tanh_v};
-use super::{Isa, blocks, isa};
+use super::{Isa, blocks, isa, pair};
 
 /// Weights of one LSTM layer in the micro-kernel's layout (see the module doc).
 #[derive(Debug, Clone)]
@@ -175,7 +175,7 @@ struct Args {
 }
 
 // SAFETY: the pointers come from the borrows of one `layer_step` call, which outlive the
-// tasks (rayon::join returns before the borrows end); the tasks write disjoint elements.
+// tasks (`pair::join` returns before the borrows end); the tasks write disjoint elements.
 unsafe impl Send for Args {}
 unsafe impl Sync for Args {}
 
@@ -232,7 +232,7 @@ pub fn layer_step(layer: &PackedLayer, io: LayerIo<'_>, rows: usize, split: Spli
         Split::Units if np >= 2 => {
             let half = np / 2;
             // SAFETY (both): bounds asserted above; the two tasks write disjoint panels.
-            rayon::join(
+            pair::join(
                 || unsafe { run(layer.isa, &a, 0, rows, 0, half) },
                 || unsafe { run(layer.isa, &a, 0, rows, half, np) },
             );
@@ -240,7 +240,7 @@ pub fn layer_step(layer: &PackedLayer, io: LayerIo<'_>, rows: usize, split: Spli
         Split::Rows if rows >= 2 => {
             let half = rows / 2;
             // SAFETY (both): bounds asserted above; the two tasks write disjoint rows.
-            rayon::join(
+            pair::join(
                 || unsafe { run(layer.isa, &a, 0, half, 0, np) },
                 || unsafe { run(layer.isa, &a, half, rows, 0, np) },
             );
