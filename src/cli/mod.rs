@@ -206,6 +206,11 @@ pub enum Command {
         /// the window (docs/radar.md: the zone covered no forecast at 60 s, every one at 80 s).
         #[arg(long)]
         radar_window_s: Option<f64>,
+        /// With --source radar: an ideal radar (no shadowing, no tilt modulation, no noise:
+        /// the elevation itself in every cell), to see what the inversion and the horizon lose
+        /// on their own, apart from the radar's imperfections.
+        #[arg(long)]
+        radar_ideal: bool,
     },
 }
 
@@ -308,6 +313,7 @@ fn run(cli: Cli) -> Result<()> {
             model,
             source,
             radar_window_s,
+            radar_ideal,
             ..
         } => reconstruct::forecast_skill(
             &scenario,
@@ -317,6 +323,7 @@ fn run(cli: Cli) -> Result<()> {
             duration,
             source,
             radar_window_s,
+            radar_ideal,
         ),
         Command::ReconstructCheck { out, seeds, .. } => reconstruct::check(&out, seeds),
         Command::Bench(BenchCommand::Model) => learn::bench_model(),

@@ -23,6 +23,7 @@ pub enum Source {
 }
 
 /// The forecast-skill report of `--forecast-skill`: the table and the zone's figures on stdout.
+#[allow(clippy::too_many_arguments)] // the command's flags, one each
 pub fn forecast_skill(
     scenario: &Path,
     model: &Path,
@@ -31,10 +32,15 @@ pub fn forecast_skill(
     duration: f64,
     source: Source,
     radar_window_s: Option<f64>,
+    radar_ideal: bool,
 ) -> Result<()> {
     let mut feed = crate::daemon::radar_feed::RadarFeedConfig::default();
     if let Some(w) = radar_window_s {
         feed.inversion.window_s = w;
+    }
+    let mut radar = crate::waves::radar::RadarConfig::default();
+    if radar_ideal {
+        (radar.shadowing, radar.tilt, radar.noise) = (false, false, 0.0);
     }
     let r = match source {
         Source::Sensor => {
@@ -46,7 +52,7 @@ pub fn forecast_skill(
             out,
             voyages,
             duration,
-            &crate::waves::radar::RadarConfig::default(),
+            &radar,
             &feed,
         )?,
     };
