@@ -277,7 +277,7 @@ mod tests {
     fn per_member_tracks_of_equal_members_are_the_mean_track() {
         let model = crate::daemon::bench::synthetic_model(27).expect("model");
         let field = sea();
-        // 9 members: the tracks are stepped in two chunks (one per core), 4 + 5.
+        // 9 members: the tracks are stepped and sampled in two halves (one per core), 4 + 5.
         let per = run(
             &model,
             &settings(9, HorizonFrame::ClosedLoop, false),
