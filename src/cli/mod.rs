@@ -206,11 +206,12 @@ pub enum Command {
         /// the window (docs/radar.md: the zone covered no forecast at 60 s, every one at 80 s).
         #[arg(long)]
         radar_window_s: Option<f64>,
-        /// With --source radar: an ideal radar (no shadowing, no tilt modulation, no noise:
-        /// the elevation itself in every cell), to see what the inversion and the horizon lose
-        /// on their own, apart from the radar's imperfections.
-        #[arg(long)]
-        radar_ideal: bool,
+        /// With --source radar: imperfections of the radar switched off (comma-separated:
+        /// shadowing, tilt, noise), to see what each costs; all three off is an ideal radar
+        /// (the elevation itself in every cell): what the inversion and the horizon lose on
+        /// their own. Example: --radar-off shadowing,tilt,noise
+        #[arg(long, value_enum, value_delimiter = ',')]
+        radar_off: Vec<reconstruct::Imperfection>,
     },
 }
 
@@ -313,7 +314,7 @@ fn run(cli: Cli) -> Result<()> {
             model,
             source,
             radar_window_s,
-            radar_ideal,
+            radar_off,
             ..
         } => reconstruct::forecast_skill(
             &scenario,
@@ -323,7 +324,7 @@ fn run(cli: Cli) -> Result<()> {
             duration,
             source,
             radar_window_s,
-            radar_ideal,
+            &radar_off,
         ),
         Command::ReconstructCheck { out, seeds, .. } => reconstruct::check(&out, seeds),
         Command::Bench(BenchCommand::Model) => learn::bench_model(),

@@ -22,6 +22,17 @@ pub enum Source {
     Radar,
 }
 
+/// A radar imperfection that `--radar-off` switches off ([`crate::waves::radar::RadarConfig`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Imperfection {
+    /// Geometric shadowing behind nearer crests.
+    Shadowing,
+    /// Tilt modulation (the return follows the slope along the look direction, not η).
+    Tilt,
+    /// Additive noise.
+    Noise,
+}
+
 /// The forecast-skill report of `--forecast-skill`: the table and the zone's figures on stdout.
 #[allow(clippy::too_many_arguments)] // the command's flags, one each
 pub fn forecast_skill(
@@ -32,15 +43,19 @@ pub fn forecast_skill(
     duration: f64,
     source: Source,
     radar_window_s: Option<f64>,
-    radar_ideal: bool,
+    radar_off: &[Imperfection],
 ) -> Result<()> {
     let mut feed = crate::daemon::radar_feed::RadarFeedConfig::default();
     if let Some(w) = radar_window_s {
         feed.inversion.window_s = w;
     }
     let mut radar = crate::waves::radar::RadarConfig::default();
-    if radar_ideal {
-        (radar.shadowing, radar.tilt, radar.noise) = (false, false, 0.0);
+    for off in radar_off {
+        match off {
+            Imperfection::Shadowing => radar.shadowing = false,
+            Imperfection::Tilt => radar.tilt = false,
+            Imperfection::Noise => radar.noise = 0.0,
+        }
     }
     let r = match source {
         Source::Sensor => {
