@@ -62,13 +62,7 @@ pub fn forecast_skill(
             crate::daemon::horizon::reconstructed::report(scenario, model, out, voyages, duration)?
         }
         Source::Radar => crate::daemon::horizon::radar::report(
-            scenario,
-            model,
-            out,
-            voyages,
-            duration,
-            &radar,
-            &feed,
+            scenario, model, out, voyages, duration, &radar, &feed,
         )?,
     };
     println!(

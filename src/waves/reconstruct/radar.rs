@@ -15,8 +15,13 @@
 //!    returned cell is an observation:
 //!    for an elevation radar ([`ReturnKind::Elevation`]) of `η` itself; for a tilt-modulated one
 //!    ([`ReturnKind::Tilt`]) only the lit cells (value > 0), each of the slope along the look
-//!    direction, `η_r ≈ (v − sin ε) / cos ε` with `tan ε = h / r` (the linearised tilt model of
-//!    [`crate::waves::radar`]: `v = max(0, η_r cos ε + sin ε)` to first order in slope). Dark
+//!    direction less a term of the elevation, `(v − sin ε) / cos ε ≈ η_r − η cos²ε / r` with
+//!    `tan ε = h / r`: the tilt model of [`crate::waves::radar`] is `v = max(0, η_r cos ε' +
+//!    sin ε')/|N|` with the cell's own grazing angle, `tan ε' = (h − η)/r`, and to first order
+//!    in `η` and the slope `sin ε' ≈ sin ε − η cos³ε / r`. (Without the `η` term, at 300 m from
+//!    a 25 m antenna a 3 m crest shifts the observed slope by 0.01, a quarter of a long wave's
+//!    slope; with it the roll forecast's skill rose from 0.29 to 0.78 of the true sea's at its
+//!    worst lead, docs/radar.md.) Dark
 //!    (value ≤ 0) and shadowed cells are left out: they say only that the slope is below
 //!    `−tan ε`, an inequality a least-squares fit cannot use.
 //! 2. A random subsample (seeded) of at most `max_samples` observations, so the normal
@@ -445,6 +450,9 @@ struct Obs {
     y: f64,
     /// `None` for elevation; `Some(azimuth)` for the slope along it.
     slope_along: Option<f64>,
+    /// The coefficient of `η` itself in the operator: 1 for an elevation; for a tilt return
+    /// `−cos²ε / r` (module doc, step 1).
+    eta_coef: f64,
     value: f64,
 }
 
@@ -508,6 +516,7 @@ pub fn invert<S: Borrow<Sweep>>(
                         x,
                         y,
                         slope_along: None,
+                        eta_coef: 1.0,
                         value: v,
                     },
                     ReturnKind::Tilt => {
@@ -520,6 +529,7 @@ pub fn invert<S: Borrow<Sweep>>(
                             x,
                             y,
                             slope_along: Some(ray.azimuth),
+                            eta_coef: -eps.cos().powi(2) / r,
                             value: (v - eps.sin()) / eps.cos(),
                         }
                     }
@@ -568,18 +578,19 @@ pub fn invert<S: Borrow<Sweep>>(
         y[i] = o.value;
         let (dx, dy, tau) = (o.x - anchor[0], o.y - anchor[1], o.t - t_now);
         let look = o.slope_along.map(f64::sin_cos);
+        let e = o.eta_coef;
         let mut col = ht.column_mut(i);
         for (n, &(w, k, c, s)) in comps.iter().enumerate() {
             let (sp, cp) = (w * tau - k * (dx * c + dy * s)).sin_cos();
             match look {
                 None => {
-                    col[2 * n] = cp;
-                    col[2 * n + 1] = sp;
+                    col[2 * n] = e * cp;
+                    col[2 * n + 1] = e * sp;
                 }
                 Some((sa, ca)) => {
                     let kappa = k * (c * ca + s * sa);
-                    col[2 * n] = kappa * sp;
-                    col[2 * n + 1] = -kappa * cp;
+                    col[2 * n] = kappa * sp + e * cp;
+                    col[2 * n + 1] = -kappa * cp + e * sp;
                 }
             }
         }

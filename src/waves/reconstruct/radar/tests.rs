@@ -377,3 +377,49 @@ fn measure_ss7_course_keeping() {
         }
     }
 }
+
+/// A lit cell observes `η_r − η cos²ε / r`, not the slope alone (the grazing angle is the
+/// cell's own, `tan ε' = (h − η)/r`): on one long, steep wave seen by a noise-free, unshadowed
+/// tilt radar, with the wave's own component on the inversion's grid, the fit recovers the
+/// elevation at the CG: measured 0.2 % of the wave's RMS. Without the `η` term (the operator as
+/// first written) the error was 7.4 %, measured.
+#[test]
+fn the_tilt_operator_takes_the_cells_own_grazing_angle() {
+    let (omega, amplitude) = (0.35, 3.5);
+    let theta = direction();
+    let field = WaveField {
+        depth: Depth::Deep,
+        components: vec![Component {
+            amplitude,
+            omega,
+            k: dispersion::wavenumber(omega, Depth::Deep),
+            direction: theta,
+            phase: 0.7,
+        }],
+    };
+    let radar = RadarConfig {
+        range_max_m: 1200.0,
+        ..coarse(false, true, 0.0)
+    };
+    let inv = RadarInversionConfig {
+        omega_min: omega,
+        omega_max: 0.36,
+        omega_count: 2,
+        direction_count: 1,
+        max_samples: 3000,
+        ..RadarInversionConfig::default()
+    };
+    let t_now = 60.0;
+    let rec = invert(&sweeps(&field, &radar, t_now), theta, t_now, &inv).expect("inverts");
+    let (mut se, mut ss) = (0.0, 0.0);
+    for i in 0..=60 {
+        let t = t_now + f64::from(i);
+        let [x, y] = cg(t);
+        let truth = field.elevation(x, y, t);
+        se += (rec.field.elevation(x, y, t) - truth).powi(2);
+        ss += truth * truth;
+    }
+    let rel = (se / ss).sqrt();
+    println!("one tilt-observed wave: relative RMS error at the CG {rel:.3}");
+    assert!(rel < 0.02, "relative RMS error {rel}");
+}
