@@ -485,36 +485,17 @@ impl Engine {
         };
         let in1 = &mut self.inputs[1];
         if self.rows0 == 1 {
-            fused::layer_step(
+            common_layer1(
                 &w.packed[0],
-                fused::LayerIo {
-                    x,
-                    ldx: s.input,
-                    h_prev: &self.h[0],
-                    c: &mut self.c[0],
-                    h_out: &mut self.h_next[0],
-                    mask: None,
-                    ldm,
-                    x_next: None,
-                    pre: None,
-                    act: None,
-                    tanh_c: None,
-                },
-                1,
-                split0,
+                x,
+                &self.h[0],
+                &mut self.c[0],
+                &mut self.h_next[0],
+                mc.then_some(&self.masks[..]),
+                ldm,
+                n,
+                in1,
             );
-            let h0 = &self.h_next[0][..hp];
-            for m in 0..n {
-                let row = &mut in1[m * hp..(m + 1) * hp];
-                if mc {
-                    let mk = &self.masks[m * ldm..m * ldm + hp];
-                    row.iter_mut()
-                        .zip(h0.iter().zip(mk))
-                        .for_each(|(v, (a, b))| *v = a * b);
-                } else {
-                    row.copy_from_slice(h0);
-                }
-            }
         } else {
             fused::layer_step(
                 &w.packed[0],
@@ -787,6 +768,52 @@ pub fn rollout(
     })
 }
 
+/// Layer 1 common to the members, one step: its one row from `h` and `c` (`c` updated, the new
+/// h into `h_out`), then each member's input to layer 2, `h_out ⊙` its layer-1 mask (`masks`
+/// member-major, rows `ldm` apart) or `h_out` itself, into `out` `[members × hp]`.
+#[allow(clippy::too_many_arguments)]
+fn common_layer1(
+    layer: &fused::PackedLayer,
+    x: &[f32],
+    h: &[f32],
+    c: &mut [f32],
+    h_out: &mut [f32],
+    masks: Option<&[f32]>,
+    ldm: usize,
+    members: usize,
+    out: &mut [f32],
+) {
+    let hp = layer.hp();
+    fused::layer_step(
+        layer,
+        fused::LayerIo {
+            x,
+            ldx: layer.input,
+            h_prev: h,
+            c,
+            h_out,
+            mask: None,
+            ldm,
+            x_next: None,
+            pre: None,
+            act: None,
+            tanh_c: None,
+        },
+        1,
+        Split::None,
+    );
+    let h0 = &h_out[..hp];
+    for (m, row) in out.chunks_exact_mut(hp).take(members).enumerate() {
+        match masks {
+            Some(mk) => row
+                .iter_mut()
+                .zip(h0.iter().zip(&mk[m * ldm..m * ldm + hp]))
+                .for_each(|(v, (a, b))| *v = a * b),
+            None => row.copy_from_slice(h0),
+        }
+    }
+}
+
 /// The LSTM part of [`rollout`], layer after layer over the whole sequence (the inputs are all
 /// known, so nothing of a layer waits for the layers above): layer 1 (common to the members)
 /// steps through the sequence; then for each further layer its input products of every step
@@ -824,36 +851,18 @@ fn by_layer(state: &EnsembleState, w: &Prepared, x: &[f32], steps: usize) -> Vec
     // Layer 1, common: its h of every step, then each member's input to layer 2.
     let mut xs = vec![0f32; steps * n * hp];
     for t in 0..steps {
-        fused::layer_step(
+        common_layer1(
             &w.packed[0],
-            fused::LayerIo {
-                x: &x[t * s.input..(t + 1) * s.input],
-                ldx: s.input,
-                h_prev: &e.h[0],
-                c: &mut e.c[0],
-                h_out: &mut e.h_next[0],
-                mask: None,
-                ldm,
-                x_next: None,
-                pre: None,
-                act: None,
-                tanh_c: None,
-            },
-            1,
-            Split::None,
+            &x[t * s.input..(t + 1) * s.input],
+            &e.h[0],
+            &mut e.c[0],
+            &mut e.h_next[0],
+            mask_at(t, 0),
+            ldm,
+            n,
+            &mut xs[t * n * hp..(t + 1) * n * hp],
         );
         std::mem::swap(&mut e.h[0], &mut e.h_next[0]);
-        let h0 = &e.h[0][..hp];
-        for m in 0..n {
-            let row = &mut xs[(t * n + m) * hp..(t * n + m + 1) * hp];
-            match mask_at(t, 0) {
-                Some(mk) => row
-                    .iter_mut()
-                    .zip(h0.iter().zip(&mk[m * ldm..m * ldm + hp]))
-                    .for_each(|(v, (a, b))| *v = a * b),
-                None => row.copy_from_slice(h0),
-            }
-        }
     }
     let rows = steps * n;
     let mut pre = vec![0f32; rows * 4 * hp];
