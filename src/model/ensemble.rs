@@ -12,8 +12,6 @@
 //! dropout off (every member then equals the plain forward pass). Owns no I/O and no scaling
 //! beyond [`to_physical`].
 
-use std::ops::Range;
-
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -363,8 +361,6 @@ fn check_pair(state: &EnsembleState, w: &Prepared, what: &str) -> Result<(), Mod
 struct Engine {
     n: usize,
     hp: usize,
-    /// How the layer steps use the two cores (the weights' [`Prepared::split`]).
-    split: Split,
     /// Rows of layer 1: 1 (common to the members) or `n` (one per member).
     rows0: usize,
     h: Vec<Vec<f32>>,
@@ -382,22 +378,10 @@ struct Engine {
 }
 
 impl Engine {
+    /// The working set of all members (layer 1 per member when `per_member`, else common).
     fn new(st: &EnsembleState, w: &Prepared, per_member: bool) -> Self {
-        Self::members(st, w, per_member, 0..st.members, w.split)
-    }
-
-    /// The working set of the members `range` (layer 1 per member when `per_member`, else
-    /// common: then `range` must be all members).
-    fn members(
-        st: &EnsembleState,
-        w: &Prepared,
-        per_member: bool,
-        range: Range<usize>,
-        split: Split,
-    ) -> Self {
         let s = w.spec;
-        let (hid, hp, n) = (s.hidden, w.hp(), range.len());
-        debug_assert!(per_member || range == (0..st.members));
+        let (hid, hp, n) = (s.hidden, w.hp(), st.members);
         let rows0 = if per_member { n } else { 1 };
         let mut h = Vec::with_capacity(s.layers);
         let mut c = Vec::with_capacity(s.layers);
@@ -406,7 +390,7 @@ impl Engine {
             let mut hk = vec![0f32; rows * hp];
             let mut ck = vec![0f32; rows * hp];
             for r in 0..rows {
-                let src = if k == 0 { 0 } else { range.start + r };
+                let src = if k == 0 { 0 } else { r };
                 hk[r * hp..r * hp + hid].copy_from_slice(&st.h[k][src * hid..(src + 1) * hid]);
                 ck[r * hp..r * hp + hid].copy_from_slice(&st.c[k][src * hid..(src + 1) * hid]);
             }
@@ -416,7 +400,6 @@ impl Engine {
         Engine {
             n,
             hp,
-            split,
             rows0,
             h_next: h.clone(),
             h,
@@ -446,11 +429,10 @@ impl Engine {
     /// Draws one step's masks into `masks`: each member's generator gives layer 1's mask,
     /// then layer 2's, …: per member the order of `draw_masks` once per layer. Members split
     /// over two tasks.
-    fn draw_masks(&mut self, rngs: &mut [ChaCha8Rng], w: &Prepared, mc: bool) {
+    fn draw_masks(&mut self, rngs: &mut [ChaCha8Rng], w: &Prepared) {
         let s = w.spec;
         let (hid, hp, n) = (s.hidden, self.hp, self.n);
         let ldm = s.layers * hp;
-        debug_assert!(mc);
         let draw = |rngs: &mut [ChaCha8Rng], masks: &mut [f32]| {
             for (r, mk) in rngs.iter_mut().zip(masks.chunks_mut(ldm)) {
                 for layer in mk.chunks_mut(hp) {
@@ -458,7 +440,7 @@ impl Engine {
                 }
             }
         };
-        if self.split != Split::None && n >= 8 && rayon::current_num_threads() > 1 {
+        if w.split != Split::None && n >= 8 && rayon::current_num_threads() > 1 {
             let half = n / 2;
             let (r1, r2) = rngs.split_at_mut(half);
             let (m1, m2) = self.masks.split_at_mut(half * ldm);
@@ -476,12 +458,12 @@ impl Engine {
         let ldm = s.layers * hp;
         if mc && !(self.hold && self.drawn) {
             self.drawn = true;
-            self.draw_masks(rngs, w, mc);
+            self.draw_masks(rngs, w);
         }
         let split0 = if self.rows0 == 1 {
             Split::None
         } else {
-            self.split
+            w.split
         };
         let in1 = &mut self.inputs[1];
         if self.rows0 == 1 {
@@ -534,7 +516,7 @@ impl Engine {
                     tanh_c: None,
                 },
                 n,
-                self.split,
+                w.split,
             );
         }
         std::mem::swap(&mut self.h, &mut self.h_next);
@@ -842,7 +824,7 @@ fn by_layer(state: &EnsembleState, w: &Prepared, x: &[f32], steps: usize) -> Vec
     let mut masks = vec![0f32; draws * n * ldm];
     let mut rngs = state.rngs.clone();
     for d in 0..draws {
-        e.draw_masks(&mut rngs, w, mc);
+        e.draw_masks(&mut rngs, w);
         masks[d * n * ldm..(d + 1) * n * ldm].copy_from_slice(&e.masks);
     }
     let mask_at = |t: usize, k: usize| -> Option<&[f32]> {
@@ -942,38 +924,13 @@ pub fn rollout_closed(
     feed: &mut dyn FnMut(usize, &[f32], &mut [f32]) -> Result<(), ModelError>,
 ) -> Result<MemberPrediction, ModelError> {
     check_pair(state, w, "rollout_closed")?;
-    let n = state.members;
-    let ys = run_chunk(state, w, steps, per_member, 0..n, w.split, feed)?;
-    Ok(member_prediction(ys, n, steps, w.spec.outputs))
-}
-
-/// Where the per-member work of a closed-loop rollout of `members` beside the LSTM (the
-/// tracks and their probes: `daemon::tick::closed_loop`) splits over the two cores (`None`:
-/// not split): at half, from 8 members on, when rayon has two threads.
-pub fn chunk_split(members: usize) -> Option<usize> {
-    (members >= 8 && rayon::current_num_threads() > 1).then_some(members / 2)
-}
-
-/// The members `range` rolled forward `steps` steps from a copy of `state`, each step's inputs
-/// from `feed`: their outputs `[steps × range.len() × outputs]`.
-#[allow(clippy::type_complexity)]
-fn run_chunk(
-    state: &EnsembleState,
-    w: &Prepared,
-    steps: usize,
-    per_member: bool,
-    range: Range<usize>,
-    split: Split,
-    feed: &mut dyn FnMut(usize, &[f32], &mut [f32]) -> Result<(), ModelError>,
-) -> Result<Vec<f32>, ModelError> {
-    let s = w.spec;
-    let (n, o) = (range.len(), s.outputs);
-    let mut rngs = state.rngs[range.clone()].to_vec();
+    let (n, o, input) = (state.members, w.spec.outputs, w.spec.input);
+    let mut rngs = state.rngs.clone();
     let mc = state.monte_carlo();
-    let mut linear = state.linear.as_ref().map(|h| h.members(range.clone()));
-    let mut e = Engine::members(state, w, per_member, range, split);
+    let mut linear = state.linear.clone();
+    let mut e = Engine::new(state, w, per_member);
     e.hold = state.rollout_masks == RolloutMasks::Held;
-    let mut x = vec![0f32; e.rows0 * s.input];
+    let mut x = vec![0f32; e.rows0 * input];
     let mut ys = vec![0f32; steps * n * o];
     for t in 0..steps {
         let (done, rest) = ys.split_at_mut(t * n * o);
@@ -992,7 +949,14 @@ fn run_chunk(
         e.step(&mut rngs, w, mc, &x, y);
         super::linear::advance(&mut linear, w.linear.as_ref(), &x, n, y)?;
     }
-    Ok(ys)
+    Ok(member_prediction(ys, n, steps, o))
+}
+
+/// Where the per-member work of a closed-loop rollout of `members` beside the LSTM (the
+/// tracks and their probes: `daemon::tick::closed_loop`) splits over the two cores (`None`:
+/// not split): at half, from 8 members on, when rayon has two threads.
+pub fn chunk_split(members: usize) -> Option<usize> {
+    (members >= 8 && rayon::current_num_threads() > 1).then_some(members / 2)
 }
 
 /// The members' outputs `ys` (`[steps × members × outputs]`) with their mean and std per step.

@@ -215,19 +215,6 @@ impl History {
         }
     }
 
-    /// The history of the members `range` (all rows are one while the inputs are common).
-    pub fn members(&self, range: std::ops::Range<usize>) -> History {
-        if self.rows == 1 {
-            return self.clone();
-        }
-        let row = self.taps * self.inputs;
-        History {
-            rows: range.len(),
-            ring: self.ring[range.start * row..range.end * row].to_vec(),
-            ..*self
-        }
-    }
-
     fn check(&self, lin: &PreparedLinear) -> Result<(), ModelError> {
         let ok = self.inputs == lin.inputs
             && self.taps == lin.taps

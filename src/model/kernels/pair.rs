@@ -143,13 +143,13 @@ where
     RB: Send,
 {
     let Some(h) = helper() else {
-        return (a(), b());
+        return inline(a, b);
     };
     if h.busy
         .compare_exchange(false, true, Acquire, Relaxed)
         .is_err()
     {
-        return (a(), b());
+        return inline(a, b);
     }
     let task = Task {
         f: UnsafeCell::new(Some(b)),
@@ -197,6 +197,20 @@ where
     }
     let rb = task.out.into_inner().expect("the task ran");
     (ra, rb)
+}
+
+/// [`join`] without the helper: `a`, then `b` even when `a` panicked; the first panic resumed.
+fn inline<A, B, RA, RB>(a: A, b: B) -> (RA, RB)
+where
+    A: FnOnce() -> RA,
+    B: FnOnce() -> RB,
+{
+    let ra = catch_unwind(AssertUnwindSafe(a));
+    let rb = catch_unwind(AssertUnwindSafe(b));
+    match (ra, rb) {
+        (Ok(ra), Ok(rb)) => (ra, rb),
+        (Err(e), _) | (_, Err(e)) => resume_unwind(e),
+    }
 }
 
 #[cfg(test)]
