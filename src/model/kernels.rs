@@ -395,6 +395,81 @@ pub fn matmul_acc_par(out: &mut [f32], a: &[f32], b: &[f32], m: usize, k: usize,
     }
 }
 
+/// A strided matrix operand of [`gemm`]: element `(r, c)` at `data[r·rs + c·cs]`, so a
+/// transpose or a block of a wider matrix is a view, not a copy.
+#[derive(Clone, Copy)]
+pub struct View<'a> {
+    pub data: &'a [f32],
+    pub rows: usize,
+    pub cols: usize,
+    pub rs: usize,
+    pub cs: usize,
+}
+
+impl View<'_> {
+    /// One past the largest index the view reads (0 when it is empty).
+    fn extent(&self) -> usize {
+        if self.rows == 0 || self.cols == 0 {
+            0
+        } else {
+            (self.rows - 1) * self.rs + (self.cols - 1) * self.cs + 1
+        }
+    }
+}
+
+/// `dst = lhs·rhs`, or `dst += lhs·rhs` with `accumulate`, through the `gemm` crate (candle's
+/// own CPU matmul) on the rayon pool: the large products of training (input projections,
+/// weight and input gradients), whose operands are blocks and transposes of the layer's
+/// buffers. `dst` is `[lhs.rows × rhs.cols]` with rows `dst_rs` apart.
+pub fn gemm(dst: &mut [f32], dst_rs: usize, lhs: View<'_>, rhs: View<'_>, accumulate: bool) {
+    let (m, k, n) = (lhs.rows, lhs.cols, rhs.cols);
+    assert_eq!(rhs.rows, k, "gemm: lhs is {m}×{k}, rhs {}×{n}", rhs.rows);
+    assert!(lhs.extent() <= lhs.data.len() && rhs.extent() <= rhs.data.len());
+    if m == 0 || n == 0 {
+        return;
+    }
+    assert!(dst_rs >= n && (m - 1) * dst_rs + n <= dst.len());
+    if k == 0 {
+        if !accumulate {
+            for r in 0..m {
+                dst[r * dst_rs..r * dst_rs + n].fill(0.0);
+            }
+        }
+        return;
+    }
+    let threads = rayon::current_num_threads();
+    let par = if threads > 1 {
+        gemm::Parallelism::Rayon(threads)
+    } else {
+        gemm::Parallelism::None
+    };
+    // SAFETY: every index the call touches is in bounds (the extents are checked above), the
+    // operands are f32 and `dst` is borrowed mutably, so it aliases neither operand.
+    unsafe {
+        gemm::gemm(
+            m,
+            n,
+            k,
+            dst.as_mut_ptr(),
+            1,
+            dst_rs as isize,
+            accumulate,
+            lhs.data.as_ptr(),
+            lhs.cs as isize,
+            lhs.rs as isize,
+            rhs.data.as_ptr(),
+            rhs.cs as isize,
+            rhs.rs as isize,
+            1.0,
+            1.0,
+            false,
+            false,
+            false,
+            par,
+        )
+    }
+}
+
 /// Transposes a row-major `[rows × cols]` matrix.
 pub fn transpose(src: &[f32], rows: usize, cols: usize) -> Vec<f32> {
     let mut t = vec![0f32; rows * cols];
@@ -708,5 +783,51 @@ mod tests {
             matmul_packed(&mut y, &a, &PackedB::new(&b, k, n), m, true);
             assert_eq!(x, y, "{m}x{k}x{n}");
         }
+    }
+
+    #[test]
+    fn strided_gemm_equals_the_naive_product_of_its_views() {
+        // lhs = Aᵀ for A [k × m] stored with padding columns, rhs a block of a wider matrix;
+        // dst rows wider than n, accumulated into.
+        let (m, k, n) = (13, 37, 11);
+        let (a, _) = operands(k, m + 3, 1);
+        let (wide, _) = operands(k, n + 5, 1);
+        let lhs = View {
+            data: &a,
+            rows: m,
+            cols: k,
+            rs: 1,
+            cs: m + 3,
+        };
+        let rhs = View {
+            data: &wide[2..],
+            rows: k,
+            cols: n,
+            rs: n + 5,
+            cs: 1,
+        };
+        let ld = n + 4;
+        let mut dst = vec![0.5f32; m * ld];
+        gemm(&mut dst, ld, lhs, rhs, true);
+        for r in 0..m {
+            for c in 0..n {
+                let want: f32 = 0.5
+                    + (0..k)
+                        .map(|i| a[i * (m + 3) + r] * wide[2 + i * (n + 5) + c])
+                        .sum::<f32>();
+                let got = dst[r * ld + c];
+                assert!(
+                    (got - want).abs() <= 1e-4 * want.abs().max(1.0),
+                    "{r},{c}: {got} vs {want}"
+                );
+            }
+            assert!(
+                dst[r * ld + n..(r + 1) * ld].iter().all(|&v| v == 0.5),
+                "padding untouched"
+            );
+        }
+        let mut fresh = vec![7.0f32; m * ld];
+        gemm(&mut fresh, ld, lhs, rhs, false);
+        assert!((fresh[0] - (dst[0] - 0.5)).abs() < 1e-4);
     }
 }

@@ -4,20 +4,23 @@
 //!
 //! Speed (see DESIGN.md, "Performance budget"): nothing is sliced per step from a graph tensor
 //! (candle's `narrow` backward pads to the full tensor, making BPTT O(T²)). Each layer is one
-//! hoisted input projection (a large GEMM, `X·W_ihᵀ + b`), then the recurrence as one candle
-//! custom op ([`LstmRecurrence`]) with its own forward and backward pass in plain Rust (fused
-//! gate kernels, register-blocked recurrent products, the weight gradient as one GEMM at the
-//! end), then the dropout mask as one point-wise product. Owns no optimiser or loop (`train::fit`).
+//! candle custom op ([`LstmLayer`]) with its own forward and backward pass in plain Rust: the
+//! input projection of the whole sequence as one large product (`X·W_ihᵀ + b`), the recurrence
+//! with the fused gate kernels and register-blocked recurrent products, the dropout mask on the
+//! output; backward, the weight, bias and input gradients as a few large products at the end.
+//! Candle's graph sees one node per layer, so none of its per-op tensors (the pre-activations,
+//! their broadcast bias, the masked copy, and the zero-filled gradient accumulators of each)
+//! are made. Owns no optimiser or loop (`train::fit`).
 
 use std::sync::{Arc, Mutex};
 
-use candle_core::{CpuStorage, CustomOp2, DType, Device, Layout, Shape, Tensor, Var};
+use candle_core::{CpuStorage, CustomOp2, Device, Layout, Shape, Tensor, Var};
 use rand::RngCore;
 
-use super::kernels::{self, GatesBwd, fused};
+use super::kernels::{self, GatesBwd, View, fused};
 use super::{ModelError, Spec, Weights};
 
-/// Saved activations of one recurrence forward pass, for its backward pass, in rows padded to
+/// Saved activations of one layer's forward pass, for its backward pass, in rows padded to
 /// `hp` units (zero past H).
 struct Saved {
     hp: usize,
@@ -27,28 +30,57 @@ struct Saved {
     c: Vec<f32>,
     /// `tanh(C_t)`, `[T·B × hp]`.
     tanh_c: Vec<f32>,
-    /// Hidden states `h_t`, `[T·B × H]` (not padded).
+    /// Hidden states `h_t` before the dropout mask, `[T·B × hp]`.
     h: Vec<f32>,
 }
 
-/// The LSTM recurrence over a whole sequence as a candle op: from the gate pre-activations
-/// `P = X·W_ihᵀ + b_ih + b_hh` (`[T·B × 4H]`, time-major) and `W_hh` (`[4H × H]`) to the hidden
-/// states `[T·B × H]`, zero initial state.
-pub struct LstmRecurrence {
+/// One LSTM layer over a whole sequence as a candle op: from the input `X` (`[T·B × I]`,
+/// time-major) and the layer's parameters side by side, `W = [W_ih | W_hh | b_ih + b_hh]`
+/// (`[4H × (I + H + 1)]`), to the hidden states times the dropout mask (`[T·B × H]`), zero
+/// initial state. The mask is a constant of the op (it is not differentiated).
+pub struct LstmLayer {
     pub batch: usize,
     pub steps: usize,
+    pub input: usize,
     pub hidden: usize,
+    mask: Option<Vec<f32>>,
     saved: Mutex<Option<Arc<Saved>>>,
 }
 
-impl LstmRecurrence {
-    pub fn new(batch: usize, steps: usize, hidden: usize) -> Self {
-        LstmRecurrence {
+impl LstmLayer {
+    /// `mask`, when given, holds the dropout factors `[T·B × H]` (see [`fill_dropout_mask`]).
+    pub fn new(
+        batch: usize,
+        steps: usize,
+        input: usize,
+        hidden: usize,
+        mask: Option<Vec<f32>>,
+    ) -> Self {
+        LstmLayer {
             batch,
             steps,
+            input,
             hidden,
+            mask,
             saved: Mutex::new(None),
         }
+    }
+
+    /// Width of the parameter block `W`.
+    fn ld(&self) -> usize {
+        self.input + self.hidden + 1
+    }
+
+    /// `W_ih` with its gate blocks padded to `hp` rows (zero rows past H): `[4·hp × I]`.
+    fn w_ih_padded(&self, w: &[f32], hp: usize) -> Vec<f32> {
+        let (inp, hid, ld) = (self.input, self.hidden, self.ld());
+        let mut out = vec![0f32; 4 * hp * inp];
+        for row in 0..4 * hid {
+            let (gate, j) = (row / hid, row % hid);
+            out[(gate * hp + j) * inp..(gate * hp + j + 1) * inp]
+                .copy_from_slice(&w[row * ld..row * ld + inp]);
+        }
+        out
     }
 }
 
@@ -56,13 +88,18 @@ fn contiguous<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> candle_core::Res
     let data = s.as_slice::<f32>()?;
     match l.contiguous_offsets() {
         Some((a, b)) => Ok(&data[a..b]),
-        None => candle_core::bail!("lstm recurrence: {what} is not contiguous"),
+        None => candle_core::bail!("lstm layer: {what} is not contiguous"),
     }
 }
 
-impl CustomOp2 for LstmRecurrence {
+/// A tensor's values as a contiguous vector (a copy only when it is not contiguous already).
+fn values(t: &Tensor) -> candle_core::Result<Vec<f32>> {
+    t.flatten_all()?.to_vec1::<f32>()
+}
+
+impl CustomOp2 for LstmLayer {
     fn name(&self) -> &'static str {
-        "lstm-recurrence"
+        "lstm-layer"
     }
 
     fn cpu_fwd(
@@ -72,32 +109,69 @@ impl CustomOp2 for LstmRecurrence {
         s2: &CpuStorage,
         l2: &Layout,
     ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let (b, t_len, hid) = (self.batch, self.steps, self.hidden);
-        let p = contiguous(s1, l1, "P")?;
-        let w = contiguous(s2, l2, "W_hh")?;
-        if p.len() != t_len * b * 4 * hid || w.len() != 4 * hid * hid {
+        let (b, t_len, inp, hid, ld) = (self.batch, self.steps, self.input, self.hidden, self.ld());
+        let rows = t_len * b;
+        let x = contiguous(s1, l1, "X")?;
+        let w = contiguous(s2, l2, "W")?;
+        if x.len() != rows * inp || w.len() != 4 * hid * ld {
             candle_core::bail!(
-                "lstm recurrence: P has {} elements, W_hh {}; expected {} and {}",
-                p.len(),
+                "lstm layer: X has {} elements, W {}; expected {} and {}",
+                x.len(),
                 w.len(),
-                t_len * b * 4 * hid,
-                4 * hid * hid
+                rows * inp,
+                4 * hid * ld
             );
         }
-        // The fused kernel (kernels::fused) on buffers padded to whole panels (`hp` units;
-        // padded units have zero weights and stay exactly 0): per step the recurrent product
-        // of all four gates, the gates and the cell update in one pass over W_hh.
-        let hp = fused::padded(hid);
-        let zero_bias = vec![0f32; 4 * hid];
-        let layer = fused::PackedLayer::new(&[], w, &zero_bias, 0, hid);
-        let rows = t_len * b;
-        let mut pre = vec![0f32; rows * 4 * hp];
-        for r in 0..rows {
-            for g in 0..4 {
-                pre[r * 4 * hp + g * hp..r * 4 * hp + g * hp + hid]
-                    .copy_from_slice(&p[r * 4 * hid + g * hid..r * 4 * hid + (g + 1) * hid]);
-            }
+        if let Some(m) = &self.mask
+            && m.len() != rows * hid
+        {
+            candle_core::bail!(
+                "lstm layer: the dropout mask has {} elements, expected {}",
+                m.len(),
+                rows * hid
+            );
         }
+        // Buffers padded to whole panels (`hp` units; padded units have zero weights and stay
+        // exactly 0) for the fused kernel (kernels::fused): per step the recurrent product of
+        // all four gates, the gates and the cell update in one pass over W_hh.
+        let hp = fused::padded(hid);
+        let mut w_hh = vec![0f32; 4 * hid * hid];
+        for row in 0..4 * hid {
+            w_hh[row * hid..(row + 1) * hid]
+                .copy_from_slice(&w[row * ld + inp..row * ld + inp + hid]);
+        }
+        let zero_bias = vec![0f32; 4 * hid];
+        let layer = fused::PackedLayer::new(&[], &w_hh, &zero_bias, 0, hid);
+        // The input projection of the whole sequence, `P = b + X·W_ihᵀ`, straight into the
+        // padded layout.
+        let mut bias = vec![0f32; 4 * hp];
+        for row in 0..4 * hid {
+            bias[(row / hid) * hp + row % hid] = w[row * ld + inp + hid];
+        }
+        let mut pre = Vec::with_capacity(rows * 4 * hp);
+        for _ in 0..rows {
+            pre.extend_from_slice(&bias);
+        }
+        let w_ih = self.w_ih_padded(w, hp);
+        kernels::gemm(
+            &mut pre,
+            4 * hp,
+            View {
+                data: x,
+                rows,
+                cols: inp,
+                rs: inp,
+                cs: 1,
+            },
+            View {
+                data: &w_ih,
+                rows: inp,
+                cols: 4 * hp,
+                rs: 1,
+                cs: inp,
+            },
+            true,
+        );
         let n = b * hp;
         let mut act = vec![0f32; rows * 4 * hp];
         let mut c = vec![0f32; t_len * n];
@@ -135,7 +209,16 @@ impl CustomOp2 for LstmRecurrence {
         }
         let mut out = vec![0f32; rows * hid];
         for r in 0..rows {
-            out[r * hid..(r + 1) * hid].copy_from_slice(&h[r * hp..r * hp + hid]);
+            let dst = &mut out[r * hid..(r + 1) * hid];
+            let src = &h[r * hp..r * hp + hid];
+            match &self.mask {
+                Some(m) => {
+                    for ((o, &v), &f) in dst.iter_mut().zip(src).zip(&m[r * hid..(r + 1) * hid]) {
+                        *o = v * f;
+                    }
+                }
+                None => dst.copy_from_slice(src),
+            }
         }
         if let Ok(mut s) = self.saved.lock() {
             *s = Some(Arc::new(Saved {
@@ -143,26 +226,28 @@ impl CustomOp2 for LstmRecurrence {
                 act,
                 c,
                 tanh_c,
-                h: out.clone(),
+                h,
             }));
         }
-        Ok((CpuStorage::F32(out), Shape::from((t_len * b, hid))))
+        Ok((CpuStorage::F32(out), Shape::from((rows, hid))))
     }
 
     fn bwd(
         &self,
-        _p: &Tensor,
-        w_hh: &Tensor,
+        x: &Tensor,
+        w: &Tensor,
         _res: &Tensor,
         grad_res: &Tensor,
     ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>)> {
-        let (b, t_len, hid) = (self.batch, self.steps, self.hidden);
+        let (b, t_len, inp, hid, ld) = (self.batch, self.steps, self.input, self.hidden, self.ld());
+        let rows = t_len * b;
         let saved = match self.saved.lock().ok().and_then(|s| s.clone()) {
             Some(s) => s,
-            None => candle_core::bail!("lstm recurrence: backward without a forward pass"),
+            None => candle_core::bail!("lstm layer: backward without a forward pass"),
         };
-        let g = grad_res.flatten_all()?.to_vec1::<f32>()?;
-        let w = w_hh.flatten_all()?.to_vec1::<f32>()?; // [4H × H]
+        let g = values(grad_res)?;
+        let w = values(w)?;
+        let x = values(x)?;
         let hp = saved.hp;
         // W_hh padded to [4·hp × hp] (gate blocks hp wide, zero past H), packed once for the
         // per-step products `dh = dP·W_hh` (kernels::matmul_packed).
@@ -170,20 +255,31 @@ impl CustomOp2 for LstmRecurrence {
         for row in 0..4 * hid {
             let (gate, j) = (row / hid, row % hid);
             wp[(gate * hp + j) * hp..(gate * hp + j) * hp + hid]
-                .copy_from_slice(&w[row * hid..(row + 1) * hid]);
+                .copy_from_slice(&w[row * ld + inp..row * ld + inp + hid]);
         }
         let wp = kernels::PackedB::new(&wp, 4 * hp, hp);
         let n = b * hp;
-        let mut dpp = vec![0f32; 4 * n];
-        let mut dp = vec![0f32; t_len * 4 * b * hid];
+        // dP, the gradient of the pre-activations, `[T·B × 4·hp]`, written step by step.
+        let mut dp = vec![0f32; rows * 4 * hp];
         let mut dh = vec![0f32; n];
         let mut dc = vec![0f32; n];
         let zeros = vec![0f32; n];
         for t in (0..t_len).rev() {
             for r in 0..b {
-                let src = &g[(t * b + r) * hid..(t * b + r + 1) * hid];
-                for (d, gv) in dh[r * hp..r * hp + hid].iter_mut().zip(src) {
-                    *d += gv;
+                let row = t * b + r;
+                let src = &g[row * hid..(row + 1) * hid];
+                let acc = dh[r * hp..r * hp + hid].iter_mut().zip(src);
+                match &self.mask {
+                    Some(m) => {
+                        for ((d, gv), f) in acc.zip(&m[row * hid..(row + 1) * hid]) {
+                            *d += gv * f;
+                        }
+                    }
+                    None => {
+                        for (d, gv) in acc {
+                            *d += gv;
+                        }
+                    }
                 }
             }
             let c_prev = if t > 0 {
@@ -196,29 +292,78 @@ impl CustomOp2 for LstmRecurrence {
                 c_prev,
                 tanh_c: &saved.tanh_c[t * n..(t + 1) * n],
             };
-            kernels::gates_bwd(&s, &dh, &mut dc, &mut dpp, b, hp);
+            let dpt = &mut dp[t * 4 * n..(t + 1) * 4 * n];
+            kernels::gates_bwd(&s, &dh, &mut dc, dpt, b, hp);
             dh.fill(0.0);
             if t > 0 {
-                kernels::matmul_packed(&mut dh, &dpp, &wp, b, true);
-            }
-            for r in 0..b {
-                for gate in 0..4 {
-                    let dst = ((t * b + r) * 4 + gate) * hid;
-                    let src = r * 4 * hp + gate * hp;
-                    dp[dst..dst + hid].copy_from_slice(&dpp[src..src + hid]);
-                }
+                kernels::matmul_packed(&mut dh, dpt, &wp, b, true);
             }
         }
+        // The parameter gradients, gate block by gate block into `dW = [dW_ih | dW_hh | db]`:
+        // dW_ih = dPᵀ·X, dW_hh = Σ_t dP_tᵀ·h_{t−1}, db = the column sums of dP.
+        let mut dw = vec![0f32; 4 * hid * ld];
+        for gate in 0..4 {
+            let block = &mut dw[gate * hid * ld..(gate + 1) * hid * ld];
+            let dp_t = |from_row: usize| View {
+                data: &dp[from_row * 4 * hp + gate * hp..],
+                rows: hid,
+                cols: rows - from_row,
+                rs: 1,
+                cs: 4 * hp,
+            };
+            let xs = View {
+                data: &x,
+                rows,
+                cols: inp,
+                rs: inp,
+                cs: 1,
+            };
+            kernels::gemm(block, ld, dp_t(0), xs, false);
+            let hs = View {
+                data: &saved.h,
+                rows: rows - b,
+                cols: hid,
+                rs: hp,
+                cs: 1,
+            };
+            kernels::gemm(&mut block[inp..], ld, dp_t(b), hs, false);
+        }
+        let mut db = vec![0f32; 4 * hp];
+        for r in 0..rows {
+            for (s, &v) in db.iter_mut().zip(&dp[r * 4 * hp..(r + 1) * 4 * hp]) {
+                *s += v;
+            }
+        }
+        for row in 0..4 * hid {
+            dw[row * ld + inp + hid] = db[(row / hid) * hp + row % hid];
+        }
+        // dX = dP·W_ih (the padded rows of W_ih are zero).
+        let w_ih = self.w_ih_padded(&w, hp);
+        let mut dx = vec![0f32; rows * inp];
+        kernels::gemm(
+            &mut dx,
+            inp,
+            View {
+                data: &dp,
+                rows,
+                cols: 4 * hp,
+                rs: 4 * hp,
+                cs: 1,
+            },
+            View {
+                data: &w_ih,
+                rows: 4 * hp,
+                cols: inp,
+                rs: inp,
+                cs: 1,
+            },
+            false,
+        );
         let dev = Device::Cpu;
-        let dp = Tensor::from_vec(dp, (t_len * b, 4 * hid), &dev)?;
-        let dw = if t_len > 1 {
-            let rows = (t_len - 1) * b;
-            let hp = Tensor::from_slice(&saved.h[..rows * hid], (rows, hid), &dev)?;
-            dp.narrow(0, b, rows)?.t()?.matmul(&hp)?
-        } else {
-            Tensor::zeros((4 * hid, hid), DType::F32, &dev)?
-        };
-        Ok((Some(dp), Some(dw)))
+        Ok((
+            Some(Tensor::from_vec(dx, (rows, inp), &dev)?),
+            Some(Tensor::from_vec(dw, (4 * hid, ld), &dev)?),
+        ))
     }
 }
 
@@ -326,13 +471,12 @@ impl Network {
         for k in 0..s.layers {
             let w_ih = self.vars[4 * k].as_tensor();
             let w_hh = self.vars[4 * k + 1].as_tensor();
-            let bias = (self.vars[4 * k + 2].as_tensor() + self.vars[4 * k + 3].as_tensor())?;
-            let p = inp.matmul(&w_ih.t()?)?.broadcast_add(&bias)?;
-            let mut h = p.apply_op2(w_hh, LstmRecurrence::new(batch, steps, s.hidden))?;
-            if let Some(m) = masks {
-                h = (h * &m[k])?;
-            }
-            inp = h;
+            let bias = (self.vars[4 * k + 2].as_tensor() + self.vars[4 * k + 3].as_tensor())?
+                .reshape((4 * s.hidden, 1))?;
+            let w = Tensor::cat(&[w_ih, w_hh, &bias], 1)?;
+            let mask = masks.map(|m| values(&m[k])).transpose()?;
+            let op = LstmLayer::new(batch, steps, s.layer_input(k), s.hidden, mask);
+            inp = inp.apply_op2(&w, op)?;
         }
         let n = self.vars.len();
         inp.matmul(&self.vars[n - 2].as_tensor().t()?)?
@@ -368,6 +512,7 @@ impl Network {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use candle_core::DType;
 
     /// Reference: the same network with plain candle ops per step (slow, O(T²) backward, but
     /// differentiated by candle itself).
