@@ -81,8 +81,9 @@ impl Default for ModelSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EnsembleSection {
-    /// MC-dropout members N (count, 1..=4096). Default 16: with H = 120 its p99 tick compute
-    /// is well inside 40 % of the 0.5 s tick on 2 cores (`shipcast bench tick`).
+    /// MC-dropout members N (count, 1..=4096). Default 16: the largest N whose p99 tick
+    /// compute (H = 120, closed loop) stays within 20 % of the 0.5 s tick on 2 AVX2 cores
+    /// (`shipcast bench tick`; README, "Performance").
     pub members: usize,
     /// Forecast horizon H (steps of the model's 0.5 s, 0..=256). Default 120 (60 s).
     pub horizon: usize,
