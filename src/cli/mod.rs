@@ -206,6 +206,12 @@ pub enum Command {
         /// the window (docs/radar.md: the zone covered no forecast at 60 s, every one at 80 s).
         #[arg(long)]
         radar_window_s: Option<f64>,
+        /// With --source radar: the radar's feed and inversion from this serve configuration's
+        /// [reconstruction.radar] (config/shipcast.toml; e.g. omega_count or max_samples under
+        /// [reconstruction.radar.inversion]), to score other inversion settings the way the
+        /// daemon would run them; --radar-window-s, if given too, sets the window.
+        #[arg(long)]
+        radar_config: Option<PathBuf>,
         /// With --source radar: imperfections of the radar switched off (comma-separated:
         /// shadowing, tilt, noise), to see what each costs; all three off is an ideal radar
         /// (the elevation itself in every cell): what the inversion and the horizon lose on
@@ -314,6 +320,7 @@ fn run(cli: Cli) -> Result<()> {
             model,
             source,
             radar_window_s,
+            radar_config,
             radar_off,
             ..
         } => reconstruct::forecast_skill(
@@ -323,7 +330,10 @@ fn run(cli: Cli) -> Result<()> {
             voyages,
             duration,
             source,
-            radar_window_s,
+            reconstruct::RadarInversion {
+                config: radar_config.as_deref(),
+                window_s: radar_window_s,
+            },
             &radar_off,
         ),
         Command::ReconstructCheck { out, seeds, .. } => reconstruct::check(&out, seeds),

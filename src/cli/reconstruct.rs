@@ -33,6 +33,13 @@ pub enum Imperfection {
     Noise,
 }
 
+/// Where `--source radar` takes its feed and inversion settings from: a serve configuration's
+/// `[reconstruction.radar]` (or the defaults), then the window if given.
+pub struct RadarInversion<'a> {
+    pub config: Option<&'a Path>,
+    pub window_s: Option<f64>,
+}
+
 /// The forecast-skill report of `--forecast-skill`: the table and the zone's figures on stdout.
 #[allow(clippy::too_many_arguments)] // the command's flags, one each
 pub fn forecast_skill(
@@ -42,11 +49,18 @@ pub fn forecast_skill(
     voyages: u64,
     duration: f64,
     source: Source,
-    radar_window_s: Option<f64>,
+    inversion: RadarInversion<'_>,
     radar_off: &[Imperfection],
 ) -> Result<()> {
-    let mut feed = crate::daemon::radar_feed::RadarFeedConfig::default();
-    if let Some(w) = radar_window_s {
+    let mut feed = match inversion.config {
+        Some(p) => {
+            crate::daemon::config::ServeConfig::load(p)?
+                .reconstruction
+                .radar
+        }
+        None => crate::daemon::radar_feed::RadarFeedConfig::default(),
+    };
+    if let Some(w) = inversion.window_s {
         feed.inversion.window_s = w;
     }
     let mut radar = crate::waves::radar::RadarConfig::default();

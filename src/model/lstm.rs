@@ -513,10 +513,18 @@ impl Network {
 mod tests {
     use super::*;
     use candle_core::DType;
+    use rand::SeedableRng;
 
     /// Reference: the same network with plain candle ops per step (slow, O(T²) backward, but
-    /// differentiated by candle itself).
-    fn reference_loss(net: &Network, x: &Tensor, y: &Tensor, b: usize, t_len: usize) -> Tensor {
+    /// differentiated by candle itself); `masks` as [`Network::forward_tm`].
+    fn reference_loss(
+        net: &Network,
+        x: &Tensor,
+        y: &Tensor,
+        b: usize,
+        t_len: usize,
+        masks: Option<&[Tensor]>,
+    ) -> Tensor {
         let s = net.spec;
         let mut inp: Vec<Tensor> = (0..t_len).map(|t| x.narrow(0, t * b, b).unwrap()).collect();
         for k in 0..s.layers {
@@ -526,7 +534,7 @@ mod tests {
             let mut h = Tensor::zeros((b, s.hidden), DType::F32, &Device::Cpu).unwrap();
             let mut c = h.clone();
             let mut outs = Vec::new();
-            for xt in &inp {
+            for (t, xt) in inp.iter().enumerate() {
                 let g = (xt.matmul(&w_ih.t().unwrap()).unwrap()
                     + h.matmul(&w_hh.t().unwrap()).unwrap())
                 .unwrap()
@@ -539,7 +547,10 @@ mod tests {
                 let o = candle_nn::ops::sigmoid(&ch[3]).unwrap();
                 c = ((f * &c).unwrap() + (i * gg).unwrap()).unwrap();
                 h = (o * c.tanh().unwrap()).unwrap();
-                outs.push(h.clone());
+                outs.push(match masks {
+                    Some(m) => (&h * m[k].narrow(0, t * b, b).unwrap()).unwrap(),
+                    None => h.clone(),
+                });
             }
             inp = outs;
         }
@@ -555,9 +566,9 @@ mod tests {
 
     #[test]
     fn fused_gradients_match_candle_autograd() {
-        // Same loss, two differentiations: our recurrence backward vs candle's own per-op
-        // backward. f32 sums in different orders: agreement to 1e-4 relative to the largest
-        // gradient of each tensor.
+        // Same loss, two differentiations: our layer op's backward vs candle's own per-op
+        // backward, without and with dropout masks. f32 sums in different orders: agreement to
+        // 1e-4 relative to the largest gradient of each tensor.
         let spec = Spec {
             input: 3,
             hidden: 7,
@@ -576,11 +587,32 @@ mod tests {
             .collect();
         let x = Tensor::from_vec(xv, (t_len * b, 3), &Device::Cpu).unwrap();
         let y = Tensor::from_vec(yv, (t_len * b, 2), &Device::Cpu).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let masks: Vec<Tensor> = (0..spec.layers)
+            .map(|_| {
+                let mut m = vec![0f32; t_len * b * spec.hidden];
+                fill_dropout_mask(&mut rng, 0.3, &mut m);
+                Tensor::from_vec(m, (t_len * b, spec.hidden), &Device::Cpu).unwrap()
+            })
+            .collect();
+        for masks in [None, Some(&masks[..])] {
+            check_gradients(&net, &x, &y, b, t_len, masks);
+        }
+    }
+
+    fn check_gradients(
+        net: &Network,
+        x: &Tensor,
+        y: &Tensor,
+        b: usize,
+        t_len: usize,
+        masks: Option<&[Tensor]>,
+    ) {
         let ours = net
-            .forward_tm(&x, b, t_len, None)
-            .and_then(|yh| (yh - &y)?.sqr()?.mean_all())
+            .forward_tm(x, b, t_len, masks)
+            .and_then(|yh| (yh - y)?.sqr()?.mean_all())
             .unwrap();
-        let refl = reference_loss(&net, &x, &y, b, t_len);
+        let refl = reference_loss(net, x, y, b, t_len, masks);
         let (lo, lr) = (
             ours.to_scalar::<f32>().unwrap(),
             refl.to_scalar::<f32>().unwrap(),
