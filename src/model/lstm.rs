@@ -515,16 +515,28 @@ mod tests {
     use candle_core::DType;
     use rand::SeedableRng;
 
-    /// Reference: the same network with plain candle ops per step (slow, O(T²) backward, but
-    /// differentiated by candle itself); `masks` as [`Network::forward_tm`].
-    fn reference_loss(
-        net: &Network,
-        x: &Tensor,
-        y: &Tensor,
+    /// One gradient check: a network, a time-major batch and its targets, the dropout masks
+    /// (as [`Network::forward_tm`]).
+    struct Case<'a> {
+        net: &'a Network,
+        x: &'a Tensor,
+        y: &'a Tensor,
         b: usize,
         t_len: usize,
-        masks: Option<&[Tensor]>,
-    ) -> Tensor {
+        masks: Option<&'a [Tensor]>,
+    }
+
+    /// Reference: the same network with plain candle ops per step (slow, O(T²) backward, but
+    /// differentiated by candle itself).
+    fn reference_loss(c: &Case) -> Tensor {
+        let Case {
+            net,
+            x,
+            y,
+            b,
+            t_len,
+            masks,
+        } = *c;
         let s = net.spec;
         let mut inp: Vec<Tensor> = (0..t_len).map(|t| x.narrow(0, t * b, b).unwrap()).collect();
         for k in 0..s.layers {
@@ -596,23 +608,24 @@ mod tests {
             })
             .collect();
         for masks in [None, Some(&masks[..])] {
-            check_gradients(&net, &x, &y, b, t_len, masks);
+            check_gradients(&Case {
+                net: &net,
+                x: &x,
+                y: &y,
+                b,
+                t_len,
+                masks,
+            });
         }
     }
 
-    fn check_gradients(
-        net: &Network,
-        x: &Tensor,
-        y: &Tensor,
-        b: usize,
-        t_len: usize,
-        masks: Option<&[Tensor]>,
-    ) {
-        let ours = net
-            .forward_tm(x, b, t_len, masks)
-            .and_then(|yh| (yh - y)?.sqr()?.mean_all())
+    fn check_gradients(c: &Case) {
+        let ours = c
+            .net
+            .forward_tm(c.x, c.b, c.t_len, c.masks)
+            .and_then(|yh| (yh - c.y)?.sqr()?.mean_all())
             .unwrap();
-        let refl = reference_loss(net, x, y, b, t_len, masks);
+        let refl = reference_loss(c);
         let (lo, lr) = (
             ours.to_scalar::<f32>().unwrap(),
             refl.to_scalar::<f32>().unwrap(),
@@ -620,7 +633,7 @@ mod tests {
         assert!((lo - lr).abs() < 1e-6, "loss {lo} vs {lr}");
         let g1 = ours.backward().unwrap();
         let g2 = refl.backward().unwrap();
-        for (i, v) in net.vars.iter().enumerate() {
+        for (i, v) in c.net.vars.iter().enumerate() {
             let a = g1
                 .get(v.as_tensor())
                 .unwrap()
