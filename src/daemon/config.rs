@@ -380,7 +380,7 @@ pub struct ReconstructionSection {
     /// RadarInversionConfig`: `window_s` 80 s, `omega_min` 0.3 / `omega_max` 1.2 rad/s,
     /// `omega_count` 60, `range_max_m` 1200 m, `direction_half_width_deg` 10,
     /// `direction_count` 3, `max_samples` 6000, `regularisation` 1e-3, `zone_energy` 0.95,
-    /// `seed` 7, `depth` deep). Used with `source = "radar"` (instead of this section's sensor
+    /// `censored_iterations` 0, `seed` 7, `depth` deep). Used with `source = "radar"` (instead of this section's sensor
     /// keys, `direction` and `every_ticks`).
     pub radar: RadarFeedConfig,
 }

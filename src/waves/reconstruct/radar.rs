@@ -21,9 +21,10 @@
 //!    in `η` and the slope `sin ε' ≈ sin ε − η cos³ε / r`. (Without the `η` term, at 300 m from
 //!    a 25 m antenna a 3 m crest shifts the observed slope by 0.01, a quarter of a long wave's
 //!    slope; with it the roll forecast's skill rose from 0.29 to 0.78 of the true sea's at its
-//!    worst lead, docs/radar.md.) Dark
-//!    (value ≤ 0) and shadowed cells are left out: they say only that the slope is below
-//!    `−tan ε`, an inequality a least-squares fit cannot use.
+//!    worst lead, docs/radar.md.) Shadowed
+//!    cells are left out. Dark cells (value ≤ 0) say only that the value is below `−tan ε`: by
+//!    default they are left out too; with `censored_iterations` > 0 they join the fit as
+//!    censored observations (a Tobit-style EM on the right-hand side, [`censored_step`]).
 //! 2. A random subsample (seeded) of at most `max_samples` observations, so the normal
 //!    equations stay affordable: the cost is `samples × unknowns²` for the normal matrix and
 //!    `unknowns³ / 3` for its Cholesky factor.
@@ -75,6 +76,7 @@ pub const MAX_SAMPLES: usize = 200_000;
 /// max_samples = 6000
 /// regularisation = 1e-3
 /// zone_energy = 0.95               # share of the fitted variance the zone must cover
+/// censored_iterations = 0          # EM steps of the dark cells as censored observations (0: left out)
 /// seed = 7
 /// depth = { kind = "deep" }
 /// ```
@@ -121,6 +123,13 @@ pub struct RadarInversionConfig {
     /// component, which makes the zone as narrow as the widest direction of the fan even when
     /// the fit puts nearly no energy there.
     pub zone_energy: f64,
+    /// Iterations of the censored fit of a tilt radar's dark cells, 0..=50; default 0 (off:
+    /// dark cells are left out). With n > 0 the dark cells (value ≤ 0) join the fit as
+    /// censored observations, "the slope-less-elevation value is below `−tan ε`": the normal
+    /// matrix of all cells is factored once, then n times each dark cell's value is imputed as
+    /// its expectation under the bound given the current fit and the lit cells' residual
+    /// (a Tobit-style EM step) and only the right-hand side is solved again.
+    pub censored_iterations: usize,
     /// Wavenumber rule; default deep water.
     pub depth: Depth,
 }
@@ -139,6 +148,7 @@ impl Default for RadarInversionConfig {
             regularisation: 1e-3,
             seed: 7,
             zone_energy: 0.95,
+            censored_iterations: 0,
             depth: Depth::Deep,
         }
     }
@@ -196,6 +206,12 @@ impl RadarInversionConfig {
         }
         if self.omega_count == 0 {
             return bad("omega_count", "must be >= 1".into());
+        }
+        if self.censored_iterations > 50 {
+            return bad(
+                "censored_iterations",
+                format!("must be in 0..=50, got {}", self.censored_iterations),
+            );
         }
         if self.direction_count == 0 {
             return bad("direction_count", "must be >= 1".into());
@@ -453,7 +469,9 @@ struct Obs {
     /// The coefficient of `η` itself in the operator: 1 for an elevation; for a tilt return
     /// `−cos²ε / r` (module doc, step 1).
     eta_coef: f64,
+    /// The value; for a censored (dark) cell the bound it is below.
     value: f64,
+    censored: bool,
 }
 
 /// Inverts the rays of `sweeps` in `[t_now − window_s, t_now]` to a field whose components
@@ -481,6 +499,7 @@ pub fn invert<S: Borrow<Sweep>>(
     let mut anchor = [0.0, 0.0];
     for sweep in sweeps {
         let sweep: &Sweep = sweep.borrow();
+        let dark_below = censoring_threshold(sweep, cfg);
         let mut first_in = true;
         for ray in &sweep.rays {
             if !(ray.t >= t_lo && ray.t <= t_now) {
@@ -518,9 +537,11 @@ pub fn invert<S: Borrow<Sweep>>(
                         slope_along: None,
                         eta_coef: 1.0,
                         value: v,
+                        censored: false,
                     },
                     ReturnKind::Tilt => {
-                        if v <= 0.0 {
+                        let dark = v <= dark_below;
+                        if dark && cfg.censored_iterations == 0 {
                             continue;
                         }
                         let eps = (sweep.height_m / r).atan();
@@ -530,7 +551,9 @@ pub fn invert<S: Borrow<Sweep>>(
                             y,
                             slope_along: Some(ray.azimuth),
                             eta_coef: -eps.cos().powi(2) / r,
-                            value: (v - eps.sin()) / eps.cos(),
+                            // A dark cell: its value is below the threshold's.
+                            value: (if dark { dark_below } else { v } - eps.sin()) / eps.cos(),
+                            censored: dark,
                         }
                     }
                 };
@@ -615,7 +638,12 @@ pub fn invert<S: Borrow<Sweep>>(
     let chol = normal
         .cholesky()
         .ok_or_else(|| RadarInversionError::Singular(format!("{unknowns} unknowns")))?;
-    let coef = chol.solve(&rhs);
+    let mut coef = chol.solve(&rhs);
+    if obs.iter().any(|o| o.censored) {
+        for _ in 0..cfg.censored_iterations {
+            coef = censored_step(&obs, &ht, &mut y, &coef, &chol);
+        }
+    }
     let resid = &y - ht.tr_mul(&coef);
     let residual_rms = (resid.norm_squared() / m as f64).sqrt();
     // η = A cos ψ + B sin ψ = amp cos(ψ − β), β = atan2(B, A); ψ_rel = ψ_abs − ω t_now +
@@ -676,6 +704,90 @@ pub fn invert<S: Borrow<Sweep>>(
         samples_used: m,
         samples_available: available,
     })
+}
+
+/// The return at or below which a tilt cell counts as dark: 0 without the censored fit; with
+/// it, twice the noise's standard deviation, estimated from the sweep's negative returns (only
+/// noise makes a return negative: the radar's `max(0, ·)` plus noise, so those cells are a
+/// half-normal sample). Cells between 0 and the threshold are mostly noise on a dark cell.
+fn censoring_threshold(sweep: &Sweep, cfg: &RadarInversionConfig) -> f64 {
+    if cfg.censored_iterations == 0 || sweep.kind != ReturnKind::Tilt {
+        return 0.0;
+    }
+    let (mut ss, mut n) = (0.0, 0usize);
+    for v in sweep.rays.iter().flat_map(|r| r.values.iter().flatten()) {
+        if v.is_finite() && *v < 0.0 {
+            ss += v * v;
+            n += 1;
+        }
+    }
+    if n == 0 {
+        0.0
+    } else {
+        2.0 * (ss / n as f64).sqrt()
+    }
+}
+
+/// One EM step of the censored fit: the lit cells' residual `σ`; each censored cell's value
+/// imputed as `E[y | y ≤ c] = μ − σ φ(a)/Φ(a)`, `a = (c − μ)/σ`, with `μ` the current fit and
+/// `c` its bound (kept in `Obs::value`); the right-hand side solved again with the factor.
+fn censored_step(
+    obs: &[Obs],
+    ht: &DMatrix<f64>,
+    y: &mut DVector<f64>,
+    coef: &DVector<f64>,
+    chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
+) -> DVector<f64> {
+    let fit = ht.tr_mul(coef);
+    let (mut ss, mut lit) = (0.0, 0usize);
+    for (i, o) in obs.iter().enumerate() {
+        if !o.censored {
+            ss += (y[i] - fit[i]).powi(2);
+            lit += 1;
+        }
+    }
+    let sigma = if lit > 0 {
+        (ss / lit as f64).sqrt()
+    } else {
+        0.0
+    };
+    for (i, o) in obs.iter().enumerate() {
+        if o.censored {
+            let (mu, c) = (fit[i], o.value);
+            y[i] = if sigma > 0.0 {
+                let a = (c - mu) / sigma;
+                (mu - sigma * inverse_mills(a)).min(c)
+            } else {
+                mu.min(c)
+            };
+        }
+    }
+    chol.solve(&(ht * &*y))
+}
+
+/// `φ(a) / Φ(a)` for the standard normal, stable for large negative `a` (where it tends to
+/// `−a`): `Φ(a) = erfc(−a/√2)/2` with erfc by Numerical Recipes' Chebyshev fit (`erfcc`,
+/// fractional error below 1.2e-7 everywhere), `erfc(z) = t·exp(−z² + P(t))`, whose `exp(−z²)`
+/// cancels against `φ`'s for `a ≤ 0` so nothing underflows.
+fn inverse_mills(a: f64) -> f64 {
+    let sqrt_2pi = (2.0 * std::f64::consts::PI).sqrt();
+    let z = -a / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.5 * z.abs());
+    let p = -1.26551223
+        + t * (1.00002368
+            + t * (0.37409196
+                + t * (0.09678418
+                    + t * (-0.18628806
+                        + t * (0.27886807
+                            + t * (-1.13520398
+                                + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277))))))));
+    if z >= 0.0 {
+        // Φ(a) = t·exp(−a²/2 + P)/2, φ(a) = exp(−a²/2)/√(2π).
+        2.0 / (sqrt_2pi * t * p.exp())
+    } else {
+        let cdf = 1.0 - 0.5 * t * (p - z * z).exp();
+        (-0.5 * a * a).exp() / sqrt_2pi / cdf
+    }
 }
 
 /// The direction estimate's reduced problem: the last this many seconds of sweeps, …

@@ -117,6 +117,48 @@ fn tilt_returns_through_the_slope_operator_recover_the_elevation() {
 }
 
 #[test]
+fn dark_cells_as_censored_observations_keep_the_tilt_fit() {
+    // Tilt on, shadowing and noise off: the dark cells are all that the lit-only fit loses.
+    // The censored fit takes them in as bounds (`censored_iterations`). Measured (seed 1):
+    // correlation 0.902 with the lit cells only, 0.976 with the dark cells censored.
+    let radar = coarse(false, true, 0.0);
+    let (lit, lit_rec) = skill_at_cg(&radar, &small_grid(), 1);
+    let censored = RadarInversionConfig {
+        censored_iterations: 5,
+        ..small_grid()
+    };
+    let (cen, cen_rec) = skill_at_cg(&radar, &censored, 1);
+    println!(
+        "tilt, seed 1: lit cells only {lit:.3} ({} cells), with the dark cells censored {cen:.3} ({} cells)",
+        lit_rec.samples_available, cen_rec.samples_available
+    );
+    assert!(cen_rec.samples_available > lit_rec.samples_available);
+    assert!(
+        cen > 0.95 && cen > lit,
+        "censored fit: correlation {cen} (lit only {lit})"
+    );
+}
+
+#[test]
+fn the_inverse_mills_ratio_matches_the_normal_distribution() {
+    // φ(a)/Φ(a): 0 → √(2/π); −10 → 10.0981; 3 → 0.0044378 (Python math.erfc); −40 → 40.025
+    // (the asymptote −a + 1/(−a), where Φ itself underflows).
+    let cases = [
+        (0.0, 0.797_884_56),
+        (-10.0, 10.098_093),
+        (3.0, 0.004_437_8),
+        (-40.0, 40.025),
+    ];
+    for (a, want) in cases {
+        let got = super::inverse_mills(a);
+        assert!(
+            (got - want).abs() <= 1e-4 * want.max(1.0),
+            "a = {a}: {got} vs {want}"
+        );
+    }
+}
+
+#[test]
 fn every_imperfection_on_still_gives_a_usable_field() {
     // Shadowing, tilt and 10 % noise (the defaults), coarse radar. Measured 0.959 (seed 1).
     let (r, _) = skill_at_cg(&coarse(true, true, 0.1), &small_grid(), 1);
