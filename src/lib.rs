@@ -8,6 +8,7 @@
 //! | tier | module | what it owns |
 //! | --- | --- | --- |
 //! | 0 | [`plot`] | SVG charts (no physics, no I/O) |
+//! | 0 | [`normal`] | the standard normal's special functions: erf, the inverse Mills ratio |
 //! | 0 | [`waves`] | linear irregular seas: spectra, realisations, dispersion, reconstruction from records |
 //! | 0 | [`msg`] | the messages: iceoryx2 payloads, their JSON twins, schemas, validation |
 //! | 0 | [`frame`] | the encounter frame: poses, tracks, the estimated frame of a model |
@@ -34,6 +35,7 @@ pub mod features;
 pub mod frame;
 pub mod model;
 pub mod msg;
+pub mod normal;
 pub mod operability;
 pub mod plot;
 pub mod probes;

@@ -27,6 +27,7 @@ use super::tick::{self, FieldSample, Model, ShipSample, TickInputs, TickSettings
 use crate::frame::{self, Pose};
 use crate::model::ModelError;
 use crate::msg::{FORECAST_DOFS, Forecast, ShipStateJson};
+use crate::normal::erf;
 use crate::waves::WaveField;
 
 /// Running sums for one (DoF, lead): enough for every score.
@@ -111,24 +112,6 @@ impl Acc {
     pub fn within_2sigma(&self) -> f64 {
         self.in2 as f64 / self.n()
     }
-}
-
-/// The error function, |error| < 1.2e-7 (Numerical Recipes' `erfcc`, Chebyshev fit).
-pub fn erf(x: f64) -> f64 {
-    let z = x.abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let r = t
-        * (-z * z - 1.265_512_23
-            + t * (1.000_023_68
-                + t * (0.374_091_96
-                    + t * (0.096_784_18
-                        + t * (-0.186_288_06
-                            + t * (0.278_868_07
-                                + t * (-1.135_203_98
-                                    + t * (1.488_515_87
-                                        + t * (-0.822_152_23 + t * 0.170_872_77)))))))))
-            .exp();
-    if x >= 0.0 { 1.0 - r } else { r - 1.0 }
 }
 
 /// CRPS of the Gaussian N(μ, σ²) at `y` (Gneiting & Raftery 2007):

@@ -24,7 +24,8 @@
 //!    worst lead, docs/radar.md.) Shadowed
 //!    cells are left out. Dark cells (value ≤ 0) say only that the value is below `−tan ε`: by
 //!    default they are left out too; with `censored_iterations` > 0 they join the fit as
-//!    censored observations (a Tobit-style EM on the right-hand side, [`censored_step`]).
+//!    censored observations (a Tobit-style EM on the right-hand side, [`censored_step`]), and
+//!    so do the cells whose return is within twice the noise ([`censoring_threshold`]).
 //! 2. A random subsample (seeded) of at most `max_samples` observations, so the normal
 //!    equations stay affordable: the cost is `samples × unknowns²` for the normal matrix and
 //!    `unknowns³ / 3` for its Cholesky factor.
@@ -55,6 +56,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 
 use super::{check_band, group_velocity};
+use crate::normal::inverse_mills;
 use crate::waves::radar::{ReturnKind, Sweep};
 use crate::waves::{Component, Depth, WaveField, dispersion, heading};
 
@@ -124,8 +126,9 @@ pub struct RadarInversionConfig {
     /// the fit puts nearly no energy there.
     pub zone_energy: f64,
     /// Iterations of the censored fit of a tilt radar's dark cells, 0..=50; default 0 (off:
-    /// dark cells are left out). With n > 0 the dark cells (value ≤ 0) join the fit as
-    /// censored observations, "the slope-less-elevation value is below `−tan ε`": the normal
+    /// dark cells are left out). With n > 0 the dark cells (a return at most twice the
+    /// sweep's noise std, [`censoring_threshold`]) join the fit as censored observations, "the
+    /// value is below the threshold's": the normal
     /// matrix of all cells is factored once, then n times each dark cell's value is imputed as
     /// its expectation under the bound given the current fit and the lit cells' residual
     /// (a Tobit-style EM step) and only the right-hand side is solved again.
@@ -763,31 +766,6 @@ fn censored_step(
         }
     }
     chol.solve(&(ht * &*y))
-}
-
-/// `φ(a) / Φ(a)` for the standard normal, stable for large negative `a` (where it tends to
-/// `−a`): `Φ(a) = erfc(−a/√2)/2` with erfc by Numerical Recipes' Chebyshev fit (`erfcc`,
-/// fractional error below 1.2e-7 everywhere), `erfc(z) = t·exp(−z² + P(t))`, whose `exp(−z²)`
-/// cancels against `φ`'s for `a ≤ 0` so nothing underflows.
-fn inverse_mills(a: f64) -> f64 {
-    let sqrt_2pi = (2.0 * std::f64::consts::PI).sqrt();
-    let z = -a / std::f64::consts::SQRT_2;
-    let t = 1.0 / (1.0 + 0.5 * z.abs());
-    let p = -1.26551223
-        + t * (1.00002368
-            + t * (0.37409196
-                + t * (0.09678418
-                    + t * (-0.18628806
-                        + t * (0.27886807
-                            + t * (-1.13520398
-                                + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277))))))));
-    if z >= 0.0 {
-        // Φ(a) = t·exp(−a²/2 + P)/2, φ(a) = exp(−a²/2)/√(2π).
-        2.0 / (sqrt_2pi * t * p.exp())
-    } else {
-        let cdf = 1.0 - 0.5 * t * (p - z * z).exp();
-        (-0.5 * a * a).exp() / sqrt_2pi / cdf
-    }
 }
 
 /// The direction estimate's reduced problem: the last this many seconds of sweeps, …

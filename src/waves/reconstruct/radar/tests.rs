@@ -140,25 +140,6 @@ fn dark_cells_as_censored_observations_keep_the_tilt_fit() {
 }
 
 #[test]
-fn the_inverse_mills_ratio_matches_the_normal_distribution() {
-    // φ(a)/Φ(a): 0 → √(2/π); −10 → 10.0981; 3 → 0.0044378 (Python math.erfc); −40 → 40.025
-    // (the asymptote −a + 1/(−a), where Φ itself underflows).
-    let cases = [
-        (0.0, 0.797_884_56),
-        (-10.0, 10.098_093),
-        (3.0, 0.004_437_8),
-        (-40.0, 40.025),
-    ];
-    for (a, want) in cases {
-        let got = super::inverse_mills(a);
-        assert!(
-            (got - want).abs() <= 1e-4 * want.max(1.0),
-            "a = {a}: {got} vs {want}"
-        );
-    }
-}
-
-#[test]
 fn every_imperfection_on_still_gives_a_usable_field() {
     // Shadowing, tilt and 10 % noise (the defaults), coarse radar. Measured 0.959 (seed 1).
     let (r, _) = skill_at_cg(&coarse(true, true, 0.1), &small_grid(), 1);
