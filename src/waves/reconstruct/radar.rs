@@ -26,6 +26,10 @@
 //!    default they are left out too; with `censored_iterations` > 0 they join the fit as
 //!    censored observations (a Tobit-style EM on the right-hand side, [`censored_step`]), and
 //!    so do the cells whose return is within twice the noise ([`censoring_threshold`]).
+//!    With `ray_average_m` > 0 an observation is instead the triangular average of the
+//!    returned cells along a ray around each cell, its operator the same average of theirs:
+//!    the slope the tilt return sees is dominated by waves shorter than the fit holds, and the
+//!    average damps them ([`RadarInversionConfig::ray_average_m`]).
 //! 2. A random subsample (seeded) of at most `max_samples` observations, so the normal
 //!    equations stay affordable: the cost is `samples × unknowns²` for the normal matrix and
 //!    `unknowns³ / 3` for its Cholesky factor.
@@ -79,6 +83,7 @@ pub const MAX_SAMPLES: usize = 200_000;
 /// regularisation = 1e-3
 /// zone_energy = 0.95               # share of the fitted variance the zone must cover
 /// censored_iterations = 0          # EM steps of the dark cells as censored observations (0: left out)
+/// ray_average_m = 0.0              # m, base of the triangular average of cells along each ray (0: none)
 /// seed = 7
 /// depth = { kind = "deep" }
 /// ```
@@ -133,6 +138,18 @@ pub struct RadarInversionConfig {
     /// its expectation under the bound given the current fit and the lit cells' residual
     /// (a Tobit-style EM step) and only the right-hand side is solved again.
     pub censored_iterations: usize,
+    /// Base (m) of the triangular kernel that averages the returned cells along each ray into
+    /// one observation, in [0, 500]; default 0 (each cell is its own observation). A tilt
+    /// return observes the slope, whose spectrum falls only as `1/ω` (`k² S(ω)`): on the SS7 of
+    /// docs/radar.md 37 % of the slope variance lies above the fit's `omega_max` of 1.2 rad/s,
+    /// unmodelled, and it leaks into the fitted long waves. The average passes the modelled
+    /// waves through its exact operator (the observation is the kernel's weighted mean of the
+    /// lit cells' operators, so shadowed and dark cells inside it are simply left out) and damps
+    /// the short ones: for a full kernel the gain is the Fejér kernel,
+    /// `≈ sinc²(k_r L / 4)` for a wavenumber `k_r` along the ray and base `L`, first zero at
+    /// `k_r = 4π / L`. An observation is kept when its lit cells hold at least half the
+    /// kernel's weight. Not combined with `censored_iterations` (which fits single dark cells).
+    pub ray_average_m: f64,
     /// Wavenumber rule; default deep water.
     pub depth: Depth,
 }
@@ -152,6 +169,7 @@ impl Default for RadarInversionConfig {
             seed: 7,
             zone_energy: 0.95,
             censored_iterations: 0,
+            ray_average_m: 0.0,
             depth: Depth::Deep,
         }
     }
@@ -216,6 +234,21 @@ impl RadarInversionConfig {
                 format!("must be in 0..=50, got {}", self.censored_iterations),
             );
         }
+        if !(self.ray_average_m.is_finite() && (0.0..=500.0).contains(&self.ray_average_m)) {
+            return bad(
+                "ray_average_m",
+                format!("must be in [0, 500] m, got {}", self.ray_average_m),
+            );
+        }
+        if self.ray_average_m > 0.0 && self.censored_iterations > 0 {
+            return bad(
+                "censored_iterations",
+                format!(
+                    "the censored fit takes single cells: with ray_average_m = {} it must be 0",
+                    self.ray_average_m
+                ),
+            );
+        }
         if self.direction_count == 0 {
             return bad("direction_count", "must be >= 1".into());
         }
@@ -261,6 +294,12 @@ impl RadarInversionConfig {
             return bad("depth", format!("h must be finite and > 0 m, got {h}"));
         }
         Ok(())
+    }
+
+    /// Cells either side of the centre in the along-ray average for cells `cell_m` long: the
+    /// kernel's base `2 (half + 1) cell_m` is `ray_average_m` rounded; 0 is no average.
+    fn average_half_cells(&self, cell_m: f64) -> usize {
+        ((self.ray_average_m / (2.0 * cell_m)).round() as usize).saturating_sub(1)
     }
 
     /// The (ω, θ) grid (ω from a grid even in k) around the mean direction of travel
@@ -464,17 +503,89 @@ impl RadarZoneCheck<'_> {
 
 /// One observation: where, when, which operator, what value.
 struct Obs {
+    /// The ray's time and the (centre) cell's position.
     t: f64,
     x: f64,
     y: f64,
-    /// `None` for elevation; `Some(azimuth)` for the slope along it.
-    slope_along: Option<f64>,
-    /// The coefficient of `η` itself in the operator: 1 for an elevation; for a tilt return
-    /// `−cos²ε / r` (module doc, step 1).
-    eta_coef: f64,
+    /// The ray's azimuth (rad, earth).
+    azimuth: f64,
+    /// Whether a tilt return (the slope along the ray) or an elevation.
+    tilt: bool,
     /// The value; for a censored (dark) cell the bound it is below.
     value: f64,
     censored: bool,
+    /// Which cells the value is of.
+    cells: Cells,
+}
+
+/// The cells of an observation.
+#[derive(Clone, Copy)]
+enum Cells {
+    /// One cell, with the coefficient of `η` itself in its operator: 1 for an elevation; for a
+    /// tilt return `−cos²ε / r` (module doc, step 1).
+    One(f64),
+    /// The triangular average along ray `ray` of sweep `sweep` around cell `centre`
+    /// ([`RadarInversionConfig::ray_average_m`]) of its returned (lit) cells.
+    Average {
+        sweep: usize,
+        ray: usize,
+        centre: usize,
+    },
+}
+
+/// A returned cell through the inversion's operator: its observed value (`η` for an elevation;
+/// `(v − sin ε) / cos ε`, the slope along the look direction less `η cos²ε / r`, for a tilt
+/// return) and the coefficient of `η` (module doc, step 1).
+#[derive(Clone, Copy)]
+struct Cell {
+    value: f64,
+    eta_coef: f64,
+}
+
+impl Cell {
+    /// Cell `j` of `sweep` returning `v`, with whether it is dark (a tilt return at or below
+    /// `dark_below`; its value is then the bound); `None` when unusable (not finite, or beyond
+    /// `range_max_m`).
+    fn of(
+        sweep: &Sweep,
+        j: usize,
+        v: f64,
+        dark_below: f64,
+        cfg: &RadarInversionConfig,
+    ) -> Option<(Cell, bool)> {
+        let r = sweep.range_of(j);
+        if !v.is_finite() || r > cfg.range_max_m {
+            return None;
+        }
+        Some(match sweep.kind {
+            ReturnKind::Elevation => (
+                Cell {
+                    value: v,
+                    eta_coef: 1.0,
+                },
+                false,
+            ),
+            ReturnKind::Tilt => {
+                let dark = v <= dark_below;
+                let eps = (sweep.height_m / r).atan();
+                (
+                    Cell {
+                        value: (if dark { dark_below } else { v } - eps.sin()) / eps.cos(),
+                        eta_coef: -eps.cos().powi(2) / r,
+                    },
+                    dark,
+                )
+            }
+        })
+    }
+}
+
+/// Least share of a full kernel's weight an along-ray average's lit cells must hold.
+const MIN_LIT_SHARE: f64 = 0.5;
+
+/// Weight of the `i`-th of the `2 half + 1` cells of the triangular (Fejér) kernel.
+fn triangle(i: usize, half: usize) -> f64 {
+    1.0 - (i as f64 - half as f64).abs() / (half + 1) as f64
 }
 
 /// Inverts the rays of `sweeps` in `[t_now − window_s, t_now]` to a field whose components
@@ -500,11 +611,13 @@ pub fn invert<S: Borrow<Sweep>>(
     let (mut r_lo, mut r_hi) = (f64::INFINITY, 0.0_f64);
     let mut azimuths = Vec::new();
     let mut anchor = [0.0, 0.0];
-    for sweep in sweeps {
+    let mut cells: Vec<Option<Cell>> = Vec::new();
+    for (si, sweep) in sweeps.iter().enumerate() {
         let sweep: &Sweep = sweep.borrow();
         let dark_below = censoring_threshold(sweep, cfg);
+        let half = cfg.average_half_cells(sweep.range_cell_m);
         let mut first_in = true;
-        for ray in &sweep.rays {
+        for (ri, ray) in sweep.rays.iter().enumerate() {
             if !(ray.t >= t_lo && ray.t <= t_now) {
                 continue;
             }
@@ -525,42 +638,69 @@ pub fn invert<S: Borrow<Sweep>>(
                 let outer = sweep.range_of(n - 1) + 0.5 * sweep.range_cell_m;
                 r_hi = r_hi.max(outer.min(cfg.range_max_m));
             }
-            for (j, v) in ray.values.iter().enumerate() {
-                let Some(v) = *v else { continue };
+            let tilt = sweep.kind == ReturnKind::Tilt;
+            let at = |j: usize| {
                 let r = sweep.range_of(j);
-                if !v.is_finite() || r > cfg.range_max_m {
-                    continue;
-                }
-                let (x, y) = (ray.antenna[0] + r * ca, ray.antenna[1] + r * sa);
-                let o = match sweep.kind {
-                    ReturnKind::Elevation => Obs {
+                (ray.antenna[0] + r * ca, ray.antenna[1] + r * sa)
+            };
+            if half == 0 {
+                for (j, v) in ray.values.iter().enumerate() {
+                    let Some(v) = *v else { continue };
+                    let Some((cell, censored)) = Cell::of(sweep, j, v, dark_below, cfg) else {
+                        continue;
+                    };
+                    if censored && cfg.censored_iterations == 0 {
+                        continue;
+                    }
+                    let (x, y) = at(j);
+                    obs.push(Obs {
                         t: ray.t,
                         x,
                         y,
-                        slope_along: None,
-                        eta_coef: 1.0,
-                        value: v,
-                        censored: false,
+                        azimuth: ray.azimuth,
+                        tilt,
+                        value: cell.value,
+                        censored,
+                        cells: Cells::One(cell.eta_coef),
+                    });
+                }
+                continue;
+            }
+            cells.clear();
+            cells.extend(ray.values.iter().enumerate().map(|(j, v)| {
+                let v = (*v)?;
+                Cell::of(sweep, j, v, 0.0, cfg).and_then(|(c, dark)| (!dark).then_some(c))
+            }));
+            let full: f64 = (0..=2 * half).map(|i| triangle(i, half)).sum();
+            for c in 0..n {
+                let (mut w_sum, mut v_sum) = (0.0, 0.0);
+                for i in 0..=2 * half {
+                    let Some(Some(cell)) = (c + i).checked_sub(half).and_then(|j| cells.get(j))
+                    else {
+                        continue;
+                    };
+                    let w = triangle(i, half);
+                    w_sum += w;
+                    v_sum += w * cell.value;
+                }
+                if w_sum < MIN_LIT_SHARE * full {
+                    continue;
+                }
+                let (x, y) = at(c);
+                obs.push(Obs {
+                    t: ray.t,
+                    x,
+                    y,
+                    azimuth: ray.azimuth,
+                    tilt,
+                    value: v_sum / w_sum,
+                    censored: false,
+                    cells: Cells::Average {
+                        sweep: si,
+                        ray: ri,
+                        centre: c,
                     },
-                    ReturnKind::Tilt => {
-                        let dark = v <= dark_below;
-                        if dark && cfg.censored_iterations == 0 {
-                            continue;
-                        }
-                        let eps = (sweep.height_m / r).atan();
-                        Obs {
-                            t: ray.t,
-                            x,
-                            y,
-                            slope_along: Some(ray.azimuth),
-                            eta_coef: -eps.cos().powi(2) / r,
-                            // A dark cell: its value is below the threshold's.
-                            value: (if dark { dark_below } else { v } - eps.sin()) / eps.cos(),
-                            censored: dark,
-                        }
-                    }
-                };
-                obs.push(o);
+                });
             }
         }
     }
@@ -600,25 +740,69 @@ pub fn invert<S: Borrow<Sweep>>(
         .collect();
     let mut ht = DMatrix::<f64>::zeros(unknowns, m);
     let mut y = DVector::<f64>::zeros(m);
+    // An average's lit cells: (offset from the centre in cells, normalised weight, η coefficient).
+    let mut kernel: Vec<(i64, f64, f64)> = Vec::new();
     for (i, o) in obs.iter().enumerate() {
         y[i] = o.value;
         let (dx, dy, tau) = (o.x - anchor[0], o.y - anchor[1], o.t - t_now);
-        let look = o.slope_along.map(f64::sin_cos);
-        let e = o.eta_coef;
+        let (sa, ca) = o.azimuth.sin_cos();
+        kernel.clear();
+        let cell_m = match o.cells {
+            Cells::One(eta_coef) => {
+                kernel.push((0, 1.0, eta_coef));
+                0.0
+            }
+            Cells::Average { sweep, ray, centre } => {
+                let sweep: &Sweep = sweeps[sweep].borrow();
+                let half = cfg.average_half_cells(sweep.range_cell_m);
+                for i in 0..=2 * half {
+                    let Some(j) = (centre + i).checked_sub(half) else {
+                        continue;
+                    };
+                    let Some(Some(v)) = sweep.rays[ray].values.get(j).copied() else {
+                        continue;
+                    };
+                    if let Some((cell, false)) = Cell::of(sweep, j, v, 0.0, cfg) {
+                        kernel.push((i as i64 - half as i64, triangle(i, half), cell.eta_coef));
+                    }
+                }
+                let w_sum: f64 = kernel.iter().map(|c| c.1).sum();
+                kernel.iter_mut().for_each(|c| c.1 /= w_sum);
+                sweep.range_cell_m
+            }
+        };
+        let (d_first, d_last) = (
+            kernel.first().map_or(0, |c| c.0),
+            kernel.last().map_or(0, |c| c.0),
+        );
         let mut col = ht.column_mut(i);
         for (n, &(w, k, c, s)) in comps.iter().enumerate() {
+            // ψ at the centre; along the ray ψ falls by k_r per metre.
             let (sp, cp) = (w * tau - k * (dx * c + dy * s)).sin_cos();
-            match look {
-                None => {
-                    col[2 * n] = e * cp;
-                    col[2 * n + 1] = e * sp;
+            let k_r = k * (c * ca + s * sa);
+            let (s1, s2) = if d_first == 0 && d_last == 0 {
+                let (_, wt, e) = kernel[0];
+                ((wt * cp, wt * sp), (wt * e * cp, wt * e * sp))
+            } else {
+                let (qs, qc) = (-k_r * cell_m).sin_cos();
+                let (zs, zc) = (-k_r * cell_m * d_first as f64).sin_cos();
+                let (mut zr, mut zi) = (cp * zc - sp * zs, cp * zs + sp * zc);
+                let (mut s1, mut s2) = ((0.0, 0.0), (0.0, 0.0));
+                let mut d = d_first;
+                for &(dj, wt, e) in &kernel {
+                    while d < dj {
+                        (zr, zi) = (zr * qc - zi * qs, zr * qs + zi * qc);
+                        d += 1;
+                    }
+                    s1 = (s1.0 + wt * zr, s1.1 + wt * zi);
+                    s2 = (s2.0 + wt * e * zr, s2.1 + wt * e * zi);
                 }
-                Some((sa, ca)) => {
-                    let kappa = k * (c * ca + s * sa);
-                    col[2 * n] = kappa * sp + e * cp;
-                    col[2 * n + 1] = -kappa * cp + e * sp;
-                }
-            }
+                (s1, s2)
+            };
+            // The slope along the ray of a cos ψ + b sin ψ is k_r (a sin ψ − b cos ψ).
+            let kappa = if o.tilt { k_r } else { 0.0 };
+            col[2 * n] = kappa * s1.1 + s2.0;
+            col[2 * n + 1] = -kappa * s1.0 + s2.1;
         }
     }
     // 4. Normal equations, ridge, Cholesky.

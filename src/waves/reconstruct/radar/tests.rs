@@ -140,6 +140,31 @@ fn dark_cells_as_censored_observations_keep_the_tilt_fit() {
 }
 
 #[test]
+fn averaging_along_the_ray_damps_the_short_waves_a_tilt_radar_sees() {
+    // The sea reaches 1.98 rad/s, the fit 1.2: above it lies 37 % of the slope variance (k² S
+    // falls as 1/ω) but 1.6 % of the elevation's, so a tilt radar sees short waves the fit
+    // cannot hold, and they leak into the long ones. A 90 m triangular average along each ray
+    // (5 of the coarse radar's 15 m cells) damps them. Measured (seed 1): tilt only 0.902 per
+    // cell, 0.984 averaged; every imperfection on 0.974 and 0.986.
+    for (radar, name) in [
+        (coarse(false, true, 0.0), "tilt only"),
+        (coarse(true, true, 0.1), "all on"),
+    ] {
+        let (cells, _) = skill_at_cg(&radar, &small_grid(), 1);
+        let averaged = RadarInversionConfig {
+            ray_average_m: 90.0,
+            ..small_grid()
+        };
+        let (avg, _) = skill_at_cg(&radar, &averaged, 1);
+        println!("{name}, seed 1: correlation {cells:.3} per cell, {avg:.3} averaged");
+        assert!(
+            avg > 0.97 && avg > cells,
+            "{name}: averaged {avg}, per cell {cells}"
+        );
+    }
+}
+
+#[test]
 fn every_imperfection_on_still_gives_a_usable_field() {
     // Shadowing, tilt and 10 % noise (the defaults), coarse radar. Measured 0.959 (seed 1).
     let (r, _) = skill_at_cg(&coarse(true, true, 0.1), &small_grid(), 1);
@@ -291,6 +316,21 @@ fn bad_input_is_an_error_naming_the_key() {
             },
             "direction_half_width_deg",
         ),
+        (
+            RadarInversionConfig {
+                ray_average_m: -1.0,
+                ..Default::default()
+            },
+            "ray_average_m",
+        ),
+        (
+            RadarInversionConfig {
+                ray_average_m: 90.0,
+                censored_iterations: 5,
+                ..Default::default()
+            },
+            "censored_iterations",
+        ),
     ] {
         let err = cfg.validate().unwrap_err();
         assert!(
@@ -424,25 +464,36 @@ fn the_tilt_operator_takes_the_cells_own_grazing_angle() {
         range_max_m: 1200.0,
         ..coarse(false, true, 0.0)
     };
-    let inv = RadarInversionConfig {
-        omega_min: omega,
-        omega_max: 0.36,
-        omega_count: 2,
-        direction_count: 1,
-        max_samples: 3000,
-        ..RadarInversionConfig::default()
-    };
-    let t_now = 60.0;
-    let rec = invert(&sweeps(&field, &radar, t_now), theta, t_now, &inv).expect("inverts");
-    let (mut se, mut ss) = (0.0, 0.0);
-    for i in 0..=60 {
-        let t = t_now + f64::from(i);
-        let [x, y] = cg(t);
-        let truth = field.elevation(x, y, t);
-        se += (rec.field.elevation(x, y, t) - truth).powi(2);
-        ss += truth * truth;
+    // The same with the cells averaged along each ray (15 m cells, so 90 m is a kernel of 5):
+    // the average's operator is the kernel's mean of its cells', exact for a modelled wave.
+    // Measured: 0.2 % without, the same with.
+    for ray_average_m in [0.0, 90.0] {
+        let inv = RadarInversionConfig {
+            omega_min: omega,
+            omega_max: 0.36,
+            omega_count: 2,
+            direction_count: 1,
+            max_samples: 3000,
+            ray_average_m,
+            ..RadarInversionConfig::default()
+        };
+        let t_now = 60.0;
+        let rec = invert(&sweeps(&field, &radar, t_now), theta, t_now, &inv).expect("inverts");
+        let (mut se, mut ss) = (0.0, 0.0);
+        for i in 0..=60 {
+            let t = t_now + f64::from(i);
+            let [x, y] = cg(t);
+            let truth = field.elevation(x, y, t);
+            se += (rec.field.elevation(x, y, t) - truth).powi(2);
+            ss += truth * truth;
+        }
+        let rel = (se / ss).sqrt();
+        println!(
+            "one tilt-observed wave, cells averaged over {ray_average_m} m: relative RMS error at the CG {rel:.4}"
+        );
+        assert!(
+            rel < 0.02,
+            "ray_average_m {ray_average_m}: relative RMS error {rel}"
+        );
     }
-    let rel = (se / ss).sqrt();
-    println!("one tilt-observed wave: relative RMS error at the CG {rel:.3}");
-    assert!(rel < 0.02, "relative RMS error {rel}");
 }
