@@ -66,6 +66,7 @@ fn feed_config() -> RadarFeedConfig {
     };
     c.inversion.window_s = WINDOW_S;
     c.inversion.range_max_m = 750.0;
+    c.inversion.omega_max = 1.2;
     c.inversion.omega_count = 40;
     c.inversion.max_samples = 3000;
     c

@@ -377,10 +377,10 @@ pub struct ReconstructionSection {
     /// RadarFeedConfig`, every key documented there): `every_s` (s of data time between
     /// inversions, default 2), `direction` (given or estimated from the scans; default
     /// estimate) and `[reconstruction.radar.inversion]` (`waves::reconstruct::radar::
-    /// RadarInversionConfig`: `window_s` 80 s, `omega_min` 0.3 / `omega_max` 1.2 rad/s,
-    /// `omega_count` 60, `range_max_m` 1200 m, `direction_half_width_deg` 10,
+    /// RadarInversionConfig`: `window_s` 80 s, `omega_min` 0.3 / `omega_max` 1.6 rad/s,
+    /// `omega_count` 110, `range_max_m` 1200 m, `direction_half_width_deg` 10,
     /// `direction_count` 3, `max_samples` 6000, `regularisation` 1e-3, `zone_energy` 0.95,
-    /// `censored_iterations` 0, `seed` 7, `depth` deep). Used with `source = "radar"` (instead of this section's sensor
+    /// `censored_iterations` 0, `ray_average_m` 60 m, `seed` 7, `depth` deep). Used with `source = "radar"` (instead of this section's sensor
     /// keys, `direction` and `every_ticks`).
     pub radar: RadarFeedConfig,
 }

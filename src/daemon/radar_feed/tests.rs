@@ -168,6 +168,7 @@ pub(crate) fn coarse() -> (RadarConfig, RadarFeedConfig) {
     let cfg = RadarFeedConfig {
         inversion: RadarInversionConfig {
             window_s: 30.0,
+            omega_max: 1.2,
             omega_count: 40,
             max_samples: 2000,
             ..RadarInversionConfig::default()

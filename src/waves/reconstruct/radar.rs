@@ -74,8 +74,8 @@ pub const MAX_SAMPLES: usize = 200_000;
 /// ```toml
 /// window_s = 80.0                  # s of sweeps before t_now (60 s leaves the aft probes outside the zone at 20 kn)
 /// omega_min = 0.3                  # rad/s
-/// omega_max = 1.2                  # rad/s
-/// omega_count = 60                 # wavenumbers, evenly spaced in k
+/// omega_max = 1.6                  # rad/s
+/// omega_count = 110                # wavenumbers, evenly spaced in k
 /// range_max_m = 1200.0             # m, cells beyond are not used
 /// direction_half_width_deg = 10.0  # degrees either side of the mean direction
 /// direction_count = 3
@@ -83,7 +83,7 @@ pub const MAX_SAMPLES: usize = 200_000;
 /// regularisation = 1e-3
 /// zone_energy = 0.95               # share of the fitted variance the zone must cover
 /// censored_iterations = 0          # EM steps of the dark cells as censored observations (0: left out)
-/// ray_average_m = 0.0              # m, base of the triangular average of cells along each ray (0: none)
+/// ray_average_m = 60.0             # m, base of the triangular average of cells along each ray (0: none)
 /// seed = 7
 /// depth = { kind = "deep" }
 /// ```
@@ -96,9 +96,13 @@ pub struct RadarInversionConfig {
     pub window_s: f64,
     /// Lowest frequency (rad/s), > 0; default 0.3 (a 21 s period).
     pub omega_min: f64,
-    /// Highest frequency (rad/s), > `omega_min`; default 1.2 (a 5.2 s period, 43 m long).
+    /// Highest frequency (rad/s), > `omega_min`; default 1.6 (a 3.9 s period, 24 m long). A
+    /// tilt return observes the slope, which short waves dominate; with 1.2 (the default
+    /// until 2026-12-22, 98 % of the SS7 elevation variance) the forecasts' skill from the
+    /// radar was 84 % of the true sea's in roll at best, with 1.6 and the along-ray average
+    /// 96 % (docs/radar.md).
     pub omega_max: f64,
-    /// Components per direction, ≥ 1; default 60. They are evenly spaced in wavenumber
+    /// Components per direction, ≥ 1; default 110. They are evenly spaced in wavenumber
     /// between `k(omega_min)` and `k(omega_max)`, 0.0023 rad/m apart by default: the
     /// resolution `2π / L` of the `L` ≈ 2.4 km across the used disc (`2 range_max_m`). A grid
     /// coarser than `2π / L` cannot represent a component between its nodes over the whole
@@ -139,16 +143,19 @@ pub struct RadarInversionConfig {
     /// (a Tobit-style EM step) and only the right-hand side is solved again.
     pub censored_iterations: usize,
     /// Base (m) of the triangular kernel that averages the returned cells along each ray into
-    /// one observation, in [0, 500]; default 0 (each cell is its own observation). A tilt
+    /// one observation, in [0, 500]; 0 makes each cell its own observation. A tilt
     /// return observes the slope, whose spectrum falls only as `1/ω` (`k² S(ω)`): on the SS7 of
-    /// docs/radar.md 37 % of the slope variance lies above the fit's `omega_max` of 1.2 rad/s,
-    /// unmodelled, and it leaks into the fitted long waves. The average passes the modelled
+    /// docs/radar.md 37 % of the slope variance lies above 1.2 rad/s (the fit's `omega_max`
+    /// until 2026-12-22) and 16 % above 1.6; unmodelled, it leaks into the fitted long waves. The average passes the modelled
     /// waves through its exact operator (the observation is the kernel's weighted mean of the
     /// lit cells' operators, so shadowed and dark cells inside it are simply left out) and damps
     /// the short ones: for a full kernel the gain is the Fejér kernel,
     /// `≈ sinc²(k_r L / 4)` for a wavenumber `k_r` along the ray and base `L`, first zero at
     /// `k_r = 4π / L`. An observation is kept when its lit cells hold at least half the
     /// kernel's weight. Not combined with `censored_iterations` (which fits single dark cells).
+    /// Default 60: with 7.5 m cells a kernel of 7 (base 60 m), first zero at `k_r` = 0.21 rad/m
+    /// (1.43 rad/s along the ray), so what it passes above `omega_max`'s 0.26 rad/m is
+    /// sidelobes of at most 5 %.
     pub ray_average_m: f64,
     /// Wavenumber rule; default deep water.
     pub depth: Depth,
@@ -159,8 +166,8 @@ impl Default for RadarInversionConfig {
         Self {
             window_s: 80.0,
             omega_min: 0.3,
-            omega_max: 1.2,
-            omega_count: 60,
+            omega_max: 1.6,
+            omega_count: 110,
             range_max_m: 1200.0,
             direction_half_width_deg: 10.0,
             direction_count: 3,
@@ -169,7 +176,7 @@ impl Default for RadarInversionConfig {
             seed: 7,
             zone_energy: 0.95,
             censored_iterations: 0,
-            ray_average_m: 0.0,
+            ray_average_m: 60.0,
             depth: Depth::Deep,
         }
     }
@@ -956,15 +963,21 @@ fn censored_step(
 const ESTIMATE_WINDOW_S: f64 = 10.0;
 /// … cells out to this range (m), …
 const ESTIMATE_RANGE_M: f64 = 700.0;
-/// … this many wavenumbers (the `2π / L` resolution of the 1.4 km disc over the default band), …
+/// … this many wavenumbers (the `2π / L` resolution of the 1.4 km disc over 0.3–1.2 rad/s), …
 const ESTIMATE_OMEGAS: usize = 32;
+/// … over the fit's band up to at most this frequency (rad/s), each cell its own observation
+/// (no `ray_average_m`): the reduced fit as it was measured before the defaults widened to
+/// 1.6 rad/s with the average. With those in it too, on the turning circles the estimate went
+/// astray (45° ± 0° before, 29° ± 51° over 600 updates), …
+const ESTIMATE_OMEGA_MAX: f64 = 1.2;
 /// … and at most this many observations.
 const ESTIMATE_SAMPLES: usize = 1000;
 
 /// Estimates the waves' mean direction of travel (rad, as [`Component::direction`]) from the
 /// sweeps in `[t_now − window_s, t_now]`: a fan search minimising the least-squares residual of
 /// a reduced, long-crested [`invert`] (one direction, [`ESTIMATE_OMEGAS`] wavenumbers over the
-/// band of `cfg`, cells out to 700 m of the last 10 s, 1000 observations: the same
+/// band of `cfg` up to [`ESTIMATE_OMEGA_MAX`], cells one by one out to 700 m of the last 10 s,
+/// 1000 observations: the same
 /// observations for every candidate) over the full circle every `step_deg` (degrees, in (0, 30]),
 /// then refined by halving the step three times around the best (to `step_deg / 8`). A wave
 /// going the other way fits neither the time evolution nor (with tilt) the slope's sign, so the
@@ -986,6 +999,12 @@ pub fn estimate_direction<S: Borrow<Sweep>>(
         window_s: cfg.window_s.min(ESTIMATE_WINDOW_S),
         range_max_m: cfg.range_max_m.min(ESTIMATE_RANGE_M),
         omega_count: ESTIMATE_OMEGAS,
+        omega_max: if cfg.omega_min < ESTIMATE_OMEGA_MAX {
+            cfg.omega_max.min(ESTIMATE_OMEGA_MAX)
+        } else {
+            cfg.omega_max
+        },
+        ray_average_m: 0.0,
         direction_count: 1,
         direction_half_width_deg: 0.0,
         max_samples: cfg.max_samples.min(ESTIMATE_SAMPLES),

@@ -74,6 +74,7 @@ fn a_tiny_radar_voyage_is_scored_with_the_zone_and_the_elevation_at_the_ship() {
         },
         inversion: RadarInversionConfig {
             window_s: 20.0,
+            omega_max: 1.2,
             omega_count: 24,
             range_max_m: 700.0,
             max_samples: 1500,

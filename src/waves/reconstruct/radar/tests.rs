@@ -60,10 +60,12 @@ fn coarse(shadowing: bool, tilt: bool, noise: f64) -> RadarConfig {
 
 fn small_grid() -> RadarInversionConfig {
     RadarInversionConfig {
+        omega_max: 1.2,
         omega_count: 40,
         direction_count: 3,
         direction_half_width_deg: 10.0,
         max_samples: 3000,
+        ray_average_m: 0.0,
         ..RadarInversionConfig::default()
     }
 }
