@@ -646,9 +646,19 @@ pub fn invert<S: Borrow<Sweep>>(
                 r_hi = r_hi.max(outer.min(cfg.range_max_m));
             }
             let tilt = sweep.kind == ReturnKind::Tilt;
-            let at = |j: usize| {
+            // The observation of cell j (an average's centre).
+            let obs_at = |j: usize, value: f64, censored: bool, cells: Cells| {
                 let r = sweep.range_of(j);
-                (ray.antenna[0] + r * ca, ray.antenna[1] + r * sa)
+                Obs {
+                    t: ray.t,
+                    x: ray.antenna[0] + r * ca,
+                    y: ray.antenna[1] + r * sa,
+                    azimuth: ray.azimuth,
+                    tilt,
+                    value,
+                    censored,
+                    cells,
+                }
             };
             if half == 0 {
                 for (j, v) in ray.values.iter().enumerate() {
@@ -659,17 +669,7 @@ pub fn invert<S: Borrow<Sweep>>(
                     if censored && cfg.censored_iterations == 0 {
                         continue;
                     }
-                    let (x, y) = at(j);
-                    obs.push(Obs {
-                        t: ray.t,
-                        x,
-                        y,
-                        azimuth: ray.azimuth,
-                        tilt,
-                        value: cell.value,
-                        censored,
-                        cells: Cells::One(cell.eta_coef),
-                    });
+                    obs.push(obs_at(j, cell.value, censored, Cells::One(cell.eta_coef)));
                 }
                 continue;
             }
@@ -693,21 +693,12 @@ pub fn invert<S: Borrow<Sweep>>(
                 if w_sum < MIN_LIT_SHARE * full {
                     continue;
                 }
-                let (x, y) = at(c);
-                obs.push(Obs {
-                    t: ray.t,
-                    x,
-                    y,
-                    azimuth: ray.azimuth,
-                    tilt,
-                    value: v_sum / w_sum,
-                    censored: false,
-                    cells: Cells::Average {
-                        sweep: si,
-                        ray: ri,
-                        centre: c,
-                    },
-                });
+                let average = Cells::Average {
+                    sweep: si,
+                    ray: ri,
+                    centre: c,
+                };
+                obs.push(obs_at(c, v_sum / w_sum, false, average));
             }
         }
     }
