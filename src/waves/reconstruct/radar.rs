@@ -99,7 +99,7 @@ pub struct RadarInversionConfig {
     /// Highest frequency (rad/s), > `omega_min`; default 1.6 (a 3.9 s period, 24 m long). A
     /// tilt return observes the slope, which short waves dominate; with 1.2 (the default
     /// until 2026-12-22, 98 % of the SS7 elevation variance) the forecasts' skill from the
-    /// radar was 84 % of the true sea's in roll at best, with 1.6 and the along-ray average
+    /// radar was 85 % of the true sea's in roll at best (78 % per cell), with 1.6 and the along-ray average
     /// 96 % (docs/radar.md).
     pub omega_max: f64,
     /// Components per direction, ≥ 1; default 110. They are evenly spaced in wavenumber
@@ -145,7 +145,7 @@ pub struct RadarInversionConfig {
     /// Base (m) of the triangular kernel that averages the returned cells along each ray into
     /// one observation, in [0, 500]; 0 makes each cell its own observation. A tilt
     /// return observes the slope, whose spectrum falls only as `1/ω` (`k² S(ω)`): on the SS7 of
-    /// docs/radar.md 37 % of the slope variance lies above 1.2 rad/s (the fit's `omega_max`
+    /// docs/radar.md 36 % of the slope variance lies above 1.2 rad/s (the fit's `omega_max`
     /// until 2026-12-22) and 16 % above 1.6; unmodelled, it leaks into the fitted long waves. The average passes the modelled
     /// waves through its exact operator (the observation is the kernel's weighted mean of the
     /// lit cells' operators, so shadowed and dark cells inside it are simply left out) and damps
@@ -585,6 +585,12 @@ impl Cell {
             }
         })
     }
+
+    /// Cell `j` of `sweep` returning `v`, if it returned and is not dark (a tilt return > 0):
+    /// what an along-ray average takes.
+    fn lit(sweep: &Sweep, j: usize, v: Option<f64>, cfg: &RadarInversionConfig) -> Option<Cell> {
+        Cell::of(sweep, j, v?, 0.0, cfg).and_then(|(c, dark)| (!dark).then_some(c))
+    }
 }
 
 /// Least share of a full kernel's weight an along-ray average's lit cells must hold.
@@ -593,6 +599,19 @@ const MIN_LIT_SHARE: f64 = 0.5;
 /// Weight of the `i`-th of the `2 half + 1` cells of the triangular (Fejér) kernel.
 fn triangle(i: usize, half: usize) -> f64 {
     1.0 - (i as f64 - half as f64).abs() / (half + 1) as f64
+}
+
+/// The lit cells of the along-ray average of `half` cells either side of `centre`, each as
+/// (offset from the centre in cells, kernel weight, cell); `lit(j)` is cell `j` when lit.
+fn kernel_cells(
+    centre: usize,
+    half: usize,
+    lit: impl Fn(usize) -> Option<Cell>,
+) -> impl Iterator<Item = (i64, f64, Cell)> {
+    (0..=2 * half).filter_map(move |i| {
+        let cell = lit((centre + i).checked_sub(half)?)?;
+        Some((i as i64 - half as i64, triangle(i, half), cell))
+    })
 }
 
 /// Inverts the rays of `sweeps` in `[t_now − window_s, t_now]` to a field whose components
@@ -674,22 +693,18 @@ pub fn invert<S: Borrow<Sweep>>(
                 continue;
             }
             cells.clear();
-            cells.extend(ray.values.iter().enumerate().map(|(j, v)| {
-                let v = (*v)?;
-                Cell::of(sweep, j, v, 0.0, cfg).and_then(|(c, dark)| (!dark).then_some(c))
-            }));
+            cells.extend(
+                ray.values
+                    .iter()
+                    .enumerate()
+                    .map(|(j, v)| Cell::lit(sweep, j, *v, cfg)),
+            );
             let full: f64 = (0..=2 * half).map(|i| triangle(i, half)).sum();
             for c in 0..n {
-                let (mut w_sum, mut v_sum) = (0.0, 0.0);
-                for i in 0..=2 * half {
-                    let Some(Some(cell)) = (c + i).checked_sub(half).and_then(|j| cells.get(j))
-                    else {
-                        continue;
-                    };
-                    let w = triangle(i, half);
-                    w_sum += w;
-                    v_sum += w * cell.value;
-                }
+                let (w_sum, v_sum) = kernel_cells(c, half, |j| cells.get(j).copied().flatten())
+                    .fold((0.0, 0.0), |(w, v), (_, wt, cell)| {
+                        (w + wt, v + wt * cell.value)
+                    });
                 if w_sum < MIN_LIT_SHARE * full {
                     continue;
                 }
@@ -753,17 +768,9 @@ pub fn invert<S: Borrow<Sweep>>(
             Cells::Average { sweep, ray, centre } => {
                 let sweep: &Sweep = sweeps[sweep].borrow();
                 let half = cfg.average_half_cells(sweep.range_cell_m);
-                for i in 0..=2 * half {
-                    let Some(j) = (centre + i).checked_sub(half) else {
-                        continue;
-                    };
-                    let Some(Some(v)) = sweep.rays[ray].values.get(j).copied() else {
-                        continue;
-                    };
-                    if let Some((cell, false)) = Cell::of(sweep, j, v, 0.0, cfg) {
-                        kernel.push((i as i64 - half as i64, triangle(i, half), cell.eta_coef));
-                    }
-                }
+                let values = &sweep.rays[ray].values;
+                let lit = |j: usize| Cell::lit(sweep, j, values.get(j).copied().flatten(), cfg);
+                kernel.extend(kernel_cells(centre, half, lit).map(|(d, w, c)| (d, w, c.eta_coef)));
                 let w_sum: f64 = kernel.iter().map(|c| c.1).sum();
                 kernel.iter_mut().for_each(|c| c.1 /= w_sum);
                 sweep.range_cell_m

@@ -141,9 +141,38 @@ fn dark_cells_as_censored_observations_keep_the_tilt_fit() {
     );
 }
 
+/// What a tilt radar sees of the sea it is tested on: the share of the elevation variance and of
+/// the slope variance (`Σ (k a)² / 2`) above 1.2 and 1.6 rad/s, and the RMS slope above 1.2
+/// (docs/radar.md, "Short waves in the tilt return").
+#[test]
+fn most_of_the_slope_a_tilt_radar_sees_lies_above_the_fitted_band() {
+    let field = sea(1);
+    let above = |omega: f64, f: &dyn Fn(&Component) -> f64| -> (f64, f64) {
+        let all: f64 = field.components.iter().map(f).sum();
+        let part: f64 = field
+            .components
+            .iter()
+            .filter(|c| c.omega > omega)
+            .map(f)
+            .sum();
+        (part / all, part)
+    };
+    let eta = |c: &Component| 0.5 * c.amplitude * c.amplitude;
+    let slope = |c: &Component| 0.5 * (c.k * c.amplitude).powi(2);
+    let (eta12, _) = above(1.2, &eta);
+    let (slope12, var12) = above(1.2, &slope);
+    let (eta16, _) = above(1.6, &eta);
+    let (slope16, _) = above(1.6, &slope);
+    println!(
+        "above 1.2 rad/s: elevation {eta12:.3}, slope {slope12:.3} (RMS {:.3}); above 1.6: elevation {eta16:.4}, slope {slope16:.3}",
+        var12.sqrt()
+    );
+    assert!(eta12 < 0.03 && slope12 > 0.3, "{eta12} {slope12}");
+}
+
 #[test]
 fn averaging_along_the_ray_damps_the_short_waves_a_tilt_radar_sees() {
-    // The sea reaches 1.98 rad/s, the fit 1.2: above it lies 37 % of the slope variance (k² S
+    // The sea reaches 1.98 rad/s, the fit 1.2: above it lies 36 % of the slope variance (k² S
     // falls as 1/ω) but 1.6 % of the elevation's, so a tilt radar sees short waves the fit
     // cannot hold, and they leak into the long ones. A 90 m triangular average along each ray
     // (5 of the coarse radar's 15 m cells) damps them. Measured (seed 1): tilt only 0.902 per
