@@ -56,8 +56,15 @@ pub enum ScenarioError {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ControlConfig {
-    /// The paper's PID autopilot holding the initial heading.
-    Autopilot,
+    /// The paper's PID autopilot holding the initial heading; with `course_change_deg`, it
+    /// orders that much more (degrees, positive to port, as yaw) from `course_change_at_s` on
+    /// (a voyage whose ship turns into another relative sea mid-way).
+    Autopilot {
+        #[serde(default)]
+        course_change_deg: f64,
+        #[serde(default)]
+        course_change_at_s: f64,
+    },
     /// A fixed rudder angle from t = 0 (degrees; positive turns to port). Paper: 35.
     FixedRudder { rudder_deg: f64 },
 }
@@ -276,7 +283,14 @@ impl Scenario {
             preroll: c.preroll,
             ramp: c.ramp,
             control: match c.control {
-                ControlConfig::Autopilot => Control::Autopilot { heading: 0.0 },
+                ControlConfig::Autopilot {
+                    course_change_deg,
+                    course_change_at_s,
+                } => Control::Autopilot {
+                    heading: 0.0,
+                    change: (course_change_deg != 0.0)
+                        .then(|| (course_change_at_s, course_change_deg.to_radians())),
+                },
                 ControlConfig::FixedRudder { rudder_deg } => Control::FixedRudder {
                     angle: rudder_deg.to_radians(),
                 },

@@ -36,8 +36,13 @@ pub enum SimError {
 /// How the rudder is commanded.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Control {
-    /// The paper's PID autopilot holding `heading` (rad, earth).
-    Autopilot { heading: f64 },
+    /// The paper's PID autopilot holding `heading` (rad, earth); with `change`, the course
+    /// ordered is `heading + change.1` from data time `change.0` (s) on (a course change
+    /// mid-voyage: the ship turns into another relative sea).
+    Autopilot {
+        heading: f64,
+        change: Option<(f64, f64)>,
+    },
     /// A fixed rudder angle (rad, positive turns to port) from t = 0 on; straight ahead with
     /// the autopilot before (during the pre-roll).
     FixedRudder { angle: f64 },
@@ -302,8 +307,12 @@ impl Simulator {
             0.5 - 0.5 * (std::f64::consts::PI * s).cos()
         };
         let heading0 = match spec.control {
-            Control::Autopilot { heading } => heading,
+            Control::Autopilot { heading, .. } => heading,
             Control::FixedRudder { .. } => 0.0,
+        };
+        let course_change = match spec.control {
+            Control::Autopilot { change, .. } => change,
+            Control::FixedRudder { .. } => None,
         };
         let mut y = [0.0; N_STATE];
         y[2] = eq.z_cg;
@@ -350,7 +359,9 @@ impl Simulator {
                 Control::FixedRudder { angle } if t >= 0.0 => angle,
                 _ => {
                     let (gp, gi, gd) = self.gains;
-                    let e = wrap_angle(heading0 - y[5]);
+                    let ordered =
+                        heading0 + course_change.filter(|c| t >= c.0).map_or(0.0, |c| c.1);
+                    let e = wrap_angle(ordered - y[5]);
                     // δ_c = Gp e + Gi ∫e + Gd ė with ė = −ψ̇ for a constant ψ_d: the derivative
                     // term damps the yaw rate (the paper prints "+ Gd ψ̇" for the same damping
                     // under its own sign convention).
