@@ -42,11 +42,16 @@ impl Outputs {
     /// The label of one ship state: `[u, v, z, roll, pitch, yaw]` (course-keeping) or
     /// `[u, v, z, roll, pitch, r]` (turning); heave is `z`, relative to the calm equilibrium.
     pub fn label(self, s: &ShipStateJson) -> [f64; OUTPUT_COUNT] {
+        self.label_of([s.u, s.v, s.z, s.roll, s.pitch, s.yaw, s.r])
+    }
+
+    /// [`Outputs::label`] from `[u, v, z, roll, pitch, yaw, r]`.
+    pub fn label_of(self, s: [f64; 7]) -> [f64; OUTPUT_COUNT] {
         let last = match self {
-            Outputs::CourseKeeping => s.yaw,
-            Outputs::Turning => s.r,
+            Outputs::CourseKeeping => s[5],
+            Outputs::Turning => s[6],
         };
-        [s.u, s.v, s.z, s.roll, s.pitch, last]
+        [s[0], s[1], s[2], s[3], s[4], last]
     }
 
     /// The name used in configs and `model.json`: `course_keeping` or `turning`.

@@ -403,6 +403,11 @@ fn chord_motion_with_rate(yaw0: f64, dx: f64, dy: f64, r: f64, tau: f64) -> Moti
     }
 }
 
+/// The window (s of data time) over which the live ship's mean motion is measured (the
+/// daemon's tick, the training envelope): long enough to average several wave encounters out of
+/// the surge, sway and yaw, short against a turn's build-up.
+pub const LIVE_MOTION_WINDOW_S: f64 = 30.0;
+
 /// The mean motion of a ship over a window of its poses `(t, pose)` (time ascending, at least
 /// two distinct times): the yaw rate is the least-squares slope of yaw against time (the
 /// wave-induced yaw oscillation averages out instead of entering through the end points), the

@@ -320,7 +320,15 @@ pub fn train_on(
             })).collect::<Vec<_>>(),
         }),
         calibration: None,
+        envelope: None,
     };
+    let mut meta = meta;
+    meta.envelope = measure_envelope(&meta, voyages)
+        .map_err(WorkflowError::Other)?
+        .map(|mut e| {
+            e.voyages_hash = meta.training_voyages_hash.clone();
+            e
+        });
     let files = ModelFiles {
         meta,
         weights: fitted.weights.clone(),
@@ -333,6 +341,72 @@ pub fn train_on(
 }
 
 /// The DoF names and units of a model.
+/// The training envelope of the model `meta` over `voyages` (their conditions and what the
+/// model sees, measured as the daemon measures them live: [`crate::model::envelope`]); `None`
+/// for no voyage long enough to fill the windows. The caller sets its `voyages_hash`.
+pub fn measure_envelope(
+    meta: &ModelMeta,
+    voyages: &[VoyageData],
+) -> Result<Option<crate::model::envelope::Envelope>, String> {
+    use crate::model::envelope::{Envelope, WINDOW_S, measure_voyage};
+    let scale = |raw: &[f32]| meta.scaler_x.apply_f32(raw);
+    let mut all = Vec::new();
+    for v in voyages {
+        let states: Vec<(f64, crate::frame::Pose)> = v
+            .states
+            .iter()
+            .map(|s| {
+                let pose = crate::frame::Pose {
+                    x: s.x,
+                    y: s.y,
+                    yaw: s.yaw,
+                };
+                (s.t, pose)
+            })
+            .collect();
+        let c = measure_voyage(
+            &meta.probes,
+            &scale,
+            meta.estimated_frame.dt,
+            &states,
+            &v.field,
+            crate::frame::LIVE_MOTION_WINDOW_S,
+            WINDOW_S,
+        )
+        .map_err(|e| format!("envelope of {}: {e}", v.name))?;
+        all.extend(c);
+    }
+    Ok(Envelope::of(&all, voyages.len(), WINDOW_S))
+}
+
+/// `shipcast envelope`: measures the envelope of the model in `model_dir` on `voyages` and
+/// writes it into its `model.json` (only that file is rewritten). Returns the block.
+pub fn envelope_dir(
+    model_dir: &Path,
+    voyages: &Path,
+) -> anyhow::Result<crate::model::envelope::Envelope> {
+    use anyhow::Context;
+    let files = crate::model::dir::load(model_dir)?;
+    let data = crate::train::dataset::load_voyages(&[voyages])?;
+    let hash = crate::train::dataset::voyages_hash(&[voyages])?;
+    let mut e = measure_envelope(&files.meta, &data)
+        .map_err(|e| anyhow::anyhow!(e))?
+        .with_context(|| {
+            format!(
+                "{}: no voyage is long enough to fill the envelope's windows",
+                voyages.display()
+            )
+        })?;
+    e.voyages_hash = hash;
+    let mut meta = files.meta;
+    meta.envelope = Some(e.clone());
+    meta.validate().map_err(|e| anyhow::anyhow!(e))?;
+    let path = model_dir.join(crate::model::dir::META_FILE);
+    std::fs::write(&path, serde_json::to_string_pretty(&meta)? + "\n")
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(e)
+}
+
 pub fn dofs(meta: &ModelMeta) -> Dofs {
     Dofs {
         names: meta.dof_names.clone(),

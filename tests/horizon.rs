@@ -51,6 +51,7 @@ fn start_independence(
         wave_field_max_age: 0.0,
         frame,
         rollout_masks: shipcast::model::ensemble::RolloutMasks::PerStep,
+        verification: shipcast::daemon::verify::VerifySettings::off(),
     };
     let opts = HorizonOptions {
         settings,
@@ -134,6 +135,7 @@ fn a_reconstructed_input_without_records_refuses_to_score() {
             wave_field_max_age: 0.0,
             frame: HorizonFrame::ClosedLoop,
             rollout_masks: shipcast::model::ensemble::RolloutMasks::Held,
+            verification: shipcast::daemon::verify::VerifySettings::off(),
         },
         warmup_s: 0.0,
         score_every: 4,

@@ -81,7 +81,15 @@ fn tables() -> String {
         forecasts_withheld: "uint64_t", d; ship_state_pose_invalid: "uint64_t", d;
         record_errors: "uint64_t", d; wave_scan_accepted: "uint64_t", d;
         wave_scan_rejected: "uint64_t[9]", 72; operability_withheld: "uint64_t", d;
-        ticks_caught_up: "uint64_t", d);
+        ticks_caught_up: "uint64_t", d; outputs: "uint32_t", 4; verify_leads: "uint32_t", 4;
+        verify_scored: "uint64_t", d; verify_window_s: "double", d;
+        nowcast_skill: "double[6]", 48; envelope_known: "uint32_t", 4;
+        envelope_outside: "uint32_t", 4; envelope_value: "double[7]", 56;
+        envelope_outside_by: "double[7]", 56; verify_count: "double[6][257]", 6 * 257 * d;
+        verify_skill: "double[6][257]", 6 * 257 * d; verify_rmse: "double[6][257]", 6 * 257 * d;
+        verify_within_1sigma: "double[6][257]", 6 * 257 * d;
+        verify_within_2sigma: "double[6][257]", 6 * 257 * d;
+        sigma_scale: "double[6][257]", 6 * 257 * d);
     let sample =
         fields!(WaveSample; t: "double", d; x: "double", d; y: "double", d; eta: "double", d);
     let record = fields!(WaveRecord;
@@ -148,7 +156,7 @@ fn tables() -> String {
             &fc,
         ),
         table(
-            "shipcast::Status.v4",
+            "shipcast::Status.v5",
             size_of::<Status>(),
             align_of::<Status>(),
             &st,

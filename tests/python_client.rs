@@ -40,7 +40,7 @@ fn the_python_payloads_have_the_rust_layout() {
     check_layout!(
         v,
         Status,
-        "shipcast::Status.v4",
+        "shipcast::Status.v5",
         [
             version,
             quality,

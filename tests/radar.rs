@@ -173,6 +173,7 @@ fn a_voyage_with_only_ship_states_and_wave_scans_is_forecast_from_the_radar() {
                 y: x.y,
                 yaw: x.yaw,
             },
+            y: None,
         };
         let s = r.ship_states.iter().find(|s| s.t == f.t).unwrap();
         let track: std::collections::VecDeque<ShipSample> = r

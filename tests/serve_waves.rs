@@ -141,6 +141,7 @@ fn a_voyage_with_only_ship_states_and_wave_records_is_forecast_from_the_reconstr
                 y: s.y,
                 yaw: s.yaw,
             },
+            y: None,
         };
         // The daemon's track: the ship states of the last MOTION_WINDOW_S.
         let track: std::collections::VecDeque<ShipSample> = r
@@ -154,6 +155,7 @@ fn a_voyage_with_only_ship_states_and_wave_records_is_forecast_from_the_reconstr
                     y: x.y,
                     yaw: x.yaw,
                 },
+                y: None,
             })
             .collect();
         let live = tick::live_frame(&model, &track, &ship, f.t);

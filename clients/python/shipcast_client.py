@@ -62,6 +62,22 @@ QUALITY_FLAGS = (
     ("degraded", 1 << 3),
     ("outside_prediction_zone", 1 << 4),
     ("uncalibrated_sigma", 1 << 5),
+    ("outside_envelope", 1 << 6),
+    ("live_skill_low", 1 << 7),
+    ("sigma_adapted", 1 << 8),
+)
+
+#: ``Status`` verification series: the nowcast and every horizon step.
+VERIFY_LEADS = 257
+#: ``Status`` envelope quantities, by index, with their units.
+ENVELOPE_QUANTITIES = (
+    ("speed", "m/s"),
+    ("wave_direction", "deg"),
+    ("hs", "m"),
+    ("mean_period", "s"),
+    ("spreading", "deg"),
+    ("probe_rms", "1"),
+    ("encounter_period", "s"),
 )
 
 #: ``Status`` rejection counters, by index.
@@ -135,10 +151,11 @@ class Forecast(ctypes.Structure):
 
 
 class Status(ctypes.Structure):
-    """``shipcast::Status.v4``: the daemon's health after a tick, 520 bytes, alignment 8.
+    """``shipcast::Status.v5``: the daemon's health after a tick, 74 728 bytes, alignment 8.
 
     Ages are seconds of data time since the latest accepted input (NaN before the first);
-    compute times are seconds of wall time.
+    compute times are seconds of wall time. From ``outputs`` on: the live verification
+    (``verify_leads`` 0: off) and the envelope check (``docs/verification.md``); NaN is unknown.
     """
 
     _fields_ = [
@@ -177,12 +194,27 @@ class Status(ctypes.Structure):
         ("wave_scan_rejected", ctypes.c_uint64 * REJECT_REASON_COUNT),
         ("operability_withheld", ctypes.c_uint64),
         ("ticks_caught_up", ctypes.c_uint64),
+        ("outputs", ctypes.c_uint32),
+        ("verify_leads", ctypes.c_uint32),
+        ("verify_scored", ctypes.c_uint64),
+        ("verify_window_s", ctypes.c_double),
+        ("nowcast_skill", ctypes.c_double * 6),
+        ("envelope_known", ctypes.c_uint32),
+        ("envelope_outside", ctypes.c_uint32),
+        ("envelope_value", ctypes.c_double * 7),
+        ("envelope_outside_by", ctypes.c_double * 7),
+        ("verify_count", (ctypes.c_double * VERIFY_LEADS) * 6),
+        ("verify_skill", (ctypes.c_double * VERIFY_LEADS) * 6),
+        ("verify_rmse", (ctypes.c_double * VERIFY_LEADS) * 6),
+        ("verify_within_1sigma", (ctypes.c_double * VERIFY_LEADS) * 6),
+        ("verify_within_2sigma", (ctypes.c_double * VERIFY_LEADS) * 6),
+        ("sigma_scale", (ctypes.c_double * VERIFY_LEADS) * 6),
     ]
 
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name the Rust side registers (``#[type_name(...)]``)."""
-        return "shipcast::Status.v4"
+        return "shipcast::Status.v5"
 
 
 # /operability (src/msg/operability.rs): per operation go/no-go, the quiet probability per
@@ -324,10 +356,11 @@ class WaveScan(ctypes.Structure):
 # The documented sizes (docs/payloads.md). A mismatch would make iceoryx2 refuse the service;
 # failing here says why.
 assert ctypes.sizeof(Forecast) == 24_744 and ctypes.alignment(Forecast) == 8
-assert ctypes.sizeof(Status) == 520 and ctypes.alignment(Status) == 8
+assert ctypes.sizeof(Status) == 74_728 and ctypes.alignment(Status) == 8
 assert Forecast.mean.offset == 168 and Forecast.std.offset == 12_456
 assert Status.record_files.offset == 280 and Status.record_errors.offset == 416
 assert Status.wave_scan_rejected.offset == 432 and Status.ticks_caught_up.offset == 512
+assert Status.verify_count.offset == 712 and Status.sigma_scale.offset == 62_392
 assert ctypes.sizeof(OperationSlot) == 16_704 and ctypes.sizeof(Operability) == 100_288
 assert ctypes.alignment(Operability) == 8 and Operability.slots.offset == 64
 assert ctypes.sizeof(ScanRay) == 40 and ctypes.sizeof(WaveScan) == 70_728
@@ -541,6 +574,45 @@ def status_to_dict(s: Status) -> dict:
         "wave_scan_rejected": dict(zip(REJECT_REASONS, s.wave_scan_rejected)),
         "operability_withheld": s.operability_withheld,
         "ticks_caught_up": s.ticks_caught_up,
+        **_verification_dicts(s),
+    }
+
+
+def _verification_dicts(s: Status) -> dict:
+    """The status's ``verification`` and ``envelope`` as in the recordings (absent when the
+    live verification is off; NaN is null)."""
+    n = min(s.verify_leads, VERIFY_LEADS)
+    if n == 0:
+        return {}
+    names = dof_names(s.outputs)
+    series = lambda row: [_age(v) for v in row[:n]]  # noqa: E731 - NaN -> None
+    return {
+        "verification": {
+            "window_s": s.verify_window_s,
+            "scored": s.verify_scored,
+            "leads": n,
+            "dofs": [
+                {
+                    "name": names[d],
+                    "nowcast_skill": _age(s.nowcast_skill[d]),
+                    "count": list(s.verify_count[d][:n]),
+                    "skill": series(s.verify_skill[d]),
+                    "rmse": series(s.verify_rmse[d]),
+                    "within_1sigma": series(s.verify_within_1sigma[d]),
+                    "within_2sigma": series(s.verify_within_2sigma[d]),
+                    "sigma_scale": list(s.sigma_scale[d][:n]),
+                }
+                for d in range(6)
+            ],
+        },
+        "envelope": {
+            "known": s.envelope_known != 0,
+            "outside": [q for i, (q, _) in enumerate(ENVELOPE_QUANTITIES) if s.envelope_outside & (1 << i)],
+            "quantities": [
+                {"name": q, "unit": u, "value": _age(s.envelope_value[i]), "outside_by": _age(s.envelope_outside_by[i])}
+                for i, (q, u) in enumerate(ENVELOPE_QUANTITIES)
+            ],
+        },
     }
 
 

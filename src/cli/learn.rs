@@ -119,6 +119,12 @@ pub struct HorizonArgs {
     /// (one thinned network per member) or `per_step` (default: the daemon's).
     #[arg(long)]
     pub masks: Option<String>,
+    /// Run the daemon's live verification as `serve` does (`[verification]`: the forecasts
+    /// scored as they come true, the adaptive σ, the envelope check; every tick a full one)
+    /// and report, per voyage set, the share of forecasts flagged and the time to the first
+    /// flag. `calibrate` ignores it (it fits the offline σ alone).
+    #[arg(long)]
+    pub verification: bool,
 }
 
 impl HorizonArgs {
@@ -147,6 +153,7 @@ impl HorizonArgs {
             baselines: !self.no_baselines,
             frame,
             rollout_masks,
+            verification: self.verification,
         })
     }
 }
@@ -173,6 +180,34 @@ pub struct CalibrateArgs {
     pub note: String,
     #[command(flatten)]
     pub run: HorizonArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct EnvelopeArgs {
+    /// Model directory (its model.json gets the `envelope` block; the weights are untouched).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// The model's training voyages (a directory of .mcap or files).
+    #[arg(long)]
+    pub voyages: PathBuf,
+}
+
+pub fn envelope(a: EnvelopeArgs) -> Result<()> {
+    let e = crate::workflow::envelope_dir(&a.model, &a.voyages)?;
+    println!(
+        "envelope of {} from {} voyages ({} windows of {} s):",
+        a.model.display(),
+        e.voyages,
+        e.windows,
+        e.window_s
+    );
+    for r in &e.ranges {
+        println!(
+            "  {:<17} {:>9.3} .. {:<9.3} {}",
+            r.name, r.min, r.max, r.unit
+        );
+    }
+    Ok(())
 }
 
 pub fn calibrate(a: CalibrateArgs) -> Result<()> {

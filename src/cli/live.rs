@@ -299,7 +299,7 @@ pub fn bench_tick(
         b.threads, b.sgemm_gflops
     );
     println!(
-        "{:>4} {:>4} {:<16} {:>9} {:>9} {:>9} {:>9} {:>8} {:>10} {:>12}",
+        "{:>4} {:>4} {:<16} {:>9} {:>9} {:>9} {:>9} {:>8} {:>10} {:>12} {:>16}",
         "N",
         "H",
         "frame",
@@ -309,11 +309,12 @@ pub fn bench_tick(
         "GFLOP/s",
         "% sgemm",
         "p99/0.5 s",
-        "waves ms (%)"
+        "waves ms (%)",
+        "verification (%)"
     );
     for c in &b.cells {
         println!(
-            "{:>4} {:>4} {:<16} {:>9.1} {:>9.1} {:>9.2} {:>9.1} {:>7.0}% {:>9.0}% {:>6.1} ({:.0}%)",
+            "{:>4} {:>4} {:<16} {:>9.1} {:>9.1} {:>9.2} {:>9.1} {:>7.0}% {:>9.0}% {:>6.1} ({:.0}%) {:>8.3} ({:.1}%)",
             c.members,
             c.horizon,
             c.frame,
@@ -324,7 +325,9 @@ pub fn bench_tick(
             100.0 * c.gflops / b.sgemm_gflops,
             100.0 * c.budget_share,
             c.sampling_ms,
-            100.0 * c.sampling_share
+            100.0 * c.sampling_share,
+            c.verification_ms,
+            100.0 * c.verification_share
         );
     }
     for c in &b.closed {

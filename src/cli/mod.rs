@@ -109,6 +109,17 @@ pub enum Command {
     ///   shipcast calibrate --model config/models/course-keeping --voyages data/ck-cal
     #[command(verbatim_doc_comment)]
     Calibrate(learn::CalibrateArgs),
+    /// Measure a model's training envelope on its training voyages (or voyages of the same
+    /// scenario and seeds) and write it into its model.json as the `envelope` block: the
+    /// speed, wave direction relative to the heading, Hs, mean period and spreading of the
+    /// sea, and the RMS and encounter period of what the probes see, measured as the daemon
+    /// measures them live. `serve` flags a forecast `outside_envelope` beyond it (margins in
+    /// `[verification.margins]`). `shipcast train` records one by itself.
+    ///
+    /// Example:
+    ///   shipcast envelope --model config/models/course-keeping --voyages data/ck-train
+    #[command(verbatim_doc_comment)]
+    Envelope(learn::EnvelopeArgs),
     /// The paper's convergence study: training runs × probes on the estimated frame, the
     /// actual frame beside it, the FIR baseline, all on the same held-out voyages; resumable
     /// (finished models in OUT/data are skipped); writes OUT/report.md, OUT/study.json and
@@ -347,6 +358,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Train(a) => learn::train(a),
         Command::Evaluate(a) => learn::evaluate(a),
         Command::Calibrate(a) => learn::calibrate(a),
+        Command::Envelope(a) => learn::envelope(a),
         Command::Serve(a) => live::serve(a),
         Command::Demo(a) => demo::demo(a),
         Command::Replay(a) => live::replay(a),

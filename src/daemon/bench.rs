@@ -46,6 +46,12 @@ pub struct TickFigures {
     pub sampling_ms: f64,
     /// `sampling_ms / p50_ms`: the sampling's share of the tick.
     pub sampling_share: f64,
+    /// The live verification alone, timed apart (p50, ms): the adaptive σ applied, the
+    /// envelope checked, the forecast kept, the `H + 1` forecasts in flight scored and
+    /// adapted, the verdict ([`super::verify`]); it is inside `p50_ms` too.
+    pub verification_ms: f64,
+    /// `verification_ms / p50_ms`.
+    pub verification_share: f64,
 }
 
 /// One closed-loop (N, H) cell: the nowcast step of the live ensemble, then an H-step
@@ -329,6 +335,7 @@ pub fn synthetic_model(probes: usize) -> Result<Model, ModelError> {
         training_voyages_hash: String::new(),
         training: serde_json::Value::Null,
         calibration: None,
+        envelope: None,
     };
     Ok(Model::from_files(&ModelFiles { meta, weights }, [0; 16]))
 }
@@ -402,6 +409,8 @@ fn frame_cells(
             wave_field_max_age: 0.0,
             frame,
             rollout_masks: crate::model::ensemble::RolloutMasks::Held,
+            // As the daemon runs it (`[verification]` defaults): its cost is in the figures.
+            verification: super::verify::VerifySettings::default(),
         })
         .collect();
     let mut states = settings
@@ -414,6 +423,7 @@ fn frame_cells(
         let ship = ShipSample {
             t,
             pose: model.meta.estimated_frame.pose_at(t),
+            y: Some([0.0; crate::msg::FORECAST_DOFS]),
         };
         let inputs = TickInputs {
             t,
@@ -442,6 +452,7 @@ fn frame_cells(
         };
         let gflop = ((horizon + 1) as f64 * step_flop(spec, members) + extra) / 1e9;
         let sampling = sampling_p50(model, &field.field, members, horizon, s.frame, ticks)?;
+        let verification = verification_p50(model, &field.field, &s.verification, horizon, ticks);
         cells.push(TickFigures {
             members,
             horizon,
@@ -454,9 +465,49 @@ fn frame_cells(
             budget_share: p(0.99) / 0.5,
             sampling_ms: sampling * 1e3,
             sampling_share: sampling / p(0.5),
+            verification_ms: verification * 1e3,
+            verification_share: verification / p(0.5),
         });
     }
     Ok(cells)
+}
+
+/// The p50 (s) of one tick's live verification over `horizon` with every one of the `H + 1`
+/// forecasts in flight scored at each truth (the steady state), as [`tick::step`] calls it.
+fn verification_p50(
+    model: &Model,
+    field: &crate::waves::WaveField,
+    settings: &super::verify::VerifySettings,
+    horizon: usize,
+    ticks: usize,
+) -> f64 {
+    use super::verify::{Verification, var_floor};
+    use crate::msg::FORECAST_DOFS;
+    let env = model.meta.envelope.as_ref();
+    let mut v = Verification::new(horizon, model.dt(), crate::model::envelope::WINDOW_S);
+    let k = model.meta.probes.len();
+    let x = vec![0.5f32; k];
+    let (now_mean, mean) = (vec![0.1; FORECAST_DOFS], vec![0.1; horizon * FORECAST_DOFS]);
+    let (mut now_std, mut std) = (vec![1.0; FORECAST_DOFS], vec![1.0; horizon * FORECAST_DOFS]);
+    let floor = var_floor(&model.meta.scaler_y.std);
+    let mut times = Vec::with_capacity(ticks);
+    for i in 0..ticks + horizon + 3 {
+        let t = i as f64 * model.dt();
+        let y = [0.3 * (0.4 * t).sin(); FORECAST_DOFS];
+        let t0 = Instant::now();
+        v.apply_scale(settings, &mut now_std, &mut std);
+        let stats = crate::model::envelope::FieldStats::of(field);
+        v.check_envelope(settings, env, t, &x, stats.as_ref(), 0.0, 10.0);
+        v.keep(settings, t, &now_mean, &now_std, &mean, &std);
+        v.observe(settings, model.dt(), t, &y);
+        std::hint::black_box(v.verdict(settings, &floor));
+        if i >= horizon + 3 {
+            times.push(t0.elapsed().as_secs_f64());
+        }
+        now_std.fill(1.0);
+        std.fill(1.0);
+    }
+    crate::eval::metrics::quantile(&times, 0.5)
 }
 
 /// The p50 (s) of one tick's wave sampling with `frame`: the probes at `horizon` steps along

@@ -29,6 +29,9 @@ pub struct ServeConfig {
     pub foxglove: FoxgloveConfig,
     pub reconstruction: ReconstructionSection,
     pub operability: OperabilitySection,
+    /// `[verification]`: the live verification, the adaptive σ and the envelope check
+    /// (`docs/verification.md`).
+    pub verification: super::verify::VerifySettings,
     /// `[points]`: named points, body offsets from the CG (m; x forward, y to port, z up).
     /// Absent: the defaults of `config/operability.toml` (helideck, crane tip, davit, bridge).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -722,6 +725,7 @@ impl ServeConfig {
             return Err(("foxglove.host", "must name an address".to_owned()));
         }
         self.reconstruction.check()?;
+        self.verification.check()?;
         Ok(())
     }
 
@@ -738,6 +742,7 @@ impl ServeConfig {
             wave_field_max_age: self.inputs.wave_field_max_age_s,
             frame: e.frame,
             rollout_masks: e.rollout_masks,
+            verification: self.verification.clone(),
         }
     }
 }

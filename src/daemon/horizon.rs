@@ -264,7 +264,9 @@ impl ScoredTicks {
     }
 }
 
-pub(super) fn sample(s: &ShipStateJson) -> ShipSample {
+/// The tick's sample of a voyage's ship state, with its realised outputs for the model's
+/// `outputs` (the live verification's truth).
+pub(super) fn sample(s: &ShipStateJson, outputs: crate::features::Outputs) -> ShipSample {
     ShipSample {
         t: s.t,
         pose: Pose {
@@ -272,6 +274,7 @@ pub(super) fn sample(s: &ShipStateJson) -> ShipSample {
             y: s.y,
             yaw: s.yaw,
         },
+        y: Some(outputs.label(s)),
     }
 }
 
@@ -365,7 +368,7 @@ pub fn add_voyage_with(
     for (i, s) in states.iter().enumerate() {
         let t = s.t;
         let score = scored.score(i, t, h, states.len());
-        let ship = sample(s);
+        let ship = sample(s, outputs);
         let received = match feed.as_mut() {
             None => &truth,
             Some(f) => match f.at(t, report) {
@@ -385,7 +388,14 @@ pub fn add_voyage_with(
             field: received,
             degraded: false,
         };
-        let settings = if score { &opts.settings } else { &quiet };
+        // With the live verification on, every tick is the daemon's full tick (its forecasts
+        // are what it scores and adapts to); otherwise the ticks between scored ones only
+        // step the LSTM.
+        let settings = if score || opts.settings.verification.enabled {
+            &opts.settings
+        } else {
+            &quiet
+        };
         tick::step(&mut state, &inputs, model, settings, &mut out)?;
         if !score {
             continue;
@@ -428,7 +438,10 @@ pub fn add_voyage_with(
         if !opts.baselines {
             continue;
         }
-        let true_path: Vec<Pose> = states[i..=i + h].iter().map(|s| sample(s).pose).collect();
+        let true_path: Vec<Pose> = states[i..=i + h]
+            .iter()
+            .map(|s| sample(s, outputs).pose)
+            .collect();
         let mut start_path = Vec::with_capacity(h + 1);
         frame::anchored_path(
             &model.meta.estimated_frame,
@@ -540,6 +553,9 @@ pub struct RunConfig {
     pub frame: tick::HorizonFrame,
     /// The members' rollout masks (`[ensemble] rollout_masks`).
     pub rollout_masks: crate::model::ensemble::RolloutMasks,
+    /// The daemon's live verification, adaptive σ and envelope check (`[verification]`);
+    /// off, the published σ is the offline calibration's alone, as `calibrate` needs it.
+    pub verification: bool,
 }
 
 impl RunConfig {
@@ -556,6 +572,7 @@ impl RunConfig {
             baselines: true,
             frame: e.frame,
             rollout_masks: e.rollout_masks,
+            verification: false,
         }
     }
 
@@ -569,6 +586,7 @@ impl RunConfig {
         serve.ensemble.warmup_s = self.warmup_s;
         serve.ensemble.frame = self.frame;
         serve.ensemble.rollout_masks = self.rollout_masks;
+        serve.verification.enabled = self.verification;
         HorizonOptions {
             settings: serve.tick_settings(model.dt()),
             warmup_s: self.warmup_s,
@@ -621,6 +639,8 @@ pub fn calibrate_dir(
     }
     let mut cfg = cfg.clone();
     cfg.baselines = false;
+    // The offline scale is fitted to the forecasts' own σ, not to an adapted one.
+    cfg.verification = false;
     let opts = cfg.options(&model, true);
     let report = run(&model, &data, &opts)?;
     let block = calibration(&report, method, hash, info);

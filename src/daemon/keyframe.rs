@@ -610,6 +610,7 @@ mod tests {
             wave_field_max_age: 0.0,
             frame: Default::default(),
             rollout_masks: Default::default(),
+            verification: Default::default(),
         }
     }
 
@@ -619,6 +620,10 @@ mod tests {
         state.ticks = 12;
         state.issued = 40;
         state.ensemble.h[0][3] = 0.25;
+        // An adapted σ scale and a verification window (issue: a warm restart keeps them).
+        state.verify.log_c[2][3] = 0.7;
+        state.verify.window[1][0].w = 3.5;
+        state.verify.scored = 9;
         state.observe(&ShipSample {
             t: 5.5,
             pose: Pose {
@@ -626,6 +631,7 @@ mod tests {
                 y: 2.0,
                 yaw: 0.1,
             },
+            y: None,
         });
         Keyframe::of(model, &s, 6.0, state, None)
     }
@@ -640,6 +646,10 @@ mod tests {
         assert!(!temp_path(&path).exists());
         let back = read(&path).unwrap();
         assert_eq!(back, k);
+        assert!(
+            (back.state.verify.scale(&settings().verification, 2, 3) - 0.7f64.exp()).abs() < 1e-12
+        );
+        assert_eq!(back.state.verify.window[1][0].w, 3.5);
         back.fits(&model, &settings(), 10.0, unix_now()).unwrap();
         back.continues_at(6.5, 10.0).unwrap();
         // A restarted daemon: the keyframe's own tick (t = 6 s, the ship state a restarted

@@ -40,3 +40,4 @@ pub mod runtime;
 pub mod signals;
 pub mod systemd;
 pub mod tick;
+pub mod verify;

@@ -97,7 +97,7 @@ pub fn add_voyage(
     let mut members = Members::default();
     for (i, s) in states.iter().enumerate() {
         let score = scored.score(i, s.t, h, states.len());
-        let ship = sample(s);
+        let ship = sample(s, model.meta.outputs);
         let inputs = TickInputs {
             t: s.t,
             ship: &ship,
@@ -351,6 +351,7 @@ pub fn bench(members: usize, horizon: usize, ticks: usize) -> Result<Operability
         wave_field_max_age: 0.0,
         frame: tick::HorizonFrame::ClosedLoop,
         rollout_masks: crate::model::ensemble::RolloutMasks::Held,
+        verification: super::verify::VerifySettings::off(),
     };
     let config = OperabilityConfig::defaults();
     let operations = config.operations.len();
@@ -366,6 +367,7 @@ pub fn bench(members: usize, horizon: usize, ticks: usize) -> Result<Operability
         let ship = super::tick::ShipSample {
             t,
             pose: model.meta.estimated_frame.pose_at(t),
+            y: None,
         };
         let inputs = TickInputs {
             t,

@@ -47,7 +47,6 @@ use super::systemd::{self, Notifier};
 use super::tick::{
     self, FieldSample, Members, Model, ShipSample, TickInputs, TickSettings, TickState,
 };
-use crate::frame::Pose;
 use crate::msg::{
     Forecast, ForecastJson, Operability, OperabilityJson, STATUS_VERSION, ShipState, ShipStateJson,
     Status, StatusJson, WaveField, WaveFieldJson, WaveRecord, WaveScan, validity,
@@ -171,6 +170,9 @@ struct Daemon {
     recon: Option<Reconstructor>,
     throttle: Throttle,
     status: Status,
+    /// The quality of the latest published forecast (the verification flags are logged as
+    /// they come and go).
+    last_quality: u32,
     compute: VecDeque<f64>,
     last_housekeeping: Instant,
     last_summary: Instant,
@@ -307,6 +309,24 @@ fn run(
         names.prefix,
         names.prefix
     );
+    if settings.verification.enabled {
+        match &model.meta.envelope {
+            Some(e) => tracing::info!(
+                voyages = e.voyages,
+                windows = e.windows,
+                "live verification on: forecasts scored as they come true, adaptive σ {}, the training envelope checked",
+                if settings.verification.adapt {
+                    "on"
+                } else {
+                    "off"
+                }
+            ),
+            None => tracing::warn!(
+                "model.dir = {}: the model has no training envelope (model.json `envelope`; `shipcast envelope` measures one on its training voyages): outside_envelope is never set, the live verification and adaptive σ run",
+                config.model.dir.display()
+            ),
+        }
+    }
     let waitset = WaitSetBuilder::new()
         .create::<Svc>()
         .map_err(|e| anyhow::anyhow!("iceoryx2: creating the WaitSet: {e:?}"))?;
@@ -354,6 +374,7 @@ fn run(
             members: settings.members as u32,
             ..Status::default()
         },
+        last_quality: 0,
         compute: VecDeque::with_capacity(COMPUTE_WINDOW),
         last_housekeeping: Instant::now(),
         last_summary: Instant::now(),

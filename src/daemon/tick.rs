@@ -28,6 +28,8 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
+use super::verify;
+pub use super::verify::{Verification, VerifySettings};
 use crate::features::Outputs;
 use crate::frame::{self, FrameMode, Motion, MotionProfile, Pose};
 use crate::model::ModelError;
@@ -55,7 +57,7 @@ pub struct Model {
 /// to average several wave encounters out of the surge, sway and yaw, short against a turn's
 /// build-up, and shorter than the default warm-up (90 s), so that after the warm-up no
 /// forecast depends on when the daemon started.
-pub const MOTION_WINDOW_S: f64 = 30.0;
+pub const MOTION_WINDOW_S: f64 = frame::LIVE_MOTION_WINDOW_S;
 
 impl Model {
     /// Loads and validates a model directory.
@@ -184,6 +186,10 @@ pub struct TickSettings {
     /// The members' dropout masks over the horizon (`[ensemble] rollout_masks`).
     #[serde(default)]
     pub rollout_masks: RolloutMasks,
+    /// Live verification, adaptive σ and the envelope check (`[verification]`; settings
+    /// serialised before it existed read as off).
+    #[serde(default = "VerifySettings::off")]
+    pub verification: VerifySettings,
 }
 
 impl TickSettings {
@@ -225,6 +231,33 @@ pub struct ShipSample {
     /// Data time (s).
     pub t: f64,
     pub pose: Pose,
+    /// The realised outputs in the model's order ([`Outputs::label`]), what the live
+    /// verification scores the forecasts against; `None` when the state lacks one of them (its
+    /// validity bits) or nothing is verified.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y: Option<[f64; FORECAST_DOFS]>,
+}
+
+impl ShipSample {
+    /// The sample of an accepted ship state for a model with `outputs`: the pose, and the
+    /// realised outputs where the validity bits say every one of them was measured.
+    pub fn of(m: &crate::msg::ShipState, outputs: Outputs) -> Self {
+        use crate::msg::validity as v;
+        let mut need = v::HEAVE | v::ROLL_PITCH | v::YAW | v::LINEAR_VELOCITY;
+        if outputs == Outputs::Turning {
+            need |= v::ANGULAR_VELOCITY;
+        }
+        Self {
+            t: m.t,
+            pose: Pose {
+                x: m.x,
+                y: m.y,
+                yaw: m.yaw,
+            },
+            y: (m.validity & need == need)
+                .then(|| outputs.label_of([m.u, m.v, m.z, m.roll, m.pitch, m.yaw, m.r])),
+        }
+    }
 }
 
 /// An accepted wave field as the tick uses it.
@@ -268,6 +301,10 @@ pub struct TickState {
     pub ticks: u64,
     /// Forecasts issued since the daemon started (the forecast's `seq`; kept on restart).
     pub issued: u64,
+    /// The live verification ([`verify`]): scores, adaptive σ, the envelope's window. Kept on
+    /// restart but for the forecasts in flight. Absent in keyframes written before it existed.
+    #[serde(default)]
+    pub verify: Verification,
 }
 
 impl TickState {
@@ -286,16 +323,51 @@ impl TickState {
             track: VecDeque::new(),
             ticks: 0,
             issued: 0,
+            verify: new_verification(model, settings),
         })
     }
 
     /// Starts over (a new time line): zero LSTM state, fresh generators, the next tick is the
-    /// frame's origin and warms up again; the forecast numbering goes on.
+    /// frame's origin and warms up again; the forecast numbering goes on, and so do the live
+    /// verification's scores and adaptive σ (the sea did not change with the time line), but
+    /// not its forecasts in flight.
     pub fn restart(&mut self, model: &Model, settings: &TickSettings) -> Result<(), ModelError> {
         let issued = self.issued;
+        let mut verify = std::mem::take(&mut self.verify);
         *self = Self::new(model, settings)?;
         self.issued = issued;
+        verify.forget_in_flight();
+        if verify.leads == self.verify.leads {
+            self.verify = verify;
+        }
         Ok(())
+    }
+}
+
+/// A verification state for the model and settings (empty when verification is off).
+fn new_verification(model: &Model, settings: &TickSettings) -> Verification {
+    if !settings.verification.enabled {
+        return Verification::default();
+    }
+    let window = model
+        .meta
+        .envelope
+        .as_ref()
+        .map_or(crate::model::envelope::WINDOW_S, |e| e.window_s);
+    Verification::new(settings.horizon, model.dt(), window)
+}
+
+/// The mean heading and speed the envelope check uses: the live frame's, once the track spans
+/// the whole motion window (as the training envelope measured them); NaN (unknown) before.
+fn envelope_motion(track: &VecDeque<ShipSample>, live: &LiveFrame) -> (f64, f64) {
+    let span = match (track.front(), track.back()) {
+        (Some(a), Some(b)) => b.t - a.t,
+        _ => 0.0,
+    };
+    if live.measured && span >= MOTION_WINDOW_S - 1e-6 {
+        (live.mean_yaw, live.motion.u)
+    } else {
+        (f64::NAN, f64::NAN)
     }
 }
 
@@ -609,6 +681,17 @@ pub fn catch_up(
     let x = probe_inputs(model, &inputs.field.field, &[pose], &[t])?;
     ensemble::step(&mut state.ensemble, &model.prepared, &x)?;
     state.ticks += 1;
+    let vs = &settings.verification;
+    if vs.enabled {
+        let field = crate::model::envelope::FieldStats::of(&inputs.field.field);
+        let (yaw, speed) = envelope_motion(&state.track, &live);
+        let env = model.meta.envelope.as_ref();
+        let v = &mut state.verify;
+        v.check_envelope(vs, env, t, &x, field.as_ref(), yaw, speed);
+        if let Some(y) = &inputs.ship.y {
+            v.observe(vs, model.dt(), inputs.ship.t, y);
+        }
+    }
     Ok(())
 }
 
@@ -697,8 +780,35 @@ pub fn step_with_members(
     let (mean, mut std) = ensemble::to_physical(&ahead, scaler)?;
     calibrate(model, 0, &mut now_std);
     calibrate(model, 1, &mut std);
+    let vs = &settings.verification;
+    let verdict = if vs.enabled {
+        let v = &mut state.verify;
+        v.apply_scale(vs, &mut now_std, &mut std);
+        let field_stats = crate::model::envelope::FieldStats::of(field);
+        let (yaw, speed) = envelope_motion(&state.track, &live);
+        let env = model.meta.envelope.as_ref();
+        v.check_envelope(vs, env, t, &x[..k], field_stats.as_ref(), yaw, speed);
+        if state.ticks > settings.warmup_ticks {
+            v.keep(vs, t, &now_mean, &now_std, &mean, &std);
+        }
+        if let Some(y) = &inputs.ship.y {
+            v.observe(vs, model.dt(), inputs.ship.t, y);
+        }
+        v.verdict(vs, &verify::var_floor(&model.meta.scaler_y.std))
+    } else {
+        verify::Verdict::default()
+    };
 
     let mut q = 0;
+    if verdict.outside_envelope {
+        q |= quality::OUTSIDE_ENVELOPE;
+    }
+    if verdict.skill_low {
+        q |= quality::LIVE_SKILL_LOW;
+    }
+    if verdict.sigma_adapted {
+        q |= quality::SIGMA_ADAPTED;
+    }
     if !sigma_calibrated(model, settings) {
         q |= quality::UNCALIBRATED_SIGMA;
     }

@@ -56,6 +56,11 @@ pub struct ModelMeta {
     /// published σ is the raw MC-dropout spread.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub calibration: Option<Calibration>,
+    /// What the model was trained on, measured over its training voyages (`shipcast
+    /// envelope`, written by `shipcast train`); absent: the daemon cannot say when a
+    /// forecast's conditions leave it (it says so once at start).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub envelope: Option<super::envelope::Envelope>,
 }
 
 /// The correction of the ensemble's σ by DoF and lead time, fitted on calibration voyages kept
@@ -168,6 +173,9 @@ impl ModelMeta {
         self.spec
             .validate()
             .map_err(|e| format!("{META_FILE}: {e}"))?;
+        if let Some(e) = &self.envelope {
+            e.validate().map_err(|e| format!("{META_FILE}: {e}"))?;
+        }
         let s = &self.spec;
         if self.dof_names.len() != s.outputs {
             return Err(format!(
@@ -332,6 +340,7 @@ mod tests {
             training_voyages_hash: "abc123".into(),
             training: serde_json::json!({"epochs": 3}),
             calibration: None,
+            envelope: None,
         };
         let weights = Weights::init(&spec, 1).unwrap();
         ModelFiles { meta, weights }

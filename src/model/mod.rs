@@ -17,6 +17,7 @@ pub mod adam;
 pub mod bench;
 pub mod dir;
 pub mod ensemble;
+pub mod envelope;
 pub mod fir;
 pub mod kernels;
 pub mod linear;

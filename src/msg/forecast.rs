@@ -17,7 +17,7 @@ use super::{ConversionError, ValidationError};
 /// Version of the forecast message this build writes.
 pub const FORECAST_VERSION: u32 = 1;
 /// Version of the status message this build writes.
-pub const STATUS_VERSION: u32 = 4;
+pub const STATUS_VERSION: u32 = 5;
 /// DoFs in a forecast.
 pub const FORECAST_DOFS: usize = 6;
 /// Most horizon steps a forecast holds (payload array length).
@@ -29,7 +29,22 @@ pub const STATUS_SCHEMA: &str = include_str!("../../schemas/status.schema.json")
 /// Schema name of [`FORECAST_SCHEMA`].
 pub const FORECAST_SCHEMA_NAME: &str = "shipcast.Forecast.v1";
 /// Schema name of [`STATUS_SCHEMA`].
-pub const STATUS_SCHEMA_NAME: &str = "shipcast.Status.v4";
+pub const STATUS_SCHEMA_NAME: &str = "shipcast.Status.v5";
+/// Leads per verification series in a [`Status`]: the nowcast and every horizon step.
+pub const VERIFY_LEADS: usize = MAX_HORIZON + 1;
+/// The quantities of a model's training envelope, in order, with their units
+/// (`crate::model::envelope` measures them; `docs/verification.md` defines each).
+pub const ENVELOPE_QUANTITIES: [(&str, &str); ENVELOPE_QUANTITY_COUNT] = [
+    ("speed", "m/s"),
+    ("wave_direction", "deg"),
+    ("hs", "m"),
+    ("mean_period", "s"),
+    ("spreading", "deg"),
+    ("probe_rms", "1"),
+    ("encounter_period", "s"),
+];
+/// Number of [`ENVELOPE_QUANTITIES`].
+pub const ENVELOPE_QUANTITY_COUNT: usize = 7;
 
 /// Bits of [`Forecast::quality`]. Zero means a good forecast.
 pub mod quality {
@@ -51,14 +66,29 @@ pub mod quality {
     /// Clear: σ is calibrated by DoF and lead so that ±2σ holds the truth about 95 % of the
     /// time on the calibration voyages.
     pub const UNCALIBRATED_SIGMA: u32 = 1 << 5;
+    /// The live conditions (sea, heading, speed, what the probes see) lie outside the model's
+    /// training envelope by more than the configured margin: the status names the quantity
+    /// and how far (`[verification]`, `model.json`'s `envelope`).
+    pub const OUTSIDE_ENVELOPE: u32 = 1 << 6;
+    /// The daemon's own running nowcast skill (its forecasts scored against the ship states
+    /// that came true, over the last minute or so) is below the configured threshold for at
+    /// least one DoF: the model is wrong now, whatever its σ says.
+    pub const LIVE_SKILL_LOW: u32 = 1 << 7;
+    /// The online σ scale has moved far (beyond `[verification] adapted_factor`) from the
+    /// offline calibration for at least one DoF and lead: the published σ holds, the model's
+    /// own idea of its error did not.
+    pub const SIGMA_ADAPTED: u32 = 1 << 8;
     /// Every flag, with its name (for logs and the JSON twin).
-    pub const NAMES: [(u32, &str); 6] = [
+    pub const NAMES: [(u32, &str); 9] = [
         (WARMING_UP, "warming_up"),
         (STALE_SHIP_STATE, "stale_ship_state"),
         (STALE_WAVE_FIELD, "stale_wave_field"),
         (DEGRADED, "degraded"),
         (OUTSIDE_PREDICTION_ZONE, "outside_prediction_zone"),
         (UNCALIBRATED_SIGMA, "uncalibrated_sigma"),
+        (OUTSIDE_ENVELOPE, "outside_envelope"),
+        (LIVE_SKILL_LOW, "live_skill_low"),
+        (SIGMA_ADAPTED, "sigma_adapted"),
     ];
 
     /// The names of the bits set in `bits`.
@@ -193,7 +223,7 @@ pub const RECORDER_FAILED: u32 = 2;
 ///
 /// Ages are in seconds of data time since the latest accepted message (NaN before the first).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("shipcast::Status.v4")]
+#[type_name("shipcast::Status.v5")]
 #[repr(C)]
 pub struct Status {
     /// [`STATUS_VERSION`].
@@ -274,6 +304,38 @@ pub struct Status {
     /// no forecast was computed or published, so the daemon catches up with the data clock
     /// instead of falling behind it.
     pub ticks_caught_up: u64,
+    /// [`OUTPUTS_COURSE_KEEPING`] or [`OUTPUTS_TURNING`]: the DoFs of the verification.
+    pub outputs: u32,
+    /// Leads `0..verify_leads` of the verification series are filled (H + 1); 0: the live
+    /// verification is off (`[verification] enabled = false`) and nothing below is set.
+    pub verify_leads: u32,
+    /// Leads scored since the start (one per forecast and lead that came true).
+    pub verify_scored: u64,
+    /// The scores' forgetting time constant (s of data time, `[verification] window_s`).
+    pub verify_window_s: f64,
+    /// Per DoF, the nowcast skill over the short window behind `live_skill_low` (NaN: nothing
+    /// scored yet).
+    pub nowcast_skill: [f64; FORECAST_DOFS],
+    /// 1: the model has a training envelope; 0: none (nothing is checked).
+    pub envelope_known: u32,
+    /// Bit `q` set: [`ENVELOPE_QUANTITIES`]`[q]` is outside the envelope by more than its
+    /// margin (the forecast's `outside_envelope`).
+    pub envelope_outside: u32,
+    /// Per quantity: the live value (NaN: not known yet).
+    pub envelope_value: [f64; ENVELOPE_QUANTITY_COUNT],
+    /// Per quantity: how far beyond the model's range (the quantity's unit; 0 inside, NaN
+    /// unknown).
+    pub envelope_outside_by: [f64; ENVELOPE_QUANTITY_COUNT],
+    /// `[dof][lead]`, lead 0 the nowcast: the effective count of forecasts scored in the
+    /// window, the running skill `1 − MSE/var`, the RMSE (the DoF's unit), the shares inside
+    /// the published ±1σ and ±2σ (NaN: nothing scored), and the adaptive σ scale in effect
+    /// (the published σ is the calibrated σ times it).
+    pub verify_count: [[f64; VERIFY_LEADS]; FORECAST_DOFS],
+    pub verify_skill: [[f64; VERIFY_LEADS]; FORECAST_DOFS],
+    pub verify_rmse: [[f64; VERIFY_LEADS]; FORECAST_DOFS],
+    pub verify_within_1sigma: [[f64; VERIFY_LEADS]; FORECAST_DOFS],
+    pub verify_within_2sigma: [[f64; VERIFY_LEADS]; FORECAST_DOFS],
+    pub sigma_scale: [[f64; VERIFY_LEADS]; FORECAST_DOFS],
 }
 
 impl Default for Status {
@@ -314,6 +376,21 @@ impl Default for Status {
             wave_scan_rejected: [0; REJECT_REASON_COUNT],
             operability_withheld: 0,
             ticks_caught_up: 0,
+            outputs: OUTPUTS_COURSE_KEEPING,
+            verify_leads: 0,
+            verify_scored: 0,
+            verify_window_s: 0.0,
+            nowcast_skill: [f64::NAN; FORECAST_DOFS],
+            envelope_known: 0,
+            envelope_outside: 0,
+            envelope_value: [f64::NAN; ENVELOPE_QUANTITY_COUNT],
+            envelope_outside_by: [f64::NAN; ENVELOPE_QUANTITY_COUNT],
+            verify_count: [[0.0; VERIFY_LEADS]; FORECAST_DOFS],
+            verify_skill: [[f64::NAN; VERIFY_LEADS]; FORECAST_DOFS],
+            verify_rmse: [[f64::NAN; VERIFY_LEADS]; FORECAST_DOFS],
+            verify_within_1sigma: [[f64::NAN; VERIFY_LEADS]; FORECAST_DOFS],
+            verify_within_2sigma: [[f64::NAN; VERIFY_LEADS]; FORECAST_DOFS],
+            sigma_scale: [[1.0; VERIFY_LEADS]; FORECAST_DOFS],
         }
     }
 }
@@ -594,6 +671,169 @@ pub struct StatusJson {
     pub wave_scan_rejected: RejectCounts,
     pub operability_withheld: u64,
     pub ticks_caught_up: u64,
+    /// The live verification (absent: off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verification: Option<VerificationJson>,
+    /// The envelope check (absent: verification off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub envelope: Option<EnvelopeJson>,
+}
+
+/// The live verification in [`StatusJson`]: per DoF, series over leads `0..leads` (a NaN
+/// of the payload is `null`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VerificationJson {
+    pub window_s: f64,
+    pub scored: u64,
+    pub leads: u32,
+    pub dofs: Vec<DofVerificationJson>,
+}
+
+/// One DoF's verification series.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DofVerificationJson {
+    pub name: String,
+    pub nowcast_skill: Option<f64>,
+    pub count: Vec<f64>,
+    pub skill: Vec<Option<f64>>,
+    pub rmse: Vec<Option<f64>>,
+    pub within_1sigma: Vec<Option<f64>>,
+    pub within_2sigma: Vec<Option<f64>>,
+    pub sigma_scale: Vec<f64>,
+}
+
+/// The envelope check in [`StatusJson`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvelopeJson {
+    /// The model has an envelope.
+    pub known: bool,
+    /// Names of the quantities outside it by more than their margin.
+    pub outside: Vec<String>,
+    pub quantities: Vec<EnvelopeQuantityJson>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvelopeQuantityJson {
+    pub name: String,
+    pub unit: String,
+    pub value: Option<f64>,
+    pub outside_by: Option<f64>,
+}
+
+/// A number, or `None` for NaN (JSON has no NaN).
+fn known(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+fn verification_json(s: &Status) -> Option<VerificationJson> {
+    let n = (s.verify_leads as usize).min(VERIFY_LEADS);
+    if n == 0 {
+        return None;
+    }
+    let names = dof_names(s.outputs);
+    let opt = |row: &[f64; VERIFY_LEADS]| row[..n].iter().map(|&v| known(v)).collect();
+    Some(VerificationJson {
+        window_s: s.verify_window_s,
+        scored: s.verify_scored,
+        leads: n as u32,
+        dofs: (0..FORECAST_DOFS)
+            .map(|d| DofVerificationJson {
+                name: names[d].to_owned(),
+                nowcast_skill: known(s.nowcast_skill[d]),
+                count: s.verify_count[d][..n].to_vec(),
+                skill: opt(&s.verify_skill[d]),
+                rmse: opt(&s.verify_rmse[d]),
+                within_1sigma: opt(&s.verify_within_1sigma[d]),
+                within_2sigma: opt(&s.verify_within_2sigma[d]),
+                sigma_scale: s.sigma_scale[d][..n].to_vec(),
+            })
+            .collect(),
+    })
+}
+
+fn envelope_json(s: &Status) -> Option<EnvelopeJson> {
+    if s.verify_leads == 0 {
+        return None;
+    }
+    Some(EnvelopeJson {
+        known: s.envelope_known != 0,
+        outside: ENVELOPE_QUANTITIES
+            .iter()
+            .enumerate()
+            .filter(|(q, _)| s.envelope_outside & (1 << q) != 0)
+            .map(|(_, (n, _))| (*n).to_owned())
+            .collect(),
+        quantities: ENVELOPE_QUANTITIES
+            .iter()
+            .enumerate()
+            .map(|(q, (name, unit))| EnvelopeQuantityJson {
+                name: (*name).to_owned(),
+                unit: (*unit).to_owned(),
+                value: known(s.envelope_value[q]),
+                outside_by: known(s.envelope_outside_by[q]),
+            })
+            .collect(),
+    })
+}
+
+/// Fills the status's verification and envelope from their twins (the inverse of
+/// [`verification_json`] and [`envelope_json`]).
+fn verification_from_json(
+    out: &mut Status,
+    v: Option<&VerificationJson>,
+    e: Option<&EnvelopeJson>,
+) -> Result<(), ConversionError> {
+    if let Some(v) = v {
+        let n = v.leads as usize;
+        let bad = || ConversionError::TooManyComponents {
+            count: n,
+            max: VERIFY_LEADS,
+        };
+        if n > VERIFY_LEADS || v.dofs.len() != FORECAST_DOFS {
+            return Err(bad());
+        }
+        out.verify_leads = n as u32;
+        out.verify_scored = v.scored;
+        out.verify_window_s = v.window_s;
+        for (d, j) in v.dofs.iter().enumerate() {
+            let series = [&j.skill, &j.rmse, &j.within_1sigma, &j.within_2sigma];
+            if j.count.len() != n || j.sigma_scale.len() != n || series.iter().any(|s| s.len() != n)
+            {
+                return Err(bad());
+            }
+            out.nowcast_skill[d] = j.nowcast_skill.unwrap_or(f64::NAN);
+            out.verify_count[d][..n].copy_from_slice(&j.count);
+            out.sigma_scale[d][..n].copy_from_slice(&j.sigma_scale);
+            for (dst, src) in [
+                (&mut out.verify_skill[d], &j.skill),
+                (&mut out.verify_rmse[d], &j.rmse),
+                (&mut out.verify_within_1sigma[d], &j.within_1sigma),
+                (&mut out.verify_within_2sigma[d], &j.within_2sigma),
+            ] {
+                for (o, v) in dst.iter_mut().zip(src) {
+                    *o = v.unwrap_or(f64::NAN);
+                }
+            }
+        }
+    }
+    if let Some(e) = e {
+        out.envelope_known = u32::from(e.known);
+        out.envelope_outside = 0;
+        for (q, (name, _)) in ENVELOPE_QUANTITIES.iter().enumerate() {
+            if e.outside.iter().any(|o| o == name) {
+                out.envelope_outside |= 1 << q;
+            }
+            if let Some(j) = e.quantities.iter().find(|j| j.name == *name) {
+                out.envelope_value[q] = j.value.unwrap_or(f64::NAN);
+                out.envelope_outside_by[q] = j.outside_by.unwrap_or(f64::NAN);
+            }
+        }
+    }
+    Ok(())
 }
 
 const RECORDER_STATES: [&str; 3] = ["off", "ok", "failed"];
@@ -641,6 +881,8 @@ impl From<&Status> for StatusJson {
             wave_scan_rejected: reject_map(&s.wave_scan_rejected),
             operability_withheld: s.operability_withheld,
             ticks_caught_up: s.ticks_caught_up,
+            verification: verification_json(s),
+            envelope: envelope_json(s),
         }
     }
 }
@@ -682,7 +924,7 @@ impl TryFrom<&StatusJson> for Status {
                 supported: STATUS_VERSION,
             });
         }
-        Ok(Self {
+        let mut out = Self {
             version: j.version,
             quality: quality::from_known_names(&j.quality),
             seq: j.seq,
@@ -721,7 +963,14 @@ impl TryFrom<&StatusJson> for Status {
             wave_scan_rejected: reject_array(&j.wave_scan_rejected),
             operability_withheld: j.operability_withheld,
             ticks_caught_up: j.ticks_caught_up,
-        })
+            outputs: match j.verification.as_ref().and_then(|v| v.dofs.last()) {
+                Some(d) if d.name == "yaw_rate" => OUTPUTS_TURNING,
+                _ => OUTPUTS_COURSE_KEEPING,
+            },
+            ..Self::default()
+        };
+        verification_from_json(&mut out, j.verification.as_ref(), j.envelope.as_ref())?;
+        Ok(out)
     }
 }
 
@@ -784,16 +1033,36 @@ mod tests {
         let back: StatusJson = serde_json::from_str(&serde_json::to_string(&j).unwrap()).unwrap();
         let s2 = Status::try_from(&back).unwrap();
         assert!(s2.wave_field_age.is_nan());
-        assert_eq!(
-            Status {
-                wave_field_age: 0.0,
-                ..s2
-            },
-            Status {
-                wave_field_age: 0.0,
-                ..s
-            }
-        );
+        // NaN (unknown) is null in the twin: compare through it.
+        assert_eq!(StatusJson::from(&s2), j);
+        assert!(j.verification.is_none() && j.envelope.is_none());
+        assert_eq!(s2.ticks, s.ticks);
+
+        // With the live verification: series over the leads, NaN as null, both ways.
+        s.outputs = OUTPUTS_TURNING;
+        s.verify_leads = 3;
+        s.verify_scored = 42;
+        s.verify_window_s = 600.0;
+        s.nowcast_skill[3] = 0.25;
+        s.envelope_known = 1;
+        s.envelope_outside = 1 << 2;
+        s.envelope_value[2] = 4.5;
+        s.envelope_outside_by[2] = 2.98;
+        s.verify_count[1][..3].copy_from_slice(&[3.0, 2.5, 2.0]);
+        s.verify_skill[1][..2].copy_from_slice(&[0.9, 0.8]);
+        s.sigma_scale[5][2] = 1.7;
+        let j = StatusJson::from(&s);
+        j.validate().unwrap();
+        let v = j.verification.as_ref().unwrap();
+        assert_eq!(v.dofs[5].name, "yaw_rate");
+        assert_eq!(v.dofs[1].skill, vec![Some(0.9), Some(0.8), None]);
+        assert_eq!(v.dofs[5].sigma_scale, vec![1.0, 1.0, 1.7]);
+        let e = j.envelope.as_ref().unwrap();
+        assert_eq!(e.outside, vec!["hs".to_owned()]);
+        assert_eq!(e.quantities[2].outside_by, Some(2.98));
+        assert_eq!(e.quantities[0].value, None);
+        let back: StatusJson = serde_json::from_str(&serde_json::to_string(&j).unwrap()).unwrap();
+        assert_eq!(StatusJson::from(&Status::try_from(&back).unwrap()), j);
     }
 
     #[test]
@@ -809,6 +1078,6 @@ mod tests {
         // docs/payloads.md gives these sizes to clients in other languages.
         assert_eq!(std::mem::size_of::<Forecast>(), 24_744);
         assert_eq!(std::mem::align_of::<Forecast>(), 8);
-        assert_eq!(std::mem::size_of::<Status>(), 520);
+        assert_eq!(std::mem::size_of::<Status>(), 74_728);
     }
 }

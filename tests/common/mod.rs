@@ -264,7 +264,10 @@ pub fn python_reads(file: &Path) {
 
 /// Requires every nowcast in `forecasts` (one per tick from t = 0) to equal, bit for bit, the
 /// offline MC-dropout prediction of `voyage` with the model in `model_dir`, `members` members
-/// and seed 0: the path `shipcast evaluate` takes.
+/// and seed 0: the path `shipcast evaluate` takes. The mean always; the σ while the forecast
+/// warms up, and after it up to the live verification's adaptive scale (a positive factor
+/// within its bounds: the scale is exactly 1 until the first forecast after the warm-up has
+/// come true).
 pub fn assert_nowcasts_are_offline(
     forecasts: &[ForecastJson],
     voyage: &Path,
@@ -283,11 +286,16 @@ pub fn assert_nowcasts_are_offline(
                 offline[0].mean[i * 6 + d],
                 "tick {i} dof {d}"
             );
-            assert_eq!(
-                f.dofs[d].nowcast_std,
-                offline[0].std[i * 6 + d],
-                "tick {i} dof {d}"
-            );
+            let (live, off) = (f.dofs[d].nowcast_std, offline[0].std[i * 6 + d]);
+            if f.quality.iter().any(|q| q == "warming_up") {
+                assert_eq!(live, off, "tick {i} dof {d}");
+            } else {
+                let scale = live / off;
+                assert!(
+                    (0.25..=100.0).contains(&scale) || live == off,
+                    "tick {i} dof {d}: σ {live} against the offline {off}"
+                );
+            }
         }
     }
 }

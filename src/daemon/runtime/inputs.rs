@@ -247,14 +247,8 @@ impl Daemon {
                     if self.ships.len() == SHIP_RING {
                         self.ships.pop_front();
                     }
-                    self.ships.push_back(ShipSample {
-                        t: m.t,
-                        pose: Pose {
-                            x: m.x,
-                            y: m.y,
-                            yaw: m.yaw,
-                        },
-                    });
+                    self.ships
+                        .push_back(ShipSample::of(m, self.model.meta.outputs));
                 } else {
                     // docs/voyage-format.md: values whose bit is clear must be ignored. The
                     // latest valid pose is dead reckoned instead (stale once old).

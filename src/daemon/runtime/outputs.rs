@@ -160,6 +160,7 @@ impl Daemon {
             }),
         }
         if let Some((json, q)) = published {
+            self.log_verification(t, q);
             self.status.forecasts += 1;
             self.status.quality = q;
             self.out(Item::Forecast(Box::new(json)));
@@ -263,7 +264,99 @@ impl Daemon {
         }
     }
 
+    /// Logs the verification flags as they come and go: which envelope quantity and how far,
+    /// which DoF's live skill.
+    fn log_verification(&mut self, t: f64, q: u32) {
+        use crate::model::envelope::QUANTITIES;
+        use crate::msg::quality::{LIVE_SKILL_LOW, OUTSIDE_ENVELOPE};
+        let v = &self.state.verify;
+        let came = q & !self.last_quality;
+        let went = self.last_quality & !q;
+        self.last_quality = q;
+        if came & OUTSIDE_ENVELOPE != 0 {
+            let env = self.model.meta.envelope.as_ref();
+            let what: Vec<String> = QUANTITIES
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| v.outside & (1 << i) != 0)
+                .map(|(i, (name, unit))| {
+                    let r = env.map(|e| &e.ranges[i]);
+                    format!(
+                        "{name} {:.2} {unit} ({:.2} beyond the trained {:.2}..{:.2})",
+                        v.conditions[i],
+                        v.outside_by[i],
+                        r.map_or(f64::NAN, |r| r.min),
+                        r.map_or(f64::NAN, |r| r.max)
+                    )
+                })
+                .collect();
+            tracing::warn!(
+                t,
+                "outside the model's training envelope: {}; forecasts flagged outside_envelope",
+                what.join(", ")
+            );
+        }
+        if went & OUTSIDE_ENVELOPE != 0 {
+            tracing::info!(t, "back inside the model's training envelope");
+        }
+        if came & LIVE_SKILL_LOW != 0 {
+            let floor = super::super::verify::var_floor(&self.model.meta.scaler_y.std);
+            let skill = v.nowcast_skill(&floor);
+            let names = self.model.meta.outputs.names();
+            let low: Vec<String> = skill
+                .iter()
+                .zip(names)
+                .filter(|(s, _)| **s < self.settings.verification.skill_threshold)
+                .map(|(s, n)| format!("{n} {s:.2}"))
+                .collect();
+            tracing::warn!(
+                t,
+                "live nowcast skill below {}: {}; forecasts flagged live_skill_low",
+                self.settings.verification.skill_threshold,
+                low.join(", ")
+            );
+        }
+        if went & LIVE_SKILL_LOW != 0 {
+            tracing::info!(t, "live nowcast skill recovered");
+        }
+    }
+
+    /// The live verification's scores, adaptive scale and envelope check into the status.
+    fn fill_verification(&mut self) {
+        let (v, vs, s) = (
+            &self.state.verify,
+            &self.settings.verification,
+            &mut self.status,
+        );
+        s.outputs = self.model.outputs_code();
+        if !vs.enabled || v.leads == 0 {
+            s.verify_leads = 0;
+            return;
+        }
+        let floor = super::super::verify::var_floor(&self.model.meta.scaler_y.std);
+        let n = v.leads.min(crate::msg::VERIFY_LEADS);
+        s.verify_leads = n as u32;
+        s.verify_scored = v.scored;
+        s.verify_window_s = vs.window_s;
+        s.nowcast_skill = v.nowcast_skill(&floor);
+        s.envelope_known = u32::from(self.model.meta.envelope.is_some());
+        s.envelope_outside = v.outside;
+        s.envelope_value = v.conditions;
+        s.envelope_outside_by = v.outside_by;
+        for (lead, row) in v.window.iter().enumerate().take(n) {
+            for (d, c) in row.iter().enumerate() {
+                s.verify_count[d][lead] = c.w;
+                s.verify_skill[d][lead] = c.skill(floor[d]);
+                s.verify_rmse[d][lead] = c.rmse();
+                s.verify_within_1sigma[d][lead] = c.within_1sigma();
+                s.verify_within_2sigma[d][lead] = c.within_2sigma();
+                s.sigma_scale[d][lead] = v.scale(vs, lead, d);
+            }
+        }
+    }
+
     fn publish_status(&mut self) {
+        self.fill_verification();
         let s = &mut self.status;
         s.version = STATUS_VERSION;
         s.seq = s.ticks - 1;

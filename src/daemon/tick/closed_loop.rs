@@ -186,6 +186,7 @@ mod tests {
             wave_field_max_age: 0.0,
             frame,
             rollout_masks: crate::model::ensemble::RolloutMasks::PerStep,
+            verification: crate::daemon::verify::VerifySettings::off(),
         }
     }
 
@@ -207,6 +208,7 @@ mod tests {
             let ship = ShipSample {
                 t,
                 pose: model.meta.estimated_frame.pose_at(t),
+                y: None,
             };
             let inputs = TickInputs {
                 t,

@@ -60,6 +60,7 @@ fn settings(
         wave_field_max_age: 0.0,
         frame,
         rollout_masks: RolloutMasks::Held,
+        verification: VerifySettings::off(),
     }
 }
 
@@ -78,6 +79,7 @@ fn on_frame(model: &Model, t: f64) -> ShipSample {
     ShipSample {
         t,
         pose: model.meta.estimated_frame.pose_at(t),
+        y: None,
     }
 }
 
