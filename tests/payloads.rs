@@ -85,11 +85,11 @@ fn tables() -> String {
         verify_scored: "uint64_t", d; verify_window_s: "double", d;
         nowcast_skill: "double[6]", 48; envelope_known: "uint32_t", 4;
         envelope_outside: "uint32_t", 4; envelope_value: "double[7]", 56;
-        envelope_outside_by: "double[7]", 56; verify_count: "double[6][257]", 6 * 257 * d;
-        verify_skill: "double[6][257]", 6 * 257 * d; verify_rmse: "double[6][257]", 6 * 257 * d;
-        verify_within_1sigma: "double[6][257]", 6 * 257 * d;
-        verify_within_2sigma: "double[6][257]", 6 * 257 * d;
-        sigma_scale: "double[6][257]", 6 * 257 * d);
+        envelope_outside_by: "double[7]", 56; verify_count: "float[6][257]", 6 * 257 * 4;
+        verify_skill: "float[6][257]", 6 * 257 * 4; verify_rmse: "float[6][257]", 6 * 257 * 4;
+        verify_within_1sigma: "float[6][257]", 6 * 257 * 4;
+        verify_within_2sigma: "float[6][257]", 6 * 257 * 4;
+        sigma_scale: "float[6][257]", 6 * 257 * 4);
     let sample =
         fields!(WaveSample; t: "double", d; x: "double", d; y: "double", d; eta: "double", d);
     let record = fields!(WaveRecord;

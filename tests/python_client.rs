@@ -77,6 +77,21 @@ fn the_python_payloads_have_the_rust_layout() {
             wave_scan_rejected,
             operability_withheld,
             ticks_caught_up,
+            outputs,
+            verify_leads,
+            verify_scored,
+            verify_window_s,
+            nowcast_skill,
+            envelope_known,
+            envelope_outside,
+            envelope_value,
+            envelope_outside_by,
+            verify_count,
+            verify_skill,
+            verify_rmse,
+            verify_within_1sigma,
+            verify_within_2sigma,
+            sigma_scale,
         ]
     );
 }

@@ -151,7 +151,7 @@ class Forecast(ctypes.Structure):
 
 
 class Status(ctypes.Structure):
-    """``shipcast::Status.v5``: the daemon's health after a tick, 74 728 bytes, alignment 8.
+    """``shipcast::Status.v5``: the daemon's health after a tick, 37 720 bytes, alignment 8.
 
     Ages are seconds of data time since the latest accepted input (NaN before the first);
     compute times are seconds of wall time. From ``outputs`` on: the live verification
@@ -203,12 +203,12 @@ class Status(ctypes.Structure):
         ("envelope_outside", ctypes.c_uint32),
         ("envelope_value", ctypes.c_double * 7),
         ("envelope_outside_by", ctypes.c_double * 7),
-        ("verify_count", (ctypes.c_double * VERIFY_LEADS) * 6),
-        ("verify_skill", (ctypes.c_double * VERIFY_LEADS) * 6),
-        ("verify_rmse", (ctypes.c_double * VERIFY_LEADS) * 6),
-        ("verify_within_1sigma", (ctypes.c_double * VERIFY_LEADS) * 6),
-        ("verify_within_2sigma", (ctypes.c_double * VERIFY_LEADS) * 6),
-        ("sigma_scale", (ctypes.c_double * VERIFY_LEADS) * 6),
+        ("verify_count", (ctypes.c_float * VERIFY_LEADS) * 6),
+        ("verify_skill", (ctypes.c_float * VERIFY_LEADS) * 6),
+        ("verify_rmse", (ctypes.c_float * VERIFY_LEADS) * 6),
+        ("verify_within_1sigma", (ctypes.c_float * VERIFY_LEADS) * 6),
+        ("verify_within_2sigma", (ctypes.c_float * VERIFY_LEADS) * 6),
+        ("sigma_scale", (ctypes.c_float * VERIFY_LEADS) * 6),
     ]
 
     @staticmethod
@@ -356,11 +356,11 @@ class WaveScan(ctypes.Structure):
 # The documented sizes (docs/payloads.md). A mismatch would make iceoryx2 refuse the service;
 # failing here says why.
 assert ctypes.sizeof(Forecast) == 24_744 and ctypes.alignment(Forecast) == 8
-assert ctypes.sizeof(Status) == 74_728 and ctypes.alignment(Status) == 8
+assert ctypes.sizeof(Status) == 37_720 and ctypes.alignment(Status) == 8
 assert Forecast.mean.offset == 168 and Forecast.std.offset == 12_456
 assert Status.record_files.offset == 280 and Status.record_errors.offset == 416
 assert Status.wave_scan_rejected.offset == 432 and Status.ticks_caught_up.offset == 512
-assert Status.verify_count.offset == 712 and Status.sigma_scale.offset == 62_392
+assert Status.verify_count.offset == 712 and Status.sigma_scale.offset == 31_552
 assert ctypes.sizeof(OperationSlot) == 16_704 and ctypes.sizeof(Operability) == 100_288
 assert ctypes.alignment(Operability) == 8 and Operability.slots.offset == 64
 assert ctypes.sizeof(ScanRay) == 40 and ctypes.sizeof(WaveScan) == 70_728
@@ -580,38 +580,46 @@ def status_to_dict(s: Status) -> dict:
 
 def _verification_dicts(s: Status) -> dict:
     """The status's ``verification`` and ``envelope`` as in the recordings (absent when the
-    live verification is off; NaN is null)."""
+    live verification is off; an unknown value is left out, as the recordings do)."""
     n = min(s.verify_leads, VERIFY_LEADS)
     if n == 0:
         return {}
     names = dof_names(s.outputs)
-    series = lambda row: [_age(v) for v in row[:n]]  # noqa: E731 - NaN -> None
+    scores = ("verify_skill", "verify_rmse", "verify_within_1sigma", "verify_within_2sigma")
+    # The leads every score is known for: a prefix (leads come true in order).
+    m = 0
+    while m < n and all(getattr(s, k)[d][m] == getattr(s, k)[d][m] for k in scores for d in range(6)):
+        m += 1
+
+    def dof(d: int) -> dict:
+        out = {"name": names[d]}
+        if s.nowcast_skill[d] == s.nowcast_skill[d]:  # not NaN
+            out["nowcast_skill"] = s.nowcast_skill[d]
+        out["count"] = list(s.verify_count[d][:n])
+        for key, field in zip(("skill", "rmse", "within_1sigma", "within_2sigma"), scores):
+            out[key] = list(getattr(s, field)[d][:m])
+        out["sigma_scale"] = list(s.sigma_scale[d][:n])
+        return out
+
+    def quantity(i: int, name: str, unit: str) -> dict:
+        out = {"name": name, "unit": unit}
+        for key, v in (("value", s.envelope_value[i]), ("outside_by", s.envelope_outside_by[i])):
+            if v == v:
+                out[key] = v
+        return out
+
     return {
         "verification": {
             "window_s": s.verify_window_s,
             "scored": s.verify_scored,
             "leads": n,
-            "dofs": [
-                {
-                    "name": names[d],
-                    "nowcast_skill": _age(s.nowcast_skill[d]),
-                    "count": list(s.verify_count[d][:n]),
-                    "skill": series(s.verify_skill[d]),
-                    "rmse": series(s.verify_rmse[d]),
-                    "within_1sigma": series(s.verify_within_1sigma[d]),
-                    "within_2sigma": series(s.verify_within_2sigma[d]),
-                    "sigma_scale": list(s.sigma_scale[d][:n]),
-                }
-                for d in range(6)
-            ],
+            "scored_leads": m,
+            "dofs": [dof(d) for d in range(6)],
         },
         "envelope": {
             "known": s.envelope_known != 0,
             "outside": [q for i, (q, _) in enumerate(ENVELOPE_QUANTITIES) if s.envelope_outside & (1 << i)],
-            "quantities": [
-                {"name": q, "unit": u, "value": _age(s.envelope_value[i]), "outside_by": _age(s.envelope_outside_by[i])}
-                for i, (q, u) in enumerate(ENVELOPE_QUANTITIES)
-            ],
+            "quantities": [quantity(i, q, u) for i, (q, u) in enumerate(ENVELOPE_QUANTITIES)],
         },
     }
 

@@ -297,6 +297,8 @@ fn watch_while_the_ship_sails(
         ipc::stream(&node, &names.ship_state(), Direction::Input)?.receiver()?;
     let answers: Receiver<Operability> =
         ipc::stream(&node, &names.operability(), Direction::Output)?.receiver()?;
+    let statuses: Receiver<crate::msg::Status> =
+        ipc::stream(&node, &names.status(), Direction::Output)?.receiver()?;
     let mut ship_args: Vec<String> = vec![
         "replay".into(),
         voyage.display().to_string(),
@@ -336,6 +338,7 @@ fn watch_while_the_ship_sails(
     let mut past: VecDeque<ShipState> = VecDeque::new();
     let mut latest: Option<Box<Forecast>> = None;
     let mut go: Option<Box<Operability>> = None;
+    let mut status: Option<Box<crate::msg::Status>> = None;
     let mut seen = Seen {
         forecasts: 0,
         interrupted: false,
@@ -376,6 +379,11 @@ fn watch_while_the_ship_sails(
                     *b = *o;
                     go = Some(b);
                 })?;
+                statuses.drain(|st, _| {
+                    let mut b = status.take().unwrap_or_default();
+                    *b = *st;
+                    status = Some(b);
+                })?;
                 Ok(n)
             });
         match &step {
@@ -393,9 +401,13 @@ fn watch_while_the_ship_sails(
                         .filter(|o| f.seq.saturating_sub(o.seq) <= 1)
                         .map(|o| display::go_no_go(o))
                         .unwrap_or_default();
+                    let verdict = status
+                        .as_ref()
+                        .map(|s| display::verification_line(s, f.dt))
+                        .unwrap_or_default();
                     let text = if redraw {
                         let footer = format!(
-                            "\n go / no-go:\n{ops}\n logs and the voyage: {}",
+                            "\n the daemon's own check:\n{verdict}\n go / no-go:\n{ops}\n logs and the voyage: {}",
                             dir.display()
                         );
                         format!(
@@ -408,6 +420,7 @@ fn watch_while_the_ship_sails(
                         if f.t >= next_skill {
                             next_skill = f.t + 60.0;
                             line.push_str(&format!("{}\n", display::skill_line(&skill)));
+                            line.push_str(&verdict);
                         }
                         line
                     } else {

@@ -311,6 +311,69 @@ pub fn render(
     out
 }
 
+/// The daemon's own verification from its status, in two lines: the running nowcast skill per
+/// DoF and the share inside ±2σ at the shown leads (its window), and the envelope check (inside,
+/// or which quantity is outside and how far); `dt` is the forecasts' step (s).
+///
+/// ```text
+///  live nowcast skill: u 0.99 · v 0.98 · heave 1.00 · roll 0.97 · pitch 1.00 · yaw 0.99   ±2σ (600 s): +0 s 96 % · +10 s 95 % …
+///  envelope: OUTSIDE  hs 4.49 m (2.99 beyond) · spreading 22.8 deg (22.8 beyond)
+/// ```
+pub fn verification_line(s: &crate::msg::Status, dt: f64) -> String {
+    use crate::msg::ENVELOPE_QUANTITIES;
+    let n = s.verify_leads as usize;
+    if n == 0 {
+        return " live verification off\n".to_owned();
+    }
+    let names = dof_names(s.outputs);
+    let mut out = " live nowcast skill:".to_owned();
+    for (d, name) in names.iter().enumerate() {
+        let v = s.nowcast_skill[d];
+        out.push_str(&if v.is_finite() {
+            format!(" {name} {v:.2}")
+        } else {
+            format!(" {name} –")
+        });
+    }
+    out.push_str(&format!("   ±2σ ({:.0} s):", s.verify_window_s));
+    for lead in LEADS_S {
+        let h = (lead / dt).round() as usize;
+        if h >= n {
+            continue;
+        }
+        // The least share over the DoFs at that lead.
+        let least = (0..names.len())
+            .map(|d| f64::from(s.verify_within_2sigma[d][h]))
+            .filter(|v| v.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        if least.is_finite() {
+            out.push_str(&format!(" +{lead:.0} s {:.0} %", 100.0 * least));
+        }
+    }
+    out.push_str("\n envelope: ");
+    if s.envelope_known == 0 {
+        out.push_str("the model has none");
+    } else if s.envelope_outside == 0 {
+        out.push_str("inside");
+    } else {
+        out.push_str("OUTSIDE ");
+        let what: Vec<String> = ENVELOPE_QUANTITIES
+            .iter()
+            .enumerate()
+            .filter(|(q, _)| s.envelope_outside & (1 << q) != 0)
+            .map(|(q, (name, unit))| {
+                format!(
+                    "{name} {:.2} {unit} ({:.2} beyond)",
+                    s.envelope_value[q], s.envelope_outside_by[q]
+                )
+            })
+            .collect();
+        out.push_str(&what.join(" · "));
+    }
+    out.push('\n');
+    out
+}
+
 /// The skill as one line: RMS error per shown DoF at each lead.
 pub fn skill_line(skill: &Skill) -> String {
     let mut out = format!("skill (RMS error, last {:.0} s):", skill.window_s());
@@ -571,6 +634,30 @@ mod tests {
         assert!(s.at(0, 0).is_some());
         s.add_state(&state(20.0, 0.0));
         assert!(s.at(0, 0).is_none());
+    }
+
+    #[test]
+    fn the_verification_line_says_the_skill_the_coverage_and_what_is_outside() {
+        let mut s = crate::msg::Status::default();
+        assert!(verification_line(&s, 0.5).contains("off"));
+        s.verify_leads = 121;
+        s.verify_window_s = 600.0;
+        s.nowcast_skill = [0.99, 0.98, 1.0, 0.3, 1.0, 0.9];
+        s.verify_within_2sigma[0][20] = 0.95;
+        s.verify_within_2sigma[3][20] = 0.81;
+        s.envelope_known = 1;
+        s.envelope_outside = 1 << 2;
+        s.envelope_value[2] = 4.49;
+        s.envelope_outside_by[2] = 2.99;
+        let line = verification_line(&s, 0.5);
+        assert!(line.contains("roll 0.30"), "{line}");
+        assert!(
+            line.contains("+10 s 81 %"),
+            "the least DoF at +10 s: {line}"
+        );
+        assert!(line.contains("OUTSIDE hs 4.49 m (2.99 beyond)"), "{line}");
+        s.envelope_outside = 0;
+        assert!(verification_line(&s, 0.5).contains("envelope: inside"));
     }
 
     #[test]

@@ -291,24 +291,137 @@ impl Cell {
 struct Pending {
     t: f64,
     next: usize,
+    /// The last lead the forecast holds.
+    last: usize,
     live: bool,
     mean: Vec<f64>,
     std: Vec<f64>,
     scale: Vec<f64>,
 }
 
-/// The verification's state between ticks (in [`super::tick::TickState`]; keyframes keep the
-/// windows, the adaptive scale and the envelope's probe window, not the forecasts in flight:
-/// a restarted daemon scores its own forecasts from its restart on; equality is that of what
-/// a keyframe keeps).
+/// The forecasts in flight: one slot per lead (a forecast per tick, kept `H` ticks), and the
+/// slot the next one goes to. A keyframe keeps the live slots from their next lead on
+/// ([`SlotsRecord`]), so that a warm restart scores and adapts exactly as if never stopped.
+#[derive(Debug, Clone, Default)]
+struct Slots {
+    pending: Vec<Pending>,
+    next: usize,
+}
+
+/// [`Slots`] as a keyframe holds them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct SlotsRecord {
+    slots: usize,
+    next: usize,
+    live: Vec<InFlight>,
+}
+
+/// A live slot from its next lead on: mean, published σ and the scale it had, `[lead][dof]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct InFlight {
+    slot: usize,
+    t: f64,
+    next: usize,
+    last: usize,
+    mean: Vec<f64>,
+    std: Vec<f64>,
+    scale: Vec<f64>,
+}
+
+impl From<&Slots> for SlotsRecord {
+    fn from(s: &Slots) -> Self {
+        let live = s
+            .pending
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.live)
+            .map(|(slot, p)| {
+                let from = (p.next * FORECAST_DOFS).min(p.mean.len());
+                InFlight {
+                    slot,
+                    t: p.t,
+                    next: p.next,
+                    last: p.last,
+                    mean: p.mean[from..].to_vec(),
+                    std: p.std[from..].to_vec(),
+                    scale: p.scale[from..].to_vec(),
+                }
+            })
+            .collect();
+        Self {
+            slots: s.pending.len(),
+            next: s.next,
+            live,
+        }
+    }
+}
+
+impl Serialize for Slots {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        SlotsRecord::from(self).serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Slots {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let r = SlotsRecord::deserialize(d)?;
+        let len = r.slots * FORECAST_DOFS;
+        let mut pending: Vec<Pending> = (0..r.slots).map(|_| Pending::sized(len)).collect();
+        for f in r.live {
+            let from = f.next * FORECAST_DOFS;
+            let fits = |v: &Vec<f64>| from + v.len() == len;
+            if f.slot >= r.slots || !(fits(&f.mean) && fits(&f.std) && fits(&f.scale)) {
+                return Err(D::Error::custom(format!(
+                    "verification: forecast in flight in slot {} does not fit {} slots",
+                    f.slot, r.slots
+                )));
+            }
+            let p = &mut pending[f.slot];
+            p.t = f.t;
+            p.next = f.next;
+            p.last = f.last;
+            p.live = true;
+            p.mean[from..].copy_from_slice(&f.mean);
+            p.std[from..].copy_from_slice(&f.std);
+            p.scale[from..].copy_from_slice(&f.scale);
+        }
+        Ok(Self {
+            pending,
+            next: r.next,
+        })
+    }
+}
+
+impl PartialEq for Slots {
+    fn eq(&self, o: &Self) -> bool {
+        SlotsRecord::from(self) == SlotsRecord::from(o)
+    }
+}
+
+impl Pending {
+    /// A free slot for `len` values (`[lead][dof]`).
+    fn sized(len: usize) -> Self {
+        Pending {
+            t: f64::NAN,
+            next: 0,
+            last: 0,
+            live: false,
+            mean: vec![0.0; len],
+            std: vec![0.0; len],
+            scale: vec![1.0; len],
+        }
+    }
+}
+
+/// The verification's state between ticks (in [`super::tick::TickState`]; keyframes keep all
+/// of it but the latest tick's envelope values, which every tick recomputes).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct Verification {
     /// Leads `0..=H` held.
     pub leads: usize,
-    #[serde(skip)]
-    pending: Vec<Pending>,
-    #[serde(skip)]
-    next_slot: usize,
+    #[serde(default)]
+    in_flight: Slots,
     /// Data time of the latest truth scored (NaN: none).
     pub last_truth: Option<f64>,
     /// `[lead][dof]` windowed scores.
@@ -339,8 +452,10 @@ fn unknown() -> Conditions {
 }
 
 impl PartialEq for Verification {
+    /// Equal in what a keyframe keeps (the envelope's latest values are recomputed).
     fn eq(&self, o: &Self) -> bool {
         self.leads == o.leads
+            && self.in_flight == o.in_flight
             && self.last_truth == o.last_truth
             && self.window == o.window
             && self.nowcast == o.nowcast
@@ -365,8 +480,7 @@ impl Verification {
         let leads = horizon + 1;
         let mut v = Self {
             leads,
-            pending: Vec::new(),
-            next_slot: 0,
+            in_flight: Slots::default(),
             last_truth: None,
             window: vec![[Cell::default(); FORECAST_DOFS]; leads],
             nowcast: [Cell::default(); FORECAST_DOFS],
@@ -384,7 +498,7 @@ impl Verification {
 
     /// Drops the forecasts in flight and the probe window (a new time line).
     pub fn forget_in_flight(&mut self) {
-        for p in &mut self.pending {
+        for p in &mut self.in_flight.pending {
             p.live = false;
         }
         self.last_truth = None;
@@ -394,20 +508,14 @@ impl Verification {
         }
     }
 
-    /// The forecasts in flight: one slot per lead (a forecast per tick, kept `H` ticks).
+    /// Sizes the forecasts in flight for the leads (once).
     fn ensure_slots(&mut self) {
-        if self.pending.len() != self.leads {
-            self.pending = (0..self.leads)
-                .map(|_| Pending {
-                    t: f64::NAN,
-                    next: 0,
-                    live: false,
-                    mean: vec![0.0; self.leads * FORECAST_DOFS],
-                    std: vec![0.0; self.leads * FORECAST_DOFS],
-                    scale: vec![1.0; self.leads * FORECAST_DOFS],
-                })
-                .collect();
-            self.next_slot = 0;
+        if self.in_flight.pending.len() != self.leads {
+            let len = self.leads * FORECAST_DOFS;
+            self.in_flight = Slots {
+                pending: (0..self.leads).map(|_| Pending::sized(len)).collect(),
+                next: 0,
+            };
         }
     }
 
@@ -444,7 +552,7 @@ impl Verification {
         let alpha = 1.0 - s.target;
         let bound = (s.scale_max / s.scale_min).ln();
         let forget = (-dt / s.adapt_window_s).exp();
-        for p in &mut self.pending {
+        for p in &mut self.in_flight.pending {
             if !p.live {
                 continue;
             }
@@ -454,7 +562,7 @@ impl Verification {
                 continue;
             }
             let h = h as usize;
-            if h >= self.leads {
+            if h > p.last {
                 p.live = false;
                 continue;
             }
@@ -465,9 +573,6 @@ impl Verification {
             for d in 0..FORECAST_DOFS {
                 let i = h * FORECAST_DOFS + d;
                 let (mu, sigma) = (p.mean[i], p.std[i]);
-                if !(mu.is_finite() && sigma.is_finite()) {
-                    continue;
-                }
                 self.window[h][d].add(mu, sigma, y[d]);
                 if h == 0 {
                     self.nowcast[d].add(mu, sigma, y[d]);
@@ -484,7 +589,7 @@ impl Verification {
                 }
             }
             self.scored += 1;
-            if p.next >= self.leads {
+            if p.next > p.last {
                 p.live = false;
             }
         }
@@ -521,9 +626,11 @@ impl Verification {
             return;
         }
         self.ensure_slots();
-        let slot = self.next_slot;
-        self.next_slot = (slot + 1) % self.leads;
-        let p = &mut self.pending[slot];
+        let slot = self.in_flight.next;
+        self.in_flight.next = (slot + 1) % self.leads;
+        // A slot still live here holds a forecast whose last leads never came true (a gap in
+        // the ship states): it is overwritten.
+        let p = &mut self.in_flight.pending[slot];
         p.t = t;
         p.next = 0;
         p.live = true;
@@ -532,8 +639,9 @@ impl Verification {
         let n = mean.len().min((self.leads - 1) * FORECAST_DOFS);
         p.mean[FORECAST_DOFS..FORECAST_DOFS + n].copy_from_slice(&mean[..n]);
         p.std[FORECAST_DOFS..FORECAST_DOFS + n].copy_from_slice(&std[..n]);
-        p.mean[FORECAST_DOFS + n..].fill(f64::NAN);
-        p.std[FORECAST_DOFS + n..].fill(f64::NAN);
+        p.last = n / FORECAST_DOFS;
+        p.mean[FORECAST_DOFS + n..].fill(0.0);
+        p.std[FORECAST_DOFS + n..].fill(0.0);
         for h in 0..self.leads {
             for d in 0..FORECAST_DOFS {
                 p.scale[h * FORECAST_DOFS + d] = if s.adapt {

@@ -329,13 +329,14 @@ pub struct Status {
     /// `[dof][lead]`, lead 0 the nowcast: the effective count of forecasts scored in the
     /// window, the running skill `1 − MSE/var`, the RMSE (the DoF's unit), the shares inside
     /// the published ±1σ and ±2σ (NaN: nothing scored), and the adaptive σ scale in effect
-    /// (the published σ is the calibrated σ times it).
-    pub verify_count: [[f64; VERIFY_LEADS]; FORECAST_DOFS],
-    pub verify_skill: [[f64; VERIFY_LEADS]; FORECAST_DOFS],
-    pub verify_rmse: [[f64; VERIFY_LEADS]; FORECAST_DOFS],
-    pub verify_within_1sigma: [[f64; VERIFY_LEADS]; FORECAST_DOFS],
-    pub verify_within_2sigma: [[f64; VERIFY_LEADS]; FORECAST_DOFS],
-    pub sigma_scale: [[f64; VERIFY_LEADS]; FORECAST_DOFS],
+    /// (the published σ is the calibrated σ times it). `float`: seven digits, far beyond what a
+    /// running score knows (a 38 kB payload rather than 75 kB, and half the recording).
+    pub verify_count: [[f32; VERIFY_LEADS]; FORECAST_DOFS],
+    pub verify_skill: [[f32; VERIFY_LEADS]; FORECAST_DOFS],
+    pub verify_rmse: [[f32; VERIFY_LEADS]; FORECAST_DOFS],
+    pub verify_within_1sigma: [[f32; VERIFY_LEADS]; FORECAST_DOFS],
+    pub verify_within_2sigma: [[f32; VERIFY_LEADS]; FORECAST_DOFS],
+    pub sigma_scale: [[f32; VERIFY_LEADS]; FORECAST_DOFS],
 }
 
 impl Default for Status {
@@ -386,10 +387,10 @@ impl Default for Status {
             envelope_value: [f64::NAN; ENVELOPE_QUANTITY_COUNT],
             envelope_outside_by: [f64::NAN; ENVELOPE_QUANTITY_COUNT],
             verify_count: [[0.0; VERIFY_LEADS]; FORECAST_DOFS],
-            verify_skill: [[f64::NAN; VERIFY_LEADS]; FORECAST_DOFS],
-            verify_rmse: [[f64::NAN; VERIFY_LEADS]; FORECAST_DOFS],
-            verify_within_1sigma: [[f64::NAN; VERIFY_LEADS]; FORECAST_DOFS],
-            verify_within_2sigma: [[f64::NAN; VERIFY_LEADS]; FORECAST_DOFS],
+            verify_skill: [[f32::NAN; VERIFY_LEADS]; FORECAST_DOFS],
+            verify_rmse: [[f32::NAN; VERIFY_LEADS]; FORECAST_DOFS],
+            verify_within_1sigma: [[f32::NAN; VERIFY_LEADS]; FORECAST_DOFS],
+            verify_within_2sigma: [[f32::NAN; VERIFY_LEADS]; FORECAST_DOFS],
             sigma_scale: [[1.0; VERIFY_LEADS]; FORECAST_DOFS],
         }
     }
@@ -679,14 +680,17 @@ pub struct StatusJson {
     pub envelope: Option<EnvelopeJson>,
 }
 
-/// The live verification in [`StatusJson`]: per DoF, series over leads `0..leads` (a NaN
-/// of the payload is `null`).
+/// The live verification in [`StatusJson`]: per DoF, series over the leads (lead 0 the
+/// nowcast). The scores cover the leads scored so far, `0..scored_leads` (leads are first
+/// scored in order, one more per tick after the warm-up); counts and scales every lead
+/// `0..leads`. JSON has no NaN and the viewers' parser no `null`: unknown values are left out.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VerificationJson {
     pub window_s: f64,
     pub scored: u64,
     pub leads: u32,
+    pub scored_leads: u32,
     pub dofs: Vec<DofVerificationJson>,
 }
 
@@ -695,13 +699,14 @@ pub struct VerificationJson {
 #[serde(deny_unknown_fields)]
 pub struct DofVerificationJson {
     pub name: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub nowcast_skill: Option<f64>,
-    pub count: Vec<f64>,
-    pub skill: Vec<Option<f64>>,
-    pub rmse: Vec<Option<f64>>,
-    pub within_1sigma: Vec<Option<f64>>,
-    pub within_2sigma: Vec<Option<f64>>,
-    pub sigma_scale: Vec<f64>,
+    pub count: Vec<f32>,
+    pub skill: Vec<f32>,
+    pub rmse: Vec<f32>,
+    pub within_1sigma: Vec<f32>,
+    pub within_2sigma: Vec<f32>,
+    pub sigma_scale: Vec<f32>,
 }
 
 /// The envelope check in [`StatusJson`].
@@ -715,12 +720,15 @@ pub struct EnvelopeJson {
     pub quantities: Vec<EnvelopeQuantityJson>,
 }
 
+/// One quantity of the envelope check (`value`, `outside_by` absent: unknown).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvelopeQuantityJson {
     pub name: String,
     pub unit: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub value: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub outside_by: Option<f64>,
 }
 
@@ -735,20 +743,35 @@ fn verification_json(s: &Status) -> Option<VerificationJson> {
         return None;
     }
     let names = dof_names(s.outputs);
-    let opt = |row: &[f64; VERIFY_LEADS]| row[..n].iter().map(|&v| known(v)).collect();
+    // The leads every score is known for: a prefix (leads come true in order).
+    let m = (0..n)
+        .take_while(|&h| {
+            (0..FORECAST_DOFS).all(|d| {
+                [
+                    s.verify_skill[d][h],
+                    s.verify_rmse[d][h],
+                    s.verify_within_1sigma[d][h],
+                    s.verify_within_2sigma[d][h],
+                ]
+                .iter()
+                .all(|v| v.is_finite())
+            })
+        })
+        .count();
     Some(VerificationJson {
         window_s: s.verify_window_s,
         scored: s.verify_scored,
         leads: n as u32,
+        scored_leads: m as u32,
         dofs: (0..FORECAST_DOFS)
             .map(|d| DofVerificationJson {
                 name: names[d].to_owned(),
                 nowcast_skill: known(s.nowcast_skill[d]),
                 count: s.verify_count[d][..n].to_vec(),
-                skill: opt(&s.verify_skill[d]),
-                rmse: opt(&s.verify_rmse[d]),
-                within_1sigma: opt(&s.verify_within_1sigma[d]),
-                within_2sigma: opt(&s.verify_within_2sigma[d]),
+                skill: s.verify_skill[d][..m].to_vec(),
+                rmse: s.verify_rmse[d][..m].to_vec(),
+                within_1sigma: s.verify_within_1sigma[d][..m].to_vec(),
+                within_2sigma: s.verify_within_2sigma[d][..m].to_vec(),
                 sigma_scale: s.sigma_scale[d][..n].to_vec(),
             })
             .collect(),
@@ -799,9 +822,13 @@ fn verification_from_json(
         out.verify_leads = n as u32;
         out.verify_scored = v.scored;
         out.verify_window_s = v.window_s;
+        let m = v.scored_leads as usize;
         for (d, j) in v.dofs.iter().enumerate() {
             let series = [&j.skill, &j.rmse, &j.within_1sigma, &j.within_2sigma];
-            if j.count.len() != n || j.sigma_scale.len() != n || series.iter().any(|s| s.len() != n)
+            if m > n
+                || j.count.len() != n
+                || j.sigma_scale.len() != n
+                || series.iter().any(|s| s.len() != m)
             {
                 return Err(bad());
             }
@@ -814,9 +841,7 @@ fn verification_from_json(
                 (&mut out.verify_within_1sigma[d], &j.within_1sigma),
                 (&mut out.verify_within_2sigma[d], &j.within_2sigma),
             ] {
-                for (o, v) in dst.iter_mut().zip(src) {
-                    *o = v.unwrap_or(f64::NAN);
-                }
+                dst[..m].copy_from_slice(src);
             }
         }
     }
@@ -1049,13 +1074,27 @@ mod tests {
         s.envelope_value[2] = 4.5;
         s.envelope_outside_by[2] = 2.98;
         s.verify_count[1][..3].copy_from_slice(&[3.0, 2.5, 2.0]);
+        // Leads 0 and 1 scored for every DoF, lead 2 not yet.
+        for d in 0..FORECAST_DOFS {
+            for row in [
+                &mut s.verify_skill,
+                &mut s.verify_rmse,
+                &mut s.verify_within_1sigma,
+                &mut s.verify_within_2sigma,
+            ] {
+                row[d][..2].copy_from_slice(&[0.5, 0.5]);
+            }
+        }
         s.verify_skill[1][..2].copy_from_slice(&[0.9, 0.8]);
         s.sigma_scale[5][2] = 1.7;
         let j = StatusJson::from(&s);
         j.validate().unwrap();
         let v = j.verification.as_ref().unwrap();
         assert_eq!(v.dofs[5].name, "yaw_rate");
-        assert_eq!(v.dofs[1].skill, vec![Some(0.9), Some(0.8), None]);
+        assert_eq!(v.scored_leads, 2);
+        assert_eq!(v.dofs[1].skill, vec![0.9, 0.8]);
+        assert_eq!(v.dofs[0].nowcast_skill, None);
+        assert!(!serde_json::to_string(&j).unwrap().contains("null"));
         assert_eq!(v.dofs[5].sigma_scale, vec![1.0, 1.0, 1.7]);
         let e = j.envelope.as_ref().unwrap();
         assert_eq!(e.outside, vec!["hs".to_owned()]);
@@ -1078,6 +1117,6 @@ mod tests {
         // docs/payloads.md gives these sizes to clients in other languages.
         assert_eq!(std::mem::size_of::<Forecast>(), 24_744);
         assert_eq!(std::mem::align_of::<Forecast>(), 8);
-        assert_eq!(std::mem::size_of::<Status>(), 74_728);
+        assert_eq!(std::mem::size_of::<Status>(), 37_720);
     }
 }

@@ -345,12 +345,12 @@ impl Daemon {
         s.envelope_outside_by = v.outside_by;
         for (lead, row) in v.window.iter().enumerate().take(n) {
             for (d, c) in row.iter().enumerate() {
-                s.verify_count[d][lead] = c.w;
-                s.verify_skill[d][lead] = c.skill(floor[d]);
-                s.verify_rmse[d][lead] = c.rmse();
-                s.verify_within_1sigma[d][lead] = c.within_1sigma();
-                s.verify_within_2sigma[d][lead] = c.within_2sigma();
-                s.sigma_scale[d][lead] = v.scale(vs, lead, d);
+                s.verify_count[d][lead] = c.w as f32;
+                s.verify_skill[d][lead] = c.skill(floor[d]) as f32;
+                s.verify_rmse[d][lead] = c.rmse() as f32;
+                s.verify_within_1sigma[d][lead] = c.within_1sigma() as f32;
+                s.verify_within_2sigma[d][lead] = c.within_2sigma() as f32;
+                s.sigma_scale[d][lead] = v.scale(vs, lead, d) as f32;
             }
         }
     }
