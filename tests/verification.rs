@@ -126,9 +126,9 @@ fn an_in_envelope_replay_is_unflagged_and_one_outside_is_flagged_naming_the_quan
     // The nowcast is nearly perfect in the trained sea: its running skill says so.
     let heave = ver.dofs.iter().find(|d| d.name == "heave").unwrap();
     assert!(
-        heave.skill[0].is_some_and(|s| s > 0.9),
+        heave.skill.first().is_some_and(|&s| s > 0.9),
         "{:?}",
-        heave.skill[0]
+        heave.skill.first()
     );
 
     let (outside, log) = serve_replay("verif-out", OUTSIDE, model, None);
@@ -252,4 +252,45 @@ fn the_adaptive_sigma_moves_a_wrong_calibration_toward_its_target() {
             .iter()
             .all(|d| d.sigma_scale.iter().all(|&s| s == 1.0))
     );
+}
+
+/// `evaluate --horizon --verification --conditions`: one report per condition with the share
+/// flagged, the in-envelope one unflagged and the outside one flagged (the daemon's tick, no
+/// processes: the offline harness).
+#[test]
+fn evaluate_reports_each_condition_with_its_flags() {
+    let tmp = tempfile::tempdir().unwrap();
+    let set = |name: &str, file: &str| {
+        let d = tmp.path().join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::copy(Path::new(ROOT).join(file), d.join("v.mcap")).unwrap();
+        format!("{name}={}", d.display())
+    };
+    let (inside, outside) = (set("inside", INSIDE), set("outside", OUTSIDE));
+    let out = tmp.path().join("report");
+    let o = std::process::Command::new(BIN)
+        .args(["evaluate", "--horizon", "--verification", "--model", MODEL])
+        .args(["--conditions", &inside, "--conditions", &outside])
+        .args(["--members", "2", "--horizon-steps", "20", "--no-baselines"])
+        .args(["--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("conditions.md")).unwrap();
+    assert!(
+        md.contains("| inside |") && md.contains("| outside |"),
+        "{md}"
+    );
+    let flags = |name: &str| {
+        let j: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(name).join("horizon.json")).unwrap(),
+        )
+        .unwrap();
+        let f = &j["live_verification"];
+        f["flagged"].as_f64().unwrap() / f["scored"].as_f64().unwrap()
+    };
+    let (fi, fo) = (flags("inside"), flags("outside"));
+    eprintln!("evaluate: flagged inside {fi:.3}, outside {fo:.3}\n{md}");
+    assert!(fi <= 0.02, "inside {fi}");
+    assert!(fo >= 0.95, "outside {fo}");
 }

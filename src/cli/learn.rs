@@ -59,9 +59,9 @@ pub struct EvaluateArgs {
     /// Model directory.
     #[arg(long)]
     pub model: PathBuf,
-    /// Held-out voyages to evaluate on.
-    #[arg(long)]
-    pub voyages: PathBuf,
+    /// Held-out voyages to evaluate on (not with --conditions).
+    #[arg(long, required_unless_present = "conditions")]
+    pub voyages: Option<PathBuf>,
     /// The model's training voyages, to fit the linear FIR baseline on (skipped when absent).
     #[arg(long)]
     pub train_voyages: Option<PathBuf>,
@@ -92,6 +92,16 @@ pub struct EvaluateArgs {
     /// built-in config/operability.toml).
     #[arg(long, requires = "operability")]
     pub operations: Option<PathBuf>,
+    /// With --horizon: score several voyage sets, each a condition (`NAME=DIR`, repeated; then
+    /// --voyages is not needed), into OUT/NAME/ with a summary OUT/conditions.md. With
+    /// --verification each row says how many forecasts the daemon flagged.
+    #[arg(long, requires = "horizon", value_name = "NAME=DIR")]
+    pub conditions: Vec<String>,
+    /// With --conditions: the data time (s) of a mid-voyage change (a course change) in every
+    /// voyage; the summary says how long after it the first flag came, and what was flagged
+    /// before it.
+    #[arg(long, requires = "conditions")]
+    pub change_at: Option<f64>,
     #[command(flatten)]
     pub run: HorizonArgs,
 }
@@ -371,6 +381,13 @@ pub fn train(a: TrainArgs) -> Result<()> {
 }
 
 pub fn evaluate(a: EvaluateArgs) -> Result<()> {
+    if a.horizon && !a.conditions.is_empty() {
+        return evaluate_conditions(&a);
+    }
+    let voyages_dir = a
+        .voyages
+        .clone()
+        .context("--voyages is required (or --horizon --conditions NAME=DIR)")?;
     use crate::workflow::{EnsembleConfig, baseline_predictions, dofs, predict_voyages};
     if a.operability {
         let cfg = a.run.config(a.members, a.seed)?;
@@ -386,7 +403,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
         };
         let started = Instant::now();
         let md =
-            crate::daemon::operability::evaluate_dir(&a.model, &a.voyages, &a.out, &cfg, config)?;
+            crate::daemon::operability::evaluate_dir(&a.model, &voyages_dir, &a.out, &cfg, config)?;
         println!("{md}");
         println!(
             "operability report in {} ({:.0} s)",
@@ -398,7 +415,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
     if a.horizon {
         let cfg = a.run.config(a.members, a.seed)?;
         let started = Instant::now();
-        let md = crate::daemon::horizon::evaluate_dir(&a.model, &a.voyages, &a.out, &cfg)?;
+        let md = crate::daemon::horizon::evaluate_dir(&a.model, &voyages_dir, &a.out, &cfg)?;
         println!("{md}");
         println!(
             "horizon report in {} ({:.0} s)",
@@ -408,7 +425,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
         return Ok(());
     }
     let model = crate::model::dir::load(&a.model)?;
-    let voyages = crate::train::dataset::load_voyages(&[&a.voyages])?;
+    let voyages = crate::train::dataset::load_voyages(&[&voyages_dir])?;
     let ensemble = EnsembleConfig {
         members: a.members.unwrap_or(32),
         seed: a.seed.unwrap_or(1),
@@ -519,5 +536,28 @@ pub fn bench_model() -> Result<()> {
         f.deterministic_steps_per_second
     );
     println!("{}", serde_json::to_string(&f)?);
+    Ok(())
+}
+
+/// `evaluate --horizon --conditions`: each voyage set scored apart, one summary.
+fn evaluate_conditions(a: &EvaluateArgs) -> Result<()> {
+    let cfg = a.run.config(a.members, a.seed)?;
+    let sets = a
+        .conditions
+        .iter()
+        .map(|c| match c.split_once('=') {
+            Some((n, d)) if !n.is_empty() && !d.is_empty() => Ok((n.to_owned(), PathBuf::from(d))),
+            _ => Err(anyhow::anyhow!("--conditions {c:?}: expected NAME=DIR")),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let started = Instant::now();
+    let md =
+        crate::daemon::horizon::evaluate_conditions(&a.model, &sets, &a.out, &cfg, a.change_at)?;
+    println!("{md}");
+    println!(
+        "conditions report in {} ({:.0} s)",
+        a.out.join("conditions.md").display(),
+        started.elapsed().as_secs_f64()
+    );
     Ok(())
 }

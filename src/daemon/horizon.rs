@@ -188,6 +188,8 @@ pub struct HorizonReport {
     pub reconstruction: Option<reconstructed::Stats>,
     /// With a radar as the input field ([`Source::Radar`]): what only the radar gives.
     pub radar: Option<radar::Stats>,
+    /// With the live verification on (`--verification`): what it flagged.
+    pub flags: Option<FlagStats>,
     /// With [`HorizonOptions::keep_z`]: `[dof][lead]` normalised errors with the raw σ.
     #[serde(skip)]
     pub z: Vec<Vec<Vec<f64>>>,
@@ -228,6 +230,7 @@ impl HorizonReport {
             },
             reconstruction: None,
             radar: None,
+            flags: opts.settings.verification.enabled.then(FlagStats::default),
             seconds: 0.0,
         }
     }
@@ -235,6 +238,48 @@ impl HorizonReport {
     /// Lead times (s), `0..=H`.
     pub fn leads_s(&self) -> Vec<f64> {
         (0..=self.horizon).map(|h| h as f64 * self.dt).collect()
+    }
+}
+
+/// What the live verification flagged over the voyages (`evaluate --horizon --verification`).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct FlagStats {
+    /// Scored forecasts, and those carrying `outside_envelope` or `live_skill_low` (either),
+    /// each of them, and `sigma_adapted`.
+    pub scored: u64,
+    pub flagged: u64,
+    pub outside_envelope: u64,
+    pub live_skill_low: u64,
+    pub sigma_adapted: u64,
+    /// Per voyage, the data times of every forecast (scored or not, after the warm-up) that
+    /// carried `outside_envelope` or `live_skill_low`.
+    pub flagged_at: Vec<Vec<f64>>,
+}
+
+impl FlagStats {
+    /// Adds one forecast of the current voyage.
+    fn add(&mut self, q: u32, t: f64, scored: bool) {
+        use crate::msg::quality::{LIVE_SKILL_LOW, OUTSIDE_ENVELOPE, SIGMA_ADAPTED};
+        let flagged = q & (OUTSIDE_ENVELOPE | LIVE_SKILL_LOW) != 0;
+        if flagged && let Some(v) = self.flagged_at.last_mut() {
+            v.push(t);
+        }
+        if !scored {
+            return;
+        }
+        self.scored += 1;
+        self.flagged += u64::from(flagged);
+        self.outside_envelope += u64::from(q & OUTSIDE_ENVELOPE != 0);
+        self.live_skill_low += u64::from(q & LIVE_SKILL_LOW != 0);
+        self.sigma_adapted += u64::from(q & SIGMA_ADAPTED != 0);
+    }
+
+    /// Per voyage, how long after data time `change` the first flag came (`None`: never).
+    pub fn first_flag_after(&self, change: f64) -> Vec<Option<f64>> {
+        self.flagged_at
+            .iter()
+            .map(|v| v.iter().find(|&&t| t >= change).map(|t| t - change))
+            .collect()
     }
 }
 
@@ -365,6 +410,9 @@ pub fn add_voyage_with(
             .map_or(1.0, |c| c.scale(d, lead))
     };
     let mut scored = ScoredTicks::new(from, opts.score_every);
+    if let Some(f) = report.flags.as_mut() {
+        f.flagged_at.push(Vec::new());
+    }
     for (i, s) in states.iter().enumerate() {
         let t = s.t;
         let score = scored.score(i, t, h, states.len());
@@ -397,6 +445,11 @@ pub fn add_voyage_with(
             &quiet
         };
         tick::step(&mut state, &inputs, model, settings, &mut out)?;
+        if let Some(f) = report.flags.as_mut()
+            && t >= first.t + opts.warmup_s - 1e-9
+        {
+            f.add(out.quality, t, score);
+        }
         if !score {
             continue;
         }
@@ -537,7 +590,7 @@ pub fn calibration(
 pub mod radar;
 pub mod reconstructed;
 mod report;
-pub use report::{TABLE_LEADS_S, markdown, to_json, write};
+pub use report::{TABLE_LEADS_S, flags_line, markdown, to_json, write};
 
 /// What `evaluate --horizon` and `calibrate` run: the daemon's defaults unless given.
 #[derive(Debug, Clone)]
@@ -615,6 +668,69 @@ pub fn evaluate_dir(
     let report = run(&model, &data, &opts)?;
     write(&report, out)?;
     Ok(markdown(&report))
+}
+
+/// `shipcast evaluate --horizon --conditions NAME=DIR …`: scores the model on each voyage set
+/// (a condition) into `out/NAME/` and returns a Markdown summary, one row per condition: the
+/// forecasts, the share flagged, the first flag after `change` (s of data time, if given), and
+/// per DoF the skill at +0 / +30 / +60 s and the least share inside ±2σ over the leads.
+pub fn evaluate_conditions(
+    model_dir: &Path,
+    sets: &[(String, std::path::PathBuf)],
+    out: &Path,
+    cfg: &RunConfig,
+    change: Option<f64>,
+) -> anyhow::Result<String> {
+    use anyhow::Context;
+    let model = Model::load(model_dir).with_context(|| model_dir.display().to_string())?;
+    let opts = cfg.options(&model, false);
+    opts.settings
+        .check(&model)
+        .map_err(|(k, m)| anyhow::anyhow!("{k}: {m}"))?;
+    let lead = |s: f64| ((s / model.dt()).round() as usize).min(opts.settings.horizon);
+    let mut md = String::from(
+        "| condition | voyages | forecasts | flagged | DoF: skill +0 / +30 / +60 s, least ±2σ over 0–60 s |\n| --- | ---: | ---: | --- | --- |\n",
+    );
+    for (name, dir) in sets {
+        let data = crate::train::dataset::load_voyages(&[dir])
+            .with_context(|| format!("--conditions {name}={}", dir.display()))?;
+        let report = run(&model, &data, &opts)?;
+        write(&report, &out.join(name))?;
+        let flagged = report
+            .flags
+            .as_ref()
+            .map_or("(verification off)".to_owned(), |f| flags_line(f, change));
+        let dofs: Vec<String> = report
+            .dof_names
+            .iter()
+            .enumerate()
+            .map(|(d, n)| {
+                let row = &report.main[d];
+                let least = row[..=lead(60.0)]
+                    .iter()
+                    .map(Acc::within_2sigma)
+                    .fold(f64::INFINITY, f64::min);
+                format!(
+                    "{n} {:.2} / {:.2} / {:.2}, {:.0} %",
+                    row[0].skill(),
+                    row[lead(30.0)].skill(),
+                    row[lead(60.0)].skill(),
+                    100.0 * least
+                )
+            })
+            .collect();
+        md.push_str(&format!(
+            "| {name} | {} | {} | {flagged} | {} |\n",
+            report.voyages,
+            report.forecasts,
+            dofs.join("; ")
+        ));
+        tracing::info!(condition = %name, forecasts = report.forecasts, "condition scored");
+    }
+    std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
+    std::fs::write(out.join("conditions.md"), &md)
+        .with_context(|| format!("writing {}", out.join("conditions.md").display()))?;
+    Ok(md)
 }
 
 /// `shipcast calibrate`: fits the σ calibration of the model in `model_dir` on the

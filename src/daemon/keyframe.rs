@@ -621,7 +621,7 @@ mod tests {
         state.issued = 40;
         state.ensemble.h[0][3] = 0.25;
         // An adapted σ scale and a verification window (issue: a warm restart keeps them).
-        state.verify.log_c[2][3] = 0.7;
+        state.verify.log_lead[2][3] = 0.7;
         state.verify.window[1][0].w = 3.5;
         state.verify.scored = 9;
         state.observe(&ShipSample {

@@ -12,16 +12,19 @@
 //! - into the *nowcast window*, lead 0 only, forgotten over `skill_window_s` (default 60 s): a
 //!   forecast made while any DoF's nowcast skill there is below `skill_threshold` carries
 //!   `live_skill_low` (a change of sea shows within a minute, not ten);
-//! - into the *adaptive σ scale* (per DoF and lead, on top of the offline calibration), the
-//!   product of two factors:
-//!   - the RMS of the normalised error `z = e / σ_cal` (σ_cal the offline-calibrated σ the
-//!     forecast had), exponentially forgotten over `adapt_window_s` (default 60 s), starting
-//!     at 1: it follows the size of the errors within about a minute, however far they move
-//!     (a biased surge 40 σ off as well as a sea a little rougher than the calibration's);
-//!   - a shape correction `c` by the online quantile update of adaptive conformal inference
-//!     (Gibbs & Candès 2021) in log scale, `log c ← log c + γ (miss − α)`, `miss` = the truth
-//!     outside the published ±2σ, `α = 1 − target`: whatever the errors' distribution, the
-//!     long-run share of misses tends to `α`.
+//! - into the *adaptive σ scale* (per DoF and lead, on top of the offline calibration): the
+//!   online quantile update of adaptive conformal inference (Gibbs & Candès 2021) in log
+//!   scale, `log s ← log s + γ (w · miss − α)`, `miss` = the truth outside the published ±2σ,
+//!   `α = 1 − target`, with two refinements:
+//!   - a miss weighs by how far it missed, `w = 1 + ln(|e| / 2σ)`: a surge 40σ off moves the
+//!     scale in seconds, a near miss as plain ACI (the equilibrium share of misses is then a
+//!     little under `α`: 4.5 % for Gaussian errors at `α` = 5 %);
+//!   - the scale is the product of a term shared by the DoF's leads (updated every tick by the
+//!     mean over the leads that came true, step `adapt_rate_shared`) and a term of its own
+//!     (step `adapt_rate`): a change of sea seen at the short leads widens the long leads at
+//!     once, a minute before their own truths arrive. The shared term only widens (it stays
+//!     ≥ 1): in the sea the calibration was fitted in, narrowing is left to each lead's own,
+//!     slower term, so that the long leads are not narrowed by what the short ones see.
 //!
 //!   Both are bounded (the scale within `[scale_min, scale_max]`). A forecast whose scale is
 //!   beyond `adapted_factor` (either way) at any DoF and lead carries `sigma_adapted`.
@@ -58,16 +61,18 @@ pub struct VerifySettings {
     pub skill_min_count: f64,
     /// Adapt the σ scale online.
     pub adapt: bool,
-    /// The time constant of the normalised errors' RMS (s of data time).
-    pub adapt_window_s: f64,
-    /// The shape correction's step γ (log scale, per verified lead).
+    /// The step γ of each lead's own term (log scale, per verified lead).
     pub adapt_rate: f64,
+    /// The step of the term shared by a DoF's leads (log scale, per tick, on the mean over
+    /// the leads verified in it).
+    pub adapt_rate_shared: f64,
     /// Share of the truth the published ±2σ should hold (the update's `1 − α`).
     pub target: f64,
     /// Bounds of the adaptive scale.
     pub scale_min: f64,
     pub scale_max: f64,
-    /// `sigma_adapted` when a scale is beyond this factor (or its inverse).
+    /// `sigma_adapted` when a DoF's scale (its geometric mean over the leads) is beyond this
+    /// factor (or its inverse).
     pub adapted_factor: f64,
     /// Check the model's training envelope (when it has one).
     pub envelope: bool,
@@ -136,8 +141,8 @@ impl Default for VerifySettings {
             skill_threshold: 0.5,
             skill_min_count: 40.0,
             adapt: true,
-            adapt_window_s: 60.0,
             adapt_rate: 0.02,
+            adapt_rate_shared: 0.05,
             target: 0.95,
             scale_min: 0.25,
             scale_max: 100.0,
@@ -168,7 +173,7 @@ impl VerifySettings {
         };
         positive("verification.window_s", self.window_s)?;
         positive("verification.skill_window_s", self.skill_window_s)?;
-        positive("verification.adapt_window_s", self.adapt_window_s)?;
+        positive("verification.adapt_rate_shared", self.adapt_rate_shared)?;
         positive("verification.adapt_rate", self.adapt_rate)?;
         positive("verification.scale_min", self.scale_min)?;
         positive("verification.adapted_factor", self.adapted_factor)?;
@@ -285,8 +290,8 @@ impl Cell {
     }
 }
 
-/// A published forecast awaiting its truth: issue time, the next lead to score, and the mean,
-/// the published σ and the adaptive scale it had `[lead][dof]`, lead `0..=H`.
+/// A published forecast awaiting its truth: issue time, the next lead to score, and the mean
+/// and published σ `[lead][dof]`, lead `0..=H`.
 #[derive(Debug, Clone, Default, PartialEq)]
 struct Pending {
     t: f64,
@@ -296,7 +301,6 @@ struct Pending {
     live: bool,
     mean: Vec<f64>,
     std: Vec<f64>,
-    scale: Vec<f64>,
 }
 
 /// The forecasts in flight: one slot per lead (a forecast per tick, kept `H` ticks), and the
@@ -316,7 +320,7 @@ struct SlotsRecord {
     live: Vec<InFlight>,
 }
 
-/// A live slot from its next lead on: mean, published σ and the scale it had, `[lead][dof]`.
+/// A live slot from its next lead on: mean and published σ, `[lead][dof]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct InFlight {
     slot: usize,
@@ -325,7 +329,6 @@ struct InFlight {
     last: usize,
     mean: Vec<f64>,
     std: Vec<f64>,
-    scale: Vec<f64>,
 }
 
 impl From<&Slots> for SlotsRecord {
@@ -344,7 +347,6 @@ impl From<&Slots> for SlotsRecord {
                     last: p.last,
                     mean: p.mean[from..].to_vec(),
                     std: p.std[from..].to_vec(),
-                    scale: p.scale[from..].to_vec(),
                 }
             })
             .collect();
@@ -371,7 +373,7 @@ impl<'de> Deserialize<'de> for Slots {
         for f in r.live {
             let from = f.next * FORECAST_DOFS;
             let fits = |v: &Vec<f64>| from + v.len() == len;
-            if f.slot >= r.slots || !(fits(&f.mean) && fits(&f.std) && fits(&f.scale)) {
+            if f.slot >= r.slots || !(fits(&f.mean) && fits(&f.std)) {
                 return Err(D::Error::custom(format!(
                     "verification: forecast in flight in slot {} does not fit {} slots",
                     f.slot, r.slots
@@ -384,7 +386,6 @@ impl<'de> Deserialize<'de> for Slots {
             p.live = true;
             p.mean[from..].copy_from_slice(&f.mean);
             p.std[from..].copy_from_slice(&f.std);
-            p.scale[from..].copy_from_slice(&f.scale);
         }
         Ok(Self {
             pending,
@@ -409,7 +410,6 @@ impl Pending {
             live: false,
             mean: vec![0.0; len],
             std: vec![0.0; len],
-            scale: vec![1.0; len],
         }
     }
 }
@@ -428,10 +428,10 @@ pub struct Verification {
     pub window: Vec<[Cell; FORECAST_DOFS]>,
     /// The nowcast's short window per DoF.
     pub nowcast: [Cell; FORECAST_DOFS],
-    /// `[lead][dof]`: the normalised errors' forgotten mean square (1 to start) and the log
-    /// of the shape correction; the adaptive scale is `√ms_z · exp(log_c)`.
-    pub ms_z: Vec<[f64; FORECAST_DOFS]>,
-    pub log_c: Vec<[f64; FORECAST_DOFS]>,
+    /// The adaptive scale's log: the term shared by each DoF's leads, and `[lead][dof]` each
+    /// lead's own; the scale is `exp(log_shared + log_lead)`.
+    pub log_shared: [f64; FORECAST_DOFS],
+    pub log_lead: Vec<[f64; FORECAST_DOFS]>,
     /// Leads scored since the start.
     pub scored: u64,
     /// The probe inputs' window of the envelope check.
@@ -459,8 +459,8 @@ impl PartialEq for Verification {
             && self.last_truth == o.last_truth
             && self.window == o.window
             && self.nowcast == o.nowcast
-            && self.ms_z == o.ms_z
-            && self.log_c == o.log_c
+            && self.log_shared == o.log_shared
+            && self.log_lead == o.log_lead
             && self.scored == o.scored
             && self.probes == o.probes
     }
@@ -484,8 +484,8 @@ impl Verification {
             last_truth: None,
             window: vec![[Cell::default(); FORECAST_DOFS]; leads],
             nowcast: [Cell::default(); FORECAST_DOFS],
-            ms_z: vec![[1.0; FORECAST_DOFS]; leads],
-            log_c: vec![[0.0; FORECAST_DOFS]; leads],
+            log_shared: [0.0; FORECAST_DOFS],
+            log_lead: vec![[0.0; FORECAST_DOFS]; leads],
             scored: 0,
             probes: ProbeWindow::new(envelope_window_s, dt),
             conditions: [f64::NAN; QUANTITY_COUNT],
@@ -522,9 +522,11 @@ impl Verification {
     /// The adaptive σ scale at `lead` for DoF `d` (1 when not adapting), within the bounds.
     pub fn scale(&self, s: &VerifySettings, lead: usize, d: usize) -> f64 {
         let lead = lead.min(self.leads.saturating_sub(1));
-        match (self.ms_z.get(lead), self.log_c.get(lead)) {
-            (Some(m), Some(c)) => (m[d].sqrt() * c[d].exp()).clamp(s.scale_min, s.scale_max),
-            _ => 1.0,
+        match self.log_lead.get(lead) {
+            Some(l) => (self.log_shared[d] + l[d])
+                .exp()
+                .clamp(s.scale_min, s.scale_max),
+            None => 1.0,
         }
     }
 
@@ -551,7 +553,8 @@ impl Verification {
         self.last_truth = Some(t);
         let alpha = 1.0 - s.target;
         let bound = (s.scale_max / s.scale_min).ln();
-        let forget = (-dt / s.adapt_window_s).exp();
+        // The shared terms' mean update over the leads verified now, per DoF.
+        let (mut shared, mut verified) = ([0.0; FORECAST_DOFS], 0usize);
         for p in &mut self.in_flight.pending {
             if !p.live {
                 continue;
@@ -577,20 +580,29 @@ impl Verification {
                 if h == 0 {
                     self.nowcast[d].add(mu, sigma, y[d]);
                 }
-                let calibrated = sigma / p.scale[i];
-                if s.adapt && calibrated > 0.0 {
+                if s.adapt {
+                    // A miss weighs by how far it missed (ln of the excess over ±2σ).
                     let e = (mu - y[d]).abs();
-                    let z2 = (e / calibrated).powi(2).min(s.scale_max.powi(2));
-                    let m = &mut self.ms_z[h][d];
-                    *m = forget * *m + (1.0 - forget) * z2;
-                    let miss = if e > 2.0 * sigma { 1.0 } else { 0.0 };
-                    let c = &mut self.log_c[h][d];
-                    *c = (*c + s.adapt_rate * (miss - alpha)).clamp(-bound, bound);
+                    let excess = e / (2.0 * sigma).max(f64::MIN_POSITIVE);
+                    let step = if excess > 1.0 {
+                        1.0 + excess.ln().min(bound)
+                    } else {
+                        0.0
+                    } - alpha;
+                    shared[d] += step;
+                    let l = &mut self.log_lead[h][d];
+                    *l = (*l + s.adapt_rate * step).clamp(-bound, bound);
                 }
             }
+            verified += 1;
             self.scored += 1;
             if p.next > p.last {
                 p.live = false;
+            }
+        }
+        if s.adapt && verified > 0 {
+            for (g, u) in self.log_shared.iter_mut().zip(shared) {
+                *g = (*g + s.adapt_rate_shared * u / verified as f64).clamp(0.0, bound);
             }
         }
     }
@@ -642,21 +654,6 @@ impl Verification {
         p.last = n / FORECAST_DOFS;
         p.mean[FORECAST_DOFS + n..].fill(0.0);
         p.std[FORECAST_DOFS + n..].fill(0.0);
-        for h in 0..self.leads {
-            for d in 0..FORECAST_DOFS {
-                p.scale[h * FORECAST_DOFS + d] = if s.adapt {
-                    // The scale at issue, as `apply_scale` used it.
-                    match (self.ms_z.get(h), self.log_c.get(h)) {
-                        (Some(m), Some(c)) => {
-                            (m[d].sqrt() * c[d].exp()).clamp(s.scale_min, s.scale_max)
-                        }
-                        _ => 1.0,
-                    }
-                } else {
-                    1.0
-                };
-            }
-        }
     }
 
     /// The tick's envelope check: the probes' nowcast inputs `x` at `t`, the field, the ship's
@@ -720,8 +717,14 @@ impl Verification {
             .any(|(c, &f)| c.w >= s.skill_min_count && c.skill(f) < s.skill_threshold);
         let lim = s.adapted_factor.ln().abs();
         let sigma_adapted = s.adapt
-            && (0..self.leads)
-                .any(|h| (0..FORECAST_DOFS).any(|d| self.scale(s, h, d).ln().abs() > lim));
+            && self.leads > 0
+            && (0..FORECAST_DOFS).any(|d| {
+                let mean = (0..self.leads)
+                    .map(|h| self.scale(s, h, d).ln())
+                    .sum::<f64>()
+                    / self.leads as f64;
+                mean.abs() > lim
+            });
         Verdict {
             outside_envelope: self.outside != 0,
             skill_low,

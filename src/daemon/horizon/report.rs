@@ -71,6 +71,7 @@ pub fn to_json(r: &HorizonReport) -> serde_json::Value {
         "dt_s": r.dt,
         "voyages": r.voyages,
         "forecasts": r.forecasts,
+        "live_verification": r.flags,
         "seconds": r.seconds,
     })
 }
@@ -80,6 +81,38 @@ pub const TABLE_LEADS_S: [f64; 7] = [0.0, 5.0, 10.0, 20.0, 30.0, 45.0, 60.0];
 
 /// The Markdown table: per DoF, skill, ±2σ coverage (published; raw in brackets) and CRPS
 /// against persistence's, at [`TABLE_LEADS_S`].
+/// The live verification's flags in one line: the share of scored forecasts flagged (and by
+/// which flag) and, with a `change` time, how long after it each voyage's first flag came.
+pub fn flags_line(f: &super::FlagStats, change: Option<f64>) -> String {
+    let pct = |n: u64| 100.0 * n as f64 / f.scored.max(1) as f64;
+    let mut line = format!(
+        "Live verification: {:.1} % of {} scored forecasts flagged (outside_envelope {:.1} %, live_skill_low {:.1} %; sigma_adapted {:.1} %)",
+        pct(f.flagged),
+        f.scored,
+        pct(f.outside_envelope),
+        pct(f.live_skill_low),
+        pct(f.sigma_adapted)
+    );
+    if let Some(c) = change {
+        let firsts: Vec<String> = f
+            .first_flag_after(c)
+            .iter()
+            .map(|x| x.map_or("never".to_owned(), |s| format!("+{s:.1} s")))
+            .collect();
+        let before: usize = f
+            .flagged_at
+            .iter()
+            .map(|v| v.iter().filter(|&&t| t < c).count())
+            .sum();
+        line.push_str(&format!(
+            "; {before} flagged forecasts before the change at {c:.0} s; the first flag after it: {}",
+            firsts.join(", ")
+        ));
+    }
+    line.push('.');
+    line
+}
+
 pub fn markdown(r: &HorizonReport) -> String {
     let steps: Vec<usize> = TABLE_LEADS_S
         .iter()
@@ -104,6 +137,10 @@ pub fn markdown(r: &HorizonReport) -> String {
             None => "raw MC dropout (no calibration)".to_owned(),
         }
     );
+    if let Some(f) = &r.flags {
+        md.push_str(&flags_line(f, None));
+        md.push_str("\n\n");
+    }
     md.push_str("| DoF | metric |");
     for &h in &steps {
         md.push_str(&format!(" {:.0} s |", h as f64 * r.dt));
