@@ -400,10 +400,7 @@ pub fn envelope_dir(
     e.voyages_hash = hash;
     let mut meta = files.meta;
     meta.envelope = Some(e.clone());
-    meta.validate().map_err(|e| anyhow::anyhow!(e))?;
-    let path = model_dir.join(crate::model::dir::META_FILE);
-    std::fs::write(&path, serde_json::to_string_pretty(&meta)? + "\n")
-        .with_context(|| format!("writing {}", path.display()))?;
+    crate::model::dir::save_meta(model_dir, &meta)?;
     Ok(e)
 }
 

@@ -629,6 +629,17 @@ impl RunConfig {
         }
     }
 
+    /// The model in `model_dir` and the options for it, checked (the error names the key).
+    pub fn load(&self, model_dir: &Path) -> anyhow::Result<(Model, HorizonOptions)> {
+        use anyhow::Context;
+        let model = Model::load(model_dir).with_context(|| model_dir.display().to_string())?;
+        let opts = self.options(&model, false);
+        opts.settings
+            .check(&model)
+            .map_err(|(k, m)| anyhow::anyhow!("{k}: {m}"))?;
+        Ok((model, opts))
+    }
+
     /// The options for `model`, as the daemon's [`super::config::ServeConfig`] would
     /// set them.
     pub fn options(&self, model: &Model, keep_z: bool) -> HorizonOptions {
@@ -658,13 +669,8 @@ pub fn evaluate_dir(
     out: &Path,
     cfg: &RunConfig,
 ) -> anyhow::Result<String> {
-    use anyhow::Context;
-    let model = Model::load(model_dir).with_context(|| model_dir.display().to_string())?;
+    let (model, opts) = cfg.load(model_dir)?;
     let data = crate::train::dataset::load_voyages(&[voyages])?;
-    let opts = cfg.options(&model, false);
-    opts.settings
-        .check(&model)
-        .map_err(|(k, m)| anyhow::anyhow!("{k}: {m}"))?;
     let report = run(&model, &data, &opts)?;
     write(&report, out)?;
     Ok(markdown(&report))
@@ -682,11 +688,7 @@ pub fn evaluate_conditions(
     change: Option<f64>,
 ) -> anyhow::Result<String> {
     use anyhow::Context;
-    let model = Model::load(model_dir).with_context(|| model_dir.display().to_string())?;
-    let opts = cfg.options(&model, false);
-    opts.settings
-        .check(&model)
-        .map_err(|(k, m)| anyhow::anyhow!("{k}: {m}"))?;
+    let (model, opts) = cfg.load(model_dir)?;
     let lead = |s: f64| ((s / model.dt()).round() as usize).min(opts.settings.horizon);
     let mut md = String::from(
         "| condition | voyages | forecasts | flagged | DoF: skill +0 / +30 / +60 s, least ±2σ over 0–60 s |\n| --- | ---: | ---: | --- | --- |\n",
@@ -743,7 +745,6 @@ pub fn calibrate_dir(
     method: CalibrationMethod,
     info: serde_json::Value,
 ) -> anyhow::Result<crate::model::dir::Calibration> {
-    use anyhow::Context;
     let files = crate::model::dir::load(model_dir)?;
     let model = Model::from_files(&files, [0; 16]);
     let data = crate::train::dataset::load_voyages(&[voyages])?;
@@ -762,10 +763,7 @@ pub fn calibrate_dir(
     let block = calibration(&report, method, hash, info);
     let mut meta = files.meta;
     meta.calibration = Some(block.clone());
-    meta.validate().map_err(|e| anyhow::anyhow!(e))?;
-    let path = model_dir.join(crate::model::dir::META_FILE);
-    std::fs::write(&path, serde_json::to_string_pretty(&meta)? + "\n")
-        .with_context(|| format!("writing {}", path.display()))?;
+    crate::model::dir::save_meta(model_dir, &meta)?;
     Ok(block)
 }
 

@@ -161,11 +161,7 @@ pub fn evaluate_dir(
     config: OperabilityConfig,
 ) -> anyhow::Result<String> {
     use anyhow::Context;
-    let model = Model::load(model_dir).with_context(|| model_dir.display().to_string())?;
-    let opts = cfg.options(&model, false);
-    opts.settings
-        .check(&model)
-        .map_err(|(k, m)| anyhow::anyhow!("{k}: {m}"))?;
+    let (model, opts) = cfg.load(model_dir)?;
     config
         .check(opts.settings.horizon as f64 * model.dt())
         .map_err(|e| anyhow::anyhow!("operations: {e}"))?;

@@ -177,7 +177,7 @@ impl VerifySettings {
         positive("verification.adapt_rate", self.adapt_rate)?;
         positive("verification.scale_min", self.scale_min)?;
         positive("verification.adapted_factor", self.adapted_factor)?;
-        if !(self.skill_min_count >= 0.0) {
+        if self.skill_min_count.is_nan() || self.skill_min_count < 0.0 {
             return Err((
                 "verification.skill_min_count",
                 format!("{} is negative", self.skill_min_count),
@@ -683,7 +683,7 @@ impl Verification {
         let margins = s.margins.values();
         for q in 0..QUANTITY_COUNT {
             let by = self.outside_by[q];
-            if !(by > 0.0) {
+            if by.is_nan() || by <= 0.0 {
                 continue;
             }
             let margin = if RELATIVE[q] {
@@ -815,8 +815,10 @@ mod tests {
 
     #[test]
     fn bad_settings_name_the_key() {
-        let mut s = VerifySettings::default();
-        s.target = 1.0;
+        let s = VerifySettings {
+            target: 1.0,
+            ..VerifySettings::default()
+        };
         assert_eq!(s.check().unwrap_err().0, "verification.target");
         let mut s = VerifySettings::default();
         s.margins.hs = -1.0;

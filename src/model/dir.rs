@@ -266,7 +266,14 @@ pub fn save(dir: &Path, files: &ModelFiles) -> Result<(), ModelError> {
     }
     std::fs::create_dir_all(dir).map_err(|e| dir_err(dir, format!("creating: {e}")))?;
     files.weights.save(&dir.join(WEIGHTS_FILE))?;
-    let json = serde_json::to_string_pretty(&files.meta)
+    save_meta(dir, &files.meta)
+}
+
+/// Validates `meta` and writes it as the directory's `model.json` alone (a block added to a
+/// model, the weights untouched: `calibrate`, `envelope`).
+pub fn save_meta(dir: &Path, meta: &ModelMeta) -> Result<(), ModelError> {
+    meta.validate().map_err(|m| dir_err(dir, m))?;
+    let json = serde_json::to_string_pretty(meta)
         .map_err(|e| dir_err(dir, format!("{META_FILE}: {e}")))?;
     std::fs::write(dir.join(META_FILE), json + "\n")
         .map_err(|e| dir_err(dir, format!("{META_FILE}: {e}")))?;

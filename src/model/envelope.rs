@@ -131,14 +131,15 @@ impl Envelope {
                 ));
             }
             // NaN: never measured (e.g. a calm-water model has no wave direction).
-            if !(r.min.is_nan() && r.max.is_nan()) && !(r.min <= r.max) {
+            let unmeasured = r.min.is_nan() && r.max.is_nan();
+            if !unmeasured && r.min.partial_cmp(&r.max).is_none_or(|o| o.is_gt()) {
                 return Err(format!(
                     "envelope.ranges[{i}] ({name}): min {} is not ≤ max {}",
                     r.min, r.max
                 ));
             }
         }
-        if !(self.window_s > 0.0) {
+        if self.window_s.is_nan() || self.window_s <= 0.0 {
             return Err(format!(
                 "envelope.window_s = {} is not positive",
                 self.window_s
