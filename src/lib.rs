@@ -15,14 +15,14 @@
 //! | 1 | [`features`] | what a model sees and says: output sets and scalers |
 //! | 1 | [`probes`] | wave probes moving with a frame: layouts and elevations |
 //! | 1 | [`vessel`] | the 6-DoF DTMB 5415 simulator, its hull, scenarios and validation |
-//! | 1 | [`model`] | the LSTM (and its least-squares FIR path): weights, the MC-dropout ensemble, kernels, the model directory |
+//! | 1 | [`model`] | the LSTM (and its least-squares FIR path): weights, the MC-dropout ensemble, kernels, the model directory, the training envelope |
 //! | 1 | [`operability`] | motions at named points, limits, exceedance, go/no-go, quiet windows |
 //! | 2 | [`voyage`] | the MCAP voyage format: reading, writing, simulated voyages |
 //! | 2 | [`train`] | datasets from voyages and the training loop |
 //! | 2 | [`eval`] | metrics, the linear baseline's predictions, reports, the reconstruction's skill |
 //! | 3 | [`workflow`] | train and predict over voyage sets, as `train`/`evaluate` run them |
 //! | 3 | [`study`] | the paper's convergence study |
-//! | 3 | [`daemon`] | the real-time service: the pure tick and its horizon evaluation, inputs, recording, IPC |
+//! | 3 | [`daemon`] | the real-time service: the pure tick with its live verification, the horizon evaluation, inputs, recording, IPC |
 //! | 4 | [`cli`] | the command line: parse, call one library function, print |
 //!
 //! The physics never imports iceoryx2 or MCAP. See `../shared/DESIGN.md` for the architecture

@@ -495,7 +495,7 @@ fn verification_p50(
         let t = i as f64 * model.dt();
         let y = [0.3 * (0.4 * t).sin(); FORECAST_DOFS];
         let t0 = Instant::now();
-        v.apply_scale(settings, &mut now_std, &mut std);
+        v.apply_scale(settings, &[f64::MAX; FORECAST_DOFS], &mut now_std, &mut std);
         let stats = crate::model::envelope::FieldStats::of(field);
         v.check_envelope(settings, env, t, &x, stats.as_ref(), 0.0, 10.0);
         v.keep(settings, t, &now_mean, &now_std, &mean, &std);

@@ -18,6 +18,19 @@ pub const OUTPUT_BOUNDS: [(&str, f64); 7] = [
     ("yaw_rate", 10.0),
 ];
 
+/// The largest σ the adaptive scale may publish for each DoF of a model with `outputs`: a
+/// quarter of the DoF's [`OUTPUT_BOUNDS`] (a roll σ of 45° already says "not known"; a σ
+/// beyond the bound would have the forecast withheld and the ensemble restarted).
+pub fn sigma_caps(outputs: crate::features::Outputs) -> [f64; crate::msg::FORECAST_DOFS] {
+    let names = outputs.names();
+    std::array::from_fn(|d| {
+        OUTPUT_BOUNDS
+            .iter()
+            .find(|(n, _)| *n == names[d])
+            .map_or(f64::MAX, |(_, b)| b / 4.0)
+    })
+}
+
 /// The daemon's check of its own output before publishing: [`ForecastJson::validate`]
 /// (version, finite numbers, lengths), every std ≥ 0, every mean and std within
 /// [`OUTPUT_BOUNDS`]. The error names the value.

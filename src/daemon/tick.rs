@@ -783,7 +783,8 @@ pub fn step_with_members(
     let vs = &settings.verification;
     let verdict = if vs.enabled {
         let v = &mut state.verify;
-        v.apply_scale(vs, &mut now_std, &mut std);
+        let caps = super::output::sigma_caps(model.meta.outputs);
+        v.apply_scale(vs, &caps, &mut now_std, &mut std);
         let field_stats = crate::model::envelope::FieldStats::of(field);
         let (yaw, speed) = envelope_motion(&state.track, &live);
         let env = model.meta.envelope.as_ref();

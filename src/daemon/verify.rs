@@ -20,7 +20,7 @@
 //!     scale in seconds, a near miss as plain ACI (the equilibrium share of misses is then a
 //!     little under `α`: 4.5 % for Gaussian errors at `α` = 5 %);
 //!   - the scale is the product of a term shared by the DoF's leads (updated every tick by the
-//!     mean over the leads that came true, step `adapt_rate_shared`) and a term of its own
+//!     mean over the leads up to 10 s that came true, step `adapt_rate_shared`) and a term of its own
 //!     (step `adapt_rate`): a change of sea seen at the short leads widens the long leads at
 //!     once, a minute before their own truths arrive. The shared term only widens (it stays
 //!     ≥ 1): in the sea the calibration was fitted in, narrowing is left to each lead's own,
@@ -128,6 +128,11 @@ impl Margins {
         ]
     }
 }
+
+/// The leads (s) whose truths move the shared term of the adaptive scale: the short ones, whose
+/// feedback is quick. Longer leads learn of a change only a lead later: had they a say, the
+/// shared term would go on widening for a minute after the short leads were covered again.
+const SHARED_LEADS_S: f64 = 10.0;
 
 /// Which quantities are relative (their margin a share of the range's bound).
 const RELATIVE: [bool; QUANTITY_COUNT] = [false, false, true, true, false, true, true];
@@ -589,12 +594,16 @@ impl Verification {
                     } else {
                         0.0
                     } - alpha;
-                    shared[d] += step;
+                    if h as f64 * dt <= SHARED_LEADS_S + 1e-9 {
+                        shared[d] += step;
+                    }
                     let l = &mut self.log_lead[h][d];
                     *l = (*l + s.adapt_rate * step).clamp(-bound, bound);
                 }
             }
-            verified += 1;
+            if h as f64 * dt <= SHARED_LEADS_S + 1e-9 {
+                verified += 1;
+            }
             self.scored += 1;
             if p.next > p.last {
                 p.live = false;
@@ -608,17 +617,26 @@ impl Verification {
     }
 
     /// Multiplies the forecast's σ (`now_std` `[dof]`, `std` `[step][dof]` for leads `1..`) by
-    /// the adaptive scale.
-    pub fn apply_scale(&self, s: &VerifySettings, now_std: &mut [f64], std: &mut [f64]) {
+    /// the adaptive scale, the result no larger than `caps[d]` (unless the offline σ already
+    /// was).
+    pub fn apply_scale(
+        &self,
+        s: &VerifySettings,
+        caps: &[f64; FORECAST_DOFS],
+        now_std: &mut [f64],
+        std: &mut [f64],
+    ) {
         if !(s.enabled && s.adapt) {
             return;
         }
+        let scaled =
+            |v: f64, lead: usize, d: usize| (v * self.scale(s, lead, d)).min(caps[d].max(v));
         for (d, v) in now_std.iter_mut().enumerate().take(FORECAST_DOFS) {
-            *v *= self.scale(s, 0, d);
+            *v = scaled(*v, 0, d);
         }
         for (i, row) in std.chunks_mut(FORECAST_DOFS).enumerate() {
             for (d, v) in row.iter_mut().enumerate() {
-                *v *= self.scale(s, i + 1, d);
+                *v = scaled(*v, i + 1, d);
             }
         }
     }
@@ -797,7 +815,7 @@ mod tests {
         for i in 0..8000 {
             let t = i as f64 * 0.5;
             let mut sd = [1.0; FORECAST_DOFS];
-            v.apply_scale(&s, &mut sd, &mut []);
+            v.apply_scale(&s, &[f64::MAX; FORECAST_DOFS], &mut sd, &mut []);
             v.keep(&s, t, &[0.0; FORECAST_DOFS], &sd, &[], &[]);
             let y: [f64; FORECAST_DOFS] = std::array::from_fn(|_| noise.sample(&mut rng));
             if i >= 4000 {
