@@ -371,6 +371,23 @@ fn envelope_motion(track: &VecDeque<ShipSample>, live: &LiveFrame) -> (f64, f64)
     }
 }
 
+/// The tick's envelope check (full or caught up): the field's statistics, the ship's mean
+/// heading and speed, and the nowcast's standardised probe inputs `x`.
+fn check_envelope(
+    state: &mut TickState,
+    model: &Model,
+    vs: &VerifySettings,
+    inputs: &TickInputs<'_>,
+    live: &LiveFrame,
+    x: &[f32],
+) {
+    let field = crate::model::envelope::FieldStats::of(&inputs.field.field);
+    let (yaw, speed) = envelope_motion(&state.track, live);
+    let env = model.meta.envelope.as_ref();
+    let v = &mut state.verify;
+    v.check_envelope(vs, env, inputs.t, x, field.as_ref(), yaw, speed);
+}
+
 /// Where the live ship is and how it moves, from its recent track alone.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LiveFrame {
@@ -683,11 +700,8 @@ pub fn catch_up(
     state.ticks += 1;
     let vs = &settings.verification;
     if vs.enabled {
-        let field = crate::model::envelope::FieldStats::of(&inputs.field.field);
-        let (yaw, speed) = envelope_motion(&state.track, &live);
-        let env = model.meta.envelope.as_ref();
+        check_envelope(state, model, vs, inputs, &live, &x);
         let v = &mut state.verify;
-        v.check_envelope(vs, env, t, &x, field.as_ref(), yaw, speed);
         if let Some(y) = &inputs.ship.y {
             v.observe(vs, model.dt(), inputs.ship.t, y);
         }
@@ -782,13 +796,10 @@ pub fn step_with_members(
     calibrate(model, 1, &mut std);
     let vs = &settings.verification;
     let verdict = if vs.enabled {
-        let v = &mut state.verify;
         let caps = super::output::sigma_caps(model.meta.outputs);
-        v.apply_scale(vs, &caps, &mut now_std, &mut std);
-        let field_stats = crate::model::envelope::FieldStats::of(field);
-        let (yaw, speed) = envelope_motion(&state.track, &live);
-        let env = model.meta.envelope.as_ref();
-        v.check_envelope(vs, env, t, &x[..k], field_stats.as_ref(), yaw, speed);
+        state.verify.apply_scale(vs, &caps, &mut now_std, &mut std);
+        check_envelope(state, model, vs, inputs, &live, &x[..k]);
+        let v = &mut state.verify;
         if state.ticks > settings.warmup_ticks {
             v.keep(vs, t, &now_mean, &now_std, &mean, &std);
         }
