@@ -8,7 +8,7 @@ use shipcast::frame::{FrameMode, to_earth};
 use shipcast::msg::{DepthJson, ShipState, ShipStateJson, WaveComponentJson, WaveFieldJson};
 use shipcast::probes::ProbeLayout;
 use shipcast::train::dataset::{
-    DatasetError, DatasetSpec, Outputs, Scaler, build, estimate_frame, load_voyages, voyages_hash,
+    DatasetError, DatasetSpec, Outputs, build, estimate_frame, load_voyages, voyages_hash,
 };
 use shipcast::vessel::scenario::Scenario;
 use shipcast::voyage::{VoyageKind, VoyageMetadata, VoyageWriter};
@@ -110,10 +110,7 @@ fn course_keeping_voyages_to_standardised_dataset() {
 
     // Standardised with the statistics of a training subset.
     let train = act.subset(&[0, 1]).unwrap();
-    let (sx, sy) = (
-        Scaler::fit_x(&train).unwrap(),
-        Scaler::fit_y(&train).unwrap(),
-    );
+    let (sx, sy) = (train.scaler_x().unwrap(), train.scaler_y().unwrap());
     let z = train.standardised(&sx, &sy).unwrap();
     for c in 0..9 {
         let col: Vec<f64> = z.x.chunks_exact(9).map(|r| f64::from(r[c])).collect();
@@ -168,7 +165,7 @@ fn field(seq: u64, t: f64, amplitude: f64) -> WaveFieldJson {
             phase: 0.2,
         }],
         depth: DepthJson::Deep,
-        ..WaveFieldJson::from_field(
+        ..shipcast::waves::wire::field_json(
             &shipcast::waves::WaveField {
                 depth: shipcast::waves::Depth::Deep,
                 components: vec![],

@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use shipcast::daemon::horizon::{self, Acc, HorizonOptions, HorizonReport};
 use shipcast::daemon::tick::{HorizonFrame, Model, TickSettings};
+use shipcast::horizon::{self, Acc, HorizonOptions, HorizonReport};
 use shipcast::msg::ShipStateJson;
 use shipcast::vessel::scenario::Scenario;
 

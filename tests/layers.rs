@@ -1,13 +1,18 @@
-//! The layers of `src/lib.rs` hold: every module imports only from modules listed before it in
-//! the table of rooms in `src/lib.rs`'s doc (the one place the order is written down). Every
-//! `crate::<module>` path and every `super::` path that climbs out of a top-level module, in
-//! code and in `#[cfg(test)]` code alike (comments and doc comments are skipped), is an edge.
+//! The floors and the rooms hold.
+//!
+//! Between crates: each crate of the workspace depends only on the crates below it in the
+//! table of floors in `src/lib.rs`'s doc (the compiler forbids cycles; this holds the order).
+//! Inside a crate of several rooms (`shipcast-core`, `shipcast-daemon`, `shipcast-offline`):
+//! every module imports only from modules listed before it in the table of rooms in that
+//! crate's `lib.rs` doc (the one place the order is written down). Every `crate::<module>` path
+//! and every `super::` path that climbs out of a top-level module, in code and in
+//! `#[cfg(test)]` code alike (comments and doc comments are skipped), is an edge.
 
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-/// The modules in the order of the table in `src/lib.rs`'s doc (rows `//! | tier | [`name`] | …`).
+/// The modules in the order of the table in a `lib.rs` doc (rows `//! | tier | [`name`] | …`).
 fn layer_order(lib: &str) -> Vec<String> {
     lib.lines()
         .filter_map(|l| l.strip_prefix("//! | "))
@@ -123,8 +128,9 @@ fn back_edges(src: &Path) -> Vec<String> {
         };
         let Some(&own) = rank.get(top.as_str()) else {
             bad.push(format!(
-                "{}: module `{top}` is not in the table of src/lib.rs",
-                rel.display()
+                "{}: module `{top}` is not in the table of {}",
+                src.join(rel).display(),
+                src.join("lib.rs").display()
             ));
             continue;
         };
@@ -132,8 +138,9 @@ fn back_edges(src: &Path) -> Vec<String> {
         for (to, line) in edges(&module, &text, &order) {
             if to != *top && rank[to.as_str()] > own {
                 bad.push(format!(
-                    "src/{}:{line}: `{top}` imports `{to}`, which is above it in src/lib.rs",
-                    rel.display()
+                    "{}:{line}: `{top}` imports `{to}`, which is above it in {}",
+                    src.join(rel).display(),
+                    src.join("lib.rs").display()
                 ));
             }
         }
@@ -141,27 +148,87 @@ fn back_edges(src: &Path) -> Vec<String> {
     bad
 }
 
+/// The crates whose `lib.rs` carries a table of rooms.
+const ROOMED: [&str; 3] = ["crates/core/src", "crates/daemon/src", "crates/offline/src"];
+
+/// The workspace's crates from the bottom floor up, with their directories.
+const FLOORS: [(&str, &str); 6] = [
+    ("shipcast-msg", "crates/msg"),
+    ("shipcast-core", "crates/core"),
+    ("shipcast-voyage", "crates/voyage"),
+    ("shipcast-daemon", "crates/daemon"),
+    ("shipcast-offline", "crates/offline"),
+    ("shipcast", "."),
+];
+
 #[test]
-fn the_table_lists_every_module_of_lib_rs() {
-    let lib = fs::read_to_string("src/lib.rs").expect("lib.rs");
-    let mut order = layer_order(&lib);
-    let mut declared: Vec<String> = lib
-        .lines()
-        .filter_map(|l| l.strip_prefix("pub mod "))
-        .map(|l| l.trim_end_matches(';').to_owned())
-        .collect();
-    order.sort();
-    declared.sort();
-    assert_eq!(
-        order, declared,
-        "the table of rooms and the `pub mod`s differ"
-    );
+fn each_table_lists_every_module_of_its_lib_rs() {
+    for src in ROOMED {
+        let lib = fs::read_to_string(Path::new(src).join("lib.rs")).expect("lib.rs");
+        let mut order = layer_order(&lib);
+        let mut declared: Vec<String> = lib
+            .lines()
+            .filter_map(|l| l.strip_prefix("pub mod "))
+            .map(|l| l.trim_end_matches(';').to_owned())
+            .collect();
+        order.sort();
+        declared.sort();
+        assert!(!order.is_empty(), "{src}/lib.rs has no table of rooms");
+        assert_eq!(
+            order, declared,
+            "{src}: the table of rooms and the `pub mod`s differ"
+        );
+    }
 }
 
 #[test]
 fn dependencies_point_down_the_layers() {
-    let bad = back_edges(Path::new("src"));
+    let bad: Vec<String> = ROOMED
+        .iter()
+        .flat_map(|src| back_edges(Path::new(src)))
+        .collect();
     assert!(bad.is_empty(), "back-edges:\n{}", bad.join("\n"));
+}
+
+/// The `shipcast-*` crates a manifest's `[dependencies]` names (not its dev-dependencies).
+fn floor_dependencies(manifest: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut in_deps = false;
+    for line in manifest.lines() {
+        let l = line.trim();
+        if l.starts_with('[') {
+            in_deps = l == "[dependencies]";
+            continue;
+        }
+        if in_deps
+            && let Some(name) = l.split(['.', ' ', '=']).next()
+            && name.starts_with("shipcast")
+        {
+            out.push(name.to_owned());
+        }
+    }
+    out
+}
+
+#[test]
+fn crates_depend_only_on_the_floors_below() {
+    for (i, (name, dir)) in FLOORS.iter().enumerate() {
+        let manifest = fs::read_to_string(Path::new(dir).join("Cargo.toml")).expect("manifest");
+        let below: Vec<&str> = FLOORS[..i].iter().map(|(n, _)| *n).collect();
+        for dep in floor_dependencies(&manifest) {
+            assert!(
+                below.contains(&dep.as_str()),
+                "{dir}/Cargo.toml: {name} depends on {dep}, which is not below it"
+            );
+        }
+    }
+    // The check can fail: the daemon naming the offline crate.
+    assert_eq!(
+        floor_dependencies(
+            "[dependencies]\nshipcast-offline.workspace = true\n[dev-dependencies]\nshipcast-x = 1\n"
+        ),
+        ["shipcast-offline"]
+    );
 }
 
 /// The check itself can fail: a copy of a small tree with one deliberate back-edge.
@@ -189,5 +256,8 @@ fn a_back_edge_is_found() {
     fs::write(src.join("model.rs"), "use crate::waves::Sea;\n").expect("model");
     let bad = back_edges(src);
     assert_eq!(bad.len(), 1, "{bad:?}");
-    assert!(bad[0].starts_with("src/waves/sea.rs:1: `waves` imports `model`"));
+    assert!(
+        bad[0].contains("waves/sea.rs:1: `waves` imports `model`"),
+        "{bad:?}"
+    );
 }

@@ -27,16 +27,21 @@ thread_local! {
     static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
 }
 
+// SAFETY: every call forwards to the system allocator with the caller's arguments; the count
+// is a thread-local cell.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: the caller's GlobalAlloc contract, forwarded unchanged.
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: the caller's GlobalAlloc contract, forwarded unchanged.
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: the caller's GlobalAlloc contract, forwarded unchanged.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -166,7 +171,7 @@ fn member_jitter_in_point_motions() {
 /// is found every time, one that never holds is never promised.
 #[test]
 fn evaluate_operability_finds_what_always_holds_and_promises_nothing_that_never_does() {
-    use shipcast::daemon::horizon::RunConfig;
+    use shipcast::horizon::RunConfig;
     use shipcast::operability::OperabilityConfig;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
@@ -200,7 +205,7 @@ limits = [{ quantity = "vertical_displacement", measure = "rms", value = 0.001, 
     cfg.horizon = 40;
     cfg.score_every = 10;
     let out = dir.path().join("report");
-    let md = shipcast::daemon::operability::evaluate_dir(
+    let md = shipcast::horizon::operability::evaluate_dir(
         &root.join("config/models/course-keeping"),
         &voyages,
         &out,

@@ -125,7 +125,7 @@ fn a_voyage_with_only_ship_states_and_wave_scans_is_forecast_from_the_radar() {
     // rotation once its last sector is in, before the ship state of its time).
     let cfg = feed_config();
     let mut feed = RadarFeed::new(&cfg);
-    let mut asm = msg::SweepAssembler::new();
+    let mut asm = shipcast::waves::wire::SweepAssembler::new();
     let mut scans = r.wave_scans.iter().peekable();
     let mut expected = Vec::new();
     for s in &r.ship_states {
@@ -147,7 +147,7 @@ fn a_voyage_with_only_ship_states_and_wave_scans_is_forecast_from_the_radar() {
     for (w, (t, e)) in r.wave_fields.iter().zip(&expected) {
         assert_eq!(w.t, *t);
         assert_eq!(
-            w.to_field(),
+            shipcast::waves::WaveField::from(w),
             e.field,
             "field of the window ending t = {t} s"
         );

@@ -150,9 +150,10 @@ fn simulated_voyage_sensor_feeds_reconstruct() {
     // The zone: the sensor moves at U = 10.3 cos 45° = 7.3 m/s along the direction of travel,
     // inside the default band's group velocities [4.3, 18.7] m/s, so its zone is empty; with
     // omega_max = 0.6 rad/s (c_g ≥ 8.2 m/s > U) it is not.
-    use shipcast::msg::{WaveRecordWindow, WaveSampleJson, batch_samples};
+    use shipcast::msg::{WaveSampleJson, batch_samples};
     use shipcast::vessel::scenario::Scenario;
     use shipcast::waves::reconstruct;
+    use shipcast::waves::wire::WaveRecordWindow;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("config/scenarios/course-keeping-sensor.toml");
     let scenario = Scenario::load(&path).expect("scenario loads");

@@ -8,7 +8,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use shipcast::daemon::ipc::{self, Direction, Names, Sender};
-use shipcast::msg::{self, ForecastJson, ShipState, StatusJson, WaveField, WaveFieldJson};
+use shipcast::msg::{self, ForecastJson, ShipState, StatusJson, WaveField};
 use shipcast::vessel::scenario::Scenario;
 use shipcast::voyage::{ReadOptions, Voyage};
 
@@ -175,7 +175,7 @@ fn field(seed: u64, t: f64) -> WaveField {
     let mut sc = Scenario::builtin("course-keeping").unwrap();
     sc.config.duration = 10.0;
     let f = sc.field(seed, 0).unwrap();
-    WaveField::try_from(&WaveFieldJson::from_field(&f, seed, t)).unwrap()
+    WaveField::try_from(&shipcast::waves::wire::field_json(&f, seed, t)).unwrap()
 }
 
 fn state(seq: u64, t: f64) -> ShipState {

@@ -893,7 +893,7 @@ fn real_messages_of_every_channel_are_valid_and_bad_ones_are_not() {
         2.0,
     )
     .unwrap();
-    let scans = msg::scan_messages(&sweep, 0, 0).unwrap();
+    let scans = shipcast::waves::wire::scan_messages(&sweep, 0, 0).unwrap();
     for m in &scans {
         m.validate().unwrap();
         let v = serde_json::to_value(m).unwrap();

@@ -8,7 +8,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use shipcast::daemon::ipc::{self, Direction, Names};
-use shipcast::msg::{self, ForecastJson, ShipState, WaveField, WaveFieldJson};
+use shipcast::msg::{self, ForecastJson, ShipState, WaveField};
 use shipcast::vessel::scenario::Scenario;
 use shipcast::voyage::{ReadOptions, Voyage};
 
@@ -164,7 +164,8 @@ fn bad_input_is_rejected_counted_and_never_reaches_the_model() {
     let mut sc = Scenario::builtin("course-keeping").unwrap();
     sc.config.duration = 10.0;
     let field = sc.field(3, 0).unwrap();
-    let good_field = WaveField::try_from(&WaveFieldJson::from_field(&field, 0, 0.0)).unwrap();
+    let good_field =
+        WaveField::try_from(&shipcast::waves::wire::field_json(&field, 0, 0.0)).unwrap();
     // Bad wave fields first: none components, too many, unknown version, NaN amplitude.
     let mut empty = good_field;
     empty.count = 0;

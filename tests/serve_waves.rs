@@ -115,7 +115,7 @@ fn a_voyage_with_only_ship_states_and_wave_records_is_forecast_from_the_reconstr
     for (w, (t, e)) in r.wave_fields.iter().zip(&expected) {
         assert_eq!(w.t, *t);
         assert_eq!(
-            w.to_field(),
+            shipcast::waves::WaveField::from(w),
             e.field,
             "field of the window ending t = {t} s"
         );

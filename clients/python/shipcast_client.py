@@ -11,7 +11,7 @@ copy of the C payload, or as a dict shaped like the recordings' ``/forecast`` JS
 
 It is written to be read: an autonomy stack can import ``ShipcastClient`` (or copy this file)
 and take what it needs. The C layout is ``docs/payloads.md``; the Rust types are
-``src/msg/forecast.rs``; the service settings are ``src/daemon/ipc.rs``.
+``crates/msg/src/forecast.rs``; the service settings are ``crates/daemon/src/ipc.rs``.
 
 Run as a program::
 
@@ -38,7 +38,7 @@ from typing import Iterator, Optional, Union
 import iceoryx2 as iox2
 
 # ---------------------------------------------------------------------------------------------
-# Payloads: ctypes mirrors of the Rust #[repr(C)] types (src/msg/forecast.rs).
+# Payloads: ctypes mirrors of the Rust #[repr(C)] types (crates/msg/src/forecast.rs).
 # iceoryx2 matches a service's payload by type name, size and alignment only; the type name
 # carries the version, so a layout change on the Rust side comes with a new name.
 # ---------------------------------------------------------------------------------------------
@@ -217,7 +217,7 @@ class Status(ctypes.Structure):
         return "shipcast::Status.v5"
 
 
-# /operability (src/msg/operability.rs): per operation go/no-go, the quiet probability per
+# /operability (crates/msg/src/operability.rs): per operation go/no-go, the quiet probability per
 # window start, each limit's exceedance, the next quiet window, the point's motion.
 MAX_OPERATIONS = 6
 MAX_LIMITS = 6
@@ -324,7 +324,7 @@ class ScanRay(ctypes.Structure):
 
 class WaveScan(ctypes.Structure):
     """``shipcast::WaveScan.v1``: a sector of one wave-radar rotation, 70 728 bytes, alignment 8
-    (an input of the daemon, ``src/msg/wave_scan.rs``).
+    (an input of the daemon, ``crates/msg/src/wave_scan.rs``).
 
     Ray ``i``'s cell ``j`` is ``values[i * cell_count + j]`` at range
     ``range_min_m + (j + 0.5) * range_cell_m`` along the ray's azimuth; NaN where shadowed.
@@ -628,7 +628,7 @@ def _verification_dicts(s: Status) -> dict:
 # iceoryx2
 # ---------------------------------------------------------------------------------------------
 
-# Service settings: identical to src/daemon/ipc.rs (iceoryx2 refuses to open a service whose
+# Service settings: identical to crates/daemon/src/ipc.rs (iceoryx2 refuses to open a service whose
 # settings differ from its creator's).
 HISTORY = 1  # a late joiner gets the latest forecast / status
 SUBSCRIBER_BUFFER = 16  # samples buffered per subscriber; a slower client loses the oldest

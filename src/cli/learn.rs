@@ -142,8 +142,8 @@ impl HorizonArgs {
         &self,
         members: Option<usize>,
         seed: Option<u64>,
-    ) -> Result<crate::daemon::horizon::RunConfig> {
-        let d = crate::daemon::horizon::RunConfig::daemon_defaults();
+    ) -> Result<crate::horizon::RunConfig> {
+        let d = crate::horizon::RunConfig::daemon_defaults();
         let frame = match &self.frame {
             Some(f) => crate::daemon::tick::HorizonFrame::parse(f)
                 .map_err(|e| anyhow::anyhow!("--frame {e}"))?,
@@ -154,7 +154,7 @@ impl HorizonArgs {
                 .map_err(|e| anyhow::anyhow!("--masks {e}"))?,
             None => d.rollout_masks,
         };
-        Ok(crate::daemon::horizon::RunConfig {
+        Ok(crate::horizon::RunConfig {
             members: members.unwrap_or(d.members),
             horizon: self.horizon_steps,
             seed: seed.unwrap_or(d.seed),
@@ -221,7 +221,7 @@ pub fn envelope(a: EnvelopeArgs) -> Result<()> {
 }
 
 pub fn calibrate(a: CalibrateArgs) -> Result<()> {
-    use crate::daemon::horizon::{CalibrationMethod, calibrate_dir};
+    use crate::horizon::{CalibrationMethod, calibrate_dir};
     let method = match a.method.as_str() {
         "conformal" | "conformal_q95" => CalibrationMethod::ConformalQ95,
         "rms" => CalibrationMethod::Rms,
@@ -402,8 +402,13 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
             None => crate::operability::OperabilityConfig::defaults(),
         };
         let started = Instant::now();
-        let md =
-            crate::daemon::operability::evaluate_dir(&a.model, &voyages_dir, &a.out, &cfg, config)?;
+        let md = crate::horizon::operability::evaluate_dir(
+            &a.model,
+            &voyages_dir,
+            &a.out,
+            &cfg,
+            config,
+        )?;
         println!("{md}");
         println!(
             "operability report in {} ({:.0} s)",
@@ -415,7 +420,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
     if a.horizon {
         let cfg = a.run.config(a.members, a.seed)?;
         let started = Instant::now();
-        let md = crate::daemon::horizon::evaluate_dir(&a.model, &voyages_dir, &a.out, &cfg)?;
+        let md = crate::horizon::evaluate_dir(&a.model, &voyages_dir, &a.out, &cfg)?;
         println!("{md}");
         println!(
             "horizon report in {} ({:.0} s)",
@@ -551,8 +556,7 @@ fn evaluate_conditions(a: &EvaluateArgs) -> Result<()> {
         })
         .collect::<Result<Vec<_>>>()?;
     let started = Instant::now();
-    let md =
-        crate::daemon::horizon::evaluate_conditions(&a.model, &sets, &a.out, &cfg, a.change_at)?;
+    let md = crate::horizon::evaluate_conditions(&a.model, &sets, &a.out, &cfg, a.change_at)?;
     println!("{md}");
     println!(
         "conditions report in {} ({:.0} s)",

@@ -281,7 +281,7 @@ pub fn bench_tick(
         };
         let model = crate::model::dir::load(std::path::Path::new(dir))?;
         for start in [40, 120, 240] {
-            let n = crate::daemon::bench::warmup_ticks(&model, &data, start, 0.01)?;
+            let n = crate::bench::warmup_ticks(&model, &data, start, 0.01)?;
             println!(
                 "warm-up of {dir} on {} from t = {} s: {}",
                 v.display(),
@@ -293,7 +293,7 @@ pub fn bench_tick(
             );
         }
     }
-    let b = crate::daemon::bench::run(members, horizons, ticks.max(1))?;
+    let b = crate::bench::run(members, horizons, ticks.max(1))?;
     println!(
         "tick compute, 3×250 LSTM, 27 probes, {} threads; machine sgemm (1024³) {:.1} GFLOP/s",
         b.threads, b.sgemm_gflops
@@ -367,7 +367,7 @@ pub fn bench_tick(
     // The radar inversion at the daemon's defaults (issue 16's budget: one update per rotation
     // on at most one core).
     let feed = crate::daemon::radar_feed::RadarFeedConfig::default();
-    let radar = crate::daemon::bench::radar(
+    let radar = crate::bench::radar(
         &crate::waves::radar::RadarConfig::default(),
         &feed,
         (ticks / 4).clamp(3, 20),
@@ -388,7 +388,7 @@ pub fn bench_tick(
     println!("{}", serde_json::json!({ "radar": radar }));
     // The operability step at the daemon's defaults (issue 17's target: ≤ 5 % of the tick).
     let d = crate::daemon::config::ServeConfig::default().ensemble;
-    let o = crate::daemon::operability::bench(d.members, d.horizon, ticks.max(1))?;
+    let o = crate::horizon::operability::bench(d.members, d.horizon, ticks.max(1))?;
     println!(
         "operability step (default operations: {}) after each closed-loop tick N {} H {}: p50 {:.2} ms, p99 {:.2} ms = {:.2} % of the 0.5 s tick; {:.2} % of the tick's own p50 ({:.1} ms)",
         o.operations,

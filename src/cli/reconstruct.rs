@@ -1,8 +1,8 @@
 //! `shipcast reconstruct-check`: the reconstruction's skill on simulated seas
 //! ([`crate::eval::reconstruction::check`]), or with `--forecast-skill` the daemon's forecast
 //! skill from the true against the reconstructed field
-//! ([`crate::daemon::horizon::reconstructed::report`]; with `--source radar` the field inverted
-//! from a wave radar, [`crate::daemon::horizon::radar::report`]).
+//! ([`crate::horizon::reconstructed::report`]; with `--source radar` the field inverted
+//! from a wave radar, [`crate::horizon::radar::report`]).
 
 use std::path::Path;
 
@@ -16,9 +16,9 @@ pub fn check(out: &Path, seeds: u64) -> Result<()> {
 /// The wave source `--forecast-skill` scores beside the true field.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Source {
-    /// The scenario's point sensor ([`crate::daemon::horizon::reconstructed::report`]).
+    /// The scenario's point sensor ([`crate::horizon::reconstructed::report`]).
     Sensor,
-    /// A wave radar swept along the realised track ([`crate::daemon::horizon::radar::report`]).
+    /// A wave radar swept along the realised track ([`crate::horizon::radar::report`]).
     Radar,
 }
 
@@ -73,11 +73,11 @@ pub fn forecast_skill(
     }
     let r = match source {
         Source::Sensor => {
-            crate::daemon::horizon::reconstructed::report(scenario, model, out, voyages, duration)?
+            crate::horizon::reconstructed::report(scenario, model, out, voyages, duration)?
         }
-        Source::Radar => crate::daemon::horizon::radar::report(
-            scenario, model, out, voyages, duration, &radar, &feed,
-        )?,
+        Source::Radar => {
+            crate::horizon::radar::report(scenario, model, out, voyages, duration, &radar, &feed)?
+        }
     };
     println!(
         "skill / correlation of the ensemble mean by lead:\n{}",

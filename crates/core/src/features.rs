@@ -1,0 +1,220 @@
+//! What a model sees and says, shared by the model and its training: the output set of a model
+//! ([`Outputs`]: course-keeping or turning, their names, units and labels) and the standard
+//! scaler of inputs and outputs ([`Scaler`]). Below both `model` and `train`, so that neither
+//! imports the other for them; fitting a scaler to a dataset is `train::dataset`'s.
+
+use serde::{Deserialize, Serialize};
+
+use shipcast_msg::ShipStateJson;
+
+/// Number of outputs (DoFs) of every model.
+pub const OUTPUT_COUNT: usize = 6;
+
+/// Which outputs a model has: course-keeping `[u, v, heave, roll, pitch, yaw]` or turning
+/// `[u, v, heave, roll, pitch, yaw rate]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outputs {
+    CourseKeeping,
+    Turning,
+}
+
+impl Outputs {
+    /// Names of the outputs, in label order: `u, v, heave, roll, pitch` and `yaw`
+    /// (course-keeping) or `yaw_rate` (turning).
+    pub fn names(self) -> [&'static str; OUTPUT_COUNT] {
+        let last = match self {
+            Outputs::CourseKeeping => "yaw",
+            Outputs::Turning => "yaw_rate",
+        };
+        ["u", "v", "heave", "roll", "pitch", last]
+    }
+
+    /// SI units of [`Outputs::names`]: `m/s, m/s, m, rad, rad` and `rad` or `rad/s`.
+    pub fn units(self) -> [&'static str; OUTPUT_COUNT] {
+        let last = match self {
+            Outputs::CourseKeeping => "rad",
+            Outputs::Turning => "rad/s",
+        };
+        ["m/s", "m/s", "m", "rad", "rad", last]
+    }
+
+    /// The label of one ship state: `[u, v, z, roll, pitch, yaw]` (course-keeping) or
+    /// `[u, v, z, roll, pitch, r]` (turning); heave is `z`, relative to the calm equilibrium.
+    pub fn label(self, s: &ShipStateJson) -> [f64; OUTPUT_COUNT] {
+        self.label_of([s.u, s.v, s.z, s.roll, s.pitch, s.yaw, s.r])
+    }
+
+    /// [`Outputs::label`] from `[u, v, z, roll, pitch, yaw, r]`.
+    pub fn label_of(self, s: [f64; 7]) -> [f64; OUTPUT_COUNT] {
+        let last = match self {
+            Outputs::CourseKeeping => s[5],
+            Outputs::Turning => s[6],
+        };
+        [s[0], s[1], s[2], s[3], s[4], last]
+    }
+
+    /// The name used in configs and `model.json`: `course_keeping` or `turning`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Outputs::CourseKeeping => "course_keeping",
+            Outputs::Turning => "turning",
+        }
+    }
+}
+
+/// Zero-mean, unit-std scaling of each column: `z = (v − mean) / std`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scaler {
+    pub mean: Vec<f64>,
+    pub std: Vec<f64>,
+}
+
+/// Why a scaler cannot be used: its shape, or values that do not fit it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("scaler: {reason}")]
+pub struct ScalerError {
+    pub reason: String,
+}
+
+/// A column whose std is at most this times `max(|mean|, 1)` counts as constant (std kept 1).
+pub const CONSTANT_COLUMN_RELATIVE_STD: f64 = 1e-12;
+
+impl Scaler {
+    /// Mean and population std (divisor n, as scikit-learn's `StandardScaler`) of each of
+    /// `columns` columns of the row-major `values`, in f64. A constant column (std ≤
+    /// [`CONSTANT_COLUMN_RELATIVE_STD`] · max(|mean|, 1), e.g. a probe in calm water) keeps
+    /// std = 1, so it standardises to 0 and inverts back to its mean instead of failing.
+    pub fn fit(values: &[f32], columns: usize) -> Result<Self, ScalerError> {
+        if columns == 0 || values.is_empty() || !values.len().is_multiple_of(columns) {
+            return Err(ScalerError {
+                reason: format!("cannot fit {columns} columns to {} values", values.len()),
+            });
+        }
+        let rows = values.len() / columns;
+        let mut mean = vec![0.0f64; columns];
+        for row in values.chunks_exact(columns) {
+            for (m, &v) in mean.iter_mut().zip(row) {
+                *m += f64::from(v);
+            }
+        }
+        mean.iter_mut().for_each(|m| *m /= rows as f64);
+        let mut var = vec![0.0f64; columns];
+        for row in values.chunks_exact(columns) {
+            for ((s, &v), m) in var.iter_mut().zip(row).zip(&mean) {
+                let d = f64::from(v) - m;
+                *s += d * d;
+            }
+        }
+        let std = var
+            .iter()
+            .zip(&mean)
+            .map(|(s, m)| {
+                let sd = (s / rows as f64).sqrt();
+                if sd <= CONSTANT_COLUMN_RELATIVE_STD * m.abs().max(1.0) {
+                    1.0
+                } else {
+                    sd
+                }
+            })
+            .collect();
+        let scaler = Self { mean, std };
+        scaler.validate()?;
+        Ok(scaler)
+    }
+
+    /// Number of columns.
+    pub fn columns(&self) -> usize {
+        self.mean.len()
+    }
+
+    /// Checks the scaler (e.g. after reading `model.json`): as many means as stds, at least
+    /// one, means finite, stds finite and > 0.
+    pub fn validate(&self) -> Result<(), ScalerError> {
+        let bad = |reason: String| Err(ScalerError { reason });
+        if self.mean.is_empty() || self.mean.len() != self.std.len() {
+            return bad(format!(
+                "{} means and {} stds (need the same number, at least 1)",
+                self.mean.len(),
+                self.std.len()
+            ));
+        }
+        for (i, (m, s)) in self.mean.iter().zip(&self.std).enumerate() {
+            if !m.is_finite() {
+                return bad(format!("mean[{i}] is not finite ({m})"));
+            }
+            if !(s.is_finite() && *s > 0.0) {
+                return bad(format!("std[{i}] must be finite and > 0, got {s}"));
+            }
+        }
+        Ok(())
+    }
+
+    fn check_rows(&self, len: usize) -> Result<(), ScalerError> {
+        let c = self.columns();
+        if c == 0 || !len.is_multiple_of(c) {
+            return Err(ScalerError {
+                reason: format!("{len} values are not whole rows of {c} columns"),
+            });
+        }
+        Ok(())
+    }
+
+    /// Standardises one row in place: `z = (v − mean) / std`.
+    pub fn apply(&self, row: &mut [f64]) -> Result<(), ScalerError> {
+        self.apply_rows(row)
+    }
+
+    /// Back to physical units, one row in place: `v = z std + mean`.
+    pub fn invert(&self, row: &mut [f64]) -> Result<(), ScalerError> {
+        self.invert_rows(row)
+    }
+
+    /// [`Scaler::apply`] on every row of the row-major `rows`.
+    pub fn apply_rows(&self, rows: &mut [f64]) -> Result<(), ScalerError> {
+        self.check_rows(rows.len())?;
+        for row in rows.chunks_exact_mut(self.columns()) {
+            for ((v, m), s) in row.iter_mut().zip(&self.mean).zip(&self.std) {
+                *v = (*v - m) / s;
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Scaler::invert`] on every row of the row-major `rows` (e.g. a predicted mean).
+    pub fn invert_rows(&self, rows: &mut [f64]) -> Result<(), ScalerError> {
+        self.check_rows(rows.len())?;
+        for row in rows.chunks_exact_mut(self.columns()) {
+            for ((v, m), s) in row.iter_mut().zip(&self.mean).zip(&self.std) {
+                *v = *v * s + m;
+            }
+        }
+        Ok(())
+    }
+
+    /// A spread (standard deviation) back to physical units, every row in place: `σ = σ_z std`
+    /// (no mean: a spread is a difference). For an ensemble's standard deviation.
+    pub fn invert_spread_rows(&self, rows: &mut [f64]) -> Result<(), ScalerError> {
+        self.check_rows(rows.len())?;
+        for row in rows.chunks_exact_mut(self.columns()) {
+            for (v, s) in row.iter_mut().zip(&self.std) {
+                *v *= s;
+            }
+        }
+        Ok(())
+    }
+
+    /// Standardises f32 values (row-major, one column per entry) in f64 and rounds back to
+    /// f32: how every network input is made, offline and in the daemon alike.
+    pub fn apply_f32(&self, values: &[f32]) -> Vec<f32> {
+        values
+            .chunks_exact(self.columns())
+            .flat_map(|row| {
+                row.iter()
+                    .zip(&self.mean)
+                    .zip(&self.std)
+                    .map(|((&v, m), s)| ((f64::from(v) - m) / s) as f32)
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,1064 @@
+//! Inversion of wave-radar sweeps ([`Sweep`]) to a phase-resolved, short-crested
+//! [`WaveField`], and the spatial prediction zone ([`RadarZone`]) in which it is valid.
+//!
+//! Owns the space–time least squares for radar returns and the zone of an observed annulus;
+//! the radar's forward model is [`crate::waves::radar`]'s, the dispersion rule
+//! [`dispersion`]'s and the group velocity [`group_velocity`]'s.
+//!
+//! Method ([`invert`]), least squares over space–time samples as in Naaijen & Wijaya (2014,
+//! OMAE2014-23470) and Wijaya et al. (2015, Ocean Eng. 106, 261–270), rather than the 3-D FFT
+//! with dispersion-shell filter and modulation transfer function of Nieto Borge et al. (2004,
+//! Coastal Eng. 51, 1093) — the FFT needs a full, evenly sampled cube; least squares takes
+//! shadowed cells simply as absent and the tilt return through its own observation operator:
+//!
+//! 1. The rays of the last `window_s` before `t_now`, cells out to `range_max_m`. Every
+//!    returned cell is an observation:
+//!    for an elevation radar ([`ReturnKind::Elevation`]) of `η` itself; for a tilt-modulated one
+//!    ([`ReturnKind::Tilt`]) only the lit cells (value > 0), each of the slope along the look
+//!    direction less a term of the elevation, `(v − sin ε) / cos ε ≈ η_r − η cos²ε / r` with
+//!    `tan ε = h / r`: the tilt model of [`crate::waves::radar`] is `v = max(0, η_r cos ε' +
+//!    sin ε')/|N|` with the cell's own grazing angle, `tan ε' = (h − η)/r`, and to first order
+//!    in `η` and the slope `sin ε' ≈ sin ε − η cos³ε / r`. (Without the `η` term, at 300 m from
+//!    a 25 m antenna a 3 m crest shifts the observed slope by 0.01, a quarter of a long wave's
+//!    slope; with it the roll forecast's skill rose from 0.29 to 0.78 of the true sea's at its
+//!    worst lead, docs/radar.md.) Shadowed
+//!    cells are left out. Dark cells (value ≤ 0) say only that the value is below `−tan ε`: by
+//!    default they are left out too; with `censored_iterations` > 0 they join the fit as
+//!    censored observations (a Tobit-style EM on the right-hand side, [`censored_step`]), and
+//!    so do the cells whose return is within twice the noise ([`censoring_threshold`]).
+//!    With `ray_average_m` > 0 an observation is instead the triangular average of the
+//!    returned cells along a ray around each cell, its operator the same average of theirs:
+//!    the slope the tilt return sees is dominated by waves shorter than the fit holds, and the
+//!    average damps them ([`RadarInversionConfig::ray_average_m`]).
+//! 2. A random subsample (seeded) of at most `max_samples` observations, so the normal
+//!    equations stay affordable: the cost is `samples × unknowns²` for the normal matrix and
+//!    `unknowns³ / 3` for its Cholesky factor.
+//! 3. Components on an (ω, θ) grid: `omega_count` wavenumbers evenly over
+//!    `[k(omega_min), k(omega_max)]` (even in k, the resolution of a spatial aperture), times
+//!    `direction_count` directions evenly over
+//!    `θ0 ± direction_half_width_deg` (θ0 the given mean direction of travel), wavenumbers by
+//!    [`dispersion::wavenumber`]. Each has unknowns `A, B` in `A cos ψ + B sin ψ`,
+//!    `ψ = ω (t − t_ref) − k (Δx cos θ + Δy sin θ)` (relative to the newest antenna position
+//!    and `t_now`, for conditioning); the slope operator is `∂/∂r = k cos(θ − α) (A sin ψ −
+//!    B cos ψ)` along azimuth `α`.
+//! 4. Normal equations with a Tikhonov term (`regularisation` × each unknown's own
+//!    diagonal), Cholesky (nalgebra). The grid is deliberately over-complete in direction (neighbouring directions
+//!    are nearly collinear over a 2 km aperture), so the ridge is what keeps it well posed.
+//!
+//! The zone ([`RadarZone`]): linear energy travels along group rays at `c_g(ω)` in direction
+//! `θ`; the field at `(x, y, t)` is determined by the window if, for every `(c_g, θ)` of the
+//! components holding `zone_energy` of the fitted variance, the ray through `(x, y, t)` passed through the observed annulus during the window — the
+//! spatial form of the predictable region of Wu (2004, MIT PhD thesis, §6), Naaijen, Trulsen &
+//! Blondel-Couprie (2014, Int. Shipbuilding Progress 61, 203–223) and Qi, Wu, Liu & Yue (2018,
+//! Wave Motion 77). The ray test is sampled at each sweep's start and at 16 group velocities
+//! and each of those directions; shadowing is not accounted for (the annulus counts as observed).
+
+use std::borrow::Borrow;
+
+use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha20Rng;
+
+use super::{check_band, group_velocity};
+use crate::normal::inverse_mills;
+use crate::waves::radar::{ReturnKind, Sweep};
+use crate::waves::{Component, Depth, WaveField, dispersion, heading};
+
+/// Most unknowns accepted (2 per component): the normal matrix is `unknowns²` doubles.
+pub const MAX_UNKNOWNS: usize = 4096;
+/// Most samples accepted: the design matrix is `samples × unknowns` doubles.
+pub const MAX_SAMPLES: usize = 200_000;
+
+/// How to invert; every key has a default (`RadarInversionConfig::default()`).
+///
+/// ```toml
+/// window_s = 80.0                  # s of sweeps before t_now (60 s leaves the aft probes outside the zone at 20 kn)
+/// omega_min = 0.3                  # rad/s
+/// omega_max = 1.6                  # rad/s
+/// omega_count = 110                # wavenumbers, evenly spaced in k
+/// range_max_m = 1200.0             # m, cells beyond are not used
+/// direction_half_width_deg = 10.0  # degrees either side of the mean direction
+/// direction_count = 3
+/// max_samples = 6000
+/// regularisation = 1e-3
+/// zone_energy = 0.95               # share of the fitted variance the zone must cover
+/// censored_iterations = 0          # EM steps of the dark cells as censored observations (0: left out)
+/// ray_average_m = 60.0             # m, base of the triangular average of cells along each ray (0: none)
+/// seed = 7
+/// depth = { kind = "deep" }
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RadarInversionConfig {
+    /// Window (s) of sweeps before `t_now`, > 0; default 60. The zone at the ship itself needs
+    /// the rays through it to have crossed the blind inner radius within the window: about
+    /// `range_min / 7.3 m/s` = 41 s for the issue's case (20 kn, waves from 135°).
+    pub window_s: f64,
+    /// Lowest frequency (rad/s), > 0; default 0.3 (a 21 s period).
+    pub omega_min: f64,
+    /// Highest frequency (rad/s), > `omega_min`; default 1.6 (a 3.9 s period, 24 m long). A
+    /// tilt return observes the slope, which short waves dominate; with 1.2 (the default
+    /// until 2026-12-22, 98 % of the SS7 elevation variance) the forecasts' skill from the
+    /// radar was 85 % of the true sea's in roll at best (78 % per cell), with 1.6 and the along-ray average
+    /// 96 % (docs/radar.md).
+    pub omega_max: f64,
+    /// Components per direction, ≥ 1; default 110. They are evenly spaced in wavenumber
+    /// between `k(omega_min)` and `k(omega_max)`, 0.0023 rad/m apart by default: the
+    /// resolution `2π / L` of the `L` ≈ 2.4 km across the used disc (`2 range_max_m`). A grid
+    /// coarser than `2π / L` cannot represent a component between its nodes over the whole
+    /// disc (measured: with 40 nodes evenly in ω over the full 4 km annulus, the residual was
+    /// half the elevation's std).
+    pub omega_count: usize,
+    /// Cells farther than this from the antenna (m) are not used, > 0; default 1200. The
+    /// rays that reach the ship within a minute cross the annulus at 300–1000 m (see
+    /// `docs/radar.md`), and a smaller disc needs a coarser wavenumber grid.
+    pub range_max_m: f64,
+    /// Half-width (degrees) of the direction fan, in [0, 90]; default 10.
+    pub direction_half_width_deg: f64,
+    /// Directions in the fan, ≥ 1; default 3 (10° apart). 1 is long-crested. Measured on the
+    /// long-crested SS7 of docs/radar.md: a ±20° fan of 5 did worse with every imperfection on
+    /// (correlation at the CG 0.87–0.95 against 0.88–0.96 now, and the zone never covered the
+    /// CG for 60 s, as noise spread the fitted energy over the outer directions) at 1.7 times
+    /// the unknowns; a short-crested sea needs the wider fan.
+    pub direction_count: usize,
+    /// Most observations in the fit, ≥ 1; default 6000.
+    pub max_samples: usize,
+    /// Tikhonov regularisation relative to each unknown's diagonal of the normal matrix, in
+    /// [0, 1); default 1e-3.
+    pub regularisation: f64,
+    /// Seed of the subsample; default 7.
+    pub seed: u64,
+    /// Share of the fitted variance (-), in (0, 1], whose components the zone must cover:
+    /// the strongest components are taken until their `Σ a²/2` reaches this share, and only
+    /// their group velocities and directions bound the zone. Default 0.95. 1 takes every
+    /// component, which makes the zone as narrow as the widest direction of the fan even when
+    /// the fit puts nearly no energy there.
+    pub zone_energy: f64,
+    /// Iterations of the censored fit of a tilt radar's dark cells, 0..=50; default 0 (off:
+    /// dark cells are left out). With n > 0 the dark cells (a return at most twice the
+    /// sweep's noise std, [`censoring_threshold`]) join the fit as censored observations, "the
+    /// value is below the threshold's": the normal
+    /// matrix of all cells is factored once, then n times each dark cell's value is imputed as
+    /// its expectation under the bound given the current fit and the lit cells' residual
+    /// (a Tobit-style EM step) and only the right-hand side is solved again.
+    pub censored_iterations: usize,
+    /// Base (m) of the triangular kernel that averages the returned cells along each ray into
+    /// one observation, in [0, 500]; 0 makes each cell its own observation. A tilt
+    /// return observes the slope, whose spectrum falls only as `1/ω` (`k² S(ω)`): on the SS7 of
+    /// docs/radar.md 36 % of the slope variance lies above 1.2 rad/s (the fit's `omega_max`
+    /// until 2026-12-22) and 16 % above 1.6; unmodelled, it leaks into the fitted long waves. The average passes the modelled
+    /// waves through its exact operator (the observation is the kernel's weighted mean of the
+    /// lit cells' operators, so shadowed and dark cells inside it are simply left out) and damps
+    /// the short ones: for a full kernel the gain is the Fejér kernel,
+    /// `≈ sinc²(k_r L / 4)` for a wavenumber `k_r` along the ray and base `L`, first zero at
+    /// `k_r = 4π / L`. An observation is kept when its lit cells hold at least half the
+    /// kernel's weight. Not combined with `censored_iterations` (which fits single dark cells).
+    /// Default 60: with 7.5 m cells a kernel of 7 (base 60 m), first zero at `k_r` = 0.21 rad/m
+    /// (1.43 rad/s along the ray), so what it passes above `omega_max`'s 0.26 rad/m is
+    /// sidelobes of at most 5 %.
+    pub ray_average_m: f64,
+    /// Wavenumber rule; default deep water.
+    pub depth: Depth,
+}
+
+impl Default for RadarInversionConfig {
+    fn default() -> Self {
+        Self {
+            window_s: 80.0,
+            omega_min: 0.3,
+            omega_max: 1.6,
+            omega_count: 110,
+            range_max_m: 1200.0,
+            direction_half_width_deg: 10.0,
+            direction_count: 3,
+            max_samples: 6000,
+            regularisation: 1e-3,
+            seed: 7,
+            zone_energy: 0.95,
+            censored_iterations: 0,
+            ray_average_m: 60.0,
+            depth: Depth::Deep,
+        }
+    }
+}
+
+/// What is wrong with an inversion's input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RadarInversionError {
+    /// A key of [`RadarInversionConfig`] is out of range.
+    #[error("radar inversion config: {key}: {reason}")]
+    Config { key: &'static str, reason: String },
+    /// `t_now` or the mean direction is not finite.
+    #[error("radar inversion: {0}")]
+    Input(String),
+    /// Too few observations in the window.
+    #[error(
+        "radar inversion: {got} usable cells in the {window_s} s window before t = {t_now} s; \
+         need at least {need} (twice the unknowns)"
+    )]
+    TooFewSamples {
+        got: usize,
+        need: usize,
+        window_s: f64,
+        t_now: f64,
+    },
+    /// The normal equations are not positive definite.
+    #[error("radar inversion: the least-squares fit is singular ({0}); raise regularisation")]
+    Singular(String),
+}
+
+impl RadarInversionConfig {
+    /// Number of unknowns (2 per component).
+    pub fn unknowns(&self) -> usize {
+        2 * self.omega_count.saturating_mul(self.direction_count)
+    }
+
+    /// Checks every key; the error names it.
+    pub fn validate(&self) -> Result<(), RadarInversionError> {
+        let bad =
+            |key: &'static str, reason: String| Err(RadarInversionError::Config { key, reason });
+        if !(self.window_s.is_finite() && self.window_s > 0.0) {
+            return bad(
+                "window_s",
+                format!("must be finite and > 0 s, got {}", self.window_s),
+            );
+        }
+        if let Err((key, reason)) = check_band(self.omega_min, self.omega_max) {
+            return bad(key, reason);
+        }
+        if !(self.range_max_m.is_finite() && self.range_max_m > 0.0) {
+            return bad(
+                "range_max_m",
+                format!("must be finite and > 0 m, got {}", self.range_max_m),
+            );
+        }
+        if self.omega_count == 0 {
+            return bad("omega_count", "must be >= 1".into());
+        }
+        if self.censored_iterations > 50 {
+            return bad(
+                "censored_iterations",
+                format!("must be in 0..=50, got {}", self.censored_iterations),
+            );
+        }
+        if !(self.ray_average_m.is_finite() && (0.0..=500.0).contains(&self.ray_average_m)) {
+            return bad(
+                "ray_average_m",
+                format!("must be in [0, 500] m, got {}", self.ray_average_m),
+            );
+        }
+        if self.ray_average_m > 0.0 && self.censored_iterations > 0 {
+            return bad(
+                "censored_iterations",
+                format!(
+                    "the censored fit takes single cells: with ray_average_m = {} it must be 0",
+                    self.ray_average_m
+                ),
+            );
+        }
+        if self.direction_count == 0 {
+            return bad("direction_count", "must be >= 1".into());
+        }
+        if self.unknowns() > MAX_UNKNOWNS {
+            return bad(
+                "omega_count",
+                format!(
+                    "omega_count × direction_count × 2 = {} unknowns exceed {MAX_UNKNOWNS}",
+                    self.unknowns()
+                ),
+            );
+        }
+        if !(0.0..=90.0).contains(&self.direction_half_width_deg) {
+            return bad(
+                "direction_half_width_deg",
+                format!(
+                    "must be in [0, 90] degrees, got {}",
+                    self.direction_half_width_deg
+                ),
+            );
+        }
+        if !(1..=MAX_SAMPLES).contains(&self.max_samples) {
+            return bad(
+                "max_samples",
+                format!("must be in 1..={MAX_SAMPLES}, got {}", self.max_samples),
+            );
+        }
+        if !(self.regularisation >= 0.0 && self.regularisation < 1.0) {
+            return bad(
+                "regularisation",
+                format!("must be in [0, 1), got {}", self.regularisation),
+            );
+        }
+        if !(self.zone_energy > 0.0 && self.zone_energy <= 1.0) {
+            return bad(
+                "zone_energy",
+                format!("must be in (0, 1], got {}", self.zone_energy),
+            );
+        }
+        if let Depth::Finite { h } = self.depth
+            && !(h.is_finite() && h > 0.0)
+        {
+            return bad("depth", format!("h must be finite and > 0 m, got {h}"));
+        }
+        Ok(())
+    }
+
+    /// Cells either side of the centre in the along-ray average for cells `cell_m` long: the
+    /// kernel's base `2 (half + 1) cell_m` is `ray_average_m` rounded; 0 is no average.
+    fn average_half_cells(&self, cell_m: f64) -> usize {
+        ((self.ray_average_m / (2.0 * cell_m)).round() as usize).saturating_sub(1)
+    }
+
+    /// The (ω, θ) grid (ω from a grid even in k) around the mean direction of travel
+    /// `direction` (rad).
+    fn grid(&self, direction: f64) -> (Vec<f64>, Vec<f64>) {
+        let spread = |n: usize, lo: f64, hi: f64| -> Vec<f64> {
+            if n == 1 {
+                vec![0.5 * (lo + hi)]
+            } else {
+                (0..n)
+                    .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+                    .collect()
+            }
+        };
+        let half = self.direction_half_width_deg.to_radians();
+        let (k_lo, k_hi) = (
+            dispersion::wavenumber(self.omega_min, self.depth),
+            dispersion::wavenumber(self.omega_max, self.depth),
+        );
+        (
+            spread(self.omega_count, k_lo, k_hi)
+                .into_iter()
+                .map(|k| dispersion::angular_frequency(k, self.depth))
+                .collect(),
+            spread(self.direction_count, direction - half, direction + half)
+                .into_iter()
+                .map(heading::wrap_pi)
+                .collect(),
+        )
+    }
+}
+
+/// A field inverted from radar sweeps and where it is valid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RadarReconstruction {
+    /// The sea, with phases relative to data time 0 and the earth origin (as the simulator's).
+    pub field: WaveField,
+    /// Where and until when the field is valid.
+    pub zone: RadarZone,
+    /// RMS of the fit's residual over the used observations (m, or - for slopes).
+    pub residual_rms: f64,
+    /// Observations used in the fit (after subsampling).
+    pub samples_used: usize,
+    /// Usable observations in the window (before subsampling).
+    pub samples_available: usize,
+}
+
+/// The observed annulus of a window and the group rays that cross it (see the module doc).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RadarZone {
+    /// First and last ray time of the window (s).
+    pub t_start: f64,
+    pub t_end: f64,
+    /// The annulus (m) around the antenna.
+    pub range_min: f64,
+    pub range_max: f64,
+    /// The antenna at each sweep's first ray: `(t s, x m, y m)`.
+    pub track: Vec<[f64; 3]>,
+    /// Earth azimuths (rad) each sweep looked along: min and max of the rays, as
+    /// `[centre, half-width]` (half-width ≥ π for the whole circle).
+    pub sector: [f64; 2],
+    /// The directions of travel (rad) of the components that carry `zone_energy` of the
+    /// fitted variance.
+    pub directions: Vec<f64>,
+    /// Slowest and fastest group velocity (m/s) of those components.
+    pub cg_min: f64,
+    pub cg_max: f64,
+}
+
+impl RadarZone {
+    /// Whether every retained group ray through earth point `(x, y)` (m) at data time `t` (s)
+    /// crossed the observed annulus during the window.
+    pub fn contains(&self, x: f64, y: f64, t: f64) -> bool {
+        if !(x.is_finite() && y.is_finite() && t.is_finite()) || self.track.is_empty() {
+            return false;
+        }
+        const SPEEDS: usize = 16;
+        let (centre, half) = (self.sector[0], self.sector[1]);
+        let (r2_min, r2_max) = (
+            self.range_min * self.range_min,
+            self.range_max * self.range_max,
+        );
+        for &theta in &self.directions {
+            let (sd, cd) = theta.sin_cos();
+            for i in 0..SPEEDS {
+                let cg = self.cg_min + (self.cg_max - self.cg_min) * i as f64 / (SPEEDS - 1) as f64;
+                let hit = self.track.iter().any(|&[tau, ax, ay]| {
+                    let back = cg * (t - tau);
+                    let (dx, dy) = (x - back * cd - ax, y - back * sd - ay);
+                    let r2 = dx * dx + dy * dy;
+                    r2 >= r2_min
+                        && r2 <= r2_max
+                        && (half >= std::f64::consts::PI
+                            || heading::wrap_pi(dy.atan2(dx) - centre).abs() <= half)
+                });
+                if !hit {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// A checker for many points in a row: exactly [`RadarZone::contains`], cheaper per
+    /// point. `contains` tries every sweep of the track in order for each of the retained
+    /// `(θ, c_g)` rays; neighbouring points (a ship's probes, the next step of the horizon, the
+    /// next member's track) are met by the same sweep, so the checker tries first, per ray, the
+    /// sweep that met the previous point (then the others in order): the same `any`, the same
+    /// arithmetic, so the same answer, in about one distance per ray instead of a scan.
+    pub fn checker(&self) -> RadarZoneCheck<'_> {
+        const SPEEDS: usize = 16;
+        let mut rays = Vec::with_capacity(self.directions.len() * SPEEDS);
+        for &theta in &self.directions {
+            let (sd, cd) = theta.sin_cos();
+            for i in 0..SPEEDS {
+                let cg = self.cg_min + (self.cg_max - self.cg_min) * i as f64 / (SPEEDS - 1) as f64;
+                rays.push((sd, cd, cg));
+            }
+        }
+        RadarZoneCheck {
+            hint: vec![0; rays.len()],
+            rays,
+            zone: self,
+        }
+    }
+
+    /// Until when a point moving as `point(t)` (earth m) is predictable: the last time of the
+    /// run of `t_from, t_from + step, …, ≤ t_from + horizon` (s) inside the zone, `None` if
+    /// `t_from` itself is outside.
+    pub fn valid_until(
+        &self,
+        point: impl Fn(f64) -> [f64; 2],
+        t_from: f64,
+        horizon: f64,
+        step: f64,
+    ) -> Option<f64> {
+        if !(step > 0.0 && horizon >= 0.0 && horizon.is_finite()) {
+            return None;
+        }
+        let steps = (horizon / step).floor() as usize;
+        let mut last = None;
+        for i in 0..=steps {
+            let t = t_from + i as f64 * step;
+            let [x, y] = point(t);
+            if !self.contains(x, y, t) {
+                break;
+            }
+            last = Some(t);
+        }
+        last
+    }
+}
+
+/// [`RadarZone::checker`].
+#[derive(Debug, Clone)]
+pub struct RadarZoneCheck<'a> {
+    zone: &'a RadarZone,
+    /// Per retained ray: `(sin θ, cos θ, c_g)`, in [`RadarZone::contains`]'s order.
+    rays: Vec<(f64, f64, f64)>,
+    /// Per ray: the sweep of the track that met the last point checked.
+    hint: Vec<usize>,
+}
+
+impl RadarZoneCheck<'_> {
+    /// Exactly [`RadarZone::contains`]`(x, y, t)`.
+    pub fn contains(&mut self, x: f64, y: f64, t: f64) -> bool {
+        let zone = self.zone;
+        if !(x.is_finite() && y.is_finite() && t.is_finite()) || zone.track.is_empty() {
+            return false;
+        }
+        let (centre, half) = (zone.sector[0], zone.sector[1]);
+        let (r2_min, r2_max) = (
+            zone.range_min * zone.range_min,
+            zone.range_max * zone.range_max,
+        );
+        let full = half >= std::f64::consts::PI;
+        let track = &zone.track;
+        let n = track.len();
+        for (&(sd, cd, cg), hint) in self.rays.iter().zip(self.hint.iter_mut()) {
+            let met = |k: usize| {
+                let [tau, ax, ay] = track[k];
+                let back = cg * (t - tau);
+                let (dx, dy) = (x - back * cd - ax, y - back * sd - ay);
+                let r2 = dx * dx + dy * dy;
+                r2 >= r2_min
+                    && r2 <= r2_max
+                    && (full || heading::wrap_pi(dy.atan2(dx) - centre).abs() <= half)
+            };
+            let first = (*hint).min(n - 1);
+            if met(first) {
+                continue;
+            }
+            match (0..n).find(|&k| k != first && met(k)) {
+                Some(k) => *hint = k,
+                None => return false,
+            }
+        }
+        true
+    }
+}
+
+/// One observation: where, when, which operator, what value.
+struct Obs {
+    /// The ray's time and the (centre) cell's position.
+    t: f64,
+    x: f64,
+    y: f64,
+    /// The ray's azimuth (rad, earth).
+    azimuth: f64,
+    /// Whether a tilt return (the slope along the ray) or an elevation.
+    tilt: bool,
+    /// The value; for a censored (dark) cell the bound it is below.
+    value: f64,
+    censored: bool,
+    /// Which cells the value is of.
+    cells: Cells,
+}
+
+/// The cells of an observation.
+#[derive(Clone, Copy)]
+enum Cells {
+    /// One cell, with the coefficient of `η` itself in its operator: 1 for an elevation; for a
+    /// tilt return `−cos²ε / r` (module doc, step 1).
+    One(f64),
+    /// The triangular average along ray `ray` of sweep `sweep` around cell `centre`
+    /// ([`RadarInversionConfig::ray_average_m`]) of its returned (lit) cells.
+    Average {
+        sweep: usize,
+        ray: usize,
+        centre: usize,
+    },
+}
+
+/// A returned cell through the inversion's operator: its observed value (`η` for an elevation;
+/// `(v − sin ε) / cos ε`, the slope along the look direction less `η cos²ε / r`, for a tilt
+/// return) and the coefficient of `η` (module doc, step 1).
+#[derive(Clone, Copy)]
+struct Cell {
+    value: f64,
+    eta_coef: f64,
+}
+
+impl Cell {
+    /// Cell `j` of `sweep` returning `v`, with whether it is dark (a tilt return at or below
+    /// `dark_below`; its value is then the bound); `None` when unusable (not finite, or beyond
+    /// `range_max_m`).
+    fn of(
+        sweep: &Sweep,
+        j: usize,
+        v: f64,
+        dark_below: f64,
+        cfg: &RadarInversionConfig,
+    ) -> Option<(Cell, bool)> {
+        let r = sweep.range_of(j);
+        if !v.is_finite() || r > cfg.range_max_m {
+            return None;
+        }
+        Some(match sweep.kind {
+            ReturnKind::Elevation => (
+                Cell {
+                    value: v,
+                    eta_coef: 1.0,
+                },
+                false,
+            ),
+            ReturnKind::Tilt => {
+                let dark = v <= dark_below;
+                let eps = (sweep.height_m / r).atan();
+                (
+                    Cell {
+                        value: (if dark { dark_below } else { v } - eps.sin()) / eps.cos(),
+                        eta_coef: -eps.cos().powi(2) / r,
+                    },
+                    dark,
+                )
+            }
+        })
+    }
+
+    /// Cell `j` of `sweep` returning `v`, if it returned and is not dark (a tilt return > 0):
+    /// what an along-ray average takes.
+    fn lit(sweep: &Sweep, j: usize, v: Option<f64>, cfg: &RadarInversionConfig) -> Option<Cell> {
+        Cell::of(sweep, j, v?, 0.0, cfg).and_then(|(c, dark)| (!dark).then_some(c))
+    }
+}
+
+/// Least share of a full kernel's weight an along-ray average's lit cells must hold.
+const MIN_LIT_SHARE: f64 = 0.5;
+
+/// Weight of the `i`-th of the `2 half + 1` cells of the triangular (Fejér) kernel.
+fn triangle(i: usize, half: usize) -> f64 {
+    1.0 - (i as f64 - half as f64).abs() / (half + 1) as f64
+}
+
+/// The lit cells of the along-ray average of `half` cells either side of `centre`, each as
+/// (offset from the centre in cells, kernel weight, cell); `lit(j)` is cell `j` when lit.
+fn kernel_cells(
+    centre: usize,
+    half: usize,
+    lit: impl Fn(usize) -> Option<Cell>,
+) -> impl Iterator<Item = (i64, f64, Cell)> {
+    (0..=2 * half).filter_map(move |i| {
+        let cell = lit((centre + i).checked_sub(half)?)?;
+        Some((i as i64 - half as i64, triangle(i, half), cell))
+    })
+}
+
+/// Inverts the rays of `sweeps` in `[t_now − window_s, t_now]` to a field whose components
+/// lie in a fan around `direction` (rad, earth direction of travel, as
+/// [`Component::direction`]). See the module doc for the method.
+pub fn invert<S: Borrow<Sweep>>(
+    sweeps: &[S],
+    direction: f64,
+    t_now: f64,
+    cfg: &RadarInversionConfig,
+) -> Result<RadarReconstruction, RadarInversionError> {
+    cfg.validate()?;
+    if !(t_now.is_finite() && direction.is_finite()) {
+        return Err(RadarInversionError::Input(format!(
+            "t_now = {t_now} s and direction = {direction} rad must be finite"
+        )));
+    }
+    let t_lo = t_now - cfg.window_s;
+    // 1. Observations, and the zone's geometry.
+    let mut obs = Vec::new();
+    let mut track = Vec::new();
+    let (mut t_first, mut t_last) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut r_lo, mut r_hi) = (f64::INFINITY, 0.0_f64);
+    let mut azimuths = Vec::new();
+    let mut anchor = [0.0, 0.0];
+    let mut cells: Vec<Option<Cell>> = Vec::new();
+    for (si, sweep) in sweeps.iter().enumerate() {
+        let sweep: &Sweep = sweep.borrow();
+        let dark_below = censoring_threshold(sweep, cfg);
+        let half = cfg.average_half_cells(sweep.range_cell_m);
+        let mut first_in = true;
+        for (ri, ray) in sweep.rays.iter().enumerate() {
+            if !(ray.t >= t_lo && ray.t <= t_now) {
+                continue;
+            }
+            if first_in {
+                track.push([ray.t, ray.antenna[0], ray.antenna[1]]);
+                first_in = false;
+            }
+            if ray.t > t_last {
+                anchor = ray.antenna;
+            }
+            t_first = t_first.min(ray.t);
+            t_last = t_last.max(ray.t);
+            azimuths.push(ray.azimuth);
+            let (sa, ca) = ray.azimuth.sin_cos();
+            let n = ray.values.len();
+            if n > 0 {
+                r_lo = r_lo.min(sweep.range_of(0) - 0.5 * sweep.range_cell_m);
+                let outer = sweep.range_of(n - 1) + 0.5 * sweep.range_cell_m;
+                r_hi = r_hi.max(outer.min(cfg.range_max_m));
+            }
+            let tilt = sweep.kind == ReturnKind::Tilt;
+            // The observation of cell j (an average's centre).
+            let obs_at = |j: usize, value: f64, censored: bool, cells: Cells| {
+                let r = sweep.range_of(j);
+                Obs {
+                    t: ray.t,
+                    x: ray.antenna[0] + r * ca,
+                    y: ray.antenna[1] + r * sa,
+                    azimuth: ray.azimuth,
+                    tilt,
+                    value,
+                    censored,
+                    cells,
+                }
+            };
+            if half == 0 {
+                for (j, v) in ray.values.iter().enumerate() {
+                    let Some(v) = *v else { continue };
+                    let Some((cell, censored)) = Cell::of(sweep, j, v, dark_below, cfg) else {
+                        continue;
+                    };
+                    if censored && cfg.censored_iterations == 0 {
+                        continue;
+                    }
+                    obs.push(obs_at(j, cell.value, censored, Cells::One(cell.eta_coef)));
+                }
+                continue;
+            }
+            cells.clear();
+            cells.extend(
+                ray.values
+                    .iter()
+                    .enumerate()
+                    .map(|(j, v)| Cell::lit(sweep, j, *v, cfg)),
+            );
+            let full: f64 = (0..=2 * half).map(|i| triangle(i, half)).sum();
+            for c in 0..n {
+                let (w_sum, v_sum) = kernel_cells(c, half, |j| cells.get(j).copied().flatten())
+                    .fold((0.0, 0.0), |(w, v), (_, wt, cell)| {
+                        (w + wt, v + wt * cell.value)
+                    });
+                if w_sum < MIN_LIT_SHARE * full {
+                    continue;
+                }
+                let average = Cells::Average {
+                    sweep: si,
+                    ray: ri,
+                    centre: c,
+                };
+                obs.push(obs_at(c, v_sum / w_sum, false, average));
+            }
+        }
+    }
+    let unknowns = cfg.unknowns();
+    let need = 2 * unknowns;
+    let available = obs.len();
+    if available < need {
+        return Err(RadarInversionError::TooFewSamples {
+            got: available,
+            need,
+            window_s: cfg.window_s,
+            t_now,
+        });
+    }
+    // 2. Subsample.
+    if available > cfg.max_samples {
+        let mut rng = ChaCha20Rng::seed_from_u64(cfg.seed);
+        // Partial Fisher–Yates: the first max_samples are a uniform sample without replacement.
+        for i in 0..cfg.max_samples {
+            let j = rng.random_range(i..available);
+            obs.swap(i, j);
+        }
+        obs.truncate(cfg.max_samples);
+    }
+    let m = obs.len();
+    // 3. The grid and the design matrix, transposed (one contiguous column per observation).
+    let (omegas, thetas) = cfg.grid(direction);
+    let comps: Vec<(f64, f64, f64, f64)> = omegas
+        .iter()
+        .flat_map(|&w| {
+            let k = dispersion::wavenumber(w, cfg.depth);
+            thetas.iter().map(move |&th| {
+                let (s, c) = th.sin_cos();
+                (w, k, c, s)
+            })
+        })
+        .collect();
+    let mut ht = DMatrix::<f64>::zeros(unknowns, m);
+    let mut y = DVector::<f64>::zeros(m);
+    // An average's lit cells: (offset from the centre in cells, normalised weight, η coefficient).
+    let mut kernel: Vec<(i64, f64, f64)> = Vec::new();
+    for (i, o) in obs.iter().enumerate() {
+        y[i] = o.value;
+        let (dx, dy, tau) = (o.x - anchor[0], o.y - anchor[1], o.t - t_now);
+        let (sa, ca) = o.azimuth.sin_cos();
+        kernel.clear();
+        let cell_m = match o.cells {
+            Cells::One(eta_coef) => {
+                kernel.push((0, 1.0, eta_coef));
+                0.0
+            }
+            Cells::Average { sweep, ray, centre } => {
+                let sweep: &Sweep = sweeps[sweep].borrow();
+                let half = cfg.average_half_cells(sweep.range_cell_m);
+                let values = &sweep.rays[ray].values;
+                let lit = |j: usize| Cell::lit(sweep, j, values.get(j).copied().flatten(), cfg);
+                kernel.extend(kernel_cells(centre, half, lit).map(|(d, w, c)| (d, w, c.eta_coef)));
+                let w_sum: f64 = kernel.iter().map(|c| c.1).sum();
+                kernel.iter_mut().for_each(|c| c.1 /= w_sum);
+                sweep.range_cell_m
+            }
+        };
+        let (d_first, d_last) = (
+            kernel.first().map_or(0, |c| c.0),
+            kernel.last().map_or(0, |c| c.0),
+        );
+        let mut col = ht.column_mut(i);
+        for (n, &(w, k, c, s)) in comps.iter().enumerate() {
+            // ψ at the centre; along the ray ψ falls by k_r per metre.
+            let (sp, cp) = (w * tau - k * (dx * c + dy * s)).sin_cos();
+            let k_r = k * (c * ca + s * sa);
+            let (s1, s2) = if d_first == 0 && d_last == 0 {
+                let (_, wt, e) = kernel[0];
+                ((wt * cp, wt * sp), (wt * e * cp, wt * e * sp))
+            } else {
+                let (qs, qc) = (-k_r * cell_m).sin_cos();
+                let (zs, zc) = (-k_r * cell_m * d_first as f64).sin_cos();
+                let (mut zr, mut zi) = (cp * zc - sp * zs, cp * zs + sp * zc);
+                let (mut s1, mut s2) = ((0.0, 0.0), (0.0, 0.0));
+                let mut d = d_first;
+                for &(dj, wt, e) in &kernel {
+                    while d < dj {
+                        (zr, zi) = (zr * qc - zi * qs, zr * qs + zi * qc);
+                        d += 1;
+                    }
+                    s1 = (s1.0 + wt * zr, s1.1 + wt * zi);
+                    s2 = (s2.0 + wt * e * zr, s2.1 + wt * e * zi);
+                }
+                (s1, s2)
+            };
+            // The slope along the ray of a cos ψ + b sin ψ is k_r (a sin ψ − b cos ψ).
+            let kappa = if o.tilt { k_r } else { 0.0 };
+            col[2 * n] = kappa * s1.1 + s2.0;
+            col[2 * n + 1] = -kappa * s1.0 + s2.1;
+        }
+    }
+    // 4. Normal equations, ridge, Cholesky.
+    let mut normal = &ht * ht.transpose();
+    let rhs = &ht * &y;
+    let mean_diag = normal.diagonal().sum() / unknowns as f64;
+    if !(mean_diag.is_finite() && mean_diag > 0.0) {
+        return Err(RadarInversionError::Singular(format!(
+            "no usable observation (mean diagonal {mean_diag})"
+        )));
+    }
+    // The ridge is relative to each unknown's own diagonal (Tikhonov on the Jacobi-scaled
+    // system), plus a floor relative to the mean: with the slope operator a long wave's column
+    // is `k` times smaller than a short one's, and a ridge relative to the mean alone would
+    // damp exactly the long waves that carry most of the elevation.
+    for a in 0..unknowns {
+        let d = normal[(a, a)];
+        normal[(a, a)] += cfg.regularisation * d + 1e-12 * mean_diag;
+    }
+    let chol = normal
+        .cholesky()
+        .ok_or_else(|| RadarInversionError::Singular(format!("{unknowns} unknowns")))?;
+    let mut coef = chol.solve(&rhs);
+    if obs.iter().any(|o| o.censored) {
+        for _ in 0..cfg.censored_iterations {
+            coef = censored_step(&obs, &ht, &mut y, &coef, &chol);
+        }
+    }
+    let resid = &y - ht.tr_mul(&coef);
+    let residual_rms = (resid.norm_squared() / m as f64).sqrt();
+    // η = A cos ψ + B sin ψ = amp cos(ψ − β), β = atan2(B, A); ψ_rel = ψ_abs − ω t_now +
+    // k (x_a cos θ + y_a sin θ) with ψ_abs = ω t − k (x cos θ + y sin θ).
+    let mut components = Vec::with_capacity(comps.len());
+    for (n, &(w, k, c, s)) in comps.iter().enumerate() {
+        let (a, b) = (coef[2 * n], coef[2 * n + 1]);
+        let amplitude = a.hypot(b);
+        if !(amplitude.is_finite() && amplitude > 0.0) {
+            continue;
+        }
+        let phase = -b.atan2(a) - w * t_now + k * (anchor[0] * c + anchor[1] * s);
+        components.push(Component {
+            amplitude,
+            omega: w,
+            k,
+            direction: s.atan2(c),
+            phase: heading::wrap_pi(phase),
+        });
+    }
+    // The zone's components: the strongest, until they hold zone_energy of the variance.
+    let mut order: Vec<usize> = (0..components.len()).collect();
+    order.sort_by(|&a, &b| components[b].amplitude.total_cmp(&components[a].amplitude));
+    let total: f64 = components.iter().map(|c| c.amplitude * c.amplitude).sum();
+    let (mut acc, mut cg_min, mut cg_max) = (0.0, f64::INFINITY, 0.0_f64);
+    let mut directions: Vec<f64> = Vec::new();
+    for &i in &order {
+        if acc >= cfg.zone_energy * total {
+            break;
+        }
+        let c = &components[i];
+        acc += c.amplitude * c.amplitude;
+        let cg = group_velocity(c.omega, cfg.depth);
+        cg_min = cg_min.min(cg);
+        cg_max = cg_max.max(cg);
+        if !directions.iter().any(|&d| (d - c.direction).abs() < 1e-9) {
+            directions.push(c.direction);
+        }
+    }
+    let sector = azimuth_span(&azimuths);
+    Ok(RadarReconstruction {
+        field: WaveField {
+            depth: cfg.depth,
+            components,
+        },
+        zone: RadarZone {
+            t_start: t_first,
+            t_end: t_last,
+            range_min: r_lo,
+            range_max: r_hi,
+            track,
+            sector,
+            directions,
+            cg_min: if cg_min.is_finite() { cg_min } else { 0.0 },
+            cg_max,
+        },
+        residual_rms,
+        samples_used: m,
+        samples_available: available,
+    })
+}
+
+/// The return at or below which a tilt cell counts as dark: 0 without the censored fit; with
+/// it, twice the noise's standard deviation, estimated from the sweep's negative returns (only
+/// noise makes a return negative: the radar's `max(0, ·)` plus noise, so those cells are a
+/// half-normal sample). Cells between 0 and the threshold are mostly noise on a dark cell.
+fn censoring_threshold(sweep: &Sweep, cfg: &RadarInversionConfig) -> f64 {
+    if cfg.censored_iterations == 0 || sweep.kind != ReturnKind::Tilt {
+        return 0.0;
+    }
+    let (mut ss, mut n) = (0.0, 0usize);
+    for v in sweep.rays.iter().flat_map(|r| r.values.iter().flatten()) {
+        if v.is_finite() && *v < 0.0 {
+            ss += v * v;
+            n += 1;
+        }
+    }
+    if n == 0 {
+        0.0
+    } else {
+        2.0 * (ss / n as f64).sqrt()
+    }
+}
+
+/// One EM step of the censored fit: the lit cells' residual `σ`; each censored cell's value
+/// imputed as `E[y | y ≤ c] = μ − σ φ(a)/Φ(a)`, `a = (c − μ)/σ`, with `μ` the current fit and
+/// `c` its bound (kept in `Obs::value`); the right-hand side solved again with the factor.
+fn censored_step(
+    obs: &[Obs],
+    ht: &DMatrix<f64>,
+    y: &mut DVector<f64>,
+    coef: &DVector<f64>,
+    chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
+) -> DVector<f64> {
+    let fit = ht.tr_mul(coef);
+    let (mut ss, mut lit) = (0.0, 0usize);
+    for (i, o) in obs.iter().enumerate() {
+        if !o.censored {
+            ss += (y[i] - fit[i]).powi(2);
+            lit += 1;
+        }
+    }
+    let sigma = if lit > 0 {
+        (ss / lit as f64).sqrt()
+    } else {
+        0.0
+    };
+    for (i, o) in obs.iter().enumerate() {
+        if o.censored {
+            let (mu, c) = (fit[i], o.value);
+            y[i] = if sigma > 0.0 {
+                let a = (c - mu) / sigma;
+                (mu - sigma * inverse_mills(a)).min(c)
+            } else {
+                mu.min(c)
+            };
+        }
+    }
+    chol.solve(&(ht * &*y))
+}
+
+/// The direction estimate's reduced problem: the last this many seconds of sweeps, …
+const ESTIMATE_WINDOW_S: f64 = 10.0;
+/// … cells out to this range (m), …
+const ESTIMATE_RANGE_M: f64 = 700.0;
+/// … this many wavenumbers (the `2π / L` resolution of the 1.4 km disc over 0.3–1.2 rad/s), …
+const ESTIMATE_OMEGAS: usize = 32;
+/// … over the fit's band up to at most this frequency (rad/s), each cell its own observation
+/// (no `ray_average_m`): the reduced fit as it was measured before the defaults widened to
+/// 1.6 rad/s with the average. With those in it too, on the turning circles the estimate went
+/// astray (45° ± 0° before, 29° ± 51° over 600 updates), …
+const ESTIMATE_OMEGA_MAX: f64 = 1.2;
+/// … and at most this many observations.
+const ESTIMATE_SAMPLES: usize = 1000;
+
+/// Estimates the waves' mean direction of travel (rad, as [`Component::direction`]) from the
+/// sweeps in `[t_now − window_s, t_now]`: a fan search minimising the least-squares residual of
+/// a reduced, long-crested [`invert`] (one direction, [`ESTIMATE_OMEGAS`] wavenumbers over the
+/// band of `cfg` up to [`ESTIMATE_OMEGA_MAX`], cells one by one out to 700 m of the last 10 s,
+/// 1000 observations: the same
+/// observations for every candidate) over the full circle every `step_deg` (degrees, in (0, 30]),
+/// then refined by halving the step three times around the best (to `step_deg / 8`). A wave
+/// going the other way fits neither the time evolution nor (with tilt) the slope's sign, so the
+/// whole circle is searched. Costs about `(360 / step_deg + 6)` small fits (about 0.1–0.2 s at
+/// 10°, docs/radar.md).
+pub fn estimate_direction<S: Borrow<Sweep>>(
+    sweeps: &[S],
+    t_now: f64,
+    cfg: &RadarInversionConfig,
+    step_deg: f64,
+) -> Result<f64, RadarInversionError> {
+    if !(step_deg > 0.0 && step_deg <= 30.0) {
+        return Err(RadarInversionError::Config {
+            key: "step_deg",
+            reason: format!("must be in (0, 30] degrees, got {step_deg}"),
+        });
+    }
+    let probe = RadarInversionConfig {
+        window_s: cfg.window_s.min(ESTIMATE_WINDOW_S),
+        range_max_m: cfg.range_max_m.min(ESTIMATE_RANGE_M),
+        omega_count: ESTIMATE_OMEGAS,
+        omega_max: if cfg.omega_min < ESTIMATE_OMEGA_MAX {
+            cfg.omega_max.min(ESTIMATE_OMEGA_MAX)
+        } else {
+            cfg.omega_max
+        },
+        ray_average_m: 0.0,
+        direction_count: 1,
+        direction_half_width_deg: 0.0,
+        max_samples: cfg.max_samples.min(ESTIMATE_SAMPLES),
+        ..*cfg
+    };
+    let residual = |d: f64| invert(sweeps, d, t_now, &probe).map(|r| r.residual_rms);
+    let step = step_deg.to_radians();
+    let n = (std::f64::consts::TAU / step).round().max(1.0) as usize;
+    let (mut best, mut best_r) = (0.0, f64::INFINITY);
+    for i in 0..n {
+        let d = i as f64 * std::f64::consts::TAU / n as f64;
+        let r = residual(d)?;
+        if r < best_r {
+            (best, best_r) = (d, r);
+        }
+    }
+    let mut h = 0.5 * std::f64::consts::TAU / n as f64;
+    for _ in 0..3 {
+        let centre = best;
+        for d in [centre - h, centre + h] {
+            let r = residual(d)?;
+            if r < best_r {
+                (best, best_r) = (d, r);
+            }
+        }
+        h *= 0.5;
+    }
+    Ok(heading::wrap_pi(best))
+}
+
+/// `[centre, half-width]` (rad) of the smallest arc holding every azimuth; half-width π when
+/// the largest gap between neighbours is under 10° (the whole circle).
+fn azimuth_span(azimuths: &[f64]) -> [f64; 2] {
+    let mut a: Vec<f64> = azimuths.iter().map(|&z| heading::wrap_pi(z)).collect();
+    a.sort_by(f64::total_cmp);
+    a.dedup();
+    if a.len() < 2 {
+        return [a.first().copied().unwrap_or(0.0), 0.0];
+    }
+    let tau = std::f64::consts::TAU;
+    let (mut gap, mut after) = (a[0] + tau - a[a.len() - 1], 0);
+    for i in 1..a.len() {
+        if a[i] - a[i - 1] > gap {
+            gap = a[i] - a[i - 1];
+            after = i;
+        }
+    }
+    if gap < 10f64.to_radians() {
+        return [0.0, std::f64::consts::PI];
+    }
+    let start = a[after];
+    let span = tau - gap;
+    [heading::wrap_pi(start + 0.5 * span), 0.5 * span]
+}
+
+#[cfg(any(test, feature = "fixtures"))]
+pub mod fixtures;
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,915 @@
+//! `shipcast serve`'s configuration: one TOML file (`config/shipcast.toml`), every key with
+//! its unit and default, unknown keys refused, and a check at start-up whose errors name the
+//! key ("ensemble.members: 0 is not in 1..=4096").
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::radar_feed::RadarFeedConfig;
+use super::tick::{HorizonFrame, TickSettings};
+use shipcast_core::model::ensemble::RolloutMasks;
+use shipcast_core::operability::{OperabilityConfig, Operation};
+use shipcast_core::waves::reconstruct::{DirectionSetting, MAX_SAMPLES, ReconstructConfig, Taper};
+use shipcast_core::waves::{Depth, ReconstructError};
+
+/// The whole file. Every section and key may be left out (the default is used).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ServeConfig {
+    pub model: ModelSection,
+    pub ensemble: EnsembleSection,
+    pub inputs: InputsSection,
+    pub clock: ClockSection,
+    pub services: ServicesSection,
+    pub recording: RecordingSection,
+    pub keyframe: KeyframeSection,
+    pub log: LogSection,
+    pub foxglove: FoxgloveConfig,
+    pub reconstruction: ReconstructionSection,
+    pub operability: OperabilitySection,
+    /// `[verification]`: the live verification, the adaptive σ and the envelope check
+    /// (`docs/verification.md`).
+    pub verification: super::verify::VerifySettings,
+    /// `[points]`: named points, body offsets from the CG (m; x forward, y to port, z up).
+    /// Absent: the defaults of `config/operability.toml` (helideck, crane tip, davit, bridge).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub points: Option<BTreeMap<String, [f64; 3]>>,
+    /// `[operations.<name>]`: `point`, `window_s`, `probability`, `limits` (as in
+    /// `config/operability.toml`, whose defaults with their sources stand when absent).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub operations: Option<BTreeMap<String, Operation>>,
+}
+
+/// `[operability]`: the `/operability` answers to every forecast (`docs/operability.md`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OperabilitySection {
+    /// Publish and record `/operability` with every forecast. Default true.
+    pub enabled: bool,
+    /// Span of the local polynomial fit that gives the points' velocities and accelerations
+    /// (s, 1..=30). Absent: `config/operability.toml`'s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub derivative_window_s: Option<f64>,
+}
+
+impl Default for OperabilitySection {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            derivative_window_s: None,
+        }
+    }
+}
+
+/// `[model]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelSection {
+    /// Model directory (`model.json` + `weights.safetensors`). Default
+    /// `config/models/course-keeping`, the bundled course-keeping model.
+    pub dir: PathBuf,
+}
+
+impl Default for ModelSection {
+    fn default() -> Self {
+        Self {
+            dir: PathBuf::from("config/models/course-keeping"),
+        }
+    }
+}
+
+/// `[ensemble]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnsembleSection {
+    /// MC-dropout members N (count, 1..=4096). Default 16: the largest N whose p99 tick
+    /// compute (H = 120, closed loop) stays within 20 % of the 0.5 s tick on 2 AVX2 cores
+    /// (`shipcast bench tick`; README, "Performance").
+    pub members: usize,
+    /// Forecast horizon H (steps of the model's 0.5 s, 0..=256). Default 120 (60 s).
+    pub horizon: usize,
+    /// Seed of the members' dropout masks. Default 0.
+    pub seed: u64,
+    /// MC dropout on (true) or the deterministic network (false). Default true.
+    pub monte_carlo: bool,
+    /// Warm-up after a start (s of data time): forecasts are flagged `warming_up` until the
+    /// LSTM state has forgotten its initial zeros. Default 90: the bundled course-keeping
+    /// model takes 47–87 s to agree with a warm state to 1 % of σ, the turning-circle model
+    /// 102–146 s (set 150 for it); `shipcast bench tick --warmup-voyages` measures it.
+    pub warmup_s: f64,
+    /// The probes' path over the horizon: `mean_motion` (the live mean motion moved on, one
+    /// path), `closed_loop` (each member along its own predicted track) or `closed_loop_mean`
+    /// (one track from the ensemble mean); docs/horizon.md. Default `closed_loop`: it
+    /// reaches the skill of the voyage's true future track as frame, and its per-member
+    /// tracks carry the track's uncertainty into the spread.
+    pub frame: HorizonFrame,
+    /// The members' dropout masks over the horizon: `held` (each member keeps its first masks:
+    /// one thinned network, a coherent trajectory whose velocities and accelerations mean
+    /// something) or `per_step` (new masks every step, as in training). Default `held`.
+    pub rollout_masks: RolloutMasks,
+}
+
+impl Default for EnsembleSection {
+    fn default() -> Self {
+        Self {
+            members: 16,
+            horizon: 120,
+            seed: 0,
+            monte_carlo: true,
+            warmup_s: 90.0,
+            frame: HorizonFrame::ClosedLoop,
+            rollout_masks: RolloutMasks::Held,
+        }
+    }
+}
+
+/// `[inputs]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InputsSection {
+    /// A ship state older than this makes forecasts `stale_ship_state` (s of data time).
+    /// Default 0.75 (1.5 periods of a 2 Hz ship state).
+    pub ship_state_max_age_s: f64,
+    /// A wave field in effect for longer than this makes forecasts `stale_wave_field` (s);
+    /// 0 disables (a phase-resolved field stays valid). Default 0.
+    pub wave_field_max_age_s: f64,
+    /// A ship state further than this from the latest one (or a wave field in effect from
+    /// further ahead) is a `time_outlier` (s). Default 10.
+    pub max_time_jump_s: f64,
+}
+
+impl Default for InputsSection {
+    fn default() -> Self {
+        Self {
+            ship_state_max_age_s: 0.75,
+            wave_field_max_age_s: 0.0,
+            max_time_jump_s: 10.0,
+        }
+    }
+}
+
+/// How ticks are paced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClockMode {
+    /// Ticks follow the wall clock: a tick is due when its ship state arrives or, if it does
+    /// not, when the data clock (the latest ship state's time plus the wall time since) passes
+    /// it by `clock.live_latency_s`; then the pose is dead reckoned and the forecast flagged.
+    Live,
+    /// Ticks follow data time only: one per tick period of arriving ship states, however fast
+    /// they come (replay at any speed gives the same forecasts).
+    Lockstep,
+}
+
+/// `[clock]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ClockSection {
+    /// `live` or `lockstep`. Default `live`.
+    pub mode: ClockMode,
+    /// Live mode: how long past a tick's time to wait for its ship state (s). Default 0.1.
+    pub live_latency_s: f64,
+}
+
+impl Default for ClockSection {
+    fn default() -> Self {
+        Self {
+            mode: ClockMode::Live,
+            live_latency_s: 0.1,
+        }
+    }
+}
+
+/// `[services]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ServicesSection {
+    /// Prefix of the iceoryx2 service names (`<prefix>ship_state`, `wave_field`, `forecast`,
+    /// `status`). Default `shipcast/`.
+    pub prefix: String,
+    /// Node name of the daemon in iceoryx2 (`iox2 node list`). Default `shipcast-serve`.
+    pub node_name: String,
+}
+
+impl Default for ServicesSection {
+    fn default() -> Self {
+        Self {
+            prefix: "shipcast/".to_owned(),
+            node_name: "shipcast-serve".to_owned(),
+        }
+    }
+}
+
+/// `[recording]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RecordingSection {
+    /// Record inputs, forecasts and status to MCAP. Default true.
+    pub enabled: bool,
+    /// Directory of the recordings (created if missing). Default `recordings`.
+    pub dir: PathBuf,
+    /// File name prefix: `<prefix>-<UTC start>-<index>.mcap`. Default `shipcast`.
+    pub prefix: String,
+    /// Completed chunks are flushed to disk at least this often (s, wall clock), so a crash
+    /// loses at most this much. Default 1.
+    pub flush_interval_s: f64,
+    /// Start a new file past this size (MB, 10^6 bytes). Default 1000.
+    pub rotate_mb: f64,
+    /// Start a new file past this much data time (s). Default 3600.
+    pub rotate_s: f64,
+    /// Disk space for finished recordings in `dir` (MB, 10^6 bytes): each time a file opens,
+    /// the oldest recordings of this prefix are deleted until the rest fit (the file being
+    /// written, at most `rotate_mb`, comes on top). 0 keeps everything. At least `rotate_mb`
+    /// when set. Default 10000 (10 GB: about four days at the defaults, `deploy/README.md`).
+    pub keep_mb: f64,
+    /// Messages the recorder's queue holds; when full, live mode drops (and counts) and
+    /// lockstep mode waits. Default 1024.
+    pub queue: usize,
+}
+
+impl Default for RecordingSection {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            dir: PathBuf::from("recordings"),
+            prefix: "shipcast".to_owned(),
+            flush_interval_s: 1.0,
+            rotate_mb: 1000.0,
+            rotate_s: 3600.0,
+            keep_mb: 10_000.0,
+            queue: 1024,
+        }
+    }
+}
+
+/// `[keyframe]`: the tick's state saved so that a restarted daemon resumes warm
+/// (`daemon::keyframe`, docs/serve.md "Warm restart").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct KeyframeSection {
+    /// Write keyframes and resume from one at start. Default true.
+    pub enabled: bool,
+    /// The keyframe file; empty = `<recording.dir>/<recording.prefix>.keyframe`. Default empty.
+    pub path: PathBuf,
+    /// A keyframe is written at least this often (s, wall clock), and at the stop. Default 2.
+    pub interval_s: f64,
+    /// A keyframe is resumed only if written at most this long ago (s, wall clock) and if the
+    /// first tick after the restart is at most this much data time after its tick. Default 10.
+    pub max_age_s: f64,
+}
+
+impl Default for KeyframeSection {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            path: PathBuf::new(),
+            interval_s: 2.0,
+            max_age_s: 10.0,
+        }
+    }
+}
+
+/// `[log]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LogSection {
+    /// The same warning (e.g. a rejection reason) is logged at most once per this many seconds
+    /// of wall time, with the count of those suppressed. Default 10.
+    pub throttle_s: f64,
+    /// A summary line at INFO every this many seconds of wall time (0 = never). Default 60.
+    pub summary_s: f64,
+}
+
+impl Default for LogSection {
+    fn default() -> Self {
+        Self {
+            throttle_s: 10.0,
+            summary_s: 60.0,
+        }
+    }
+}
+
+/// `[foxglove]`: the live view over the Foxglove WebSocket protocol (`daemon::foxglove`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FoxgloveConfig {
+    /// Serve the live view. Default false.
+    pub enabled: bool,
+    /// Address to listen on. Default "127.0.0.1" (this machine only; "0.0.0.0" for the
+    /// ship's network).
+    pub host: String,
+    /// TCP port; 0 picks a free one (logged). Default 8765, Foxglove's default.
+    pub port: u16,
+}
+
+impl Default for FoxgloveConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            host: "127.0.0.1".to_owned(),
+            port: 8765,
+        }
+    }
+}
+
+/// What `[reconstruction]` reconstructs the field from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReconstructionSource {
+    /// A wave sensor's elevation samples (`wave_record`, `waves::reconstruct`).
+    #[default]
+    Sensor,
+    /// A wave radar's scans (`wave_scan`, `waves::reconstruct::radar`, `[reconstruction.radar]`).
+    Radar,
+}
+
+/// `[reconstruction]`: the wave field reconstructed from the `wave_record` input (a wave
+/// sensor's elevation samples, `docs/reconstruction.md`) or, with `source = "radar"`, from the
+/// `wave_scan` input (a wave radar's scans, `docs/radar.md`), on its own thread.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReconstructionSection {
+    /// Reconstruct the field from `wave_record` (or `wave_scan`) and forecast from it; received
+    /// `wave_field`s are then counted but neither used nor recorded. Default false.
+    pub enabled: bool,
+    /// The input: `"sensor"` (`wave_record`, the keys below) or `"radar"` (`wave_scan`, the
+    /// inversion of `[reconstruction.radar]`, with `direction` and `every_ticks` from here).
+    /// Default sensor. The other input is still gated and recorded, not used.
+    pub source: ReconstructionSource,
+    /// Window `T` of records each reconstruction fits (s, > 0). Default 120. No field before
+    /// the records span it.
+    pub window_s: f64,
+    /// Sample interval of the sensor's grid (s, > 0): the window is resampled to it, samples
+    /// within a quarter of it taken as they are, missing ones as gaps. Default 0.5 (2 Hz).
+    pub sample_dt_s: f64,
+    /// Cadence: a reconstruction starts every this many ticks (count, ≥ 1); the field it gives
+    /// is used from the first tick after it finishes (lockstep: always the next tick). Default 2
+    /// (every 1 s with the 0.5 s tick).
+    pub every_ticks: u64,
+    /// The waves' mean direction of travel: `{ kind = "given", direction_deg = … }` (degrees,
+    /// earth frame, counter-clockwise from earth x, where the waves go). `estimate` needs three
+    /// or more sensors and `wave_record` carries one, so it is refused. Default given, 45°: the
+    /// paper's sea from 135° off the bow of a ship heading along earth x.
+    pub direction: DirectionSetting,
+    /// Lowest frequency kept (rad/s, > 0). Default 0.25.
+    pub omega_min: f64,
+    /// Highest frequency kept (rad/s, > omega_min, ≤ π / sample_dt_s). Default 1.2. It sets the
+    /// slowest group velocity: a sensor moving with the ship at a speed among the retained
+    /// group velocities has an empty prediction zone (docs/reconstruction.md).
+    pub omega_max: f64,
+    /// Most components kept (the strongest bins, 1..=512). Default 200.
+    pub max_components: usize,
+    /// Longest run of missing samples tolerated (s, ≥ 0). Default 1.
+    pub max_gap_s: f64,
+    /// Tikhonov regularisation of the fit (-, relative to the mean diagonal, in [0, 1)).
+    /// Default 1e-2, not the library's 1e-12: a sensor moving with the ship in following or
+    /// quartering seas sees pairs of frequencies at one encounter frequency (fold-over at
+    /// ω = g / 2U), and an unregularised fit gives them huge opposite amplitudes that cancel on
+    /// the sensor's track only. Measured on the sensor scenario (one 300 s voyage, relative RMS
+    /// error of η at the ship's CG at 0 / 5 / 10 / 20 / 40 s ahead): 1e-12 → 6.1 / 10 / 30 /
+    /// 114 / 328; 1e-3 → 0.52 / 0.48 / 0.80 / 1.3 / 2.4; 1e-2 → 0.60 / 0.48 / 0.63 / 1.0 /
+    /// 1.7; 1e-1 → 1.2 / 0.66 / 0.77 / 1.4 / 1.7.
+    pub regularisation: f64,
+    /// Time weighting of the window: `{ kind = "tukey", alpha = 0.2 }` (default), `none`, `hann`.
+    pub taper: Taper,
+    /// Wavenumber rule: `{ kind = "deep" }` (default) or `{ kind = "finite", h = … }` (m).
+    pub depth: Depth,
+    /// `[reconstruction.radar]`: the radar's feed and inversion (`daemon::radar_feed::
+    /// RadarFeedConfig`, every key documented there): `every_s` (s of data time between
+    /// inversions, default 2), `direction` (given or estimated from the scans; default
+    /// estimate) and `[reconstruction.radar.inversion]` (`waves::reconstruct::radar::
+    /// RadarInversionConfig`: `window_s` 80 s, `omega_min` 0.3 / `omega_max` 1.6 rad/s,
+    /// `omega_count` 110, `range_max_m` 1200 m, `direction_half_width_deg` 10,
+    /// `direction_count` 3, `max_samples` 6000, `regularisation` 1e-3, `zone_energy` 0.95,
+    /// `censored_iterations` 0, `ray_average_m` 60 m, `seed` 7, `depth` deep). Used with `source = "radar"` (instead of this section's sensor
+    /// keys, `direction` and `every_ticks`).
+    pub radar: RadarFeedConfig,
+}
+
+impl Default for ReconstructionSection {
+    fn default() -> Self {
+        let r = ReconstructConfig::default();
+        Self {
+            enabled: false,
+            window_s: r.window_s,
+            sample_dt_s: 0.5,
+            every_ticks: 2,
+            direction: DirectionSetting::Given {
+                direction_deg: 45.0,
+            },
+            omega_min: r.omega_min,
+            omega_max: r.omega_max,
+            max_components: r.max_components,
+            max_gap_s: r.max_gap_s,
+            regularisation: 1e-2,
+            taper: r.taper,
+            depth: r.depth,
+            source: ReconstructionSource::Sensor,
+            radar: RadarFeedConfig::default(),
+        }
+    }
+}
+
+impl ReconstructionSection {
+    /// The reconstruction's own configuration.
+    pub fn reconstruct_config(&self) -> ReconstructConfig {
+        ReconstructConfig {
+            window_s: self.window_s,
+            taper: self.taper,
+            omega_min: self.omega_min,
+            omega_max: self.omega_max,
+            max_components: self.max_components,
+            direction: self.direction,
+            depth: self.depth,
+            max_gap_s: self.max_gap_s,
+            regularisation: self.regularisation,
+        }
+    }
+
+    /// Checks every key; the error names it.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        if let Err((key, reason)) = self.radar.validate() {
+            let key = match key.as_str() {
+                "every_s" => "reconstruction.radar.every_s",
+                "direction" => "reconstruction.radar.direction",
+                "inversion.window_s" => "reconstruction.radar.inversion.window_s",
+                "inversion.omega_min" => "reconstruction.radar.inversion.omega_min",
+                "inversion.omega_max" => "reconstruction.radar.inversion.omega_max",
+                "inversion.omega_count" => "reconstruction.radar.inversion.omega_count",
+                "inversion.range_max_m" => "reconstruction.radar.inversion.range_max_m",
+                "inversion.direction_half_width_deg" => {
+                    "reconstruction.radar.inversion.direction_half_width_deg"
+                }
+                "inversion.direction_count" => "reconstruction.radar.inversion.direction_count",
+                "inversion.max_samples" => "reconstruction.radar.inversion.max_samples",
+                "inversion.regularisation" => "reconstruction.radar.inversion.regularisation",
+                "inversion.zone_energy" => "reconstruction.radar.inversion.zone_energy",
+                "inversion.depth" => "reconstruction.radar.inversion.depth",
+                _ => "reconstruction.radar",
+            };
+            return Err((key, reason));
+        }
+        if !(self.sample_dt_s.is_finite() && self.sample_dt_s > 0.0) {
+            return Err((
+                "reconstruction.sample_dt_s",
+                format!("{} must be a positive number", self.sample_dt_s),
+            ));
+        }
+        if self.every_ticks == 0 {
+            return Err((
+                "reconstruction.every_ticks",
+                "must be at least 1".to_owned(),
+            ));
+        }
+        if let Err(ReconstructError::Config { key, reason }) = self.reconstruct_config().validate()
+        {
+            let key = match key {
+                "window_s" => "reconstruction.window_s",
+                "taper" => "reconstruction.taper",
+                "omega_min" => "reconstruction.omega_min",
+                "omega_max" => "reconstruction.omega_max",
+                "max_components" => "reconstruction.max_components",
+                "direction" => "reconstruction.direction",
+                "depth" => "reconstruction.depth",
+                "max_gap_s" => "reconstruction.max_gap_s",
+                "regularisation" => "reconstruction.regularisation",
+                _ => "reconstruction",
+            };
+            return Err((key, reason));
+        }
+        let n = (self.window_s / self.sample_dt_s).round();
+        if !(8.0..=MAX_SAMPLES as f64).contains(&n) {
+            return Err((
+                "reconstruction.window_s",
+                format!(
+                    "{} s at {} s is {n} samples; need 8..={MAX_SAMPLES}",
+                    self.window_s, self.sample_dt_s
+                ),
+            ));
+        }
+        let nyquist = std::f64::consts::PI / self.sample_dt_s;
+        if self.omega_max > nyquist {
+            return Err((
+                "reconstruction.omega_max",
+                format!(
+                    "{} rad/s is above the Nyquist frequency π / sample_dt_s = {nyquist:.3} rad/s",
+                    self.omega_max
+                ),
+            ));
+        }
+        if matches!(self.direction, DirectionSetting::Estimate { .. }) {
+            return Err((
+                "reconstruction.direction",
+                "estimate needs three or more sensors and wave_record carries one: give \
+                 { kind = \"given\", direction_deg = … }"
+                    .to_owned(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A configuration error, naming the file and key.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("reading {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error("{path}: {key}: {reason}")]
+    Invalid {
+        path: PathBuf,
+        key: &'static str,
+        reason: String,
+    },
+    /// `[points]`, `[operations.<name>]` or `[operability]` (the error names the key:
+    /// `operations.helicopter_landing.window_s: 0 s is not positive`).
+    #[error("{path}: {source}")]
+    Operability {
+        path: PathBuf,
+        source: shipcast_core::operability::ConfigError,
+    },
+}
+
+impl ServeConfig {
+    /// Reads and checks a configuration file.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses and checks TOML text; `path` labels errors.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        let cfg: Self = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().to_owned(),
+        })?;
+        cfg.check().map_err(|(key, reason)| ConfigError::Invalid {
+            path: path.to_path_buf(),
+            key,
+            reason,
+        })?;
+        // The windows against the horizon are checked when the model (its dt) is known.
+        cfg.operability_config()
+            .check(f64::INFINITY)
+            .map_err(|mut source| {
+                if source.key == "derivative_window_s" {
+                    source.key = "operability.derivative_window_s".into();
+                }
+                ConfigError::Operability {
+                    path: path.to_path_buf(),
+                    source,
+                }
+            })?;
+        Ok(cfg)
+    }
+
+    /// The operations in effect: `[points]`, `[operations.*]` and
+    /// `operability.derivative_window_s` where given, else `config/operability.toml`'s (each
+    /// table replaces its default as a whole).
+    pub fn operability_config(&self) -> OperabilityConfig {
+        let d = OperabilityConfig::defaults();
+        OperabilityConfig {
+            points: self.points.clone().unwrap_or(d.points),
+            operations: self.operations.clone().unwrap_or(d.operations),
+            derivative_window_s: self
+                .operability
+                .derivative_window_s
+                .unwrap_or(d.derivative_window_s),
+        }
+    }
+
+    /// Checks every value; the error names the key.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        fn positive(key: &'static str, v: f64) -> Result<(), (&'static str, String)> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err((key, format!("{v} must be a positive number")))
+            }
+        }
+        fn non_negative(key: &'static str, v: f64) -> Result<(), (&'static str, String)> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err((key, format!("{v} must be a number ≥ 0")))
+            }
+        }
+        // Upper bounds: "positive" is not enough, a duration past ~1.8e19 s panics
+        // `Duration::from_secs_f64` and a day-long tick setting is a typo, not a choice.
+        fn at_most(
+            key: &'static str,
+            v: f64,
+            max: f64,
+            unit: &str,
+        ) -> Result<(), (&'static str, String)> {
+            if v <= max {
+                Ok(())
+            } else {
+                Err((
+                    key,
+                    format!("{v} {unit} is above the limit of {max} {unit}"),
+                ))
+            }
+        }
+        const DAY: f64 = 86_400.0;
+        let e = &self.ensemble;
+        if !(1..=4096).contains(&e.members) {
+            return Err((
+                "ensemble.members",
+                format!("{} is not in 1..=4096", e.members),
+            ));
+        }
+        if e.horizon > shipcast_msg::MAX_HORIZON {
+            return Err((
+                "ensemble.horizon",
+                format!("{} is not in 0..={}", e.horizon, shipcast_msg::MAX_HORIZON),
+            ));
+        }
+        non_negative("ensemble.warmup_s", e.warmup_s)?;
+        at_most("ensemble.warmup_s", e.warmup_s, DAY, "s")?;
+        let i = &self.inputs;
+        positive("inputs.ship_state_max_age_s", i.ship_state_max_age_s)?;
+        at_most(
+            "inputs.ship_state_max_age_s",
+            i.ship_state_max_age_s,
+            3600.0,
+            "s",
+        )?;
+        non_negative("inputs.wave_field_max_age_s", i.wave_field_max_age_s)?;
+        at_most(
+            "inputs.wave_field_max_age_s",
+            i.wave_field_max_age_s,
+            30.0 * DAY,
+            "s",
+        )?;
+        positive("inputs.max_time_jump_s", i.max_time_jump_s)?;
+        at_most("inputs.max_time_jump_s", i.max_time_jump_s, DAY, "s")?;
+        non_negative("clock.live_latency_s", self.clock.live_latency_s)?;
+        at_most("clock.live_latency_s", self.clock.live_latency_s, 60.0, "s")?;
+        let p = &self.services.prefix;
+        if p.is_empty() || p.len() > 200 || !p.is_ascii() || p.contains(char::is_whitespace) {
+            return Err((
+                "services.prefix",
+                format!("{p:?} must be 1 to 200 ASCII characters without spaces"),
+            ));
+        }
+        if self.services.node_name.is_empty() || self.services.node_name.len() > 100 {
+            return Err((
+                "services.node_name",
+                "must be 1 to 100 characters".to_owned(),
+            ));
+        }
+        let r = &self.recording;
+        positive("recording.flush_interval_s", r.flush_interval_s)?;
+        if r.flush_interval_s > 2.0 {
+            return Err((
+                "recording.flush_interval_s",
+                format!(
+                    "{} s: at most 2 s, so a crash loses little",
+                    r.flush_interval_s
+                ),
+            ));
+        }
+        positive("recording.rotate_mb", r.rotate_mb)?;
+        at_most("recording.rotate_mb", r.rotate_mb, 1e7, "MB")?;
+        positive("recording.rotate_s", r.rotate_s)?;
+        at_most("recording.rotate_s", r.rotate_s, 365.0 * DAY, "s")?;
+        non_negative("recording.keep_mb", r.keep_mb)?;
+        at_most("recording.keep_mb", r.keep_mb, 1e12, "MB")?;
+        if r.keep_mb > 0.0 && r.keep_mb < r.rotate_mb {
+            return Err((
+                "recording.keep_mb",
+                format!(
+                    "{} MB is less than rotate_mb ({} MB): every finished file would be deleted at once",
+                    r.keep_mb, r.rotate_mb
+                ),
+            ));
+        }
+        if r.queue == 0 || r.queue > 1 << 20 {
+            return Err((
+                "recording.queue",
+                format!("{} is not in 1..={}", r.queue, 1 << 20),
+            ));
+        }
+        if r.prefix.is_empty() || r.prefix.contains('/') {
+            return Err((
+                "recording.prefix",
+                format!("{:?} must be a non-empty file name part", r.prefix),
+            ));
+        }
+        let k = &self.keyframe;
+        positive("keyframe.interval_s", k.interval_s)?;
+        at_most("keyframe.interval_s", k.interval_s, 3600.0, "s")?;
+        positive("keyframe.max_age_s", k.max_age_s)?;
+        at_most("keyframe.max_age_s", k.max_age_s, DAY, "s")?;
+        if k.path.to_str().is_some_and(|p| p.ends_with('/')) {
+            return Err((
+                "keyframe.path",
+                format!("{} names a directory, not a file", k.path.display()),
+            ));
+        }
+        positive("log.throttle_s", self.log.throttle_s)?;
+        at_most("log.throttle_s", self.log.throttle_s, DAY, "s")?;
+        non_negative("log.summary_s", self.log.summary_s)?;
+        at_most("log.summary_s", self.log.summary_s, DAY, "s")?;
+        if self.foxglove.host.trim().is_empty() {
+            return Err(("foxglove.host", "must name an address".to_owned()));
+        }
+        self.reconstruction.check()?;
+        self.verification.check()?;
+        Ok(())
+    }
+
+    /// The tick's settings for a model of sample period `dt` (s).
+    pub fn tick_settings(&self, dt: f64) -> TickSettings {
+        let e = &self.ensemble;
+        TickSettings {
+            members: e.members,
+            horizon: e.horizon,
+            seed: e.seed,
+            monte_carlo: e.monte_carlo,
+            warmup_ticks: (e.warmup_s / dt).ceil() as u64,
+            ship_state_max_age: self.inputs.ship_state_max_age_s,
+            wave_field_max_age: self.inputs.wave_field_max_age_s,
+            frame: e.frame,
+            rollout_masks: e.rollout_masks,
+            verification: self.verification.clone(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<ServeConfig, String> {
+        ServeConfig::parse(text, Path::new("test.toml")).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn the_shipped_file_is_the_defaults() {
+        let text = include_str!("../../../config/shipcast.toml");
+        assert_eq!(parse(text).unwrap(), ServeConfig::default());
+        assert_eq!(parse("").unwrap(), ServeConfig::default());
+        // What --print-config writes (and recordings carry) reads back as itself.
+        let mut on = ServeConfig::default();
+        on.reconstruction.enabled = true;
+        let text = toml::to_string(&on).unwrap();
+        assert_eq!(parse(&text).unwrap(), on);
+    }
+
+    #[test]
+    fn errors_name_the_key() {
+        let e = parse("[ensemble]\nmembers = 0\n").unwrap_err();
+        assert!(
+            e.contains("ensemble.members") && e.contains("test.toml"),
+            "{e}"
+        );
+        let e = parse("[ensemble]\nmembrs = 3\n").unwrap_err();
+        assert!(e.contains("membrs"), "{e}");
+        let e = parse("[recording]\nflush_interval_s = 5.0\n").unwrap_err();
+        assert!(e.contains("recording.flush_interval_s"), "{e}");
+        let e = parse("[ensemble]\nframe = \"closed\"\n").unwrap_err();
+        assert!(e.contains("frame") && e.contains("closed_loop"), "{e}");
+        let e = parse("[ensemble]\nrollout_masks = \"fixed\"\n").unwrap_err();
+        assert!(e.contains("rollout_masks") && e.contains("held"), "{e}");
+        let e = parse("[clock]\nmode = \"fast\"\n").unwrap_err();
+        assert!(e.contains("mode") || e.contains("fast"), "{e}");
+        let e = parse("[inputs]\nship_state_max_age_s = -1\n").unwrap_err();
+        assert!(e.contains("inputs.ship_state_max_age_s"), "{e}");
+        let e = parse("[recording]\nkeep_mb = 500.0\n").unwrap_err();
+        assert!(
+            e.contains("recording.keep_mb") && e.contains("rotate_mb"),
+            "{e}"
+        );
+        let e = parse("[recording]\nkeep_mb = -1.0\n").unwrap_err();
+        assert!(e.contains("recording.keep_mb"), "{e}");
+        assert_eq!(
+            parse("[recording]\nkeep_mb = 0\n")
+                .unwrap()
+                .recording
+                .keep_mb,
+            0.0
+        );
+    }
+
+    /// Values that are "positive" but absurd are refused with the key named, never reach a
+    /// `Duration::from_secs_f64` panic (1e30 s, inf).
+    #[test]
+    fn absurd_values_are_refused_naming_the_key() {
+        for (section, key) in [
+            ("inputs", "ship_state_max_age_s"),
+            ("inputs", "wave_field_max_age_s"),
+            ("inputs", "max_time_jump_s"),
+            ("clock", "live_latency_s"),
+            ("ensemble", "warmup_s"),
+            ("log", "throttle_s"),
+            ("log", "summary_s"),
+            ("recording", "rotate_s"),
+            ("recording", "rotate_mb"),
+            ("keyframe", "interval_s"),
+            ("keyframe", "max_age_s"),
+        ] {
+            for v in ["1e30", "inf", "1.8e19"] {
+                let e = parse(&format!("[{section}]\n{key} = {v}\n")).unwrap_err();
+                assert!(
+                    e.contains(&format!("{section}.{key}")),
+                    "{section}.{key} = {v}: {e}"
+                );
+            }
+        }
+        for bad in ["0", "-1"] {
+            let e = parse(&format!("[keyframe]\nmax_age_s = {bad}\n")).unwrap_err();
+            assert!(e.contains("keyframe.max_age_s"), "{e}");
+        }
+        let e = parse("[keyframe]\npath = \"/var/lib/\"\n").unwrap_err();
+        assert!(e.contains("keyframe.path"), "{e}");
+        let e = parse("[recording]\nqueue = 100000000000\n").unwrap_err();
+        assert!(e.contains("recording.queue"), "{e}");
+        // The defaults' neighbourhood still parses.
+        parse("[inputs]\nship_state_max_age_s = 3600\n[log]\nthrottle_s = 86400\n").unwrap();
+    }
+
+    /// `[points]` and `[operations.*]` replace the defaults (which stay in
+    /// `config/operability.toml`); a bad value or key is refused naming it.
+    #[test]
+    fn operations_are_configured_and_bad_keys_are_named() {
+        let d = OperabilityConfig::defaults();
+        assert_eq!(ServeConfig::default().operability_config(), d);
+        let heli = "[operations.helicopter]\npoint = \"helideck\"\nwindow_s = 20\nprobability = 0.9\n\
+                    limits = [{ quantity = \"roll\", measure = \"rms\", value = 2.0 }]\n";
+        let c = parse(heli).unwrap().operability_config();
+        assert_eq!(c.operations.keys().collect::<Vec<_>>(), ["helicopter"]);
+        assert_eq!(c.points, d.points, "the default points stand");
+        // Read back from what --print-config writes.
+        let on = parse(heli).unwrap();
+        assert_eq!(parse(&toml::to_string(&on).unwrap()).unwrap(), on);
+        let e = parse(&heli.replace("window_s = 20", "window_s = 0")).unwrap_err();
+        assert!(
+            e.contains("operations.helicopter.window_s") && e.contains("test.toml"),
+            "{e}"
+        );
+        let e = parse(&heli.replace("window_s = 20", "window = 20")).unwrap_err();
+        assert!(e.contains("window"), "{e}");
+        let e = parse(&format!("[points]\nbridge = [38, 0, 16]\n{heli}")).unwrap_err();
+        assert!(e.contains("operations.helicopter.point"), "{e}");
+        let e = parse("[points]\nmast = [0, 0, 1e9]\n[operations]\n").unwrap_err();
+        assert!(e.contains("points.mast[2]"), "{e}");
+        let e = parse("[operability]\nderivative_window_s = 0.1\n").unwrap_err();
+        assert!(e.contains("operability.derivative_window_s"), "{e}");
+        let e = parse("[operability]\nenable = true\n").unwrap_err();
+        assert!(e.contains("enable"), "{e}");
+    }
+
+    #[test]
+    fn the_onboard_example_parses() {
+        // deploy/shipcast.toml, what the install page puts in /etc/shipcast/.
+        let text = include_str!("../../../deploy/shipcast.toml");
+        let c = ServeConfig::parse(text, Path::new("deploy/shipcast.toml")).unwrap();
+        assert_eq!(c.clock.mode, ClockMode::Live);
+        assert!(c.recording.dir.starts_with("/var/lib/shipcast"));
+        assert!(c.model.dir.starts_with("/usr/local/share/shipcast/models"));
+        assert!(c.recording.keep_mb > 0.0);
+        let e = parse("[reconstruction]\nomega_max = 0.1\n").unwrap_err();
+        assert!(e.contains("reconstruction.omega_max"), "{e}");
+        let e = parse("[reconstruction]\nevery_ticks = 0\n").unwrap_err();
+        assert!(e.contains("reconstruction.every_ticks"), "{e}");
+        let e = parse("[reconstruction]\nsample_dt_s = 4.0\n").unwrap_err();
+        assert!(e.contains("Nyquist"), "{e}");
+        let e = parse("[reconstruction]\ndirection = { kind = \"estimate\" }\n").unwrap_err();
+        assert!(e.contains("reconstruction.direction"), "{e}");
+        let e = parse("[reconstruction]\nsource = \"lidar\"\n").unwrap_err();
+        assert!(e.contains("source") && e.contains("radar"), "{e}");
+        let e = parse("[reconstruction.radar.inversion]\nomega_count = 0\n").unwrap_err();
+        assert!(
+            e.contains("reconstruction.radar.inversion.omega_count"),
+            "{e}"
+        );
+        let e = parse("[reconstruction.radar.inversion]\nzone_energy = 2.0\n").unwrap_err();
+        assert!(
+            e.contains("reconstruction.radar.inversion.zone_energy"),
+            "{e}"
+        );
+        let e = parse("[reconstruction.radar]\nevery_s = 0.0\n").unwrap_err();
+        assert!(e.contains("reconstruction.radar.every_s"), "{e}");
+        let e = parse("[reconstruction.radar]\nwindow_s = 3\n").unwrap_err();
+        assert!(e.contains("window_s"), "{e}");
+        let c = parse(
+            "[reconstruction]\nsource = \"radar\"\n[reconstruction.radar.inversion]\nwindow_s = 40.0\n",
+        )
+        .unwrap();
+        assert_eq!(c.reconstruction.source, ReconstructionSource::Radar);
+        assert_eq!(c.reconstruction.radar.inversion.window_s, 40.0);
+        let e = parse("[reconstruction]\nwindow = 3\n").unwrap_err();
+        assert!(e.contains("window"), "{e}");
+    }
+}

@@ -1,0 +1,897 @@
+//! The tick: the pure core of `shipcast serve`.
+//!
+//! [`step`] is a function of (state, inputs, model, settings) with no clock, no I/O and no
+//! global generator: the dropout masks come from the members' generators inside the
+//! [`TickState`]. Every tick at data time `t` it
+//! 1. places the frame from the live ship alone, never from when the daemon started: the ship's
+//!    mean motion over the last [`MOTION_WINDOW_S`] of accepted ship states ([`LiveFrame`]:
+//!    surge, sway, yaw rate, mean heading, and the manoeuvre's phase on the estimated frame
+//!    matched by speed and yaw rate), the pose at `t` (the latest ship state, dead reckoned
+//!    with that motion when older than `t`) and, over the horizon, the model's frame mode:
+//!    *estimated* (the paper's mean track from the phase nearest the live position) or
+//!    *anchored* (the live pose moved on with the live mean motion, changed as the estimated
+//!    frame's motion changes from the matched phase on: [`frame::mean_motion_path`]; a model
+//!    trained on the *actual* frame runs anchored too, the actual future track being unknown);
+//! 2. evaluates the wave field at the probes now and at `t + h dt`, `h = 1..=H`, along it;
+//! 3. steps the live ensemble once with the nowcast input, then rolls a copy forward H steps;
+//! 4. writes the nowcast and per DoF and step the mean and std in SI units, with the quality
+//!    flags, into a [`Forecast`]; for a reconstructed field ([`FieldSample::zone`]) the steps
+//!    inside its prediction zone ([`valid_steps`]) and `outside_prediction_zone` if fewer than H.
+//!
+//! The nowcast path is exactly the offline one ([`crate::workflow::predict_voyages`]): the same
+//! probe sampling, standardisation and ensemble step, so a replayed voyage gives the offline
+//! nowcasts bit for bit.
+
+use std::collections::VecDeque;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use super::verify;
+pub use super::verify::{Verification, VerifySettings};
+use shipcast_core::features::Outputs;
+use shipcast_core::frame::{self, FrameMode, Motion, MotionProfile, Pose};
+use shipcast_core::model::ModelError;
+use shipcast_core::model::dir::{self, META_FILE, ModelFiles, ModelMeta, WEIGHTS_FILE};
+use shipcast_core::model::ensemble::{
+    self, EnsembleState, Mode, Prediction, Prepared, RolloutMasks,
+};
+use shipcast_core::probes;
+use shipcast_core::waves;
+use shipcast_msg::{
+    FORECAST_DOFS, FORECAST_VERSION, Forecast, MAX_HORIZON, OUTPUTS_COURSE_KEEPING,
+    OUTPUTS_TURNING, quality,
+};
+
+/// A model loaded for ticking: its metadata, its weights laid out for stepping, its identity.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub meta: ModelMeta,
+    pub prepared: Prepared,
+    /// First 16 bytes of SHA-256 over `model.json` then `weights.safetensors`.
+    pub id: [u8; 16],
+    /// The estimated frame's mean motion against time (windows of [`MOTION_WINDOW_S`]).
+    pub profile: MotionProfile,
+}
+
+/// The window (s of data time) over which the live ship's mean motion is measured: long enough
+/// to average several wave encounters out of the surge, sway and yaw, short against a turn's
+/// build-up, and shorter than the default warm-up (90 s), so that after the warm-up no
+/// forecast depends on when the daemon started.
+pub const MOTION_WINDOW_S: f64 = frame::LIVE_MOTION_WINDOW_S;
+
+impl Model {
+    /// Loads and validates a model directory.
+    pub fn load(path: &Path) -> Result<Self, ModelError> {
+        let files = dir::load(path)?;
+        let mut h = Sha256::new();
+        for f in [META_FILE, WEIGHTS_FILE] {
+            let bytes = std::fs::read(path.join(f)).map_err(|e| ModelError::Dir {
+                dir: path.display().to_string(),
+                msg: format!("{f}: {e}"),
+            })?;
+            h.update(&bytes);
+        }
+        let mut id = [0u8; 16];
+        id.copy_from_slice(&h.finalize()[..16]);
+        Ok(Self::from_files(&files, id))
+    }
+
+    /// A model from files in memory with the given identity.
+    pub fn from_files(files: &ModelFiles, id: [u8; 16]) -> Self {
+        Self {
+            meta: files.meta.clone(),
+            prepared: Prepared::new(&files.weights),
+            id,
+            profile: MotionProfile::of(&files.meta.estimated_frame, MOTION_WINDOW_S),
+        }
+    }
+
+    /// The model's sample period (s): one tick.
+    pub fn dt(&self) -> f64 {
+        self.meta.estimated_frame.dt
+    }
+
+    /// [`OUTPUTS_COURSE_KEEPING`] or [`OUTPUTS_TURNING`].
+    pub fn outputs_code(&self) -> u32 {
+        match self.meta.outputs {
+            Outputs::CourseKeeping => OUTPUTS_COURSE_KEEPING,
+            Outputs::Turning => OUTPUTS_TURNING,
+        }
+    }
+
+    /// Identity as 32 hex digits.
+    pub fn id_hex(&self) -> String {
+        self.id.iter().map(|b| format!("{b:02x}")).collect()
+    }
+}
+
+/// Which path the probes follow over the horizon (`[ensemble] frame`) for a model that runs
+/// anchored (the estimated-frame models follow the paper's mean track whatever this says).
+/// `TickSettings` serialised before the closed loop existed ran the mean-motion frame (the
+/// serde default); the daemon's configured default is `[ensemble] frame = "closed_loop"`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HorizonFrame {
+    /// The live ship's mean motion moved on ([`frame::mean_motion_path`]): one path for all
+    /// members, computed before the rollout.
+    #[default]
+    MeanMotion,
+    /// Each member along its own predicted track: step `h + 1`'s probes where the member's
+    /// step-`h` surge, sway and yaw (or yaw rate) take the ship from the live pose
+    /// ([`closed_loop`]); the members' spread then carries the track's uncertainty.
+    ClosedLoop,
+    /// One predicted track from the ensemble mean's outputs, shared by the members.
+    ClosedLoopMean,
+}
+
+impl HorizonFrame {
+    /// The name in configs, reports and the calibration block.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            HorizonFrame::MeanMotion => "mean_motion",
+            HorizonFrame::ClosedLoop => "closed_loop",
+            HorizonFrame::ClosedLoopMean => "closed_loop_mean",
+        }
+    }
+
+    /// Every frame, in the order of the docs.
+    pub const ALL: [HorizonFrame; 3] = [
+        HorizonFrame::MeanMotion,
+        HorizonFrame::ClosedLoop,
+        HorizonFrame::ClosedLoopMean,
+    ];
+
+    /// The frame named `name` ([`HorizonFrame::as_str`]); the error lists the names.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|f| f.as_str() == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Self::ALL.iter().map(|f| f.as_str()).collect();
+                format!("{name:?} is not one of {}", names.join(", "))
+            })
+    }
+
+    /// The frame a calibration block was fitted for (`calibration.frame`; blocks written
+    /// before the closed loop existed say nothing and were fitted on the mean-motion frame).
+    pub fn of_calibration(c: &shipcast_core::model::dir::Calibration) -> Option<Self> {
+        if c.frame.is_empty() {
+            return Some(HorizonFrame::MeanMotion);
+        }
+        Self::parse(&c.frame).ok()
+    }
+}
+
+/// What a tick computes: ensemble, horizon, flags' thresholds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TickSettings {
+    /// Ensemble members N.
+    pub members: usize,
+    /// Horizon steps H (of the model's dt).
+    pub horizon: usize,
+    /// Seed of the members' dropout masks.
+    pub seed: u64,
+    /// MC dropout (true) or the deterministic network (false, every member equal).
+    pub monte_carlo: bool,
+    /// Ticks after a (re)start flagged as warming up.
+    pub warmup_ticks: u64,
+    /// A ship state older than this (s of data time) makes the forecast stale.
+    pub ship_state_max_age: f64,
+    /// A wave field in effect for longer than this (s) makes it stale; 0 = never (a
+    /// phase-resolved field stays valid as it propagates).
+    pub wave_field_max_age: f64,
+    /// The horizon frame (`[ensemble] frame`).
+    #[serde(default)]
+    pub frame: HorizonFrame,
+    /// The members' dropout masks over the horizon (`[ensemble] rollout_masks`).
+    #[serde(default)]
+    pub rollout_masks: RolloutMasks,
+    /// Live verification, adaptive σ and the envelope check (`[verification]`; settings
+    /// serialised before it existed read as off).
+    #[serde(default = "VerifySettings::off")]
+    pub verification: VerifySettings,
+}
+
+impl TickSettings {
+    /// Checks the settings against the model: the error names the key.
+    pub fn check(&self, model: &Model) -> Result<(), (&'static str, String)> {
+        if self.members == 0 || self.members > 4096 {
+            return Err(("members", format!("{} is not in 1..=4096", self.members)));
+        }
+        if self.horizon > MAX_HORIZON {
+            return Err((
+                "horizon",
+                format!("{} steps exceed the maximum of {MAX_HORIZON}", self.horizon),
+            ));
+        }
+        if model.meta.spec.outputs != FORECAST_DOFS {
+            return Err((
+                "model",
+                format!(
+                    "the model has {} outputs, a forecast carries {FORECAST_DOFS}",
+                    model.meta.spec.outputs
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn mode(&self) -> Mode {
+        if self.monte_carlo {
+            Mode::MonteCarlo
+        } else {
+            Mode::Deterministic
+        }
+    }
+}
+
+/// An accepted ship state as the tick uses it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ShipSample {
+    /// Data time (s).
+    pub t: f64,
+    pub pose: Pose,
+    /// The realised outputs in the model's order ([`Outputs::label`]), what the live
+    /// verification scores the forecasts against; `None` when the state lacks one of them (its
+    /// validity bits) or nothing is verified.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y: Option<[f64; FORECAST_DOFS]>,
+}
+
+impl ShipSample {
+    /// The sample of an accepted ship state for a model with `outputs`: the pose, and the
+    /// realised outputs where the validity bits say every one of them was measured.
+    pub fn of(m: &shipcast_msg::ShipState, outputs: Outputs) -> Self {
+        use shipcast_msg::validity as v;
+        let mut need = v::HEAVE | v::ROLL_PITCH | v::YAW | v::LINEAR_VELOCITY;
+        if outputs == Outputs::Turning {
+            need |= v::ANGULAR_VELOCITY;
+        }
+        Self {
+            t: m.t,
+            pose: Pose {
+                x: m.x,
+                y: m.y,
+                yaw: m.yaw,
+            },
+            y: (m.validity & need == need)
+                .then(|| outputs.label_of([m.u, m.v, m.z, m.roll, m.pitch, m.yaw, m.r])),
+        }
+    }
+}
+
+/// An accepted wave field as the tick uses it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldSample {
+    /// Data time from which it is in effect (s).
+    pub t: f64,
+    pub field: waves::WaveField,
+    /// Where and until when the field is valid: `Some` for a field reconstructed from a wave
+    /// sensor (a point sensor's or a radar's zone), `None` for a received field of components
+    /// (valid everywhere, always).
+    pub zone: Option<waves::Zone>,
+}
+
+/// One tick's inputs.
+#[derive(Debug, Clone, Copy)]
+pub struct TickInputs<'a> {
+    /// The tick's data time (s).
+    pub t: f64,
+    /// The latest accepted ship state with `ship.t ≤ t`.
+    pub ship: &'a ShipSample,
+    /// The latest accepted wave field.
+    pub field: &'a FieldSample,
+    /// Inputs were rejected since the previous tick (flags the forecast degraded).
+    pub degraded: bool,
+}
+
+/// The daemon's state between ticks: the live ensemble and the ship's recent track.
+/// Serialisable (keyframes: a restarted daemon resumes warm).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TickState {
+    pub ensemble: EnsembleState,
+    /// Data time of the first tick since the (re)start. Only informative: no frame depends on
+    /// it (the frame comes from the live ship, [`LiveFrame`]).
+    pub start: Option<f64>,
+    /// The accepted ship states of the last [`MOTION_WINDOW_S`] (time ascending, distinct
+    /// times): the live ship's mean motion. Absent in keyframes written before it existed.
+    #[serde(default)]
+    pub track: VecDeque<ShipSample>,
+    /// Ticks stepped since the (re)start.
+    pub ticks: u64,
+    /// Forecasts issued since the daemon started (the forecast's `seq`; kept on restart).
+    pub issued: u64,
+    /// The live verification ([`verify`]): scores, adaptive σ, the envelope's window. Kept on
+    /// restart but for the forecasts in flight. Absent in keyframes written before it existed.
+    #[serde(default)]
+    pub verify: Verification,
+}
+
+impl TickState {
+    /// A zero state for `settings`.
+    pub fn new(model: &Model, settings: &TickSettings) -> Result<Self, ModelError> {
+        let mut ensemble = EnsembleState::new(
+            &model.meta.spec,
+            settings.members,
+            settings.seed,
+            settings.mode(),
+        )?;
+        ensemble.rollout_masks = settings.rollout_masks;
+        Ok(Self {
+            ensemble,
+            start: None,
+            track: VecDeque::new(),
+            ticks: 0,
+            issued: 0,
+            verify: new_verification(model, settings),
+        })
+    }
+
+    /// Starts over (a new time line): zero LSTM state, fresh generators, the next tick is the
+    /// frame's origin and warms up again; the forecast numbering goes on, and so do the live
+    /// verification's scores and adaptive σ (the sea did not change with the time line), but
+    /// not its forecasts in flight.
+    pub fn restart(&mut self, model: &Model, settings: &TickSettings) -> Result<(), ModelError> {
+        let issued = self.issued;
+        let mut verify = std::mem::take(&mut self.verify);
+        *self = Self::new(model, settings)?;
+        self.issued = issued;
+        verify.forget_in_flight();
+        if verify.leads == self.verify.leads {
+            self.verify = verify;
+        }
+        Ok(())
+    }
+}
+
+/// A verification state for the model and settings (empty when verification is off).
+fn new_verification(model: &Model, settings: &TickSettings) -> Verification {
+    if !settings.verification.enabled {
+        return Verification::default();
+    }
+    let window = model
+        .meta
+        .envelope
+        .as_ref()
+        .map_or(shipcast_core::model::envelope::WINDOW_S, |e| e.window_s);
+    Verification::new(settings.horizon, model.dt(), window)
+}
+
+/// The mean heading and speed the envelope check uses: the live frame's, once the track spans
+/// the whole motion window (as the training envelope measured them); NaN (unknown) before.
+fn envelope_motion(track: &VecDeque<ShipSample>, live: &LiveFrame) -> (f64, f64) {
+    let span = match (track.front(), track.back()) {
+        (Some(a), Some(b)) => b.t - a.t,
+        _ => 0.0,
+    };
+    if live.measured && span >= MOTION_WINDOW_S - 1e-6 {
+        (live.mean_yaw, live.motion.u)
+    } else {
+        (f64::NAN, f64::NAN)
+    }
+}
+
+/// The tick's envelope check (full or caught up): the field's statistics, the ship's mean
+/// heading and speed, and the nowcast's standardised probe inputs `x`.
+fn check_envelope(
+    state: &mut TickState,
+    model: &Model,
+    vs: &VerifySettings,
+    inputs: &TickInputs<'_>,
+    live: &LiveFrame,
+    x: &[f32],
+) {
+    let field = shipcast_core::model::envelope::FieldStats::of(&inputs.field.field);
+    let (yaw, speed) = envelope_motion(&state.track, live);
+    let env = model.meta.envelope.as_ref();
+    let v = &mut state.verify;
+    v.check_envelope(vs, env, inputs.t, x, field.as_ref(), yaw, speed);
+}
+
+/// Where the live ship is and how it moves, from its recent track alone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiveFrame {
+    /// The pose at the tick's time (dead reckoned when the ship state is older).
+    pub pose: Pose,
+    /// The mean motion over the last [`MOTION_WINDOW_S`].
+    pub motion: Motion,
+    /// The mean heading at the tick's time (rad): the yaw without its wave-induced oscillation.
+    pub mean_yaw: f64,
+    /// The manoeuvre's phase on the estimated frame (s since its start) matched by the live
+    /// speed and yaw rate ([`MotionProfile::phase`]).
+    pub phase: f64,
+    /// The mean motion was measured (false: fewer than two ship states yet; the estimated
+    /// frame's initial motion stands in, during the warm-up).
+    pub measured: bool,
+}
+
+impl TickState {
+    /// Adds an accepted ship state to the track (a repeat of the last one is not added) and
+    /// drops what falls out of the window.
+    pub fn observe(&mut self, ship: &ShipSample) {
+        if self.track.back().is_none_or(|b| ship.t > b.t) {
+            self.track.push_back(*ship);
+        }
+        while self
+            .track
+            .front()
+            .is_some_and(|f| f.t < ship.t - MOTION_WINDOW_S - 1e-9)
+        {
+            self.track.pop_front();
+        }
+    }
+}
+
+/// The live frame at data time `t` from the ship's recent `track` and its latest state `ship`
+/// (`ship.t ≤ t`).
+pub fn live_frame(
+    model: &Model,
+    track: &VecDeque<ShipSample>,
+    ship: &ShipSample,
+    t: f64,
+) -> LiveFrame {
+    let window: Vec<(f64, Pose)> = track
+        .iter()
+        .filter(|s| s.t <= ship.t)
+        .map(|s| (s.t, s.pose))
+        .collect();
+    let (motion, mean_yaw, measured) = match frame::mean_motion(&window) {
+        Some((m, yaw)) => (m, yaw, true),
+        None => (model.profile.at(0.0), ship.pose.yaw, false),
+    };
+    let phase = if measured {
+        model.profile.phase(motion)
+    } else {
+        0.0
+    };
+    let tau = t - ship.t;
+    let (pose, mean_yaw) = if tau > 0.0 {
+        (
+            frame::advance(ship.pose, motion, tau),
+            mean_yaw + motion.r * tau,
+        )
+    } else {
+        (ship.pose, mean_yaw)
+    };
+    LiveFrame {
+        pose,
+        motion,
+        mean_yaw,
+        phase,
+        measured,
+    }
+}
+
+/// The frame at `t + h dt`, `h = 0..=horizon`, for the model's frame mode, from the live frame.
+pub fn frame_path(model: &Model, live: &LiveFrame, horizon: usize) -> Vec<Pose> {
+    let est = &model.meta.estimated_frame;
+    let dt = model.dt();
+    match model.meta.frame_mode {
+        FrameMode::Estimated => {
+            let t0 = frame::nearest_time(est, live.pose.x, live.pose.y);
+            (0..=horizon)
+                .map(|h| est.pose_at(t0 + h as f64 * dt))
+                .collect()
+        }
+        FrameMode::Actual | FrameMode::Anchored => {
+            let mut out = Vec::with_capacity(horizon + 1);
+            frame::mean_motion_path(
+                &model.profile,
+                live.phase,
+                live.pose,
+                live.mean_yaw,
+                live.motion,
+                dt,
+                horizon + 1,
+                &mut out,
+            );
+            out
+        }
+    }
+}
+
+/// Horizon steps inside `zone` for probes `layout` along the frame `path` (`path[h]` at data
+/// time `times[h]`, `h = 0..=H`): the largest `v ≤ H` such that at every step `h = 0..=v` (the
+/// nowcast included) every probe's earth position lies inside the zone at that step's time.
+/// 0 when the nowcast itself is outside. No zone (a received field): `H`.
+pub fn valid_steps(
+    zone: Option<&waves::Zone>,
+    layout: &probes::ProbeLayout,
+    path: &[Pose],
+    times: &[f64],
+) -> usize {
+    let horizon = path.len().min(times.len()).saturating_sub(1);
+    match zone {
+        None => horizon,
+        Some(zone) => valid_steps_upto(&mut zone.checker(), layout, path, times, horizon),
+    }
+}
+
+/// [`valid_steps`] through a zone checker (kept across the members' tracks of one tick: it
+/// remembers which sweep met the last probe), looking no further than `limit` steps: `min(limit,
+/// valid_steps(…))`, so the minimum over tracks checks each track only as far as the shortest
+/// so far.
+pub fn valid_steps_upto(
+    check: &mut waves::ZoneCheck<'_>,
+    layout: &probes::ProbeLayout,
+    path: &[Pose],
+    times: &[f64],
+    limit: usize,
+) -> usize {
+    let horizon = path.len().min(times.len()).saturating_sub(1).min(limit);
+    let mut inside = |pose: &Pose, t: f64| {
+        let (s, c) = pose.yaw.sin_cos();
+        layout
+            .offsets
+            .iter()
+            .all(|&o| check.contains(pose.x + o * c, pose.y + o * s, t))
+    };
+    match path
+        .iter()
+        .zip(times)
+        .take(horizon + 1)
+        .position(|(p, &t)| !inside(p, t))
+    {
+        None => horizon,
+        Some(0) => 0,
+        Some(first_out) => first_out - 1,
+    }
+}
+
+/// The standardised probe inputs `[step][probe]` along `path` at `times`.
+fn probe_inputs(
+    model: &Model,
+    field: &waves::WaveField,
+    path: &[Pose],
+    times: &[f64],
+) -> Result<Vec<f32>, ModelError> {
+    let raw = probes::elevations(field, &model.meta.probes, path, times)
+        .map_err(|e| ModelError::Input(format!("probes: {e}")))?;
+    Ok(model.meta.scaler_x.apply_f32(&raw))
+}
+
+/// Applies the model's σ calibration, if it has one, to `std` (`[step][dof]`, physical units)
+/// whose first step is lead `first_lead` (0: the nowcast, 1: the first step ahead).
+pub fn calibrate(model: &Model, first_lead: usize, std: &mut [f64]) {
+    let Some(c) = &model.meta.calibration else {
+        return;
+    };
+    for (i, row) in std.chunks_mut(FORECAST_DOFS).enumerate() {
+        for (d, v) in row.iter_mut().enumerate() {
+            *v *= c.scale(d, first_lead + i);
+        }
+    }
+}
+
+/// The forecast ahead (mean and published σ `[step][dof]`, steps `1..=H` with `H =
+/// path.len() − 1`) that the state left by [`step`] at data time `t` gives along another frame
+/// `path` (`path[0]`, the nowcast's frame, is not used): what the evaluation compares the
+/// daemon's frame with (the voyage's true future track, the frame of the daemon's start). The
+/// live state is not changed.
+pub fn ahead_on_path(
+    state: &TickState,
+    model: &Model,
+    field: &waves::WaveField,
+    t: f64,
+    path: &[Pose],
+) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
+    let h = path.len().saturating_sub(1);
+    if h == 0 {
+        return Ok((vec![], vec![]));
+    }
+    let times: Vec<f64> = (0..=h).map(|i| t + i as f64 * model.dt()).collect();
+    let x = probe_inputs(model, field, path, &times)?;
+    let k = model.meta.probes.len();
+    let ahead = ensemble::rollout(&state.ensemble, &model.prepared, &x[k..], h)?;
+    let (mean, mut std) = ensemble::to_physical(&ahead, &model.meta.scaler_y)?;
+    calibrate(model, 1, &mut std);
+    Ok((mean, std))
+}
+
+/// Whether the published σ of `model` is calibrated for the tick's `settings`: the model has
+/// a calibration block fitted for the same horizon frame and rollout masks. A block fitted
+/// for others is still applied (nearer than the raw MC-dropout σ) but the forecast says it is
+/// uncalibrated.
+pub fn sigma_calibrated(model: &Model, settings: &TickSettings) -> bool {
+    model.meta.calibration.as_ref().is_some_and(|c| {
+        HorizonFrame::of_calibration(c) == Some(settings.frame)
+            && masks_of_calibration(c) == Some(settings.rollout_masks)
+    })
+}
+
+/// The rollout masks a calibration block was fitted with (`calibration.masks`; blocks written
+/// before the choice existed say nothing and were fitted with masks per step).
+pub fn masks_of_calibration(c: &shipcast_core::model::dir::Calibration) -> Option<RolloutMasks> {
+    if c.masks.is_empty() {
+        return Some(RolloutMasks::PerStep);
+    }
+    RolloutMasks::parse(&c.masks).ok()
+}
+
+/// The members' physical trajectories from their standardised nowcast (`[members × o]`) and
+/// rollout (`[h × members × o]`) outputs, each member's deviation from the mean scaled by the
+/// model's calibration at that lead (the published σ's spread).
+fn member_trajectories(
+    model: &Model,
+    now_y: &[f32],
+    ahead_y: &[f32],
+    n: usize,
+    h: usize,
+    out: &mut Members,
+) {
+    let o = model.meta.spec.outputs;
+    let sc = &model.meta.scaler_y;
+    out.members = n;
+    out.samples = 1 + h.min(ahead_y.len() / (n * o).max(1));
+    out.y.clear();
+    out.y.extend(
+        now_y
+            .iter()
+            .chain(ahead_y)
+            .take(out.samples * n * o)
+            .enumerate()
+            .map(|(i, &v)| v as f64 * sc.std[i % o] + sc.mean[i % o]),
+    );
+    if let Some(c) = &model.meta.calibration {
+        shipcast_core::operability::spread_members(&mut out.y, n, out.samples, &|d, s| {
+            c.scale(d, s)
+        });
+    }
+}
+
+/// The live yaw rate (rad/s) from the last two ship states of the track (the mean motion's
+/// rate when there are fewer).
+fn live_yaw_rate(track: &VecDeque<ShipSample>, live: &LiveFrame) -> f64 {
+    let mut last = track.iter().rev();
+    match (last.next(), last.next()) {
+        (Some(b), Some(a)) if b.t > a.t => (b.pose.yaw - a.pose.yaw) / (b.t - a.t),
+        _ => live.motion.r,
+    }
+}
+
+/// Every member's trajectory of one tick in physical units with the published (calibrated)
+/// spread: `y` is `[samples × members × outputs]`, sample 0 the nowcast, sample `i` at lead
+/// `i · dt` (what [`shipcast_core::operability`] turns into point motions and exceedances).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Members {
+    pub members: usize,
+    pub samples: usize,
+    pub y: Vec<f64>,
+}
+
+/// Runs one tick: steps `state` and writes the forecast into `out` (every field set).
+pub fn step(
+    state: &mut TickState,
+    inputs: &TickInputs<'_>,
+    model: &Model,
+    settings: &TickSettings,
+    out: &mut Forecast,
+) -> Result<(), ModelError> {
+    step_with_members(state, inputs, model, settings, out, None)
+}
+
+/// Whether the horizon rolls forward in closed loop (each member's probes along its own
+/// predicted track) rather than along the mean-motion path.
+fn rolls_closed(model: &Model, settings: &TickSettings) -> bool {
+    settings.frame != HorizonFrame::MeanMotion
+        && model.meta.frame_mode != FrameMode::Estimated
+        && settings.horizon > 0
+}
+
+/// A tick overtaken by a later due one (the live daemon fell behind the data clock): the
+/// ensemble takes the nowcast input [`step`] would have given it, so that the LSTM's state
+/// misses no step, but no rollout runs and no forecast is written. Costs one ensemble step
+/// (about a hundredth of a tick), which is how a daemon that fell behind catches up.
+pub fn catch_up(
+    state: &mut TickState,
+    inputs: &TickInputs<'_>,
+    model: &Model,
+    settings: &TickSettings,
+) -> Result<(), ModelError> {
+    let t = inputs.t;
+    state.start.get_or_insert(t);
+    state.observe(inputs.ship);
+    let live = live_frame(model, &state.track, inputs.ship, t);
+    let pose = if rolls_closed(model, settings) {
+        live.pose
+    } else {
+        frame_path(model, &live, 0)[0]
+    };
+    let x = probe_inputs(model, &inputs.field.field, &[pose], &[t])?;
+    ensemble::step(&mut state.ensemble, &model.prepared, &x)?;
+    state.ticks += 1;
+    let vs = &settings.verification;
+    if vs.enabled {
+        check_envelope(state, model, vs, inputs, &live, &x);
+        let v = &mut state.verify;
+        if let Some(y) = &inputs.ship.y {
+            v.observe(vs, model.dt(), inputs.ship.t, y);
+        }
+    }
+    Ok(())
+}
+
+/// [`step`], and with `members` every member's trajectory ([`Members`]).
+pub fn step_with_members(
+    state: &mut TickState,
+    inputs: &TickInputs<'_>,
+    model: &Model,
+    settings: &TickSettings,
+    out: &mut Forecast,
+    members: Option<&mut Members>,
+) -> Result<(), ModelError> {
+    let t = inputs.t;
+    state.start.get_or_insert(t);
+    state.observe(inputs.ship);
+    let live = live_frame(model, &state.track, inputs.ship, t);
+    let h = settings.horizon;
+    let times: Vec<f64> = (0..=h).map(|i| t + i as f64 * model.dt()).collect();
+    let layout = &model.meta.probes;
+    let k = layout.len();
+    let field = &inputs.field.field;
+    let closed = rolls_closed(model, settings);
+    // The mean-motion path (the nowcast's frame, its first pose, in every mode).
+    let path = if closed {
+        vec![live.pose]
+    } else {
+        frame_path(model, &live, h)
+    };
+    let x = probe_inputs(model, field, &path, &times[..path.len()])?;
+
+    let y_now = ensemble::step(&mut state.ensemble, &model.prepared, &x[..k])?;
+    let o = model.meta.spec.outputs;
+    let mut now = Prediction {
+        steps: 1,
+        outputs: o,
+        mean: vec![0.0; o],
+        std: vec![0.0; o],
+    };
+    ensemble::summarise(&y_now, state.ensemble.members, &mut now.mean, &mut now.std);
+    let mut ahead_y = Vec::new();
+    let (ahead, tracks) = if h == 0 {
+        let none = Prediction {
+            steps: 0,
+            outputs: FORECAST_DOFS,
+            mean: vec![],
+            std: vec![],
+        };
+        (none, vec![path])
+    } else if closed {
+        let start = closed_loop::LiveStart {
+            pose: live.pose,
+            yaw_rate: live_yaw_rate(&state.track, &live),
+            t,
+        };
+        let own = closed_loop::rollout(
+            &state.ensemble,
+            model,
+            field,
+            start,
+            h,
+            &y_now,
+            settings.frame,
+        )?;
+        ahead_y = own.members_y;
+        (own.prediction, own.tracks)
+    } else if members.is_some() {
+        let xs = &x[k..];
+        let mut feed = |s: usize, _: &[f32], xi: &mut [f32]| {
+            xi.copy_from_slice(&xs[s * k..(s + 1) * k]);
+            Ok(())
+        };
+        let own = ensemble::rollout_closed(&state.ensemble, &model.prepared, h, false, &mut feed)?;
+        ahead_y = own.y;
+        (own.summary, vec![path])
+    } else {
+        let ahead = ensemble::rollout(&state.ensemble, &model.prepared, &x[k..], h)?;
+        (ahead, vec![path])
+    };
+    if let Some(m) = members {
+        member_trajectories(model, &y_now, &ahead_y, state.ensemble.members, h, m);
+    }
+    state.ticks += 1;
+    state.issued += 1;
+    let scaler = &model.meta.scaler_y;
+    let (now_mean, mut now_std) = ensemble::to_physical(&now, scaler)?;
+    let (mean, mut std) = ensemble::to_physical(&ahead, scaler)?;
+    calibrate(model, 0, &mut now_std);
+    calibrate(model, 1, &mut std);
+    let vs = &settings.verification;
+    let verdict = if vs.enabled {
+        let caps = super::output::sigma_caps(model.meta.outputs);
+        state.verify.apply_scale(vs, &caps, &mut now_std, &mut std);
+        check_envelope(state, model, vs, inputs, &live, &x[..k]);
+        let v = &mut state.verify;
+        if state.ticks > settings.warmup_ticks {
+            v.keep(vs, t, &now_mean, &now_std, &mean, &std);
+        }
+        if let Some(y) = &inputs.ship.y {
+            v.observe(vs, model.dt(), inputs.ship.t, y);
+        }
+        v.verdict(vs, &verify::var_floor(&model.meta.scaler_y.std))
+    } else {
+        verify::Verdict::default()
+    };
+
+    let mut q = 0;
+    if verdict.outside_envelope {
+        q |= quality::OUTSIDE_ENVELOPE;
+    }
+    if verdict.skill_low {
+        q |= quality::LIVE_SKILL_LOW;
+    }
+    if verdict.sigma_adapted {
+        q |= quality::SIGMA_ADAPTED;
+    }
+    if !sigma_calibrated(model, settings) {
+        q |= quality::UNCALIBRATED_SIGMA;
+    }
+    if state.ticks <= settings.warmup_ticks {
+        q |= quality::WARMING_UP;
+    }
+    if t - inputs.ship.t > settings.ship_state_max_age {
+        q |= quality::STALE_SHIP_STATE;
+    }
+    if settings.wave_field_max_age > 0.0 && t - inputs.field.t > settings.wave_field_max_age {
+        q |= quality::STALE_WAVE_FIELD;
+    }
+    if inputs.degraded {
+        q |= quality::DEGRADED;
+    }
+    // Every member's probes inside the zone (the closed loop: along every track).
+    let valid = match &inputs.field.zone {
+        None => tracks
+            .iter()
+            .map(|p| valid_steps(None, layout, p, &times))
+            .min()
+            .unwrap_or(0),
+        Some(zone) => {
+            let mut check = zone.checker();
+            tracks.iter().fold(usize::MAX, |limit, p| {
+                valid_steps_upto(&mut check, layout, p, &times, limit)
+            })
+        }
+    };
+    let valid = if tracks.is_empty() { 0 } else { valid };
+    if valid < h {
+        q |= quality::OUTSIDE_PREDICTION_ZONE;
+    }
+    *out = Forecast {
+        version: FORECAST_VERSION,
+        quality: q,
+        seq: state.issued - 1,
+        t,
+        dt: model.dt(),
+        horizon: h as u32,
+        members: settings.members as u32,
+        outputs: model.outputs_code(),
+        warmup_remaining: settings.warmup_ticks.saturating_sub(state.ticks) as u32,
+        valid_steps: valid as u32,
+        reserved: 0,
+        model_id: model.id,
+        ..*out
+    };
+    for d in 0..FORECAST_DOFS {
+        out.nowcast_mean[d] = now_mean[d];
+        out.nowcast_std[d] = now_std[d];
+        for s in 0..MAX_HORIZON {
+            let (m, sd) = if s < h {
+                (mean[s * FORECAST_DOFS + d], std[s * FORECAST_DOFS + d])
+            } else {
+                (0.0, 0.0)
+            };
+            out.mean[d][s] = m;
+            out.std[d][s] = sd;
+        }
+    }
+    Ok(())
+}
+
+pub mod closed_loop;
+mod synthetic;
+pub use synthetic::synthetic_model;
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,53 @@
+//! A model of the paper's size with random weights on a straight 20 kn frame: what the
+//! benchmarks time and the tick's tests run (the figures and the checks do not depend on the
+//! weights).
+
+use super::Model;
+use shipcast_core::features::{Outputs, Scaler};
+use shipcast_core::frame::{FrameMode, Pose, Track};
+use shipcast_core::model::dir::{FORMAT_VERSION, ModelFiles, ModelMeta};
+use shipcast_core::model::{ModelError, Spec, Weights};
+use shipcast_core::probes::ProbeLayout;
+use shipcast_core::waves::Depth;
+
+/// A model of the paper's size with random weights, for benchmarks.
+pub fn synthetic_model(probes: usize) -> Result<Model, ModelError> {
+    let spec = Spec::paper(probes);
+    let weights = Weights::init(&spec, 1)?;
+    let layout = ProbeLayout::paper(probes, 15.0, Depth::Deep)
+        .map_err(|e| ModelError::Input(e.to_string()))?;
+    let poses = (0..721)
+        .map(|i| Pose {
+            x: 10.29 * 0.5 * i as f64,
+            y: 0.0,
+            yaw: 0.0,
+        })
+        .collect();
+    let estimated_frame = Track::new(0.5, poses).map_err(|e| ModelError::Input(e.to_string()))?;
+    let outputs = Outputs::CourseKeeping;
+    let meta = ModelMeta {
+        format_version: FORMAT_VERSION,
+        architecture: Default::default(),
+        spec,
+        outputs,
+        dof_names: outputs.names().iter().map(|s| s.to_string()).collect(),
+        dof_units: outputs.units().iter().map(|s| s.to_string()).collect(),
+        probes: layout,
+        frame_mode: FrameMode::Anchored,
+        estimated_frame,
+        scaler_x: Scaler {
+            mean: vec![0.0; probes],
+            std: vec![1.0; probes],
+        },
+        scaler_y: Scaler {
+            mean: vec![0.0; 6],
+            std: vec![1.0; 6],
+        },
+        scenario: "bench".into(),
+        training_voyages_hash: String::new(),
+        training: serde_json::Value::Null,
+        calibration: None,
+        envelope: None,
+    };
+    Ok(Model::from_files(&ModelFiles { meta, weights }, [0; 16]))
+}
