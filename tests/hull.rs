@@ -1,8 +1,14 @@
 //! The DTMB 5415 section table against its mesh and published figures, a box barge against
 //! closed forms, and the reference equilibrium of the paper's mass properties.
 //!
-//! `SHIPCAST_BLESS_HULL=1 cargo test --test hull committed_table` rewrites
-//! `config/hulls/dtmb5415.toml` from the mesh (the same library call as
+//! Two tests read the mesh itself, which does not travel with the project (it is the
+//! navaltoolbox project's test data, AGPL-3.0: the project commits only the section table made
+//! from it). They are ignored unless asked for: `scripts/test` runs them with
+//! `cargo test --test hull -- --ignored` when `SHIPCAST_HULL_MESH` names the mesh (or it lies
+//! at `../shared/data/hulls/dtmb5415.stl`, as on CI), and says so when it does not.
+//!
+//! `SHIPCAST_BLESS_HULL=1 SHIPCAST_HULL_MESH=… cargo test --test hull committed_table -- --ignored`
+//! rewrites `config/hulls/dtmb5415.toml` from the mesh (the same library call as
 //! `shipcast hull import ../shared/data/hulls/dtmb5415.stl --out config/hulls/dtmb5415.toml`).
 
 use std::path::{Path, PathBuf};
@@ -11,10 +17,24 @@ use shipcast::vessel::hull::{Hull, HullTable, ImportOptions, import_stl, read_st
 use shipcast::vessel::hydrostatics::{equilibrium, hydrostatics, vcg_for_gm};
 
 const TABLE: &str = "config/hulls/dtmb5415.toml";
+/// Where the mesh came from, as the table's header records it.
 const MESH: &str = "../shared/data/hulls/dtmb5415.stl";
 
 fn crate_path(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+/// The mesh: `SHIPCAST_HULL_MESH`, else [`MESH`] beside the checkout.
+fn mesh_path() -> PathBuf {
+    let path = std::env::var_os("SHIPCAST_HULL_MESH")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| crate_path(MESH));
+    assert!(
+        path.exists(),
+        "{} is missing: set SHIPCAST_HULL_MESH to the DTMB 5415 mesh (dtmb5415.stl)",
+        path.display()
+    );
+    path
 }
 
 fn dtmb5415() -> Hull {
@@ -28,13 +48,9 @@ fn rel_err(value: f64, reference: f64) -> f64 {
 /// The committed table is exactly what the importer makes of the mesh today (values to the
 /// table's 0.1 mm precision, plus the header with the mesh's SHA-256), so it cannot drift.
 #[test]
+#[ignore = "needs the DTMB 5415 mesh (SHIPCAST_HULL_MESH; scripts/test runs it when given)"]
 fn committed_table_is_what_the_importer_produces() {
-    let mesh = crate_path(MESH);
-    assert!(
-        mesh.exists(),
-        "{} is missing: CI keeps ../shared beside the project",
-        mesh.display()
-    );
+    let mesh = mesh_path();
     let fresh = import_stl(&mesh, MESH, TABLE, &ImportOptions::default()).expect("import");
     if std::env::var_os("SHIPCAST_BLESS_HULL").is_some() {
         fresh.write(&crate_path(TABLE)).expect("write table");
@@ -76,8 +92,9 @@ fn mesh_is_symmetric() {
 /// theorem, `Mesh::submerged`) and the table's midpoint-rule integrals. The sections are the
 /// sliced mesh itself (vertex heights), so only the quadrature along x differs.
 #[test]
+#[ignore = "needs the DTMB 5415 mesh (SHIPCAST_HULL_MESH; scripts/test runs it when given)"]
 fn table_matches_the_mesh() {
-    let mesh = read_stl(&crate_path(MESH)).expect("mesh");
+    let mesh = read_stl(&mesh_path()).expect("mesh");
     let hull = dtmb5415();
     let m = mesh.submerged(6.15);
     let h = hydrostatics(&hull, 6.15, 0.0).expect("hydrostatics");
