@@ -49,7 +49,7 @@ pub struct DemoArgs {
     pub record_dir: PathBuf,
     /// iceoryx2 service prefix (`shipcast watch` in another terminal sees the demo's forecasts
     /// with the default).
-    #[arg(long, default_value = "shipcast/")]
+    #[arg(long, default_value = crate::msg::service::DEFAULT_PREFIX)]
     pub prefix: String,
     /// Also serve the live view for Foxglove on this port (ws://127.0.0.1:PORT; the layout is
     /// deploy/foxglove-layout.json).
@@ -193,8 +193,8 @@ pub fn demo(a: DemoArgs) -> Result<()> {
     let mut serve_args: Vec<String> = vec!["serve".into(), "--prefix".into(), a.prefix.clone()];
     serve_args.extend(["--record-dir".into(), a.record_dir.display().to_string()]);
     let mut daemon = a.daemon.clone();
-    if daemon.model.is_none() && daemon.config.is_none() && name.starts_with("turning") {
-        daemon.model = Some(PathBuf::from("config/models/turning-circle"));
+    if daemon.model.is_none() && daemon.config.is_none() {
+        daemon.model = Some(crate::daemon::config::bundled_model(&name));
     }
     serve_args.extend(daemon.to_args());
     if let Some(port) = a.foxglove {

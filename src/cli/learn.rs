@@ -109,15 +109,16 @@ pub struct EvaluateArgs {
 /// The tick settings of `evaluate --horizon` and `calibrate` (the daemon's defaults).
 #[derive(Debug, Args)]
 pub struct HorizonArgs {
-    /// Horizon H (steps of the model's dt).
-    #[arg(long, default_value_t = 120)]
-    pub horizon_steps: usize,
-    /// Data time not scored at each voyage's start, also the tick's warm-up (s).
-    #[arg(long, default_value_t = 90.0)]
-    pub warmup_s: f64,
-    /// Score every this many ticks (the ticks between still step the LSTM).
-    #[arg(long, default_value_t = 4)]
-    pub score_every: usize,
+    /// Horizon H (steps of the model's dt) [default: the daemon's `[ensemble] horizon`, 120].
+    #[arg(long)]
+    pub horizon_steps: Option<usize>,
+    /// Data time not scored at each voyage's start, also the tick's warm-up (s) [default: the
+    /// daemon's `[ensemble] warmup_s`, 90].
+    #[arg(long)]
+    pub warmup_s: Option<f64>,
+    /// Score every this many ticks (the ticks between still step the LSTM) [default: 4].
+    #[arg(long)]
+    pub score_every: Option<usize>,
     /// Skip the true-track and start-anchored frames (two rollouts less per scored tick).
     #[arg(long)]
     pub no_baselines: bool,
@@ -156,10 +157,10 @@ impl HorizonArgs {
         };
         Ok(crate::horizon::RunConfig {
             members: members.unwrap_or(d.members),
-            horizon: self.horizon_steps,
+            horizon: self.horizon_steps.unwrap_or(d.horizon),
             seed: seed.unwrap_or(d.seed),
-            warmup_s: self.warmup_s,
-            score_every: self.score_every,
+            warmup_s: self.warmup_s.unwrap_or(d.warmup_s),
+            score_every: self.score_every.unwrap_or(d.score_every),
             baselines: !self.no_baselines,
             frame,
             rollout_masks,
@@ -391,7 +392,9 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
     use crate::workflow::{EnsembleConfig, baseline_predictions, dofs, predict_voyages};
     if a.operability {
         let cfg = a.run.config(a.members, a.seed)?;
-        let horizon_s = cfg.horizon as f64 * 0.5;
+        // The operations' windows are in seconds of the model's own dt.
+        let dt = crate::model::dir::load(&a.model)?.meta.estimated_frame.dt;
+        let horizon_s = cfg.horizon as f64 * dt;
         let config = match &a.operations {
             Some(p) => {
                 let text = std::fs::read_to_string(p)
@@ -431,9 +434,10 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
     }
     let model = crate::model::dir::load(&a.model)?;
     let voyages = crate::train::dataset::load_voyages(&[&voyages_dir])?;
+    let d = EnsembleConfig::default();
     let ensemble = EnsembleConfig {
-        members: a.members.unwrap_or(32),
-        seed: a.seed.unwrap_or(1),
+        members: a.members.unwrap_or(d.members),
+        seed: a.seed.unwrap_or(d.seed),
     };
     let started = Instant::now();
     let preds = predict_voyages(&model, &voyages, &ensemble)?;
@@ -451,13 +455,17 @@ pub fn evaluate(a: EvaluateArgs) -> Result<()> {
     };
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     // The paper's L2 over the whole voyage, and beside it the L2 once the daemon's warm-up
-    // (`--warmup-s`, 90 s by default) is over.
+    // (`--warmup-s`, the daemon's by default) is over.
     let report = crate::eval::evaluate_with_warmup(
         &preds,
         &dofs(&model.meta),
         baseline.as_deref(),
         &a.out,
-        Some(a.run.warmup_s),
+        Some(
+            a.run
+                .warmup_s
+                .unwrap_or(crate::horizon::RunConfig::daemon_defaults().warmup_s),
+        ),
     )?;
     if let Some(svg) = crate::eval::report::loss_curve(&model.meta.training) {
         let p = a.out.join("loss.svg");

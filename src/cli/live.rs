@@ -96,7 +96,7 @@ pub struct ReplayArgs {
     #[arg(long, default_value_t = 0.0)]
     pub from: f64,
     /// iceoryx2 service prefix (as the daemon's [services] prefix).
-    #[arg(long, default_value = "shipcast/")]
+    #[arg(long, default_value = crate::msg::service::DEFAULT_PREFIX)]
     pub prefix: String,
     /// Wait this long (s) for the daemon to subscribe before publishing.
     #[arg(long, default_value_t = 10.0)]
@@ -123,7 +123,7 @@ pub struct WatchArgs {
     #[arg(long, default_value_t = 30.0)]
     pub timeout: f64,
     /// iceoryx2 service prefix (as the daemon's [services] prefix).
-    #[arg(long, default_value = "shipcast/")]
+    #[arg(long, default_value = crate::msg::service::DEFAULT_PREFIX)]
     pub prefix: String,
     /// Print each forecast as one JSON line (the /forecast schema) instead of a summary.
     #[arg(long)]
@@ -275,20 +275,19 @@ pub fn bench_tick(
 ) -> Result<()> {
     for v in warmup_voyages {
         let data = crate::train::dataset::load_voyage(v)?;
-        let dir = match data.scenario.as_deref() {
-            Some("turning-circle") => "config/models/turning-circle",
-            _ => "config/models/course-keeping",
-        };
-        let model = crate::model::dir::load(std::path::Path::new(dir))?;
+        let dir = crate::daemon::config::bundled_model(data.scenario.as_deref().unwrap_or(""));
+        let model = crate::model::dir::load(&dir)?;
+        let dt = model.meta.estimated_frame.dt;
         for start in [40, 120, 240] {
             let n = crate::bench::warmup_ticks(&model, &data, start, 0.01)?;
             println!(
-                "warm-up of {dir} on {} from t = {} s: {}",
+                "warm-up of {} on {} from t = {} s: {}",
+                dir.display(),
                 v.display(),
-                start as f64 * 0.5,
+                start as f64 * dt,
                 n.map_or_else(
                     || "never within 1 % of σ".to_owned(),
-                    |n| format!("{n} ticks ({} s) to within 1 % of σ", n as f64 * 0.5)
+                    |n| format!("{n} ticks ({} s) to within 1 % of σ", n as f64 * dt)
                 )
             );
         }

@@ -198,7 +198,7 @@ pub enum Command {
         #[arg(long, default_value = "config/scenarios/course-keeping-sensor.toml")]
         scenario: PathBuf,
         /// With --forecast-skill: the model directory.
-        #[arg(long, default_value = "config/models/course-keeping")]
+        #[arg(long, default_value = crate::daemon::config::BUNDLED_COURSE_KEEPING)]
         model: PathBuf,
         /// With --forecast-skill: the wave source scored beside the true field. `sensor`: the
         /// scenario's point sensor (docs/reconstruction-skill.md). `radar`: a wave radar (the

@@ -75,9 +75,26 @@ pub struct ModelSection {
 impl Default for ModelSection {
     fn default() -> Self {
         Self {
-            dir: PathBuf::from("config/models/course-keeping"),
+            dir: PathBuf::from(BUNDLED_COURSE_KEEPING),
         }
     }
+}
+
+/// The bundled course-keeping model (relative to the checkout or the install's working
+/// directory): the daemon's default.
+pub const BUNDLED_COURSE_KEEPING: &str = "config/models/course-keeping";
+/// The bundled turning-circle model.
+pub const BUNDLED_TURNING_CIRCLE: &str = "config/models/turning-circle";
+
+/// The bundled model that goes with a scenario (or a voyage's scenario name): the
+/// turning-circle model for a turning scenario (`turning-circle`, `turning-circle-radar`, …),
+/// the course-keeping model for every other.
+pub fn bundled_model(scenario: &str) -> PathBuf {
+    PathBuf::from(if scenario.starts_with("turning") {
+        BUNDLED_TURNING_CIRCLE
+    } else {
+        BUNDLED_COURSE_KEEPING
+    })
 }
 
 /// `[ensemble]`
@@ -196,7 +213,7 @@ pub struct ServicesSection {
 impl Default for ServicesSection {
     fn default() -> Self {
         Self {
-            prefix: "shipcast/".to_owned(),
+            prefix: shipcast_msg::service::DEFAULT_PREFIX.to_owned(),
             node_name: "shipcast-serve".to_owned(),
         }
     }

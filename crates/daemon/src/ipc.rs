@@ -4,7 +4,8 @@
 //! Each stream is a publish-subscribe service carrying its payload from [`shipcast_msg`] plus an
 //! event service of the same name that publishers notify after each send, so subscribers sleep
 //! in a `WaitSet` until data arrives (no polling). Settings, identical for every process
-//! (iceoryx2 refuses to open a service with other settings): history 1 (a late joiner gets the
+//! (iceoryx2 refuses to open a service with other settings; they are the messages' own,
+//! `shipcast_msg::service`): history 1 (a late joiner gets the
 //! latest wave field, forecast, status), subscriber buffer [`SUBSCRIBER_BUFFER`],
 //! [`MAX_PUBLISHERS`] publishers, [`MAX_SUBSCRIBERS`] subscribers, [`MAX_NODES`] nodes. Input
 //! streams (`ship_state`, `wave_field`, `wave_record`, `wave_scan`) do not overflow (a full subscriber buffer drops the new
@@ -25,17 +26,10 @@ use iceoryx2::prelude::*;
 /// The iceoryx2 service flavour: inter-process, shared memory.
 pub type Svc = ipc::Service;
 
-/// Samples kept for late joiners.
-pub const HISTORY: usize = 1;
-/// Samples a subscriber buffers before the publisher waits (inputs) or overwrites (outputs).
-pub const SUBSCRIBER_BUFFER: usize = 16;
-/// Publishers per service (a restarted publisher needs a free slot until the dead one is
-/// cleaned up).
-pub const MAX_PUBLISHERS: usize = 4;
-/// Subscribers per service.
-pub const MAX_SUBSCRIBERS: usize = 16;
-/// Nodes per service.
-pub const MAX_NODES: usize = 32;
+pub use shipcast_msg::service::{
+    DEFAULT_PREFIX, Direction, HISTORY, MAX_NODES, MAX_PUBLISHERS, MAX_SUBSCRIBERS, Names,
+    SUBSCRIBER_BUFFER,
+};
 
 /// An iceoryx2 operation failed.
 #[derive(Debug, thiserror::Error)]
@@ -51,51 +45,6 @@ fn fail(what: impl Into<String>) -> impl FnOnce(&dyn Debug) -> IpcError {
         what,
         detail: format!("{e:?}"),
     }
-}
-
-/// The service names under a prefix (default `shipcast/`).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Names {
-    pub prefix: String,
-}
-
-impl Names {
-    pub fn new(prefix: &str) -> Self {
-        Self {
-            prefix: prefix.to_owned(),
-        }
-    }
-    pub fn ship_state(&self) -> String {
-        format!("{}ship_state", self.prefix)
-    }
-    pub fn wave_field(&self) -> String {
-        format!("{}wave_field", self.prefix)
-    }
-    /// A wave sensor's elevation samples (input of `[reconstruction]`).
-    pub fn wave_record(&self) -> String {
-        format!("{}wave_record", self.prefix)
-    }
-    /// A wave radar's scan sectors (input of `[reconstruction] source = "radar"`).
-    pub fn wave_scan(&self) -> String {
-        format!("{}wave_scan", self.prefix)
-    }
-    pub fn forecast(&self) -> String {
-        format!("{}forecast", self.prefix)
-    }
-    pub fn status(&self) -> String {
-        format!("{}status", self.prefix)
-    }
-    /// The operability answers to every forecast.
-    pub fn operability(&self) -> String {
-        format!("{}operability", self.prefix)
-    }
-}
-
-/// Whether a stream is a daemon input (no overflow) or output (overwrite the oldest).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Direction {
-    Input,
-    Output,
 }
 
 /// Creates this process's iceoryx2 node. `IOX2_LOG_LEVEL` is set to `Error` unless the
@@ -140,7 +89,7 @@ pub fn stream<T: Debug + ZeroCopySend + 'static>(
         .max_publishers(MAX_PUBLISHERS)
         .max_subscribers(MAX_SUBSCRIBERS)
         .max_nodes(MAX_NODES)
-        .enable_safe_overflow(direction == Direction::Output)
+        .enable_safe_overflow(direction.safe_overflow())
         .open_or_create()
         .map_err(|e| fail(format!("opening service {name:?}"))(&e))?;
     let event = node

@@ -20,11 +20,13 @@
 //!
 //! One file per message type: [`ship_state`], [`wave_field`], [`wave_record`], [`wave_scan`]
 //! (a wave radar's scan, by sector of a rotation), [`forecast`], [`operability`];
-//! [`check`] holds the errors and the field checks they share.
+//! [`check`] holds the errors and the field checks they share; [`service`] the iceoryx2 service
+//! names and the settings every process opens them with.
 
 mod check;
 mod forecast;
 mod operability;
+pub mod service;
 mod ship_state;
 mod wave_field;
 mod wave_record;

@@ -5,8 +5,8 @@
 use std::f64::consts::TAU;
 
 use nalgebra::{DMatrix, DVector};
-use rustfft::num_complex::Complex64;
 use rustfft::FftPlanner;
+use rustfft::num_complex::Complex64;
 
 use super::*;
 
