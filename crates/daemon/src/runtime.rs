@@ -198,14 +198,31 @@ pub fn serve(
         .map_err(|_| anyhow::anyhow!("the iceoryx2 thread panicked"))?
 }
 
+/// With `[reconstruction]` on, the σ calibration fitted for its source, where the model has
+/// one (`calibration_by_source`); otherwise the received field's, said once.
+fn use_source_calibration(model: &mut Model, config: &ServeConfig) {
+    if !config.reconstruction.enabled {
+        return;
+    }
+    let source = config.reconstruction.source.as_str();
+    if model.meta.use_calibration_of(Some(source)) {
+        tracing::info!("σ calibration: the one fitted with the {source} as the wave source");
+    } else if model.meta.calibration.is_some() {
+        tracing::warn!(
+            "the model has no σ calibration for the {source} source (shipcast calibrate --source {source}): the received field's is used, and the adaptive σ has to correct it"
+        );
+    }
+}
+
 fn run(
     config: ServeConfig,
     config_text: String,
     limits: RunLimits,
 ) -> anyhow::Result<ServeSummary> {
     catch_sighup();
-    let model = Model::load(&config.model.dir)
+    let mut model = Model::load(&config.model.dir)
         .with_context(|| format!("model.dir = {}", config.model.dir.display()))?;
+    use_source_calibration(&mut model, &config);
     let settings = config.tick_settings(model.dt());
     if let Err((key, reason)) = settings.check(&model) {
         bail!("ensemble.{key}: {reason}");
@@ -226,107 +243,13 @@ fn run(
     } else {
         None
     };
-    let answers = if config.operability.enabled {
-        let ops = config.operability_config();
-        let horizon_s = settings.horizon as f64 * dt;
-        for (name, op) in &ops.operations {
-            if op.window_s > horizon_s {
-                tracing::warn!(
-                    "operations.{name}.window_s = {} s is longer than the forecast horizon ({horizon_s} s): it is never go",
-                    op.window_s
-                );
-            }
-        }
-        let step = OperabilityStep::new(ops, dt).map_err(|e| anyhow::anyhow!("{e}"))?;
-        let out = ipc::stream(&node, &names.operability(), Direction::Output)?.sender()?;
-        (!step.config.operations.is_empty()).then(|| Answers {
-            step,
-            members: Members::default(),
-            out,
-        })
-    } else {
-        None
-    };
+    let answers = start_answers(&config, &settings, dt, &node, &names)?;
     let forecast_out = ipc::stream(&node, &names.forecast(), Direction::Output)?.sender()?;
     let status_out = ipc::stream(&node, &names.status(), Direction::Output)?.sender()?;
-    let recorder = if config.recording.enabled {
-        let r = &config.recording;
-        Recorder::start(RecorderConfig {
-            dir: r.dir.clone(),
-            prefix: r.prefix.clone(),
-            flush_interval: seconds("recording.flush_interval_s", r.flush_interval_s)?,
-            rotate_bytes: (r.rotate_mb * 1e6) as u64,
-            rotate_s: r.rotate_s,
-            keep_bytes: (r.keep_mb * 1e6) as u64,
-            queue: r.queue,
-            block_when_full: config.clock.mode == ClockMode::Lockstep,
-            metadata: recorder::recording_metadata(
-                &config_text,
-                &config.model.dir,
-                &model.id_hex(),
-            ),
-        })
-        .with_context(|| format!("recording.dir = {}", r.dir.display()))?
-    } else {
-        Recorder::off()
-    };
-    let keyframes = if config.keyframe.enabled {
-        let path = keyframe::path_of(&config);
-        Keyframes::start(
-            path.clone(),
-            seconds("keyframe.interval_s", config.keyframe.interval_s)?,
-            config.keyframe.max_age_s,
-            &model,
-            &settings,
-        )
-        .with_context(|| format!("keyframe.path = {}", path.display()))?
-    } else {
-        Keyframes::off()
-    };
-    let live = if config.foxglove.enabled {
-        let view = LiveView::start(&config.foxglove, &names.prefix)?;
-        tracing::info!(
-            "foxglove live view on ws://{}:{}",
-            config.foxglove.host,
-            view.port()
-        );
-        Some(view)
-    } else {
-        None
-    };
-    tracing::info!(
-        model = %config.model.dir.display(),
-        id = %model.id_hex(),
-        outputs = ?model.meta.outputs,
-        frame = model.meta.frame_mode.as_str(),
-        members = settings.members,
-        horizon = settings.horizon,
-        clock = ?config.clock.mode,
-        reconstruction = config.reconstruction.enabled,
-        "shipcast serve: listening on {}ship_state, {}wave_field, {}wave_record and {}wave_scan",
-        names.prefix,
-        names.prefix,
-        names.prefix,
-        names.prefix
-    );
-    if settings.verification.enabled {
-        match &model.meta.envelope {
-            Some(e) => tracing::info!(
-                voyages = e.voyages,
-                windows = e.windows,
-                "live verification on: forecasts scored as they come true, adaptive σ {}, the training envelope checked",
-                if settings.verification.adapt {
-                    "on"
-                } else {
-                    "off"
-                }
-            ),
-            None => tracing::warn!(
-                "model.dir = {}: the model has no training envelope (model.json `envelope`; `shipcast envelope` measures one on its training voyages): outside_envelope is never set, the live verification and adaptive σ run",
-                config.model.dir.display()
-            ),
-        }
-    }
+    let recorder = start_recorder(&config, &config_text, &model)?;
+    let keyframes = start_keyframes(&config, &model, &settings)?;
+    let live = start_live(&config, &names)?;
+    log_start(&config, &model, &settings, &names);
     let waitset = WaitSetBuilder::new()
         .create::<Svc>()
         .map_err(|e| anyhow::anyhow!("iceoryx2: creating the WaitSet: {e:?}"))?;
@@ -420,6 +343,145 @@ fn run(
             CallbackProgression::Continue
         }
     });
+    stop(d, result)
+}
+
+/// The operability answers' step and output, when `[operability]` is on and names an
+/// operation (a window longer than the horizon is said: it is never go).
+fn start_answers(
+    config: &ServeConfig,
+    settings: &TickSettings,
+    dt: f64,
+    node: &Node<Svc>,
+    names: &Names,
+) -> anyhow::Result<Option<Answers>> {
+    Ok(if config.operability.enabled {
+        let ops = config.operability_config();
+        let horizon_s = settings.horizon as f64 * dt;
+        for (name, op) in &ops.operations {
+            if op.window_s > horizon_s {
+                tracing::warn!(
+                    "operations.{name}.window_s = {} s is longer than the forecast horizon ({horizon_s} s): it is never go",
+                    op.window_s
+                );
+            }
+        }
+        let step = OperabilityStep::new(ops, dt).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let out = ipc::stream(node, &names.operability(), Direction::Output)?.sender()?;
+        (!step.config.operations.is_empty()).then(|| Answers {
+            step,
+            members: Members::default(),
+            out,
+        })
+    } else {
+        None
+    })
+}
+
+/// The recorder thread, or none when `[recording]` is off.
+fn start_recorder(
+    config: &ServeConfig,
+    config_text: &str,
+    model: &Model,
+) -> anyhow::Result<Recorder> {
+    Ok(if config.recording.enabled {
+        let r = &config.recording;
+        Recorder::start(RecorderConfig {
+            dir: r.dir.clone(),
+            prefix: r.prefix.clone(),
+            flush_interval: seconds("recording.flush_interval_s", r.flush_interval_s)?,
+            rotate_bytes: (r.rotate_mb * 1e6) as u64,
+            rotate_s: r.rotate_s,
+            keep_bytes: (r.keep_mb * 1e6) as u64,
+            queue: r.queue,
+            block_when_full: config.clock.mode == ClockMode::Lockstep,
+            metadata: recorder::recording_metadata(config_text, &config.model.dir, &model.id_hex()),
+        })
+        .with_context(|| format!("recording.dir = {}", r.dir.display()))?
+    } else {
+        Recorder::off()
+    })
+}
+
+/// The keyframe writer (warm restart), or none when `[keyframe]` is off.
+fn start_keyframes(
+    config: &ServeConfig,
+    model: &Model,
+    settings: &TickSettings,
+) -> anyhow::Result<Keyframes> {
+    Ok(if config.keyframe.enabled {
+        let path = keyframe::path_of(config);
+        Keyframes::start(
+            path.clone(),
+            seconds("keyframe.interval_s", config.keyframe.interval_s)?,
+            config.keyframe.max_age_s,
+            model,
+            settings,
+        )
+        .with_context(|| format!("keyframe.path = {}", path.display()))?
+    } else {
+        Keyframes::off()
+    })
+}
+
+/// The Foxglove live view, when `[foxglove]` is on.
+fn start_live(config: &ServeConfig, names: &Names) -> anyhow::Result<Option<LiveView>> {
+    Ok(if config.foxglove.enabled {
+        let view = LiveView::start(&config.foxglove, &names.prefix)?;
+        tracing::info!(
+            "foxglove live view on ws://{}:{}",
+            config.foxglove.host,
+            view.port()
+        );
+        Some(view)
+    } else {
+        None
+    })
+}
+
+/// The start's log: what listens where, with which model, and what the verification can do.
+fn log_start(config: &ServeConfig, model: &Model, settings: &TickSettings, names: &Names) {
+    tracing::info!(
+        model = %config.model.dir.display(),
+        id = %model.id_hex(),
+        outputs = ?model.meta.outputs,
+        frame = model.meta.frame_mode.as_str(),
+        members = settings.members,
+        horizon = settings.horizon,
+        clock = ?config.clock.mode,
+        reconstruction = config.reconstruction.enabled,
+        "shipcast serve: listening on {}ship_state, {}wave_field, {}wave_record and {}wave_scan",
+        names.prefix,
+        names.prefix,
+        names.prefix,
+        names.prefix
+    );
+    if settings.verification.enabled {
+        match &model.meta.envelope {
+            Some(e) => tracing::info!(
+                voyages = e.voyages,
+                windows = e.windows,
+                "live verification on: forecasts scored as they come true, adaptive σ {}, the training envelope checked",
+                if settings.verification.adapt {
+                    "on"
+                } else {
+                    "off"
+                }
+            ),
+            None => tracing::warn!(
+                "model.dir = {}: the model has no training envelope (model.json `envelope`; `shipcast envelope` measures one on its training voyages): outside_envelope is never set, the live verification and adaptive σ run",
+                config.model.dir.display()
+            ),
+        }
+    }
+}
+
+/// The stop: why, the counts, the keyframe and the recording finished; the summary, or the
+/// error that stopped the daemon.
+fn stop<E: std::fmt::Debug>(
+    mut d: Daemon,
+    result: Result<WaitSetRunResult, E>,
+) -> anyhow::Result<ServeSummary> {
     let stopped_by = match result {
         Ok(_) if hangup_requested() => "SIGHUP",
         Ok(WaitSetRunResult::TerminationRequest) => "SIGTERM",
@@ -481,6 +543,7 @@ fn run(
         None => Ok(ServeSummary { files, ..summary }),
     }
 }
+
 impl Daemon {
     /// One message out: to the live view's subscribers, if any, and to the recorder.
     fn out(&mut self, item: Item) {

@@ -629,8 +629,80 @@ pub fn invert<S: Borrow<Sweep>>(
             "t_now = {t_now} s and direction = {direction} rad must be finite"
         )));
     }
-    let t_lo = t_now - cfg.window_s;
     // 1. Observations, and the zone's geometry.
+    let Window {
+        mut obs,
+        track,
+        t_first,
+        t_last,
+        r_lo,
+        r_hi,
+        azimuths,
+        anchor,
+    } = observations(sweeps, t_now, cfg);
+    let unknowns = cfg.unknowns();
+    let need = 2 * unknowns;
+    let available = obs.len();
+    if available < need {
+        return Err(RadarInversionError::TooFewSamples {
+            got: available,
+            need,
+            window_s: cfg.window_s,
+            t_now,
+        });
+    }
+    // 2. Subsample.
+    subsample(&mut obs, cfg);
+    let m = obs.len();
+    // 3. The grid and the design matrix, transposed (one contiguous column per observation).
+    let comps = grid_components(direction, cfg);
+    let (ht, mut y) = design(sweeps, &obs, &comps, anchor, t_now, cfg);
+    // 4. Normal equations, ridge, Cholesky.
+    let coef = solve(&ht, &mut y, &obs, cfg)?;
+    let resid = &y - ht.tr_mul(&coef);
+    let residual_rms = (resid.norm_squared() / m as f64).sqrt();
+    let components = components_of(&coef, &comps, anchor, t_now);
+    let (directions, cg_min, cg_max) = zone_waves(&components, cfg);
+    let sector = azimuth_span(&azimuths);
+    Ok(RadarReconstruction {
+        field: WaveField {
+            depth: cfg.depth,
+            components,
+        },
+        zone: RadarZone {
+            t_start: t_first,
+            t_end: t_last,
+            range_min: r_lo,
+            range_max: r_hi,
+            track,
+            sector,
+            directions,
+            cg_min: if cg_min.is_finite() { cg_min } else { 0.0 },
+            cg_max,
+        },
+        residual_rms,
+        samples_used: m,
+        samples_available: available,
+    })
+}
+
+/// What the window's rays observe ([`observations`]): the observations, and the zone's
+/// geometry (the antenna's track, the window's time span, the observed ranges, the rays'
+/// azimuths, the antenna's latest position as the phase anchor).
+struct Window {
+    obs: Vec<Obs>,
+    track: Vec<[f64; 3]>,
+    t_first: f64,
+    t_last: f64,
+    r_lo: f64,
+    r_hi: f64,
+    azimuths: Vec<f64>,
+    anchor: [f64; 2],
+}
+
+/// Step 1: every lit cell (or range average) of the rays in `[t_now − window_s, t_now]`.
+fn observations<S: Borrow<Sweep>>(sweeps: &[S], t_now: f64, cfg: &RadarInversionConfig) -> Window {
+    let t_lo = t_now - cfg.window_s;
     let mut obs = Vec::new();
     let mut track = Vec::new();
     let (mut t_first, mut t_last) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -717,18 +789,21 @@ pub fn invert<S: Borrow<Sweep>>(
             }
         }
     }
-    let unknowns = cfg.unknowns();
-    let need = 2 * unknowns;
-    let available = obs.len();
-    if available < need {
-        return Err(RadarInversionError::TooFewSamples {
-            got: available,
-            need,
-            window_s: cfg.window_s,
-            t_now,
-        });
+    Window {
+        obs,
+        track,
+        t_first,
+        t_last,
+        r_lo,
+        r_hi,
+        azimuths,
+        anchor,
     }
-    // 2. Subsample.
+}
+
+/// Step 2: at most `max_samples` observations, a uniform sample without replacement (seeded).
+fn subsample(obs: &mut Vec<Obs>, cfg: &RadarInversionConfig) {
+    let available = obs.len();
     if available > cfg.max_samples {
         let mut rng = ChaCha20Rng::seed_from_u64(cfg.seed);
         // Partial Fisher–Yates: the first max_samples are a uniform sample without replacement.
@@ -738,10 +813,13 @@ pub fn invert<S: Borrow<Sweep>>(
         }
         obs.truncate(cfg.max_samples);
     }
-    let m = obs.len();
-    // 3. The grid and the design matrix, transposed (one contiguous column per observation).
+}
+
+/// The unknowns' grid: `(ω, k, cos θ, sin θ)` per component, `omega_count` frequencies times
+/// `direction_count` directions around `direction`.
+fn grid_components(direction: f64, cfg: &RadarInversionConfig) -> Vec<(f64, f64, f64, f64)> {
     let (omegas, thetas) = cfg.grid(direction);
-    let comps: Vec<(f64, f64, f64, f64)> = omegas
+    omegas
         .iter()
         .flat_map(|&w| {
             let k = dispersion::wavenumber(w, cfg.depth);
@@ -750,7 +828,20 @@ pub fn invert<S: Borrow<Sweep>>(
                 (w, k, c, s)
             })
         })
-        .collect();
+        .collect()
+}
+
+/// Step 3: the design matrix, transposed (`unknowns × m`, one contiguous column per
+/// observation: the cos and sin coefficients of each component), and the observed values.
+fn design<S: Borrow<Sweep>>(
+    sweeps: &[S],
+    obs: &[Obs],
+    comps: &[(f64, f64, f64, f64)],
+    anchor: [f64; 2],
+    t_now: f64,
+    cfg: &RadarInversionConfig,
+) -> (DMatrix<f64>, DVector<f64>) {
+    let (unknowns, m) = (2 * comps.len(), obs.len());
     let mut ht = DMatrix::<f64>::zeros(unknowns, m);
     let mut y = DVector::<f64>::zeros(m);
     // An average's lit cells: (offset from the centre in cells, normalised weight, η coefficient).
@@ -810,9 +901,20 @@ pub fn invert<S: Borrow<Sweep>>(
             col[2 * n + 1] = -kappa * s1.0 + s2.1;
         }
     }
-    // 4. Normal equations, ridge, Cholesky.
-    let mut normal = &ht * ht.transpose();
-    let rhs = &ht * &y;
+    (ht, y)
+}
+
+/// Step 4: the ridge-regularised normal equations solved by Cholesky, then the censored
+/// (dark) cells' iterations, which move `y`'s censored values to their expectations.
+fn solve(
+    ht: &DMatrix<f64>,
+    y: &mut DVector<f64>,
+    obs: &[Obs],
+    cfg: &RadarInversionConfig,
+) -> Result<DVector<f64>, RadarInversionError> {
+    let unknowns = ht.nrows();
+    let mut normal = ht * ht.transpose();
+    let rhs = ht * &*y;
     let mean_diag = normal.diagonal().sum() / unknowns as f64;
     if !(mean_diag.is_finite() && mean_diag > 0.0) {
         return Err(RadarInversionError::Singular(format!(
@@ -833,13 +935,21 @@ pub fn invert<S: Borrow<Sweep>>(
     let mut coef = chol.solve(&rhs);
     if obs.iter().any(|o| o.censored) {
         for _ in 0..cfg.censored_iterations {
-            coef = censored_step(&obs, &ht, &mut y, &coef, &chol);
+            coef = censored_step(obs, ht, y, &coef, &chol);
         }
     }
-    let resid = &y - ht.tr_mul(&coef);
-    let residual_rms = (resid.norm_squared() / m as f64).sqrt();
-    // η = A cos ψ + B sin ψ = amp cos(ψ − β), β = atan2(B, A); ψ_rel = ψ_abs − ω t_now +
-    // k (x_a cos θ + y_a sin θ) with ψ_abs = ω t − k (x cos θ + y sin θ).
+    Ok(coef)
+}
+
+/// The fitted coefficients as the field's components: `η = A cos ψ + B sin ψ = amp cos(ψ −
+/// β)`, `β = atan2(B, A)`; `ψ_rel = ψ_abs − ω t_now + k (x_a cos θ + y_a sin θ)` with `ψ_abs =
+/// ω t − k (x cos θ + y sin θ)`. Components of no amplitude are left out.
+fn components_of(
+    coef: &DVector<f64>,
+    comps: &[(f64, f64, f64, f64)],
+    anchor: [f64; 2],
+    t_now: f64,
+) -> Vec<Component> {
     let mut components = Vec::with_capacity(comps.len());
     for (n, &(w, k, c, s)) in comps.iter().enumerate() {
         let (a, b) = (coef[2 * n], coef[2 * n + 1]);
@@ -856,7 +966,12 @@ pub fn invert<S: Borrow<Sweep>>(
             phase: heading::wrap_pi(phase),
         });
     }
-    // The zone's components: the strongest, until they hold zone_energy of the variance.
+    components
+}
+
+/// The zone's waves: the strongest components until they hold `zone_energy` of the fitted
+/// variance, as their directions and the range of their group velocities.
+fn zone_waves(components: &[Component], cfg: &RadarInversionConfig) -> (Vec<f64>, f64, f64) {
     let mut order: Vec<usize> = (0..components.len()).collect();
     order.sort_by(|&a, &b| components[b].amplitude.total_cmp(&components[a].amplitude));
     let total: f64 = components.iter().map(|c| c.amplitude * c.amplitude).sum();
@@ -875,27 +990,7 @@ pub fn invert<S: Borrow<Sweep>>(
             directions.push(c.direction);
         }
     }
-    let sector = azimuth_span(&azimuths);
-    Ok(RadarReconstruction {
-        field: WaveField {
-            depth: cfg.depth,
-            components,
-        },
-        zone: RadarZone {
-            t_start: t_first,
-            t_end: t_last,
-            range_min: r_lo,
-            range_max: r_hi,
-            track,
-            sector,
-            directions,
-            cg_min: if cg_min.is_finite() { cg_min } else { 0.0 },
-            cg_max,
-        },
-        residual_rms,
-        samples_used: m,
-        samples_available: available,
-    })
+    (directions, cg_min, cg_max)
 }
 
 /// The return at or below which a tilt cell counts as dark: 0 without the censored fit; with
