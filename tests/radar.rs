@@ -5,7 +5,8 @@
 //! source = "radar"`) on its own thread. The recording read back: the scans as published, the
 //! forecasts' `valid_steps` from the radar's zone (> 0 once warm) and equal to what the same
 //! feed and inversion give here from the recorded scans. And the message's payload layout
-//! against the Python client's, and bad scans rejected and counted. Processes one at a time
+//! against the Python client's, and bad scans rejected and counted; a σ calibration fitted from
+//! the radar's field (`calibrate --source radar`) kept for the radar. Processes one at a time
 //! ([`SERIAL`]), each test its own prefix.
 
 use std::path::{Path, PathBuf};
@@ -210,6 +211,85 @@ fn a_voyage_with_only_ship_states_and_wave_scans_is_forecast_from_the_radar() {
 
 /// Bad scans over real iceoryx2: rejected with a named reason and counted (the stop line),
 /// the good one recorded; the daemon keeps ticking.
+/// `calibrate --source radar`: the σ scale fitted with the field the daemon inverts from the
+/// voyage's recorded scans lands in `calibration_by_source.radar`, beside the received field's
+/// `calibration`, which stays as it was (and the weights byte for byte); a daemon forecasting
+/// from the radar puts it in effect, one from another source does not.
+#[test]
+fn a_calibration_fitted_from_the_radar_is_kept_for_the_radar() {
+    use shipcast::horizon::{CalibrationMethod, CalibrationSource, RunConfig, calibrate_dir};
+    use shipcast::model::dir;
+    let tmp = tempfile::tempdir().unwrap();
+    let voyages = tmp.path().join("voyages");
+    std::fs::create_dir(&voyages).unwrap();
+    radar_voyage(&voyages);
+    let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/models/course-keeping");
+    let model_dir = tmp.path().join("model");
+    std::fs::create_dir(&model_dir).unwrap();
+    for f in [dir::META_FILE, dir::WEIGHTS_FILE] {
+        std::fs::copy(bundled.join(f), model_dir.join(f)).unwrap();
+    }
+    let before = dir::load(&model_dir).unwrap().meta;
+    assert!(before.calibration.is_some() && before.calibration_by_source.is_empty());
+    let weights = std::fs::read(model_dir.join(dir::WEIGHTS_FILE)).unwrap();
+
+    let mut cfg = RunConfig::daemon_defaults();
+    cfg.horizon = HORIZON;
+    cfg.warmup_s = 10.0; // the voyage is 80 s and the radar's window 50 s
+    cfg.score_every = 1;
+    let source = CalibrationSource::Radar(feed_config());
+    let block = calibrate_dir(
+        &model_dir,
+        &voyages,
+        &cfg,
+        CalibrationMethod::ConformalQ95,
+        &source,
+        serde_json::json!({}),
+    )
+    .unwrap();
+    assert!(block.forecasts > 0, "{block:?}");
+    assert_eq!(block.scale.len(), 6);
+    assert!(block.scale.iter().all(|row| row.len() == HORIZON + 1));
+
+    let after = dir::load(&model_dir).unwrap().meta;
+    assert_eq!(
+        after.calibration, before.calibration,
+        "the received field's block is kept"
+    );
+    assert_eq!(after.calibration_by_source.get("radar"), Some(&block));
+    assert_eq!(
+        std::fs::read(model_dir.join(dir::WEIGHTS_FILE)).unwrap(),
+        weights
+    );
+
+    let mut radar = after.clone();
+    assert!(radar.use_calibration_of(Some("radar")));
+    assert_eq!(radar.calibration.as_ref(), Some(&block));
+    let mut sensor = after.clone();
+    assert!(!sensor.use_calibration_of(Some("sensor")));
+    assert_eq!(sensor.calibration, before.calibration);
+
+    // A voyage without scans cannot be calibrated from the radar: said, with the file.
+    let plain = tmp.path().join("plain");
+    std::fs::create_dir(&plain).unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/scenarios/course-keeping.toml");
+    let mut sc = Scenario::load(&path).unwrap();
+    sc.config.duration = 20.0;
+    let run = sc.run(6, 0).unwrap();
+    shipcast::voyage::write_voyage(&plain.join("plain.mcap"), &sc, 6, 0, &run).unwrap();
+    let e = calibrate_dir(
+        &model_dir,
+        &plain,
+        &cfg,
+        CalibrationMethod::ConformalQ95,
+        &source,
+        serde_json::json!({}),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("plain.mcap: no /wave_scan to invert"), "{e}");
+}
+
 #[test]
 fn bad_wave_scans_are_rejected_and_counted() {
     let _serial = serial();

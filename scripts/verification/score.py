@@ -29,6 +29,8 @@ import sys
 from mcap.reader import make_reader
 
 FLAGS = ("outside_envelope", "live_skill_low")
+# Below this variance of the truth (units², i.e. an RMS of 30 µm, µm/s or µrad) skill is undefined.
+VAR_FLOOR = 1e-9
 LEADS_S = (0.0, 10.0, 30.0, 60.0)
 
 
@@ -72,10 +74,13 @@ class Acc:
         self.in2 += abs(e) <= 2 * sigma
 
     def skill(self):
+        """1 - MSE/var; undefined (NaN, shown as a dash) where the truth barely moves: a DoF
+        a sea does not excite (sway, roll and yaw in exactly following seas) has a variance of
+        rounding noise, and any error over it is a meaningless -1e30."""
         if self.n == 0:
             return float("nan")
         var = self.y2 / self.n - (self.y / self.n) ** 2
-        return 1 - (self.e2 / self.n) / var if var > 0 else float("nan")
+        return 1 - (self.e2 / self.n) / var if var > VAR_FLOOR else float("nan")
 
     def within2(self):
         return self.in2 / self.n if self.n else float("nan")

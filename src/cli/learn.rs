@@ -189,6 +189,17 @@ pub struct CalibrateArgs {
     /// A note kept in the block (e.g. how the voyages were made: scenario and seeds).
     #[arg(long, default_value = "")]
     pub note: String,
+    /// The wave field to calibrate with: `received` (the voyage's own `/wave_field`, what the
+    /// daemon gets without `[reconstruction]`; the block `calibration`), `radar` (inverted from
+    /// the voyages' recorded `/wave_scan`) or `sensor` (reconstructed from their
+    /// `/wave_record`), as the daemon with `[reconstruction] source = …` does it; those write
+    /// `calibration_by_source.<source>`, which such a daemon uses in place of `calibration`.
+    #[arg(long, default_value = "received", value_parser = ["received", "radar", "sensor"])]
+    pub source: String,
+    /// With --source radar or sensor: the serve configuration whose `[reconstruction]` (and
+    /// `[reconstruction.radar]`) the daemon will run with [default: the built-in defaults].
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
     #[command(flatten)]
     pub run: HorizonArgs,
 }
@@ -222,11 +233,20 @@ pub fn envelope(a: EnvelopeArgs) -> Result<()> {
 }
 
 pub fn calibrate(a: CalibrateArgs) -> Result<()> {
-    use crate::horizon::{CalibrationMethod, calibrate_dir};
+    use crate::horizon::{CalibrationMethod, CalibrationSource, calibrate_dir};
     let method = match a.method.as_str() {
         "conformal" | "conformal_q95" => CalibrationMethod::ConformalQ95,
         "rms" => CalibrationMethod::Rms,
         m => anyhow::bail!("--method {m}: expected conformal or rms"),
+    };
+    let serve = match &a.config {
+        Some(p) => crate::daemon::config::ServeConfig::load(p)?,
+        None => crate::daemon::config::ServeConfig::default(),
+    };
+    let source = match a.source.as_str() {
+        "radar" => CalibrationSource::Radar(serve.reconstruction.radar.clone()),
+        "sensor" => CalibrationSource::Sensor(serve.reconstruction.clone()),
+        _ => CalibrationSource::Received,
     };
     let cfg = a.run.config(a.members, a.seed)?;
     let started = Instant::now();
@@ -238,12 +258,15 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         "seed": cfg.seed,
         "frame": cfg.frame.as_str(),
         "masks": cfg.rollout_masks.as_str(),
+        "source": a.source,
+        "config": a.config.as_ref().map(|p| p.display().to_string()),
     });
-    let c = calibrate_dir(&a.model, &a.voyages, &cfg, method, info)?;
+    let c = calibrate_dir(&a.model, &a.voyages, &cfg, method, &source, info)?;
     println!(
-        "calibrated {} ({}) on {} voyages, {} forecasts, N = {}, in {:.0} s",
+        "calibrated {} ({}, field: {}) on {} voyages, {} forecasts, N = {}, in {:.0} s",
         a.model.display(),
         c.method,
+        a.source,
         c.voyages,
         c.forecasts,
         c.members,

@@ -342,6 +342,16 @@ pub enum ReconstructionSource {
     Radar,
 }
 
+impl ReconstructionSource {
+    /// The name in configs and in `model.json`'s `calibration_by_source`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ReconstructionSource::Sensor => "sensor",
+            ReconstructionSource::Radar => "radar",
+        }
+    }
+}
+
 /// `[reconstruction]`: the wave field reconstructed from the `wave_record` input (a wave
 /// sensor's elevation samples, `docs/reconstruction.md`) or, with `source = "radar"`, from the
 /// `wave_scan` input (a wave radar's scans, `docs/radar.md`), on its own thread.

@@ -70,7 +70,11 @@ pub struct VerifySettings {
     pub adapt_rate_shared: f64,
     /// Share of the truth the published ±2σ should hold (the update's `1 − α`).
     pub target: f64,
-    /// Bounds of the adaptive scale.
+    /// Bounds of the adaptive scale. The upper one is wide (1000): the scale multiplies an
+    /// offline σ that can be small (a surge nowcast's, 0.02 m/s in the trained sea) while a
+    /// biased nowcast elsewhere is metres per second off (following seas at 10 kn, a model
+    /// of 20 kn: ×100 left ±2σ holding 3 % of the surge at the nowcast); the published σ is
+    /// capped by the DoF's physical bound anyway (`output::sigma_caps`).
     pub scale_min: f64,
     pub scale_max: f64,
     /// `sigma_adapted` when a DoF's scale (its geometric mean over the leads) is beyond this
@@ -152,7 +156,7 @@ impl Default for VerifySettings {
             adapt_rate_shared: 0.05,
             target: 0.95,
             scale_min: 0.25,
-            scale_max: 100.0,
+            scale_max: 1000.0,
             adapted_factor: 2.0,
             envelope: true,
             margins: Margins::default(),

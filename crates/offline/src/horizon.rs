@@ -738,14 +738,37 @@ pub fn evaluate_conditions(
     Ok(md)
 }
 
+/// The wave field a calibration is fitted with: the voyage's own (what the daemon receives on
+/// `/wave_field`), or the one the daemon reconstructs, as its `[reconstruction]` says, from
+/// the voyage's recorded `/wave_record` (a wave sensor) or `/wave_scan` (a wave radar).
+#[derive(Debug, Clone)]
+pub enum CalibrationSource {
+    Received,
+    Sensor(shipcast_daemon::config::ReconstructionSection),
+    Radar(shipcast_daemon::radar_feed::RadarFeedConfig),
+}
+
+impl CalibrationSource {
+    /// The name of `model.json`'s `calibration_by_source` entry (`None`: `calibration`).
+    pub fn name(&self) -> Option<&'static str> {
+        match self {
+            CalibrationSource::Received => None,
+            CalibrationSource::Sensor(_) => Some("sensor"),
+            CalibrationSource::Radar(_) => Some("radar"),
+        }
+    }
+}
+
 /// `shipcast calibrate`: fits the σ calibration of the model in `model_dir` on the
-/// calibration voyages in `voyages` with `method` and writes it into its `model.json` (only
-/// that file is rewritten; the weights stay byte for byte). Returns the block.
+/// calibration voyages in `voyages` with `method`, the field from `source`, and writes it into
+/// its `model.json` (`calibration`, or `calibration_by_source.<source>`; only that file is
+/// rewritten, the weights stay byte for byte). Returns the block.
 pub fn calibrate_dir(
     model_dir: &Path,
     voyages: &Path,
     cfg: &RunConfig,
     method: CalibrationMethod,
+    source: &CalibrationSource,
     info: serde_json::Value,
 ) -> anyhow::Result<shipcast_core::model::dir::Calibration> {
     let files = shipcast_core::model::dir::load(model_dir)?;
@@ -762,12 +785,93 @@ pub fn calibrate_dir(
     // The offline scale is fitted to the forecasts' own σ, not to an adapted one.
     cfg.verification = false;
     let opts = cfg.options(&model, true);
-    let report = run(&model, &data, &opts)?;
+    let report = match source {
+        CalibrationSource::Received => run(&model, &data, &opts)?,
+        _ => run_reconstructed(&model, &data, &opts, source)?,
+    };
     let block = calibration(&report, method, hash, info);
     let mut meta = files.meta;
-    meta.calibration = Some(block.clone());
+    match source.name() {
+        None => meta.calibration = Some(block.clone()),
+        Some(name) => {
+            meta.calibration_by_source
+                .insert(name.to_owned(), block.clone());
+        }
+    }
     shipcast_core::model::dir::save_meta(model_dir, &meta)?;
     Ok(block)
+}
+
+/// [`run`] with the field the daemon reconstructs from each voyage's recorded wave records
+/// or radar scans (`source`), scored from the first reconstruction's window plus the warm-up,
+/// as the lockstep daemon would see it.
+fn run_reconstructed(
+    model: &Model,
+    voyages: &[crate::train::dataset::VoyageData],
+    opts: &HorizonOptions,
+    source: &CalibrationSource,
+) -> anyhow::Result<HorizonReport> {
+    use anyhow::Context;
+    let mut report = HorizonReport::new(model, opts);
+    for v in voyages {
+        let recorded = shipcast_voyage::Voyage::read(&v.path)
+            .with_context(|| format!("reading {}", v.path.display()))?;
+        let first_t = v.states.first().map_or(0.0, |s| s.t);
+        let sweeps: Vec<std::sync::Arc<shipcast_core::waves::radar::Sweep>>;
+        let (input, window_s) = match source {
+            CalibrationSource::Received => unreachable!("the received field needs no source"),
+            CalibrationSource::Sensor(section) => {
+                anyhow::ensure!(
+                    !recorded.wave_records.is_empty(),
+                    "{}: no /wave_record to reconstruct from (--source sensor)",
+                    v.path.display()
+                );
+                (
+                    Source::Sensor(reconstructed::Input {
+                        section,
+                        records: &recorded.wave_records,
+                    }),
+                    section.window_s,
+                )
+            }
+            CalibrationSource::Radar(feed) => {
+                sweeps = recorded
+                    .sweeps()
+                    .into_iter()
+                    .map(std::sync::Arc::new)
+                    .collect();
+                anyhow::ensure!(
+                    !sweeps.is_empty(),
+                    "{}: no /wave_scan to invert (--source radar)",
+                    v.path.display()
+                );
+                (
+                    Source::Radar(radar::Input {
+                        cfg: feed,
+                        sweeps: &sweeps,
+                    }),
+                    feed.inversion.window_s + feed.every_s,
+                )
+            }
+        };
+        let from = first_t + window_s + opts.warmup_s + 1.0;
+        add_voyage_with(
+            &mut report,
+            model,
+            opts,
+            &v.states,
+            &v.field,
+            Some(&input),
+            Some(from),
+        )?;
+        tracing::info!(
+            voyage = %v.name,
+            forecasts = report.forecasts,
+            seconds = report.seconds,
+            "voyage scored"
+        );
+    }
+    Ok(report)
 }
 
 /// How [`fit_calibration`] turns normalised errors into a σ scale.

@@ -320,6 +320,7 @@ pub fn train_on(
             })).collect::<Vec<_>>(),
         }),
         calibration: None,
+        calibration_by_source: Default::default(),
         envelope: None,
     };
     let mut meta = meta;

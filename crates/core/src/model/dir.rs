@@ -8,6 +8,7 @@
 //! Owns the format only; the contents come from `train` (scalers, datasets), `probes` and
 //! `frame`.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -56,6 +57,13 @@ pub struct ModelMeta {
     /// published σ is the raw MC-dropout spread.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub calibration: Option<Calibration>,
+    /// σ calibrations fitted with the wave field reconstructed from another source, by source
+    /// name as the daemon's `[reconstruction] source` says it (`radar`, `sensor`; `shipcast
+    /// calibrate --source`): a daemon forecasting from that source uses its block in place of
+    /// `calibration` ([`ModelMeta::use_calibration_of`]). Absent: every source uses
+    /// `calibration`.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub calibration_by_source: BTreeMap<String, Calibration>,
     /// What the model was trained on, measured over its training voyages (`shipcast
     /// envelope`, written by `shipcast train`); absent: the daemon cannot say when a
     /// forecast's conditions leave it (it says so once at start).
@@ -105,20 +113,21 @@ impl Calibration {
             .unwrap_or(1.0)
     }
 
-    fn validate(&self, outputs: usize) -> Result<(), String> {
+    /// Checks the block found at `key` (`calibration`, `calibration_by_source.radar`).
+    fn validate(&self, outputs: usize, key: &str) -> Result<(), String> {
         if self.scale.len() != outputs {
             return Err(format!(
-                "{META_FILE}: calibration.scale has {} rows, spec.outputs is {outputs}",
+                "{META_FILE}: {key}.scale has {} rows, spec.outputs is {outputs}",
                 self.scale.len()
             ));
         }
         for (d, row) in self.scale.iter().enumerate() {
             if row.is_empty() {
-                return Err(format!("{META_FILE}: calibration.scale[{d}] is empty"));
+                return Err(format!("{META_FILE}: {key}.scale[{d}] is empty"));
             }
             if let Some(h) = row.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
                 return Err(format!(
-                    "{META_FILE}: calibration.scale[{d}][{h}] is {}, expected finite and > 0",
+                    "{META_FILE}: {key}.scale[{d}][{h}] is {}, expected finite and > 0",
                     row[h]
                 ));
             }
@@ -227,9 +236,25 @@ impl ModelMeta {
             return Err(format!("{META_FILE}: training_voyages_hash is empty"));
         }
         if let Some(c) = &self.calibration {
-            c.validate(s.outputs)?;
+            c.validate(s.outputs, "calibration")?;
+        }
+        for (source, c) in &self.calibration_by_source {
+            c.validate(s.outputs, &format!("calibration_by_source.{source}"))?;
         }
         Ok(())
+    }
+
+    /// Puts the σ calibration fitted for wave source `source` (`radar`, `sensor`) in effect
+    /// as `calibration`, if the model has one; returns whether it had. `None` (the received
+    /// field) keeps `calibration`.
+    pub fn use_calibration_of(&mut self, source: Option<&str>) -> bool {
+        match source.and_then(|s| self.calibration_by_source.get(s)) {
+            Some(c) => {
+                self.calibration = Some(c.clone());
+                true
+            }
+            None => false,
+        }
     }
 }
 
@@ -347,6 +372,7 @@ mod tests {
             training_voyages_hash: "abc123".into(),
             training: serde_json::json!({"epochs": 3}),
             calibration: None,
+            calibration_by_source: Default::default(),
             envelope: None,
         };
         let weights = Weights::init(&spec, 1).unwrap();
@@ -469,6 +495,30 @@ mod tests {
             edit_meta(p, |v| v["calibration"]["scale"][4][1] = (-1.0).into())
         });
         assert!(e.contains("calibration.scale[4][1] is -1"), "{e}");
+        // A block per wave source: round trips, is checked by its key, and is put in effect
+        // for its source only.
+        let mut radar = s.meta.calibration.clone().unwrap();
+        radar.scale = vec![vec![5.0]; 6];
+        s.meta
+            .calibration_by_source
+            .insert("radar".into(), radar.clone());
+        save(d.path(), &s).unwrap();
+        assert_eq!(load(d.path()).unwrap(), s);
+        let e = load_err(|p| {
+            save(p, &s).unwrap();
+            edit_meta(p, |v| {
+                v["calibration_by_source"]["radar"]["scale"][2][0] = 0.0.into()
+            })
+        });
+        assert!(
+            e.contains("calibration_by_source.radar.scale[2][0] is 0"),
+            "{e}"
+        );
+        let mut m = s.meta.clone();
+        assert!(!m.use_calibration_of(None) && !m.use_calibration_of(Some("sensor")));
+        assert_eq!(m.calibration, s.meta.calibration);
+        assert!(m.use_calibration_of(Some("radar")));
+        assert_eq!(m.calibration, Some(radar));
     }
 
     #[test]

@@ -47,6 +47,7 @@ pub fn synthetic_model(probes: usize) -> Result<Model, ModelError> {
         training_voyages_hash: String::new(),
         training: serde_json::Value::Null,
         calibration: None,
+        calibration_by_source: Default::default(),
         envelope: None,
     };
     Ok(Model::from_files(&ModelFiles { meta, weights }, [0; 16]))
