@@ -1,7 +1,8 @@
 //! The standard normal distribution's special functions, one implementation for every user:
-//! the error function (the horizon's CRPS) and the inverse Mills ratio (the radar inversion's
-//! censored fit), both on Numerical Recipes' `erfcc` Chebyshev fit (fractional error below
-//! 1.2e-7 everywhere). Owns no statistics of its own.
+//! the error function (the horizon's CRPS: `libm`'s, within about an ulp) and the inverse
+//! Mills ratio (the radar inversion's censored fit), on Numerical Recipes' `erfcc` Chebyshev fit
+//! (fractional error below 1.2e-7 everywhere), whose terms let it cancel `exp(−z²)` where
+//! `Φ` itself underflows. Owns no statistics of its own.
 
 /// `erfc(z) = t·exp(−z² − 1.26551223 + q)` for `z ≥ 0`, with `t = 1/(1 + z/2)`: returns
 /// `(t, q)`, so a caller can cancel the `exp(−z²)` instead of underflowing.
@@ -18,12 +19,9 @@ fn erfcc_terms(z: f64) -> (f64, f64) {
     (t, q)
 }
 
-/// The error function, |error| < 1.2e-7.
+/// The error function (`libm::erf`).
 pub fn erf(x: f64) -> f64 {
-    let z = x.abs();
-    let (t, q) = erfcc_terms(z);
-    let r = t * (-z * z - 1.265_512_23 + q).exp();
-    if x >= 0.0 { 1.0 - r } else { r - 1.0 }
+    libm::erf(x)
 }
 
 /// `φ(a) / Φ(a)` for the standard normal, stable for large negative `a` (where it tends to
