@@ -47,9 +47,10 @@
 //! The layout's message paths (`deploy/foxglove-layout.json`) must then resolve in the datatypes
 //! the parser derives, to a number where a Plot panel plots them.
 //!
-//! The project's strictness is held by [`validate`], a validator of the JSON Schema keywords
-//! the schema files use (it refuses a keyword it does not know, so a new keyword cannot be
-//! silently skipped): real messages of each channel are valid, and bad ones are not.
+//! The project's strictness is held by the `jsonschema` crate (draft 2020-12, the schemas'
+//! `$schema`): real messages of each channel are valid, and bad ones are not. Each schema first
+//! passes a strict meta-schema ([`strict_meta_schema`]) that refuses a keyword the draft does
+//! not define, which a validator would silently skip.
 
 use std::collections::BTreeMap;
 
@@ -522,175 +523,75 @@ fn the_layout_resolves_in_the_datatypes_the_viewer_derives() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The project's strictness: a validator of the keywords the schema files use.
+// The project's strictness: the schema files under the jsonschema crate.
 
-/// Validates `v` against `s`; every error names the path. Refuses (panics on) a keyword it does
-/// not implement, so a schema cannot hold a rule this test silently skips.
-fn validate(v: &Value, s: &Value, at: &str, errors: &mut Vec<String>) {
-    let obj = s.as_object().expect("a schema is an object");
-    for key in obj.keys() {
-        assert!(
-            [
-                "$schema",
-                "$id",
-                "title",
-                "description",
-                "type",
-                "enum",
-                "const",
-                "minimum",
-                "maximum",
-                "exclusiveMinimum",
-                "pattern",
-                "properties",
-                "required",
-                "additionalProperties",
-                "minProperties",
-                "dependentRequired",
-                "items",
-                "minItems",
-                "maxItems",
-                "if",
-                "then",
-                "else",
-                "not",
-            ]
-            .contains(&key.as_str()),
-            "{at}: the test's validator does not know the keyword {key}"
-        );
-    }
-    let mut err = |e: String| errors.push(format!("{at}: {e}"));
-    if let Some(t) = s.get("type").and_then(Value::as_str) {
-        let ok = match t {
-            "object" => v.is_object(),
-            "array" => v.is_array(),
-            "string" => v.is_string(),
-            "number" => v.is_number(),
-            "integer" => v.is_u64() || v.is_i64(),
-            "boolean" => v.is_boolean(),
-            other => panic!("{at}: type {other}"),
-        };
-        if !ok {
-            return err(format!("{v} is not a {t}"));
-        }
-    }
-    if let Some(e) = s.get("enum").and_then(Value::as_array)
-        && !e.contains(v)
-    {
-        err(format!("{v} is not one of {e:?}"));
-    }
-    if let Some(c) = s.get("const")
-        && c != v
-    {
-        err(format!("{v} is not {c}"));
-    }
-    if let Some(x) = v.as_f64() {
-        if let Some(m) = s.get("minimum").and_then(Value::as_f64)
-            && x < m
-        {
-            err(format!("{x} < minimum {m}"));
-        }
-        if let Some(m) = s.get("maximum").and_then(Value::as_f64)
-            && x > m
-        {
-            err(format!("{x} > maximum {m}"));
-        }
-        if let Some(m) = s.get("exclusiveMinimum").and_then(Value::as_f64)
-            && x <= m
-        {
-            err(format!("{x} <= exclusiveMinimum {m}"));
-        }
-    }
-    if let (Some(p), Some(text)) = (s.get("pattern").and_then(Value::as_str), v.as_str()) {
-        // The one pattern the schemas use: lower-case hex of a fixed length.
-        let n: usize = p
-            .strip_prefix("^[0-9a-f]{")
-            .and_then(|r| r.strip_suffix("}$"))
-            .and_then(|n| n.parse().ok())
-            .unwrap_or_else(|| panic!("{at}: pattern {p} is not one the test knows"));
-        if text.len() != n || !text.chars().all(|c| matches!(c, '0'..='9' | 'a'..='f')) {
-            err(format!("{text:?} does not match {p}"));
-        }
-    }
-    if let Some(o) = v.as_object() {
-        let props = s.get("properties").and_then(Value::as_object);
-        for r in s
-            .get("required")
-            .and_then(Value::as_array)
-            .into_iter()
-            .flatten()
-        {
-            if !o.contains_key(r.as_str().unwrap()) {
-                err(format!("required {r} is missing"));
-            }
-        }
-        if let Some(m) = s.get("minProperties").and_then(Value::as_u64)
-            && (o.len() as u64) < m
-        {
-            err(format!("{} properties, at least {m}", o.len()));
-        }
-        if let Some(d) = s.get("dependentRequired").and_then(Value::as_object) {
-            for (k, needs) in d {
-                for n in needs.as_array().unwrap() {
-                    if o.contains_key(k) && !o.contains_key(n.as_str().unwrap()) {
-                        err(format!("{k} without {n}"));
-                    }
-                }
-            }
-        }
-        for (k, x) in o {
-            match props.and_then(|p| p.get(k)) {
-                Some(ps) => validate(x, ps, &format!("{at}.{k}"), errors),
-                None if s.get("additionalProperties") == Some(&json!(false)) => {
-                    errors.push(format!("{at}: {k} is not in the schema"))
-                }
-                None => {}
-            }
-        }
-    }
-    if let Some(a) = v.as_array() {
-        if let Some(m) = s.get("minItems").and_then(Value::as_u64)
-            && (a.len() as u64) < m
-        {
-            errors.push(format!("{at}: {} items, at least {m}", a.len()));
-        }
-        if let Some(m) = s.get("maxItems").and_then(Value::as_u64)
-            && (a.len() as u64) > m
-        {
-            errors.push(format!("{at}: {} items, at most {m}", a.len()));
-        }
-        if let Some(items) = s.get("items") {
-            for (i, x) in a.iter().enumerate() {
-                validate(x, items, &format!("{at}[{i}]"), errors);
-            }
-        }
-    }
-    if let Some(cond) = s.get("if") {
-        let mut probe = Vec::new();
-        validate(v, cond, at, &mut probe);
-        let branch = if probe.is_empty() {
-            s.get("then")
-        } else {
-            s.get("else")
-        };
-        if let Some(b) = branch {
-            validate(v, b, at, errors);
-        }
-    }
-    if let Some(n) = s.get("not") {
-        let mut probe = Vec::new();
-        validate(v, n, at, &mut probe);
-        if probe.is_empty() {
-            errors.push(format!("{at}: matches a schema it must not ({n})"));
-        }
-    }
+/// Draft 2020-12's meta-schema with `unevaluatedProperties: false`. Its `$dynamicAnchor` makes
+/// every subschema strict too (a property's, `items`, `if`/`then`/`else`, `not`), so a keyword
+/// the draft does not define, which any validator skips without a word, is refused wherever it
+/// stands; as is a keyword's value of the wrong kind (`"minimum": "0"`).
+fn strict_meta_schema() -> jsonschema::Validator {
+    jsonschema::validator_for(&json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": "https://shipcast.invalid/meta/strict-2020-12",
+        "$dynamicAnchor": "meta",
+        "$ref": "https://json-schema.org/draft/2020-12/schema",
+        "unevaluatedProperties": false
+    }))
+    .unwrap()
 }
 
+/// What the strict meta-schema says of a schema (nothing: it is strict draft 2020-12).
+fn meta_errors(schema: &Value) -> Vec<String> {
+    strict_meta_schema()
+        .iter_errors(schema)
+        .map(|e| format!("{}: {e}", e.instance_path()))
+        .collect()
+}
+
+/// The errors of `v` under `schema` (its `$schema`, draft 2020-12), each with its JSON pointer;
+/// the schema must first pass the strict meta-schema.
 fn errors_of(schema: &str, v: &Value) -> Vec<String> {
     let s: Value = serde_json::from_str(schema).unwrap();
-    let mut e = Vec::new();
-    validate(v, &s, "$", &mut e);
-    e
+    let meta = meta_errors(&s);
+    assert!(meta.is_empty(), "not a strict 2020-12 schema: {meta:#?}");
+    jsonschema::validator_for(&s)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .iter_errors(v)
+        .map(|e| format!("{}: {e}", e.instance_path()))
+        .collect()
+}
+
+/// Every schema is strict draft 2020-12, and a misspelt or ill-typed keyword anywhere in one is
+/// refused.
+#[test]
+fn negative_control_the_schemas_are_strict_and_a_stray_keyword_is_refused() {
+    for (topic, _, schema) in channels() {
+        let s: Value = serde_json::from_str(schema).unwrap();
+        assert_eq!(meta_errors(&s), Vec::<String>::new(), "{topic}");
+    }
+    let f: Value = serde_json::from_str(msg::FORECAST_SCHEMA).unwrap();
+    let dof = "/properties/dofs/items/properties/nowcast_std";
+    assert!(f.pointer(dof).is_some());
+    for (at, key, value) in [
+        ("", "requierd", json!(["seq"])),
+        (dof, "minimun", json!(0)),
+        (dof, "minimum", json!("0")),
+        ("/properties/quality/items", "enumm", json!(["ok"])),
+    ] {
+        let mut bad = f.clone();
+        bad.pointer_mut(at)
+            .unwrap()
+            .as_object_mut()
+            .unwrap()
+            .insert(key.to_owned(), value);
+        // A failing subschema keeps no annotations, so the nodes above the stray keyword are
+        // listed as well; the error that names it is the one at (or below) its place.
+        let e = meta_errors(&bad);
+        assert!(
+            e.iter().any(|e| e.starts_with(at) && e.contains(key)),
+            "{at}: {key} passes: {e:#?}"
+        );
+    }
 }
 
 fn forecast(outputs: u32) -> msg::ForecastJson {
