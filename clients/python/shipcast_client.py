@@ -11,7 +11,7 @@ copy of the C payload, or as a dict shaped like the recordings' ``/forecast`` JS
 
 It is written to be read: an autonomy stack can import ``ShipcastClient`` (or copy this file)
 and take what it needs. The C layout is ``docs/payloads.md``; the Rust types are
-``crates/msg/src/forecast.rs``; the service settings are ``crates/daemon/src/ipc.rs``.
+``crates/msg/src/forecast.rs`` and ``status.rs``; the service settings are ``crates/msg/src/service.rs``.
 
 Run as a program::
 
@@ -38,7 +38,7 @@ from typing import Iterator, Optional, Union
 import iceoryx2 as iox2
 
 # ---------------------------------------------------------------------------------------------
-# Payloads: ctypes mirrors of the Rust #[repr(C)] types (crates/msg/src/forecast.rs).
+# Payloads: ctypes mirrors of the Rust #[repr(C)] types (crates/msg/src/forecast.rs, status.rs).
 # iceoryx2 matches a service's payload by type name, size and alignment only; the type name
 # carries the version, so a layout change on the Rust side comes with a new name.
 # ---------------------------------------------------------------------------------------------

@@ -19,7 +19,7 @@
 //! body frame x forward, y to port, z up; `t` is data time in seconds.
 //!
 //! One file per message type: [`ship_state`], [`wave_field`], [`wave_record`], [`wave_scan`]
-//! (a wave radar's scan, by sector of a rotation), [`forecast`], [`operability`];
+//! (a wave radar's scan, by sector of a rotation), [`forecast`], [`status`], [`operability`];
 //! [`check`] holds the errors and the field checks they share; [`service`] the iceoryx2 service
 //! names and the settings every process opens them with.
 
@@ -28,6 +28,7 @@ mod forecast;
 mod operability;
 pub mod service;
 mod ship_state;
+mod status;
 mod wave_field;
 mod wave_record;
 mod wave_scan;
@@ -36,6 +37,7 @@ pub use check::{ConversionError, MAX_DIRECTION, MAX_POSITION, MAX_T, ValidationE
 pub use forecast::*;
 pub use operability::*;
 pub use ship_state::*;
+pub use status::*;
 pub use wave_field::*;
 pub use wave_record::*;
 pub use wave_scan::*;
