@@ -300,27 +300,10 @@ mod tests {
     /// validates and converts back to the message that was sent.
     #[test]
     fn a_scan_crosses_iceoryx2_shared_memory() {
-        use shipcast_core::waves::radar::{self, RadarConfig};
-        use shipcast_core::waves::{Component, Depth, G, WaveField, wire};
+        use shipcast_core::waves::radar::fixtures::small_sweep;
+        use shipcast_core::waves::wire;
         use shipcast_msg::{WaveScan, WaveScanJson};
-        let field = WaveField {
-            depth: Depth::Deep,
-            components: vec![Component {
-                amplitude: 3.0,
-                omega: 0.5,
-                k: 0.25 / G,
-                direction: 0.7,
-                phase: 0.3,
-            }],
-        };
-        let cfg = RadarConfig {
-            range_max_m: 900.0,
-            range_cell_m: 15.0,
-            azimuth_step_deg: 2.0,
-            ..RadarConfig::default()
-        };
-        let track = radar::straight_track(0.0, 0.0, 8.0, 1.0, 0.2);
-        let sweep = radar::sweep(&field, &cfg, track, 4.0).expect("sweep");
+        let sweep = small_sweep();
         let m = wire::scan_messages(&sweep, 0, 0).unwrap().remove(0);
         let node = node("shipcast-ipc-scan-unit").unwrap();
         let name = format!("shipcast-unit-{}/wave_scan", std::process::id());

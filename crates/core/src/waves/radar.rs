@@ -602,6 +602,9 @@ pub fn straight_track(x0: f64, y0: f64, vx: f64, vy: f64, yaw: f64) -> impl Fn(f
     }
 }
 
+#[cfg(any(test, feature = "fixtures"))]
+pub mod fixtures;
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -373,8 +373,7 @@ impl SweepAssembler {
 
 #[cfg(test)]
 mod tests {
-    use super::super::G;
-    use super::super::radar::{self, RadarConfig};
+    use super::super::radar;
     use super::*;
     use shipcast_msg::{
         MAX_SCAN_RAYS, SCAN_KIND_TILT, ValidationError, WaveSampleJson, WaveScan, batch_samples,
@@ -444,40 +443,9 @@ mod tests {
         }
     }
 
-    /// A small noisy, shadowed, tilt sweep of a regular wave (values rounded to f32, so the
-    /// f32 payload carries them exactly).
+    /// The small sweep of the radar's fixtures (values f32-exact).
     fn sweep() -> Sweep {
-        let field = WaveField {
-            depth: Depth::Deep,
-            components: vec![Component {
-                amplitude: 3.0,
-                omega: 0.5,
-                k: 0.25 / G,
-                direction: 0.7,
-                phase: 0.3,
-            }],
-        };
-        let cfg = RadarConfig {
-            range_max_m: 900.0,
-            range_cell_m: 15.0,
-            azimuth_step_deg: 2.0,
-            ..RadarConfig::default()
-        };
-        let mut s = radar::sweep(
-            &field,
-            &cfg,
-            radar::straight_track(0.0, 0.0, 8.0, 1.0, 0.2),
-            4.0,
-        )
-        .expect("sweep");
-        for v in s
-            .rays
-            .iter_mut()
-            .flat_map(|r| r.values.iter_mut().flatten())
-        {
-            *v = f64::from(*v as f32);
-        }
-        s
+        radar::fixtures::small_sweep()
     }
 
     #[test]
