@@ -229,8 +229,12 @@ fn a_calibration_fitted_from_the_radar_is_kept_for_the_radar() {
     for f in [dir::META_FILE, dir::WEIGHTS_FILE] {
         std::fs::copy(bundled.join(f), model_dir.join(f)).unwrap();
     }
-    let before = dir::load(&model_dir).unwrap().meta;
-    assert!(before.calibration.is_some() && before.calibration_by_source.is_empty());
+    // The bundled model carries a radar block already: start from one without.
+    let mut before = dir::load(&model_dir).unwrap().meta;
+    assert!(before.calibration_by_source.contains_key("radar"));
+    before.calibration_by_source.clear();
+    dir::save_meta(&model_dir, &before).unwrap();
+    assert!(before.calibration.is_some());
     let weights = std::fs::read(model_dir.join(dir::WEIGHTS_FILE)).unwrap();
 
     let mut cfg = RunConfig::daemon_defaults();

@@ -290,6 +290,32 @@ def solve_equilibrium(tris_hull, mass, lcg, rho, gmt, x_ref, draft0=6.15):
 # --------------------------------------------------------------------------------------------
 
 
+def _round(obj, digits=7):
+    """Floats to `digits` significant digits (the BEM is not more accurate than that)."""
+    if isinstance(obj, float):
+        return float(f"{obj:.{digits}g}") if np.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _round(v, digits) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_round(v, digits) for v in obj]
+    if isinstance(obj, np.generic):
+        return _round(obj.item(), digits)
+    return obj
+
+
+def write_json(obj, path: Path):
+    """JSON with one line per innermost array, so that it diffs and reads well."""
+    def enc(o, ind):
+        pad = " " * ind
+        if isinstance(o, dict):
+            items = [f'{pad} {json.dumps(k)}: {enc(v, ind + 1).lstrip()}' for k, v in o.items()]
+            return pad + "{\n" + ",\n".join(items) + "\n" + pad + "}"
+        if isinstance(o, list) and o and all(isinstance(v, list) for v in o):
+            return pad + "[\n" + ",\n".join(enc(v, ind + 1) for v in o) + "\n" + pad + "]"
+        return pad + json.dumps(o, ensure_ascii=False)
+    path.write_text(enc(_round(obj), 0) + "\n")
+
+
 def parse_list(text, cast=float):
     return [cast(t) for t in text.split(",") if t.strip()]
 
@@ -668,7 +694,7 @@ def main(argv=None):
         },
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(out, indent=1, default=float) + "\n")
+    write_json(out, args.out)
 
     # CSV summary: one row per (omega, heading), amplitudes in m/m and deg/m, phases in deg
     csv_path = args.out.with_suffix(".csv")
