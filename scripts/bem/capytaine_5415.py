@@ -21,9 +21,9 @@ Conventions of the output (see docs/simulator/bem/README.md):
     x(t) = |X| cos(w t + phase) when eta_CG(t) = a cos(w t); phase = -arg(X_capytaine).
   * per unit wave amplitude: forces N/m, moments N m/m, RAOs m/m and rad/m (deg/m in the CSV).
 
-Usage (the command recorded in docs/simulator/bem/README.md):
-  nice -n 19 python scripts/bem/capytaine_5415.py /path/to/dtmb5415.stl \
-      --config config/vessels/dtmb5415.toml --out docs/simulator/bem/capytaine-5415.json
+Usage (from the repository root; scripts/bem/run_all.sh makes every file of docs/simulator/bem/):
+  python scripts/bem/capytaine_5415.py ../shared/data/hulls/dtmb5415.stl --out docs/simulator/bem/capytaine-5415.json
+  python scripts/bem/capytaine_5415.py ../shared/data/hulls/dtmb5415.stl --equilibrium --out docs/simulator/bem/capytaine-5415-equilibrium.json
 """
 
 from __future__ import annotations
@@ -336,7 +336,7 @@ def main(argv=None):
                          "0 = use the STL's triangles as they are (coarsest)")
     ap.add_argument("--panels", type=int, default=None,
                     help="instead of --max-edge: the largest max edge giving at least this many hull panels (full hull)")
-    ap.add_argument("--omegas", type=str, default=None, help="comma list of rad/s; default 0.20:0.05:1.60 (29)")
+    ap.add_argument("--omegas", type=str, default=None, help="comma list of rad/s; default 0.20:0.05:1.60 and 0.46:0.01:0.64 (45 values)")
     ap.add_argument("--headings", type=str, default=None, help="comma list, project's convention (deg); default 0:15:180")
     ap.add_argument("--no-lid", action="store_true", help="no interior lid (irregular frequencies not removed)")
     ap.add_argument("--lid-z", type=float, default=None, help="height of the lid (m, <= 0); default from Capytaine's estimate")

@@ -244,7 +244,7 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         None => crate::daemon::config::ServeConfig::default(),
     };
     let source = match a.source.as_str() {
-        "radar" => CalibrationSource::Radar(serve.reconstruction.radar.clone()),
+        "radar" => CalibrationSource::Radar(serve.reconstruction.radar),
         "sensor" => CalibrationSource::Sensor(serve.reconstruction.clone()),
         _ => CalibrationSource::Received,
     };
