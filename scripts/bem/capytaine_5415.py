@@ -249,8 +249,8 @@ def waterplane_props(tris: np.ndarray):
     }
 
 
-def condition(tris_hull, draft_ref, x_ref, trim_rad, rho, gmt, kg=None):
-    """Clip at the given placement and return geometry + the VCG from GMt."""
+def condition(tris_hull, draft_ref, x_ref, trim_rad):
+    """Place and clip the hull; volume, centre of buoyancy, waterplane and KM (placed frame)."""
     placed = place(tris_hull, draft_ref, x_ref, trim_rad)
     wet = clip_below(placed)
     vol, cb = tri_volume_centroid(wet)
@@ -260,11 +260,12 @@ def condition(tris_hull, draft_ref, x_ref, trim_rad, rho, gmt, kg=None):
 
 
 def solve_equilibrium(tris_hull, mass, lcg, rho, gmt, x_ref, draft0=6.15):
-    """Draft at x_ref and trim such that rho V = m and the CB is below the CG (GMt fixed)."""
+    """Draft at x_ref and trim such that rho V = m and the CB is vertically below the CG, whose
+    height follows from GMt (KG = KMt - GMt at each trial placement)."""
     T, th = draft0, 0.0
     for _ in range(30):
         def resid(T, th):
-            _, _, vol, cb, wp, km = condition(tris_hull, T, x_ref, th, rho, gmt)
+            _, _, vol, cb, wp, km = condition(tris_hull, T, x_ref, th)
             zg = km - gmt  # placed frame
             # the CG in the placed frame: hull point (lcg, 0, KG) with KG from zg
             # placed z of hull point (lcg, 0, kg) is -s (lcg - x_ref) + c (kg - T) = zg
@@ -372,7 +373,7 @@ def main(argv=None):
     else:
         draft, trim = args.draft, np.radians(args.trim_deg)
         kg = None
-    placed, wet_full, vol, cb, wp, km = condition(raw, draft, args.x_ref, trim, rho, gmt)
+    placed, wet_full, vol, cb, wp, km = condition(raw, draft, args.x_ref, trim)
     zg_pl = km - gmt  # CG height in the placed frame, from GMt (geometric GMt = KMt - KG)
     c, s = np.cos(trim), np.sin(trim)
     if kg is None:
@@ -423,7 +424,11 @@ def main(argv=None):
                 z_est = float(mesh.merged().lowest_lid_position(omega_max=max(omegas), g=g))
             # (NaN: no lid depth puts an irregular frequency below omega_max)
             z_lid = max(z_est, -args.lid_max_depth) if np.isfinite(z_est) else -args.lid_max_depth
-        lid = mesh.generate_lid(z=z_lid, faces_max_radius=max(1.0, 0.5 * (max_edge or 4.0)))
+        # lid panels: half the hull's max edge, between 1 and 2 m (coarser lids miss the waterplane)
+        lid = mesh.generate_lid(z=z_lid, faces_max_radius=min(2.0, max(1.0, 0.5 * (max_edge or 4.0))))
+        if lid.nb_faces == 0:
+            print("warning: the lid came out empty; irregular frequencies are not removed", file=sys.stderr)
+            lid = None
 
     dofs = cpt.rigid_body_dofs(rotation_center=cog)
     body = cpt.FloatingBody(mesh=mesh, lid_mesh=lid, dofs=dofs, center_of_mass=cog, mass=mass, name="DTMB5415")

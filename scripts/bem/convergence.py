@@ -18,8 +18,9 @@ def main(paths):
     W = ref["omega_rad_s"]
     H = ref["headings_deg"]
     names = [f"{r['mesh']['panels_hull_full']} panels (max edge {r['mesh']['max_edge_m']:g} m)" for r in runs]
-    print("Meshes: " + "; ".join(f"{n}: {names[i]}, sweep {runs[i]['runtime_s']['frequency_sweep']:.0f} s"
-                                  for i, n in enumerate(["coarse", "default", "fine"][:len(runs)] if len(runs) == 3 else range(len(runs)))))
+    labels = ["coarse", "default", "fine"] if len(runs) == 3 else [str(i) for i in range(len(runs))]
+    print("Meshes: " + "; ".join(f"{labels[i]}: {names[i]}, {r['mesh']['panels_lid_full']} lid panels, "
+                                  f"sweep {r['runtime_s']['frequency_sweep']:.0f} s" for i, r in enumerate(runs)))
     print()
     for dof, label, scale, unit in ((2, "heave", 1.0, "m/m"), (4, "pitch", 180 / np.pi, "deg/m"), (3, "roll (with linear B44)", 180 / np.pi, "deg/m")):
         print(f"**{label}** ({unit}); relative difference from the finest mesh in brackets")
@@ -27,8 +28,6 @@ def main(paths):
         print("| heading | omega | " + " | ".join(names) + " |")
         print("| --- | --- | " + " | ".join("---" for _ in names) + " |")
         for ih, h in enumerate(H):
-            if dof == 4 and h == 90.0:
-                continue  # pitch in beam seas: zero by symmetry
             if dof == 3 and h in (0.0, 180.0):
                 continue  # roll in head and following seas: zero by symmetry
             for iw, w in enumerate(W):
