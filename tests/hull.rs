@@ -17,21 +17,22 @@ use shipcast::vessel::hull::{Hull, HullTable, ImportOptions, import_stl, read_st
 use shipcast::vessel::hydrostatics::{equilibrium, hydrostatics, vcg_for_gm};
 
 const TABLE: &str = "config/hulls/dtmb5415.toml";
-/// Where the mesh came from, as the table's header records it.
+/// Where the mesh came from, as the table's header records it (a label: the mesh itself is
+/// read from `SHIPCAST_HULL_MESH`).
 const MESH: &str = "../shared/data/hulls/dtmb5415.stl";
 
 fn crate_path(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
-/// The mesh: `SHIPCAST_HULL_MESH`, else [`MESH`] beside the checkout.
+/// The mesh, from `SHIPCAST_HULL_MESH` (`scripts/test` sets it when it finds the mesh).
 fn mesh_path() -> PathBuf {
     let path = std::env::var_os("SHIPCAST_HULL_MESH")
         .map(PathBuf::from)
-        .unwrap_or_else(|| crate_path(MESH));
+        .expect("SHIPCAST_HULL_MESH names the DTMB 5415 mesh (dtmb5415.stl)");
     assert!(
         path.exists(),
-        "{} is missing: set SHIPCAST_HULL_MESH to the DTMB 5415 mesh (dtmb5415.stl)",
+        "{} is missing: SHIPCAST_HULL_MESH must name the DTMB 5415 mesh (dtmb5415.stl)",
         path.display()
     );
     path
