@@ -17,9 +17,6 @@ use shipcast::vessel::hull::{Hull, HullTable, ImportOptions, import_stl, read_st
 use shipcast::vessel::hydrostatics::{equilibrium, hydrostatics, vcg_for_gm};
 
 const TABLE: &str = "config/hulls/dtmb5415.toml";
-/// Where the mesh came from, as the table's header records it (a label: the mesh itself is
-/// read from `SHIPCAST_HULL_MESH`).
-const MESH: &str = "../shared/data/hulls/dtmb5415.stl";
 
 fn crate_path(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
@@ -52,7 +49,14 @@ fn rel_err(value: f64, reference: f64) -> f64 {
 #[ignore = "needs the DTMB 5415 mesh (SHIPCAST_HULL_MESH; scripts/test runs it when given)"]
 fn committed_table_is_what_the_importer_produces() {
     let mesh = mesh_path();
-    let fresh = import_stl(&mesh, MESH, TABLE, &ImportOptions::default()).expect("import");
+    // Re-imported under the label the committed table records for its mesh (`[source] path`:
+    // where the mesh came from); the mesh itself is read from SHIPCAST_HULL_MESH.
+    let label = HullTable::load(&crate_path(TABLE))
+        .expect("committed table loads")
+        .source
+        .expect("source header")
+        .path;
+    let fresh = import_stl(&mesh, &label, TABLE, &ImportOptions::default()).expect("import");
     if std::env::var_os("SHIPCAST_BLESS_HULL").is_some() {
         fresh.write(&crate_path(TABLE)).expect("write table");
         return;
