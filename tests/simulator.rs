@@ -9,7 +9,7 @@ use shipcast::vessel::validation::{self, Report};
 
 fn report() -> &'static Report {
     static R: OnceLock<Report> = OnceLock::new();
-    R.get_or_init(|| validation::report().expect("validation runs").0)
+    R.get_or_init(|| validation::report(None).expect("validation runs").0)
 }
 
 /// Calm-water speed: the propellers are tuned to 20 kn; the free-running ship must settle

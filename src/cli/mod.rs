@@ -82,7 +82,14 @@ pub enum Command {
     #[command(subcommand)]
     Hull(sim::HullCommand),
     /// Run the simulator's validation (calm speed, decays, turning circle, a batch of SS7
-    /// seeds) and write the figures and plots of docs/simulator.md.
+    /// seeds) and write the figures and plots of docs/simulator.md; with --rao, measure its
+    /// RAOs in regular waves and compare them with the BEM database.
+    ///
+    /// Examples:
+    ///   shipcast validate --out docs/simulator
+    ///   shipcast validate --rao --hydrodynamics bem --out docs/simulator/rao/bem
+    ///   shipcast validate --rao --speeds 0 --headings 90 --omegas 0.5,0.54,0.6 --out /tmp/rao
+    #[command(verbatim_doc_comment)]
     Validate(sim::ValidateArgs),
     /// Train an LSTM on voyages (split, estimated frame, probes, scalers, Adam; progress bar).
     ///
@@ -261,6 +268,9 @@ pub enum BenchCommand {
         /// Runs to time (360 s each, plus the pre-roll).
         #[arg(long, default_value_t = 8)]
         runs: u64,
+        /// Radiation and diffraction model (default: the ship file's).
+        #[arg(long, value_enum)]
+        hydrodynamics: Option<sim::Hydrodynamics>,
     },
 }
 
@@ -321,7 +331,10 @@ fn run(cli: Cli) -> Result<()> {
             sim::hull_import(&stl, &out, stations)
         }
         Command::Validate(a) => sim::validate(a),
-        Command::Bench(BenchCommand::Simulate { runs }) => sim::bench_simulate(runs),
+        Command::Bench(BenchCommand::Simulate {
+            runs,
+            hydrodynamics,
+        }) => sim::bench_simulate(runs, hydrodynamics),
         Command::ReconstructCheck {
             out,
             forecast_skill: true,

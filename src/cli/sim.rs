@@ -15,6 +15,33 @@ use crate::vessel::scenario::Scenario;
 use crate::vessel::{hull, plots, validation};
 use crate::voyage;
 
+/// The simulator's radiation and diffraction, overriding the ship file's
+/// `[hydrodynamics] model` (docs/simulator.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Hydrodynamics {
+    /// Constant added mass and damping, long-wave strip diffraction.
+    Constant,
+    /// Cummins radiation with memory and linear diffraction from the BEM database.
+    Bem,
+}
+
+impl Hydrodynamics {
+    fn model(self) -> crate::vessel::ship::HydroModel {
+        match self {
+            Self::Constant => crate::vessel::ship::HydroModel::Constant,
+            Self::Bem => crate::vessel::ship::HydroModel::Bem,
+        }
+    }
+}
+
+/// `scenario` with `over`'s hydrodynamics, if given.
+pub fn with_hydrodynamics(scenario: Scenario, over: Option<Hydrodynamics>) -> Result<Scenario> {
+    Ok(match over {
+        Some(h) => scenario.with_hydrodynamics(h.model())?,
+        None => scenario,
+    })
+}
+
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
     /// Scenario file (TOML). Default: the built-in course-keeping scenario.
@@ -41,6 +68,9 @@ pub struct SimulateArgs {
     /// Recorded duration, s (default: the scenario's `duration`).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Radiation and diffraction model (default: the ship file's `[hydrodynamics] model`).
+    #[arg(long, value_enum)]
+    pub hydrodynamics: Option<Hydrodynamics>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -72,10 +102,43 @@ pub struct ValidateArgs {
     /// SS7 turning-circle seeds to run (capsize rate of the hard turn in SS7).
     #[arg(long, default_value_t = 200)]
     pub turning_seeds: u64,
+    /// Measure response amplitude operators in regular waves instead (rao.json, rao.csv,
+    /// rao-*.svg, rao.md into --out) and compare the zero-speed ones with a BEM database.
+    #[arg(long)]
+    pub rao: bool,
+    /// With --rao: a scenario file whose ship is measured (its sea and timing are not used);
+    /// default the built-in DTMB 5415.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// With --rao: the BEM database to compare with (scripts/bem's JSON).
+    #[arg(
+        long,
+        default_value = "docs/simulator/bem/capytaine-5415-equilibrium.json"
+    )]
+    pub bem: PathBuf,
+    /// With --rao: wave frequencies (rad/s, comma-separated); default 0.2–1.6 by 0.1 and
+    /// 0.51–0.59 by 0.01 (the roll resonance).
+    #[arg(long, value_delimiter = ',')]
+    pub omegas: Option<Vec<f64>>,
+    /// With --rao: headings (degrees, 0 head seas, 90 beam from starboard, 180 following).
+    #[arg(long, value_delimiter = ',', default_values_t = [0.0, 45.0, 90.0, 135.0, 180.0])]
+    pub headings: Vec<f64>,
+    /// With --rao: ship speeds (kn).
+    #[arg(long, value_delimiter = ',', default_values_t = [0.0, 10.0, 20.0])]
+    pub speeds: Vec<f64>,
+    /// Radiation and diffraction model (default: the ship file's `[hydrodynamics] model`).
+    #[arg(long, value_enum)]
+    pub hydrodynamics: Option<Hydrodynamics>,
+    /// With --rao: wave amplitude (m).
+    #[arg(long, default_value_t = crate::vessel::rao::DEFAULT_AMPLITUDE)]
+    pub amplitude: f64,
 }
 
 pub fn simulate(a: SimulateArgs) -> Result<()> {
-    let mut scenario = load_scenario(a.scenario.as_deref(), a.builtin.as_deref())?;
+    let mut scenario = with_hydrodynamics(
+        load_scenario(a.scenario.as_deref(), a.builtin.as_deref())?,
+        a.hydrodynamics,
+    )?;
     if let Some(d) = a.duration {
         if !(d.is_finite() && d > 0.0) {
             bail!("--duration {d}: must be a positive number of seconds");
@@ -275,8 +338,8 @@ pub fn hull_import(stl: &Path, out: &Path, stations: usize) -> Result<()> {
     Ok(())
 }
 
-pub fn bench_simulate(runs: u64) -> Result<()> {
-    let scenario = Scenario::builtin("course-keeping")?;
+pub fn bench_simulate(runs: u64, hydrodynamics: Option<Hydrodynamics>) -> Result<()> {
+    let scenario = with_hydrodynamics(Scenario::builtin("course-keeping")?, hydrodynamics)?;
     let per_run = scenario.config.duration + scenario.config.preroll;
     // One core: runs in sequence.
     let t = Instant::now();
@@ -300,9 +363,14 @@ pub fn bench_simulate(runs: u64) -> Result<()> {
         .map(|s| s.components)
         .unwrap_or(0);
     println!(
-        "simulator benchmark: course-keeping, {comps} wave components, step {} s, {} strips",
+        "simulator benchmark: course-keeping, {comps} wave components, step {} s, {} strips, {} hydrodynamics",
         scenario.config.step,
-        scenario.simulator.model().strips()
+        scenario.simulator.model().strips(),
+        if scenario.simulator.bem().is_some() {
+            "BEM (Cummins memory, linear diffraction)"
+        } else {
+            "constant-coefficient"
+        }
     );
     println!("  {runs} runs × {per_run:.0} s simulated (360 s recorded + pre-roll)");
     println!(
@@ -326,10 +394,13 @@ pub fn bench_simulate(runs: u64) -> Result<()> {
 
 pub fn validate(a: ValidateArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let (report, runs) = validation::report()?;
+    if a.rao {
+        return validate_rao(&a);
+    }
+    let (report, runs) = validation::report(a.hydrodynamics.map(Hydrodynamics::model))?;
     println!("{}", serde_json::to_string_pretty(&report)?);
     plots::write_validation_plots(&a.out, &runs)?;
-    let cks = Scenario::builtin("course-keeping")?;
+    let cks = with_hydrodynamics(Scenario::builtin("course-keeping")?, a.hydrodynamics)?;
     // One SS7 time history for the page.
     let run = cks.run(1, 0)?;
     plots::write_six_dof_plot(
@@ -338,7 +409,8 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
         "SS7 course-keeping, run 0 (seed 1)",
         false,
     )?;
-    let tc = Scenario::builtin("turning-circle")?.run(1, 0)?;
+    let tc =
+        with_hydrodynamics(Scenario::builtin("turning-circle")?, a.hydrodynamics)?.run(1, 0)?;
     plots::write_six_dof_plot(
         &a.out.join("ss7-turning-circle.svg"),
         &tc.samples,
@@ -349,7 +421,7 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
     let batch = validation::batch(&cks, 1, a.seeds, &|| pb.inc(1));
     pb.finish_and_clear();
     println!("{}", serde_json::to_string_pretty(&batch)?);
-    let tcs = Scenario::builtin("turning-circle")?;
+    let tcs = with_hydrodynamics(Scenario::builtin("turning-circle")?, a.hydrodynamics)?;
     let pb = progress(a.turning_seeds, "SS7 turning-circle seeds");
     let turning = validation::batch(&tcs, 1, a.turning_seeds, &|| pb.inc(1));
     pb.finish_and_clear();
@@ -360,5 +432,51 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
         a.out.join("validation.json"),
         serde_json::to_string_pretty(&json)?,
     )?;
+    Ok(())
+}
+
+fn validate_rao(a: &ValidateArgs) -> Result<()> {
+    use crate::vessel::{bem::BemDatabase, rao};
+    let db = BemDatabase::load(&a.bem)?;
+    let mut grid = rao::default_grid();
+    if let Some(w) = &a.omegas {
+        grid.omegas = w.clone();
+    }
+    grid.headings_deg = a.headings.clone();
+    grid.speeds_kn = a.speeds.clone();
+    grid.amplitude = a.amplitude;
+    let base = with_hydrodynamics(
+        match &a.scenario {
+            Some(p) => Scenario::load(p)?,
+            None => Scenario::builtin("roll-decay")?,
+        },
+        a.hydrodynamics,
+    )?;
+    let timing = rao::Timing::default();
+    let n = grid.omegas.len() * grid.headings_deg.len() * grid.speeds_kn.len();
+    let pb = progress(n as u64, "regular-wave runs");
+    let started = Instant::now();
+    let points = rao::sweep(&base, &grid, &timing, &|| pb.inc(1))?;
+    pb.finish_and_clear();
+    eprintln!(
+        "{} runs in {:.0} s ({} below the encounter frequency {} rad/s left out)",
+        n,
+        started.elapsed().as_secs_f64(),
+        n - points.len(),
+        rao::MIN_ENCOUNTER
+    );
+    let fk = rao::froude_krylov_table(
+        &base.simulator,
+        &db,
+        &[0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5],
+        &[0.0, 90.0],
+    );
+    let report = rao::Report::new(&points, &db, &grid, fk);
+    std::fs::write(a.out.join("rao.json"), serde_json::to_string(&report)?)?;
+    std::fs::write(a.out.join("rao.csv"), rao::csv(&points))?;
+    let md = report.markdown();
+    std::fs::write(a.out.join("rao.md"), &md)?;
+    plots::write_rao_plots(&a.out, &points, &db)?;
+    println!("{md}");
     Ok(())
 }

@@ -59,6 +59,9 @@ pub fn write_voyage(
         wave.tp = Some(sea.spectrum.tp());
         wave.heading = Some(sea.heading_deg.to_radians());
     }
+    if let Some(regular) = &scenario.config.regular_wave {
+        wave.heading = Some(regular.heading_deg.to_radians());
+    }
     w.write_wave_field(&wave)?;
     let sensor: Vec<shipcast_msg::WaveSampleJson> = scenario
         .sensor_samples(seed, index, run)

@@ -155,6 +155,17 @@ pub struct ForceModel {
     ship: ShipConfig,
     /// Propeller speed (rev/s).
     pub rps: f64,
+    /// The long-wave strip diffraction and `[radiation]`'s heave and pitch damping are on
+    /// (off when the BEM hydrodynamics replace them).
+    pub strip_diffraction: bool,
+    pub radiation_damping: bool,
+    /// The strip sea's across-beam correction ([`StripSea::with_across_beam`]) on the
+    /// waterline beams `beams` (m, at the design draft).
+    pub across_beam: bool,
+    beams: Vec<f64>,
+    /// Per strip, (depth below the waterline, share) of the section's downward-facing
+    /// projection ([`StripSea::with_across_beam`]).
+    vertical: Vec<Vec<(f64, f64)>>,
 }
 
 /// Hydrodynamic inputs of one evaluation.
@@ -248,6 +259,38 @@ impl ForceModel {
             })
             .collect::<Vec<_>>();
         let s0 = hull.sections[0].x - lcg;
+        let beams = hull
+            .sections
+            .iter()
+            .map(|s| 2.0 * s.half_breadth_at(draft))
+            .collect();
+        let vertical = hull
+            .sections
+            .iter()
+            .map(|s| {
+                let h0 = s.half_breadth_at(draft);
+                if h0 <= 1e-3 {
+                    return Vec::new();
+                }
+                let (z, h) = (s.z(), s.half_breadth());
+                let mut shares = Vec::new();
+                for i in 1..z.len() {
+                    let (z0, z1) = (z[i - 1], z[i].min(draft));
+                    if z0 >= draft || z1 <= z0 {
+                        continue;
+                    }
+                    let grow = s.half_breadth_at(z1) - h[i - 1];
+                    shares.push((draft - 0.5 * (z0 + z1), grow / h0));
+                }
+                // The keel's own breadth (a flat bottom at the lowest height).
+                if let (Some(&z0), Some(&b0)) = (z.first(), h.first())
+                    && b0 > 0.0
+                {
+                    shares.push((draft - z0, b0 / h0));
+                }
+                shares
+            })
+            .collect();
         let m = ship.mass_kg();
         let volume = m / ship.water.rho;
         let m_prime = volume / (0.5 * lpp * lpp * draft);
@@ -279,6 +322,11 @@ impl ForceModel {
             x_mid,
             ship: ship.clone(),
             rps: ship.propeller.rps.unwrap_or(0.0),
+            strip_diffraction: true,
+            radiation_damping: true,
+            across_beam: false,
+            beams,
+            vertical,
         })
     }
 
@@ -287,7 +335,12 @@ impl ForceModel {
     /// hull's lateral force.
     pub fn sea(&self, field: &WaveField) -> StripSea {
         let orbital_depth = (self.draft - self.z_lateral).max(0.0);
-        StripSea::new(field, self.s0, self.ds, &self.depths, orbital_depth)
+        let sea = StripSea::new(field, self.s0, self.ds, &self.depths, orbital_depth);
+        if self.across_beam {
+            sea.with_across_beam(self.beams.clone(), &self.vertical)
+        } else {
+            sea
+        }
     }
 
     /// Number of strips (for scratch buffers).
@@ -333,6 +386,9 @@ impl ForceModel {
             let at = [strip.s, cut.y, cut.z - self.vcg];
             let f = [rho_g * dv * m[0], rho_g * dv * m[1], rho_g * dv * m[2]];
             add_force_at(&mut w, at, f);
+            if !self.strip_diffraction {
+                continue;
+            }
             // Diffraction (long-wave): added mass share × incident fluid acceleration, in body
             // sway and heave; acceleration (−g ηx, −g ηy, −g Σ a k cos) in earth axes.
             let acc = transpose_mul(
@@ -491,14 +547,19 @@ impl ForceModel {
         let sh = &self.ship;
         let r = rotation(k.euler[0], k.euler[1], k.euler[2]);
         let zdot = mul(&r, k.vel)[2];
-        let f = transpose_mul(&r, [0.0, 0.0, -sh.radiation.b33 * zdot]);
+        let (b33, b55) = if self.radiation_damping {
+            (sh.radiation.b33, sh.radiation.b55)
+        } else {
+            (0.0, 0.0)
+        };
+        let f = transpose_mul(&r, [0.0, 0.0, -b33 * zdot]);
         let p = k.rate[0];
         [
             f[0],
             f[1],
             f[2],
             -sh.roll_damping.linear * p - sh.roll_damping.quadratic * p * p.abs(),
-            -sh.radiation.b55 * k.rate[1],
+            -b55 * k.rate[1],
             0.0,
         ]
     }

@@ -138,3 +138,164 @@ pub fn write_six_dof_plot(path: &Path, s: &[Sample], title: &str, yaw_rate: bool
     std::fs::write(path, svg).with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }
+
+/// The BEM's curve `b` (x, y) and the simulator's `s` of one RAO panel.
+fn bem_and_simulator<'a>(
+    b: (&'a [f64], &'a [f64]),
+    s: (&'a [f64], &'a [f64]),
+) -> Vec<crate::plot::Series<'a>> {
+    use crate::plot::Series;
+    vec![
+        Series {
+            label: "BEM (Capytaine), 0 kn",
+            x: b.0,
+            y: b.1,
+            color: "#7f7f7f",
+        },
+        Series {
+            label: "simulator, 0 kn",
+            x: s.0,
+            y: s.1,
+            color: "#1f77b4",
+        },
+    ]
+}
+
+/// Writes the RAO figures into `dir`: `rao-{heave,pitch,roll,sway,yaw}.svg` (zero speed,
+/// amplitude and lead per heading, the simulator beside the BEM database) and
+/// `rao-speed.svg` (heave and pitch in head seas, roll in stern-quartering seas, against the
+/// encounter frequency at every speed measured).
+pub fn write_rao_plots(
+    dir: &Path,
+    points: &[super::rao::RaoPoint],
+    db: &super::bem::BemDatabase,
+) -> Result<()> {
+    use crate::plot::{Chart, Series, XAxis, charts};
+    let mut headings: Vec<f64> = points.iter().map(|p| p.heading_deg).collect();
+    headings.sort_by(f64::total_cmp);
+    headings.dedup();
+    let scale = |d: usize| if d < 3 { 1.0 } else { 1f64.to_degrees() };
+    for (d, name, unit) in [
+        (2, "heave", "m/m"),
+        (4, "pitch", "deg/m"),
+        (3, "roll", "deg/m"),
+        (1, "sway", "m/m"),
+        (5, "yaw", "deg/m"),
+    ] {
+        // Per heading: (simulator ω, amplitude, lead), (BEM ω, amplitude, lead).
+        type Curves = (Vec<f64>, Vec<f64>, Vec<f64>);
+        let mut data: Vec<(String, String, Curves, Curves)> = Vec::new();
+        for &h in &headings {
+            let sim: Vec<&super::rao::RaoPoint> = points
+                .iter()
+                .filter(|p| p.speed_kn == 0.0 && p.heading_deg == h)
+                .collect();
+            let s = (
+                sim.iter().map(|p| p.omega).collect(),
+                sim.iter().map(|p| scale(d) * p.amplitude[d]).collect(),
+                sim.iter().map(|p| p.phase_deg[d]).collect(),
+            );
+            let b: Curves = if db.heading_index(h).is_some() {
+                let r: Vec<_> = db.omegas.iter().filter_map(|&w| db.rao(w, h)).collect();
+                (
+                    db.omegas.clone(),
+                    r.iter().map(|r| scale(d) * r[d].abs()).collect(),
+                    r.iter().map(|r| r[d].arg().to_degrees()).collect(),
+                )
+            } else {
+                Default::default()
+            };
+            data.push((
+                format!("{name} amplitude ({unit})"),
+                format!("heading {h:.0}° (0 head, 90 beam, 180 following)"),
+                s,
+                b,
+            ));
+        }
+        let mut cs = Vec::new();
+        for (ylabel, note, s, b) in &data {
+            for (ylabel, bem, sim) in [
+                (ylabel.as_str(), &b.1, &s.1),
+                ("lead over η at CG (deg)", &b.2, &s.2),
+            ] {
+                cs.push(Chart {
+                    ylabel,
+                    xlabel: "wave frequency ω (rad/s)",
+                    note,
+                    series: bem_and_simulator((&b.0, bem), (&s.0, sim)),
+                    ..Chart::default()
+                });
+            }
+        }
+        let svg = charts(
+            &format!("{name} RAO at zero speed: simulator against the BEM database"),
+            XAxis::Shared,
+            &cs,
+        );
+        std::fs::write(dir.join(format!("rao-{name}.svg")), svg)
+            .with_context(|| format!("writing rao-{name}.svg"))?;
+    }
+    // Forward speed, in encounter frequency.
+    let mut speeds: Vec<f64> = points.iter().map(|p| p.speed_kn).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    const COLORS: [&str; 5] = ["#1f77b4", "#2ca02c", "#d62728", "#9467bd", "#ff7f0e"];
+    let mut data = Vec::new();
+    for (d, h, name, unit) in [
+        (2, 0.0, "heave", "m/m"),
+        (4, 0.0, "pitch", "deg/m"),
+        (3, 135.0, "roll", "deg/m"),
+        (3, 90.0, "roll", "deg/m"),
+    ] {
+        let mut lines = Vec::new();
+        for (i, &kn) in speeds.iter().enumerate() {
+            let mut ps: Vec<&super::rao::RaoPoint> = points
+                .iter()
+                .filter(|p| p.speed_kn == kn && p.heading_deg == h)
+                .collect();
+            ps.sort_by(|a, b| a.omega_e.abs().total_cmp(&b.omega_e.abs()));
+            lines.push((
+                format!("simulator, {kn:.0} kn"),
+                ps.iter().map(|p| p.omega_e.abs()).collect::<Vec<f64>>(),
+                ps.iter()
+                    .map(|p| scale(d) * p.amplitude[d])
+                    .collect::<Vec<f64>>(),
+                COLORS[i % COLORS.len()],
+            ));
+        }
+        if db.heading_index(h).is_some() {
+            let r: Vec<_> = db.omegas.iter().filter_map(|&w| db.rao(w, h)).collect();
+            lines.push((
+                "BEM (Capytaine), 0 kn".to_owned(),
+                db.omegas.clone(),
+                r.iter().map(|r| scale(d) * r[d].abs()).collect(),
+                "#7f7f7f",
+            ));
+        }
+        data.push((
+            format!("{name} ({unit})"),
+            format!("heading {h:.0}°"),
+            lines,
+        ));
+    }
+    let cs: Vec<Chart> = data
+        .iter()
+        .map(|(ylabel, note, lines)| Chart {
+            ylabel,
+            xlabel: "encounter frequency |ωe| (rad/s)",
+            note,
+            series: lines
+                .iter()
+                .map(|(label, x, y, color)| Series { label, x, y, color })
+                .collect(),
+            ..Chart::default()
+        })
+        .collect();
+    let svg = charts(
+        "RAOs at forward speed against the encounter frequency",
+        XAxis::PerPanel,
+        &cs,
+    );
+    std::fs::write(dir.join("rao-speed.svg"), svg).context("writing rao-speed.svg")?;
+    Ok(())
+}

@@ -5,13 +5,15 @@
 //! hull table), so `shipcast simulate` works from any directory.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
+use super::bem::BemDatabase;
 use super::hull::{Hull, HullTable};
 use super::hydrostatics;
 use super::sensor::{self, SensorConfig, SensorSample};
-use super::ship::{ShipConfig, ShipError};
+use super::ship::{HydroModel, ShipConfig, ShipError};
 use super::sim::{Control, Offsets, RunSpec, SimError, Simulator};
 use crate::waves::radar::RadarConfig;
 use crate::waves::{Depth, SeaConfig, WaveField, WavesError, realise};
@@ -42,6 +44,11 @@ pub enum ScenarioError {
     Sea { path: PathBuf, source: WavesError },
     #[error("scenario {path}: {source}")]
     Ship { path: PathBuf, source: ShipError },
+    #[error("scenario {path}: {source}")]
+    Bem {
+        path: PathBuf,
+        source: super::bem::BemError,
+    },
     #[error("scenario {path}: hull: {why}")]
     Hull { path: PathBuf, why: String },
     #[error("scenario {path}: {source}")]
@@ -84,6 +91,80 @@ pub struct InitialConfig {
     pub pitch_deg: f64,
 }
 
+/// One regular wave, `η = a cos(ω t − k·x + φ)` at the ship's initial position (earth
+/// origin) at t = 0.
+///
+/// ```toml
+/// [regular_wave]
+/// amplitude_m = 0.5
+/// omega_rad_s = 0.6
+/// heading_deg = 90.0   # as [sea]: 0 head, 90 beam from starboard, 180 following
+/// phase_deg = 0.0      # default 0
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegularWave {
+    /// Amplitude `a` (m), > 0.
+    pub amplitude_m: f64,
+    /// Angular frequency `ω` (rad/s), > 0.
+    pub omega_rad_s: f64,
+    /// Where the wave comes from relative to the initial heading (degrees, see
+    /// [`SeaConfig::heading_deg`]).
+    pub heading_deg: f64,
+    /// Phase `φ` (degrees), default 0.
+    #[serde(default)]
+    pub phase_deg: f64,
+}
+
+impl RegularWave {
+    /// The one-component, deep-water field of this wave for a ship of initial yaw `ship_yaw0`.
+    pub fn field(&self, ship_yaw0: f64) -> WaveField {
+        let depth = Depth::Deep;
+        WaveField {
+            depth,
+            components: vec![crate::waves::Component {
+                amplitude: self.amplitude_m,
+                omega: self.omega_rad_s,
+                k: crate::waves::dispersion::wavenumber(self.omega_rad_s, depth),
+                direction: crate::waves::heading::travel_direction(
+                    ship_yaw0,
+                    self.heading_deg.to_radians(),
+                ),
+                phase: self
+                    .phase_deg
+                    .to_radians()
+                    .rem_euclid(std::f64::consts::TAU),
+            }],
+        }
+    }
+
+    /// The first key that is out of range, and why.
+    fn invalid(&self) -> Option<(&'static str, String)> {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if !pos(self.amplitude_m) {
+            return Some((
+                "regular_wave.amplitude_m",
+                format!("must be positive, got {}", self.amplitude_m),
+            ));
+        }
+        if !pos(self.omega_rad_s) || self.omega_rad_s > 20.0 {
+            return Some((
+                "regular_wave.omega_rad_s",
+                format!("must be in (0, 20] rad/s, got {}", self.omega_rad_s),
+            ));
+        }
+        for (key, v) in [
+            ("regular_wave.heading_deg", self.heading_deg),
+            ("regular_wave.phase_deg", self.phase_deg),
+        ] {
+            if !v.is_finite() {
+                return Some((key, format!("must be a finite angle, got {v}")));
+            }
+        }
+        None
+    }
+}
+
 /// A scenario file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -114,9 +195,13 @@ pub struct ScenarioConfig {
     #[serde(default = "default_ramp")]
     pub ramp: f64,
     pub control: ControlConfig,
-    /// The seaway; absent for calm water.
+    /// The seaway; absent for calm water (and with `regular_wave`).
     #[serde(default)]
     pub sea: Option<SeaConfig>,
+    /// One regular wave instead of a seaway (RAO measurement, `shipcast validate --rao`);
+    /// not with `sea`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub regular_wave: Option<RegularWave>,
     /// Offsets at t = 0; default none.
     #[serde(default)]
     pub initial: InitialConfig,
@@ -162,6 +247,9 @@ const BUILTIN_SCENARIOS: [(&str, &str); 4] = [
     ),
 ];
 const BUILTIN_HULL: &str = include_str!("../../../../config/hulls/dtmb5415.toml");
+/// The built-in ship's BEM database (used when its `[hydrodynamics] model` is `bem`).
+const BUILTIN_BEM: &str =
+    include_str!("../../../../docs/simulator/bem/capytaine-5415-equilibrium.json");
 
 /// A scenario ready to run: the parsed file, its source text, the ship and the simulator.
 #[derive(Debug, Clone)]
@@ -193,7 +281,18 @@ impl Scenario {
             path: path.to_owned(),
             why: e.to_string(),
         })?;
-        Self::assemble(config, text, path.to_owned(), ship, hull)
+        let bem = match (&ship.hydrodynamics.model, &ship.hydrodynamics.database) {
+            (HydroModel::Bem, Some(db)) => {
+                Some(Arc::new(BemDatabase::load(db).map_err(|source| {
+                    ScenarioError::Bem {
+                        path: path.to_owned(),
+                        source,
+                    }
+                })?))
+            }
+            _ => None,
+        };
+        Self::assemble(config, text, path.to_owned(), ship, hull, bem)
     }
 
     /// A built-in scenario by name (the files under `config/` compiled into the binary).
@@ -219,10 +318,63 @@ impl Scenario {
                 path: origin.clone(),
                 why: e.to_string(),
             })?;
-        Self::assemble(config, text.to_owned(), origin, ship, hull)
+        let bem = match ship.hydrodynamics.model {
+            HydroModel::Bem => Some(Arc::new(builtin_bem(&origin)?)),
+            HydroModel::Constant => None,
+        };
+        Self::assemble(config, text.to_owned(), origin, ship, hull, bem)
     }
 
     /// Names of the built-in scenarios.
+    /// The same scenario with the ship's hydrodynamics model replaced by `model` (the BEM
+    /// database from the ship file's `[hydrodynamics] database`, or the built-in ship's).
+    pub fn with_hydrodynamics(&self, model: HydroModel) -> Result<Self, ScenarioError> {
+        let mut ship = self.ship.clone();
+        ship.hydrodynamics.model = model;
+        let bem = match model {
+            HydroModel::Constant => None,
+            HydroModel::Bem => Some(match (self.simulator.bem(), &ship.hydrodynamics.database) {
+                (Some(db), _) => db.clone(),
+                // The built-in ship's database path is relative to a directory it was not
+                // read from: its own copy is in the binary.
+                (None, _) if self.origin.to_string_lossy().starts_with("built-in:") => {
+                    Arc::new(builtin_bem(&self.origin)?)
+                }
+                (None, Some(path)) => {
+                    Arc::new(
+                        BemDatabase::load(path).map_err(|source| ScenarioError::Bem {
+                            path: self.origin.clone(),
+                            source,
+                        })?,
+                    )
+                }
+                (None, None) => Arc::new(builtin_bem(&self.origin)?),
+            }),
+        };
+        Self::assemble(
+            self.config.clone(),
+            self.source.clone(),
+            self.origin.clone(),
+            ship,
+            self.simulator.model().hull.clone(),
+            bem,
+        )
+    }
+
+    /// The same scenario with the ship at `speed_kn` (the propellers tuned to it).
+    pub fn at_speed(&self, speed_kn: f64) -> Result<Self, ScenarioError> {
+        let mut config = self.config.clone();
+        config.speed_kn = speed_kn;
+        Self::assemble(
+            config,
+            self.source.clone(),
+            self.origin.clone(),
+            self.ship.clone(),
+            self.simulator.model().hull.clone(),
+            self.simulator.bem().cloned(),
+        )
+    }
+
     pub fn builtin_names() -> impl Iterator<Item = &'static str> {
         BUILTIN_SCENARIOS.iter().map(|(n, _)| *n)
     }
@@ -233,6 +385,7 @@ impl Scenario {
         origin: PathBuf,
         ship: ShipConfig,
         hull: Hull,
+        bem: Option<Arc<BemDatabase>>,
     ) -> Result<Self, ScenarioError> {
         // MMG reference dimensions: Lpp, and Bwl and Cb at the loaded equilibrium.
         let eq = hydrostatics::equilibrium(&hull, ship.mass_kg(), ship.mass.lcg, ship.water.rho)
@@ -241,7 +394,7 @@ impl Scenario {
                 why: e.to_string(),
             })?;
         let (lpp, beam, cb) = (hull.lpp, eq.hydrostatics.bwl, eq.hydrostatics.cb);
-        let simulator = Simulator::new(&ship, &hull, config.speed_kn * KNOT, lpp, beam, cb)
+        let simulator = Simulator::new(&ship, &hull, config.speed_kn * KNOT, lpp, beam, cb, bem)
             .map_err(|source| ScenarioError::Sim {
                 path: origin.clone(),
                 source,
@@ -257,6 +410,9 @@ impl Scenario {
 
     /// The sea of run `run` of a study with seed `seed` (calm water if the scenario has none).
     pub fn field(&self, seed: u64, run: u64) -> Result<WaveField, ScenarioError> {
+        if let Some(w) = &self.config.regular_wave {
+            return Ok(w.field(0.0));
+        }
         match &self.config.sea {
             None => Ok(WaveField {
                 depth: Depth::Deep,
@@ -300,6 +456,7 @@ impl Scenario {
                 roll: c.initial.roll_deg.to_radians(),
                 pitch: c.initial.pitch_deg.to_radians(),
             },
+            mooring: None,
         }
     }
 
@@ -334,6 +491,18 @@ impl Scenario {
 
 /// The seed of run `run` in a study seeded `seed`: SplitMix64 of both, so neighbouring runs and
 /// neighbouring study seeds give unrelated seas.
+/// The built-in ship's BEM database.
+fn builtin_bem(origin: &Path) -> Result<BemDatabase, ScenarioError> {
+    BemDatabase::parse(
+        BUILTIN_BEM,
+        "built-in:docs/simulator/bem/capytaine-5415-equilibrium.json",
+    )
+    .map_err(|source| ScenarioError::Bem {
+        path: origin.to_owned(),
+        source,
+    })
+}
+
 pub fn run_seed(seed: u64, run: u64) -> u64 {
     fn mix(mut z: u64) -> u64 {
         z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -435,6 +604,17 @@ fn parse(text: &str, origin: &Path) -> Result<ScenarioConfig, ScenarioError> {
             why: reason,
         });
     }
+    if let Some(w) = &c.regular_wave {
+        if c.sea.is_some() {
+            return Err(invalid(
+                "regular_wave",
+                "a scenario has either [sea] or [regular_wave], not both".into(),
+            ));
+        }
+        if let Some((key, why)) = w.invalid() {
+            return Err(invalid(key, why));
+        }
+    }
     if let Some(sea) = &c.sea {
         sea.validate().map_err(|source| ScenarioError::Sea {
             path: origin.to_owned(),
@@ -461,6 +641,35 @@ mod tests {
             let c = parse(text, Path::new(name)).unwrap();
             assert_eq!(c.name, name);
         }
+    }
+
+    #[test]
+    fn a_regular_wave_is_one_component_and_excludes_a_sea() {
+        let roll = BUILTIN_SCENARIOS
+            .iter()
+            .find(|(n, _)| *n == "roll-decay")
+            .unwrap()
+            .1;
+        let text = format!(
+            "{roll}\n[regular_wave]\namplitude_m = 0.5\nomega_rad_s = 0.6\nheading_deg = 90.0\n"
+        );
+        let c = parse(&text, Path::new("r.toml")).unwrap();
+        let f = c.regular_wave.unwrap().field(0.0);
+        assert_eq!(f.components.len(), 1);
+        // From starboard abeam (90°) a wave travels to port: earth +y for a ship heading +x.
+        assert!((f.components[0].direction - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        let bad = text.replace("amplitude_m = 0.5", "amplitude_m = -0.5");
+        let err = parse(&bad, Path::new("r.toml")).unwrap_err().to_string();
+        assert!(err.contains("`regular_wave.amplitude_m`"), "{err}");
+        let course = BUILTIN_SCENARIOS[0].1;
+        let both = format!(
+            "{course}\n[regular_wave]\namplitude_m = 0.5\nomega_rad_s = 0.6\nheading_deg = 90.0\n"
+        );
+        let err = parse(&both, Path::new("r.toml")).unwrap_err().to_string();
+        assert!(
+            err.contains("`regular_wave`") && err.contains("not both"),
+            "{err}"
+        );
     }
 
     #[test]

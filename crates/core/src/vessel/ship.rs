@@ -47,6 +47,32 @@ pub struct ShipConfig {
     pub propeller: Propeller,
     pub rudder: Rudder,
     pub autopilot: Autopilot,
+    /// How radiation and diffraction are modelled; default `[radiation]`'s constants.
+    #[serde(default)]
+    pub hydrodynamics: Hydrodynamics,
+}
+
+/// Which radiation and diffraction model the simulator uses.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hydrodynamics {
+    /// `"constant"`: `[radiation]`'s constant added mass and damping, the long-wave
+    /// diffraction; `"bem"`: radiation with memory (Cummins: A(∞) and retardation kernels)
+    /// and linear diffraction from the BEM database (`vessel::radiation`).
+    #[serde(default)]
+    pub model: HydroModel,
+    /// The BEM database (`scripts/bem`'s JSON), relative to this file; required with `bem`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub database: Option<PathBuf>,
+}
+
+/// See [`Hydrodynamics::model`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HydroModel {
+    #[default]
+    Constant,
+    Bem,
 }
 
 /// Water properties.
@@ -214,9 +240,17 @@ impl ShipConfig {
             source,
         })?;
         let mut cfg = Self::parse(&text, path)?;
+        let dir = path.parent().unwrap_or(Path::new("."));
         if cfg.hull.is_relative() {
-            let dir = path.parent().unwrap_or(Path::new("."));
             cfg.hull = dir.join(&cfg.hull);
+        }
+        if let Some(db) = cfg
+            .hydrodynamics
+            .database
+            .as_mut()
+            .filter(|d| d.is_relative())
+        {
+            *db = dir.join(&*db);
         }
         Ok(cfg)
     }
@@ -340,6 +374,13 @@ impl ShipConfig {
                 why: format!("must be at most 90, got {}", self.rudder.max_deg),
             });
         }
+        if self.hydrodynamics.model == HydroModel::Bem && self.hydrodynamics.database.is_none() {
+            return Err(ShipError::Invalid {
+                path: origin.to_owned(),
+                key: "hydrodynamics.database",
+                why: "model = \"bem\" needs the BEM database (scripts/bem's JSON)".into(),
+            });
+        }
         Ok(())
     }
 }
@@ -360,6 +401,20 @@ mod tests {
         let text = DEFAULT_SHIP_TOML.replace("gmt = 1.95", "gmt = -1.0");
         let err = ShipConfig::parse(&text, Path::new("x.toml")).unwrap_err();
         assert!(err.to_string().contains("mass.gmt"), "{err}");
+    }
+
+    #[test]
+    fn the_bem_model_needs_its_database() {
+        let text = DEFAULT_SHIP_TOML
+            .replace("model = \"constant\"", "model = \"bem\"")
+            .lines()
+            .filter(|l| !l.starts_with("database"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let err = ShipConfig::parse(&text, Path::new("x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`hydrodynamics.database`"), "{err}");
     }
 
     #[test]

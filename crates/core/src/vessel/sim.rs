@@ -18,8 +18,13 @@
 //! sampled once per step and held (zero-order hold). Nothing here reads a clock or a global
 //! random generator: the same inputs give the same voyage, bit for bit.
 
+use std::sync::Arc;
+
+use super::bem::BemDatabase;
+use super::bem::Phasor;
 use super::forces::{ForceModel, Kinematics, Wrench, rotation};
 use super::hull::Hull;
+use super::radiation::{Column, Diffraction, History, Memory};
 use super::sea::{StripSea, StripWave};
 use super::ship::ShipConfig;
 use crate::waves::WaveField;
@@ -72,6 +77,36 @@ pub struct RunSpec {
     pub control: Control,
     /// Offsets applied at t = 0 (after the pre-roll; use with a calm sea).
     pub offsets: Offsets,
+    /// A soft horizontal mooring (RAO runs at zero speed, where the rudder has no flow and
+    /// the mean wave moments would turn the ship); `None` for voyages.
+    pub mooring: Option<Mooring>,
+}
+
+/// A linear spring and damper on surge, sway (the CG's earth position against its start) and
+/// yaw (against the initial heading), as the soft moorings of seakeeping model tests.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mooring {
+    /// Earth x, earth y (N/m) and yaw (N·m/rad).
+    pub stiffness: [f64; 3],
+    /// Earth x, earth y (N·s/m) and yaw (N·m·s/rad).
+    pub damping: [f64; 3],
+}
+
+impl Mooring {
+    /// Body-axes wrench at state `y` (position from `home`, yaw from `heading`).
+    fn wrench(&self, y: &[f64; N_STATE], home: [f64; 2], heading: f64) -> Wrench {
+        let rot = rotation(y[3], y[4], y[5]);
+        let vel = crate::frame::rotate(&rot, [y[6], y[7], y[8]]);
+        let fx = -self.stiffness[0] * (y[0] - home[0]) - self.damping[0] * vel[0];
+        let fy = -self.stiffness[1] * (y[1] - home[1]) - self.damping[1] * vel[1];
+        let b = [
+            rot[0][0] * fx + rot[1][0] * fy,
+            rot[0][1] * fx + rot[1][1] * fy,
+            rot[0][2] * fx + rot[1][2] * fy,
+        ];
+        let n = -self.stiffness[2] * (y[5] - heading) - self.damping[2] * y[11];
+        [b[0], b[1], b[2], 0.0, 0.0, n]
+    }
 }
 
 /// One output sample: the ship state at time `t`.
@@ -136,13 +171,36 @@ pub struct Simulator {
     rudder_rate: f64,
     rudder_tau: f64,
     gains: (f64, f64, f64),
+    bem: Option<Bem>,
+}
+
+/// The BEM hydrodynamics of a simulator (`[hydrodynamics] model = "bem"`).
+#[derive(Debug, Clone)]
+struct Bem {
+    db: Arc<BemDatabase>,
+    /// `(M_rb + A∞)⁻¹`, surge with its constant added mass and uncoupled.
+    mass_inv: [[f64; 6]; 6],
+    diffraction: Diffraction,
+}
+
+/// What one step's derivatives share besides the state.
+struct StepCtx<'a> {
+    command: f64,
+    mooring: Option<(&'a Mooring, [f64; 2], f64)>,
+    /// The memory and its past-steps part for this step.
+    memory: Option<(&'a Memory, [f64; 6])>,
+    field: &'a WaveField,
+    /// The diffraction force of each component per unit amplitude at the step's heading
+    /// (BEM hydrodynamics; the heading moves little within a step).
+    diffraction: &'a [[Phasor; 6]],
 }
 
 const N_STATE: usize = 13;
 
 impl Simulator {
     /// Prepares the ship: solves equilibrium and VCG for GMt in calm water, then builds the
-    /// force model for `field`. `lpp`, `beam` and `cb` are the MMG reference figures.
+    /// force model for `field`. `lpp`, `beam` and `cb` are the MMG reference figures; `bem`
+    /// the database when the ship file's hydrodynamics model is `bem`.
     pub fn new(
         ship: &ShipConfig,
         hull: &Hull,
@@ -150,6 +208,7 @@ impl Simulator {
         lpp: f64,
         beam: f64,
         cb: f64,
+        bem: Option<Arc<BemDatabase>>,
     ) -> Result<Self, SimError> {
         if !(speed >= 0.0 && speed.is_finite()) {
             return Err(SimError::Setup(format!(
@@ -175,14 +234,51 @@ impl Simulator {
             model.rps = model.tune_rps(speed).map_err(SimError::Setup)?;
         }
         let r = &ship.radiation;
+        let inertia = [
+            mass * ship.mass.kxx.powi(2),
+            mass * ship.mass.kyy.powi(2),
+            mass * ship.mass.kzz.powi(2),
+        ];
+        let bem = match (ship.hydrodynamics.model, bem) {
+            (super::ship::HydroModel::Constant, _) => None,
+            (super::ship::HydroModel::Bem, None) => {
+                return Err(SimError::Setup(
+                    "the ship's hydrodynamics model is bem but no database was given".into(),
+                ));
+            }
+            (super::ship::HydroModel::Bem, Some(db)) => {
+                let rigid = [mass, mass, mass, inertia[0], inertia[1], inertia[2]];
+                let mut m = nalgebra::Matrix6::<f64>::zeros();
+                for i in 0..6 {
+                    for k in 0..6 {
+                        let coupled = i > 0 && k > 0;
+                        m[(i, k)] = if i == k { rigid[i] } else { 0.0 }
+                            + if coupled {
+                                db.added_mass_infinite[i][k]
+                            } else {
+                                0.0
+                            };
+                    }
+                }
+                m[(0, 0)] += r.a11;
+                let inv = m.try_inverse().ok_or_else(|| {
+                    SimError::Setup("M + A(∞) from the BEM database is singular".into())
+                })?;
+                model.strip_diffraction = false;
+                model.radiation_damping = false;
+                model.across_beam = true;
+                Some(Bem {
+                    diffraction: Diffraction::new(&db),
+                    mass_inv: std::array::from_fn(|i| std::array::from_fn(|k| inv[(i, k)])),
+                    db,
+                })
+            }
+        };
         Ok(Self {
             model,
             mass,
-            inertia: [
-                mass * ship.mass.kxx.powi(2),
-                mass * ship.mass.kyy.powi(2),
-                mass * ship.mass.kzz.powi(2),
-            ],
+            inertia,
+            bem,
             added: [r.a11, r.a22, r.a33, r.a44, r.a55, r.a66],
             equilibrium,
             max_rudder: ship.rudder.max_deg.to_radians(),
@@ -200,6 +296,21 @@ impl Simulator {
     /// The force model.
     pub fn model(&self) -> &ForceModel {
         &self.model
+    }
+
+    /// A soft mooring of natural period `period` (s) in surge, sway and yaw with the fraction
+    /// `zeta` of critical damping, from this ship's rigid-body and added mass.
+    pub fn soft_mooring(&self, period: f64, zeta: f64) -> Mooring {
+        let w = std::f64::consts::TAU / period;
+        let inertia = [
+            self.mass + self.added[0],
+            self.mass + self.added[1],
+            self.inertia[2] + self.added[5],
+        ];
+        Mooring {
+            stiffness: inertia.map(|m| m * w * w),
+            damping: inertia.map(|m| 2.0 * zeta * m * w),
+        }
     }
 
     fn kinematics(t: f64, y: &[f64; N_STATE], ramp: f64) -> Kinematics {
@@ -226,18 +337,60 @@ impl Simulator {
         w
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// The BEM database, when the simulator uses it.
+    pub fn bem(&self) -> Option<&Arc<BemDatabase>> {
+        self.bem.as_ref().map(|b| &b.db)
+    }
+
+    /// The linear diffraction force of every component at the CG (body axes), from the
+    /// components' phases at the CG that the strip sea has just computed.
+    fn diffraction(sea: &StripSea, field: &WaveField, forces: &[[Phasor; 6]], ramp: f64) -> Wrench {
+        let mut w = [0.0; 6];
+        if ramp == 0.0 {
+            return w;
+        }
+        sea.phases_at_cg(|cos, sin| {
+            for (((c, xd), cc), sc) in field.components.iter().zip(forces).zip(cos).zip(sin) {
+                let a = c.amplitude * ramp;
+                for d in 1..6 {
+                    w[d] += a * (xd[d].re * cc - xd[d].im * sc);
+                }
+            }
+        });
+        w
+    }
+
     fn derivative(
         &self,
         sea: &StripSea,
         t: f64,
         y: &[f64; N_STATE],
         ramp: f64,
-        command: f64,
+        ctx: &StepCtx,
         scratch: &mut [StripWave],
     ) -> [f64; N_STATE] {
         let k = Self::kinematics(t, y, ramp);
-        let w = self.total_wrench(sea, &k, scratch);
+        let mut w = self.total_wrench(sea, &k, scratch);
+        let mut add = |f: [f64; 6], sign: f64| {
+            for i in 0..6 {
+                w[i] += sign * f[i];
+            }
+        };
+        if let Some((m, home, heading)) = ctx.mooring {
+            add(m.wrench(y, home, heading), 1.0);
+        }
+        if let Some((memory, past)) = &ctx.memory {
+            add(
+                memory.current(past, &[y[6], y[7], y[8], y[9], y[10], y[11]]),
+                -1.0,
+            );
+        }
+        if self.bem.is_some() {
+            add(
+                Self::diffraction(sea, ctx.field, ctx.diffraction, ramp),
+                1.0,
+            );
+        }
         let [phi, theta, _] = k.euler;
         let [u, v, ww] = k.vel;
         let [p, q, r] = k.rate;
@@ -255,13 +408,29 @@ impl Simulator {
         dy[3] = p + (q * sf + r * cf) * tt;
         dy[4] = q * cf - r * sf;
         dy[5] = (q * sf + r * cf) / ct;
-        dy[6] = (w[0] + m * (r * v - q * ww) + a[1] * v * r) / (m + a[0]);
-        dy[7] = (w[1] - m * (r * u - p * ww) - a[0] * u * r) / (m + a[1]);
-        dy[8] = (w[2] - m * (p * v - q * u)) / (m + a[2]);
-        dy[9] = (w[3] - (izz - iyy) * q * r) / (ixx + a[3]);
-        dy[10] = (w[4] - (ixx - izz) * r * p) / (iyy + a[4]);
-        dy[11] = (w[5] - (iyy - ixx) * p * q) / (izz + a[5]);
-        let rate = ((command - y[12]) / self.rudder_tau).clamp(-self.rudder_rate, self.rudder_rate);
+        let rhs = [
+            w[0] + m * (r * v - q * ww) + a[1] * v * r,
+            w[1] - m * (r * u - p * ww) - a[0] * u * r,
+            w[2] - m * (p * v - q * u),
+            w[3] - (izz - iyy) * q * r,
+            w[4] - (ixx - izz) * r * p,
+            w[5] - (iyy - ixx) * p * q,
+        ];
+        match &self.bem {
+            None => {
+                let diag = [m, m, m, ixx, iyy, izz];
+                for i in 0..6 {
+                    dy[6 + i] = rhs[i] / (diag[i] + a[i]);
+                }
+            }
+            Some(b) => {
+                for i in 0..6 {
+                    dy[6 + i] = (0..6).map(|k| b.mass_inv[i][k] * rhs[k]).sum();
+                }
+            }
+        }
+        let rate =
+            ((ctx.command - y[12]) / self.rudder_tau).clamp(-self.rudder_rate, self.rudder_rate);
         dy[12] = rate;
         dy
     }
@@ -274,16 +443,17 @@ impl Simulator {
         h: f64,
         y: &mut [f64; N_STATE],
         ramp: impl Fn(f64) -> f64,
-        command: f64,
+        ctx: &StepCtx,
         scratch: &mut [StripWave],
     ) {
-        let k1 = self.derivative(sea, t, y, ramp(t), command, scratch);
-        let y2 = add_scaled(y, &k1, 0.5 * h);
-        let k2 = self.derivative(sea, t + 0.5 * h, &y2, ramp(t + 0.5 * h), command, scratch);
-        let y3 = add_scaled(y, &k2, 0.5 * h);
-        let k3 = self.derivative(sea, t + 0.5 * h, &y3, ramp(t + 0.5 * h), command, scratch);
+        let half = 0.5 * h;
+        let k1 = self.derivative(sea, t, y, ramp(t), ctx, scratch);
+        let y2 = add_scaled(y, &k1, half);
+        let k2 = self.derivative(sea, t + half, &y2, ramp(t + half), ctx, scratch);
+        let y3 = add_scaled(y, &k2, half);
+        let k3 = self.derivative(sea, t + half, &y3, ramp(t + half), ctx, scratch);
         let y4 = add_scaled(y, &k3, h);
-        let k4 = self.derivative(sea, t + h, &y4, ramp(t + h), command, scratch);
+        let k4 = self.derivative(sea, t + h, &y4, ramp(t + h), ctx, scratch);
         for i in 0..N_STATE {
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
@@ -320,6 +490,18 @@ impl Simulator {
         y[5] = heading0;
         y[6] = spec.speed;
         let mut scratch = vec![StripWave::default(); self.model.strips()];
+        let mut memory = self.bem.as_ref().map(|b| {
+            let m = Memory::new(&b.db, spec.step);
+            let h = History::new(m.taps());
+            (m, h)
+        });
+        let columns: Vec<Column> = self.bem.as_ref().map_or(Vec::new(), |b| {
+            let c = &spec.field.components;
+            c.iter()
+                .map(|c| b.diffraction.at_frequency(c.omega))
+                .collect()
+        });
+        let mut forces = vec![[Phasor::default(); 6]; columns.len()];
         let mut integral = 0.0;
         let mut samples = Vec::with_capacity(total_outputs + 1);
         let mut shift = (0.0, 0.0);
@@ -369,7 +551,20 @@ impl Simulator {
                     (gp * e + gi * integral - gd * psi_dot).clamp(-self.max_rudder, self.max_rudder)
                 }
             };
-            self.rk4(&sea, t, spec.step, &mut y, ramp, command, &mut scratch);
+            for ((f, column), c) in forces.iter_mut().zip(&columns).zip(&spec.field.components) {
+                *f = column.at(crate::waves::heading::heading_from_bow(y[5], c.direction));
+            }
+            let ctx = StepCtx {
+                command,
+                mooring: spec.mooring.as_ref().map(|m| (m, [0.0, 0.0], heading0)),
+                memory: memory.as_ref().map(|(m, h)| (m, m.past(h))),
+                field: &spec.field,
+                diffraction: &forces,
+            };
+            self.rk4(&sea, t, spec.step, &mut y, ramp, &ctx, &mut scratch);
+            if let Some((_, history)) = memory.as_mut() {
+                history.push([y[6], y[7], y[8], y[9], y[10], y[11]]);
+            }
             integral += wrap_angle(heading0 - y[5]) * spec.step;
         }
         let mut field = spec.field.clone();

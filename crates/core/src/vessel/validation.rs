@@ -28,6 +28,22 @@ pub fn crossing_period(t: &[f64], x: &[f64]) -> Option<f64> {
     Some((ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64)
 }
 
+/// Equivalent damping ratio of a decay from the logarithmic decrement of its first
+/// `cycles` successive positive peaks (`ζ = δ / √(4π² + δ²)`); `None` with fewer peaks.
+pub fn decay_damping_ratio(x: &[f64], cycles: usize) -> Option<f64> {
+    let peaks: Vec<f64> = (1..x.len().saturating_sub(1))
+        .filter(|&i| x[i] > 0.0 && x[i] >= x[i - 1] && x[i] > x[i + 1])
+        .map(|i| x[i])
+        .take(cycles + 1)
+        .collect();
+    if peaks.len() < 2 {
+        return None;
+    }
+    let n = peaks.len() - 1;
+    let delta = (peaks[0] / peaks[n]).ln() / n as f64;
+    Some(delta / (4.0 * std::f64::consts::PI.powi(2) + delta * delta).sqrt())
+}
+
 /// Which degree of freedom a decay releases.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Decay {
@@ -70,7 +86,15 @@ pub fn decay(scenario: &Scenario, dof: Decay) -> Result<(Vec<Sample>, Option<f64
             Decay::Pitch => s.pitch,
         })
         .collect();
-    let period = crossing_period(&t, &x);
+    // Only while the motion is above 2 % of the offset: a heavily damped heave is gone
+    // within two periods, and the crossings of what is left would measure nothing.
+    let x0 = x.first().map_or(0.0, |v| v.abs());
+    let end = x
+        .iter()
+        .rposition(|v| v.abs() > 0.02 * x0)
+        .map_or(x.len(), |i| i + 2);
+    let end = end.min(x.len());
+    let period = crossing_period(&t[..end], &x[..end]);
     Ok((run.samples, period))
 }
 
@@ -89,6 +113,8 @@ pub struct Report {
     pub km: f64,
     /// Natural periods from decays (s).
     pub roll_period: Option<f64>,
+    /// Equivalent damping ratio of the roll decay from 10° over its first four cycles.
+    pub roll_damping_ratio: Option<f64>,
     pub heave_period: Option<f64>,
     pub pitch_period: Option<f64>,
     /// Calm turning circle (in ship lengths).
@@ -101,10 +127,20 @@ pub struct Report {
     pub linear_derivatives: [f64; 4],
 }
 
-/// Runs the calm-water validation of the built-in ship.
-pub fn report() -> Result<(Report, ReportRuns), ScenarioError> {
-    let decay_sc = Scenario::builtin("roll-decay")?;
-    let turn_sc = Scenario::builtin("calm-turning-circle")?;
+/// Runs the calm-water validation of the built-in ship, with its hydrodynamics model or
+/// `hydrodynamics`.
+pub fn report(
+    hydrodynamics: Option<super::ship::HydroModel>,
+) -> Result<(Report, ReportRuns), ScenarioError> {
+    let builtin = |name: &str| -> Result<Scenario, ScenarioError> {
+        let s = Scenario::builtin(name)?;
+        match hydrodynamics {
+            Some(h) => s.with_hydrodynamics(h),
+            None => Ok(s),
+        }
+    };
+    let decay_sc = builtin("roll-decay")?;
+    let turn_sc = builtin("calm-turning-circle")?;
     let (roll, roll_period) = decay(&decay_sc, Decay::Roll)?;
     let (heave, heave_period) = decay(&decay_sc, Decay::Heave)?;
     let (pitch, pitch_period) = decay(&decay_sc, Decay::Pitch)?;
@@ -127,6 +163,10 @@ pub fn report() -> Result<(Report, ReportRuns), ScenarioError> {
             vcg: eq.vcg,
             km: eq.km,
             roll_period,
+            roll_damping_ratio: decay_damping_ratio(
+                &roll.iter().map(|s| s.roll).collect::<Vec<_>>(),
+                4,
+            ),
             heave_period,
             pitch_period,
             advance_l: tc.map(|c| c.advance / lpp),
@@ -231,6 +271,20 @@ pub fn is_divergence(e: &ScenarioError) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_damped_sine_gives_back_its_damping_ratio() {
+        let (zeta, wn) = (0.05f64, 0.55f64);
+        let wd = wn * (1.0 - zeta * zeta).sqrt();
+        let x: Vec<f64> = (0..4000)
+            .map(|i| {
+                let t = i as f64 * 0.05;
+                (-zeta * wn * t).exp() * (wd * t).cos()
+            })
+            .collect();
+        let z = decay_damping_ratio(&x, 4).unwrap();
+        assert!((z - zeta).abs() < 1e-3, "{z}");
+    }
 
     #[test]
     fn crossing_period_of_a_sine_is_its_period() {
