@@ -138,3 +138,29 @@ fn the_constant_model_underestimates_long_wave_roll_where_the_bem_model_does_not
         "BEM model: {bem:.3} of the database's roll"
     );
 }
+
+/// A voyage in irregular seas with the BEM hydrodynamics: 200 components through the
+/// diffraction table, the across-beam factors made again as the heading moves, the memory over
+/// the whole run. The same seed gives the same voyage bit for bit, and SS7 from 135° rolls the
+/// ship more than the constant model does (7.9° against 5.0° of mean roll standard deviation
+/// over 100 and 1000 seeds, docs/simulator.md).
+#[test]
+fn an_ss7_voyage_with_the_bem_hydrodynamics_repeats_and_rolls_more() {
+    let mut base = Scenario::builtin("course-keeping").unwrap();
+    base.config.duration = 120.0;
+    let bem = base.with_hydrodynamics(HydroModel::Bem).unwrap();
+    let a = bem.run(1, 0).unwrap();
+    let b = bem.run(1, 0).unwrap();
+    assert_eq!(a.samples, b.samples, "the same seed, another voyage");
+    let std = |run: &shipcast::vessel::sim::Run| {
+        let r: Vec<f64> = run.samples.iter().map(|s| s.roll).collect();
+        let m = r.iter().sum::<f64>() / r.len() as f64;
+        (r.iter().map(|x| (x - m).powi(2)).sum::<f64>() / r.len() as f64)
+            .sqrt()
+            .to_degrees()
+    };
+    let constant = base.run(1, 0).unwrap();
+    let (rb, rc) = (std(&a), std(&constant));
+    assert!((3.0..20.0).contains(&rb), "roll std {rb:.2}°");
+    assert!(rb > rc, "bem {rb:.2}° against constant {rc:.2}°");
+}
