@@ -93,7 +93,7 @@ fn head_sea_heave_and_pitch_match_the_bem_database() {
 
 /// Beam seas: heave, and roll outside resonance, with the BEM hydrodynamics; the roll peak
 /// within 5 % of the database's (0.5434 rad/s). Pitch in beam seas (a small response, 0.25
-/// deg/m at most) is up to 43 % high near 1 rad/s and not claimed (docs/simulator.md).
+/// deg/m at most) is up to 24 % high near 1 rad/s and not claimed (docs/simulator.md).
 #[test]
 fn beam_sea_heave_roll_and_the_roll_peak_match_the_bem_database() {
     let sc = ship(HydroModel::Bem);

@@ -40,7 +40,16 @@ pub struct Memory {
     pub kernel: Vec<[[f64; 6]; 6]>,
     /// Only the (i, k) pairs with a kernel that matters (the others are zero by symmetry).
     pairs: Vec<(usize, usize)>,
+    /// The infinite-frequency added mass that goes with these kernels: the database's plus
+    /// the mean, over its frequencies from [`CONSISTENT_FROM`] up, of what the kernels' own
+    /// `A(ω) − A∞` leaves of the database's (a near-constant offset: the B(ω) tail beyond the
+    /// data moves every `A(ω)` by about the same amount). With it the kernels give back the
+    /// database's A(ω) in the wave band, not only its B(ω).
+    pub added_mass_infinite: [[f64; 6]; 6],
 }
+
+/// The lowest frequency (rad/s) of the band where A(∞) is made consistent with the kernels.
+pub const CONSISTENT_FROM: f64 = 0.3;
 
 /// `B(ω)` of the database, extended below and above its range (see the module doc).
 fn damping_at(db: &BemDatabase, omega: f64, i: usize, k: usize) -> f64 {
@@ -113,7 +122,27 @@ impl Memory {
                 kj[i][k] *= 2.0 / std::f64::consts::PI * window;
             }
         }
-        Self { dt, kernel, pairs }
+        let mut memory = Self {
+            dt,
+            kernel,
+            pairs,
+            added_mass_infinite: db.added_mass_infinite,
+        };
+        let band: Vec<usize> = (0..db.omegas.len())
+            .filter(|&j| db.omegas[j] >= CONSISTENT_FROM)
+            .collect();
+        for &(i, k) in &memory.pairs.clone() {
+            let offset = band
+                .iter()
+                .map(|&j| {
+                    let from_kernel = memory.frequency_response(db.omegas[j], i, k).0;
+                    db.added_mass[j][i][k] - db.added_mass_infinite[i][k] - from_kernel
+                })
+                .sum::<f64>()
+                / band.len().max(1) as f64;
+            memory.added_mass_infinite[i][k] += offset;
+        }
+        memory
     }
 
     /// The memory force `∫ K(t − τ) ν(τ) dτ` by the trapezoidal rule: the part of the
@@ -316,14 +345,14 @@ mod tests {
                     continue;
                 }
                 let (a, b) = memory.frequency_response(w, i, k);
-                let a_db = db.added_mass[j][i][k] - db.added_mass_infinite[i][k];
+                let a_db = db.added_mass[j][i][k] - memory.added_mass_infinite[i][k];
                 let b_db = db.damping[j][i][k];
                 assert!(
                     (b - b_db).abs() < 0.05 * peak_b,
                     "B{name}({w}) = {b:.4e} from the kernel, {b_db:.4e} in the database"
                 );
                 assert!(
-                    (a - a_db).abs() < 0.10 * peak_a.max(0.02 * db.added_mass_infinite[i][i]),
+                    (a - a_db).abs() < 0.03 * peak_a.max(0.02 * db.added_mass_infinite[i][i]),
                     "A{name}({w}) − A∞ = {a:.4e} from the kernel, {a_db:.4e} in the database"
                 );
             }

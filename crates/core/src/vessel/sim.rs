@@ -178,17 +178,27 @@ pub struct Simulator {
 #[derive(Debug, Clone)]
 struct Bem {
     db: Arc<BemDatabase>,
-    /// `(M_rb + A∞)⁻¹`, surge with its constant added mass and uncoupled.
-    mass_inv: [[f64; 6]; 6],
     diffraction: Diffraction,
 }
+
+/// A run's memory: the kernels at its step, the past velocities, and `(M_rb + A∞)⁻¹` with
+/// the kernels' A(∞) (surge with its constant added mass and uncoupled).
+struct RunMemory {
+    memory: Memory,
+    history: History,
+    mass_inv: [[f64; 6]; 6],
+}
+
+/// A run's memory as one step sees it: the kernels, the past steps' part of the memory force
+/// and `(M_rb + A∞)⁻¹`.
+type StepMemory<'a> = (&'a Memory, [f64; 6], &'a [[f64; 6]; 6]);
 
 /// What one step's derivatives share besides the state.
 struct StepCtx<'a> {
     command: f64,
     mooring: Option<(&'a Mooring, [f64; 2], f64)>,
-    /// The memory and its past-steps part for this step.
-    memory: Option<(&'a Memory, [f64; 6])>,
+    /// The memory, its past-steps part for this step, and `(M_rb + A∞)⁻¹`.
+    memory: Option<StepMemory<'a>>,
     field: &'a WaveField,
     /// The diffraction force of each component per unit amplitude at the step's heading
     /// (BEM hydrodynamics; the heading moves little within a step).
@@ -247,29 +257,11 @@ impl Simulator {
                 ));
             }
             (super::ship::HydroModel::Bem, Some(db)) => {
-                let rigid = [mass, mass, mass, inertia[0], inertia[1], inertia[2]];
-                let mut m = nalgebra::Matrix6::<f64>::zeros();
-                for i in 0..6 {
-                    for k in 0..6 {
-                        let coupled = i > 0 && k > 0;
-                        m[(i, k)] = if i == k { rigid[i] } else { 0.0 }
-                            + if coupled {
-                                db.added_mass_infinite[i][k]
-                            } else {
-                                0.0
-                            };
-                    }
-                }
-                m[(0, 0)] += r.a11;
-                let inv = m.try_inverse().ok_or_else(|| {
-                    SimError::Setup("M + A(∞) from the BEM database is singular".into())
-                })?;
                 model.strip_diffraction = false;
                 model.radiation_damping = false;
                 model.across_beam = true;
                 Some(Bem {
                     diffraction: Diffraction::new(&db),
-                    mass_inv: std::array::from_fn(|i| std::array::from_fn(|k| inv[(i, k)])),
                     db,
                 })
             }
@@ -337,6 +329,31 @@ impl Simulator {
         w
     }
 
+    /// The kernels at `step` and the mass matrix that goes with them.
+    fn run_memory(&self, db: &BemDatabase, step: f64) -> Result<RunMemory, SimError> {
+        let memory = Memory::new(db, step);
+        let [ixx, iyy, izz] = self.inertia;
+        let rigid = [self.mass, self.mass, self.mass, ixx, iyy, izz];
+        let mut m = nalgebra::Matrix6::<f64>::zeros();
+        for i in 0..6 {
+            m[(i, i)] = rigid[i];
+            for k in 0..6 {
+                if i > 0 && k > 0 {
+                    m[(i, k)] += memory.added_mass_infinite[i][k];
+                }
+            }
+        }
+        m[(0, 0)] += self.added[0];
+        let inv = m
+            .try_inverse()
+            .ok_or_else(|| SimError::Setup("M + A(∞) from the BEM database is singular".into()))?;
+        Ok(RunMemory {
+            history: History::new(memory.taps()),
+            mass_inv: std::array::from_fn(|i| std::array::from_fn(|k| inv[(i, k)])),
+            memory,
+        })
+    }
+
     /// The BEM database, when the simulator uses it.
     pub fn bem(&self) -> Option<&Arc<BemDatabase>> {
         self.bem.as_ref().map(|b| &b.db)
@@ -379,7 +396,7 @@ impl Simulator {
         if let Some((m, home, heading)) = ctx.mooring {
             add(m.wrench(y, home, heading), 1.0);
         }
-        if let Some((memory, past)) = &ctx.memory {
+        if let Some((memory, past, _)) = &ctx.memory {
             add(
                 memory.current(past, &[y[6], y[7], y[8], y[9], y[10], y[11]]),
                 -1.0,
@@ -416,16 +433,16 @@ impl Simulator {
             w[4] - (ixx - izz) * r * p,
             w[5] - (iyy - ixx) * p * q,
         ];
-        match &self.bem {
+        match &ctx.memory {
             None => {
                 let diag = [m, m, m, ixx, iyy, izz];
                 for i in 0..6 {
                     dy[6 + i] = rhs[i] / (diag[i] + a[i]);
                 }
             }
-            Some(b) => {
+            Some((_, _, mass_inv)) => {
                 for i in 0..6 {
-                    dy[6 + i] = (0..6).map(|k| b.mass_inv[i][k] * rhs[k]).sum();
+                    dy[6 + i] = (0..6).map(|k| mass_inv[i][k] * rhs[k]).sum();
                 }
             }
         }
@@ -490,11 +507,10 @@ impl Simulator {
         y[5] = heading0;
         y[6] = spec.speed;
         let mut scratch = vec![StripWave::default(); self.model.strips()];
-        let mut memory = self.bem.as_ref().map(|b| {
-            let m = Memory::new(&b.db, spec.step);
-            let h = History::new(m.taps());
-            (m, h)
-        });
+        let mut memory = match &self.bem {
+            Some(b) => Some(self.run_memory(&b.db, spec.step)?),
+            None => None,
+        };
         let columns: Vec<Column> = self.bem.as_ref().map_or(Vec::new(), |b| {
             let c = &spec.field.components;
             c.iter()
@@ -557,13 +573,15 @@ impl Simulator {
             let ctx = StepCtx {
                 command,
                 mooring: spec.mooring.as_ref().map(|m| (m, [0.0, 0.0], heading0)),
-                memory: memory.as_ref().map(|(m, h)| (m, m.past(h))),
+                memory: memory
+                    .as_ref()
+                    .map(|r| (&r.memory, r.memory.past(&r.history), &r.mass_inv)),
                 field: &spec.field,
                 diffraction: &forces,
             };
             self.rk4(&sea, t, spec.step, &mut y, ramp, &ctx, &mut scratch);
-            if let Some((_, history)) = memory.as_mut() {
-                history.push([y[6], y[7], y[8], y[9], y[10], y[11]]);
+            if let Some(r) = memory.as_mut() {
+                r.history.push([y[6], y[7], y[8], y[9], y[10], y[11]]);
             }
             integral += wrap_angle(heading0 - y[5]) * spec.step;
         }
