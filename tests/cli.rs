@@ -135,3 +135,41 @@ fn a_corrupt_voyage_is_reported_not_panicked() {
         "{err}"
     );
 }
+
+/// `validate --rao` names the flag whose value is not a wave, and runs a small sweep end to end:
+/// its report says which BEM database it compared with and writes the CSV the docs quote.
+#[test]
+fn validate_rao_names_a_bad_flag_and_writes_its_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let bem = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("docs/simulator/bem/capytaine-5415-equilibrium.json");
+    let bem = bem.to_str().unwrap();
+    let o = shipcast(&[
+        "validate", "--rao", "--omegas", "0.5,0", "--bem", bem, "--out", out,
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--omegas: 0 is not a wave frequency"), "{err}");
+    let o = shipcast(&[
+        "validate",
+        "--rao",
+        "--hydrodynamics",
+        "bem",
+        "--omegas",
+        "0.5",
+        "--headings",
+        "90",
+        "--speeds",
+        "0",
+        "--bem",
+        bem,
+        "--out",
+        out,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(dir.path().join("rao.md")).unwrap();
+    assert!(md.contains("Capytaine 3.0.0"), "{md}");
+    let csv = std::fs::read_to_string(dir.path().join("rao.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 2, "a header and one point: {csv}");
+}

@@ -445,6 +445,29 @@ fn validate_rao(a: &ValidateArgs) -> Result<()> {
     grid.headings_deg = a.headings.clone();
     grid.speeds_kn = a.speeds.clone();
     grid.amplitude = a.amplitude;
+    if let Some(w) = grid
+        .omegas
+        .iter()
+        .find(|w| !(w.is_finite() && **w > 0.0 && **w <= 20.0))
+    {
+        bail!("--omegas: {w} is not a wave frequency in (0, 20] rad/s");
+    }
+    if let Some(h) = grid.headings_deg.iter().find(|h| !h.is_finite()) {
+        bail!("--headings: {h} is not an angle");
+    }
+    if let Some(v) = grid
+        .speeds_kn
+        .iter()
+        .find(|v| !(v.is_finite() && **v >= 0.0))
+    {
+        bail!("--speeds: {v} is not a speed (kn, 0 or more)");
+    }
+    if !(grid.amplitude.is_finite() && grid.amplitude > 0.0) {
+        bail!(
+            "--amplitude: {} is not a wave amplitude (m, above 0)",
+            grid.amplitude
+        );
+    }
     let base = with_hydrodynamics(
         match &a.scenario {
             Some(p) => Scenario::load(p)?,
