@@ -51,11 +51,11 @@ fn error(p: &RaoPoint, dof: usize) -> (f64, f64) {
         .omegas
         .iter()
         .filter_map(|&w| db.rao(w, p.heading_deg))
-        .map(|r| r[dof].abs())
+        .map(|r| r[dof].norm())
         .fold(0.0, f64::max);
-    let reference = bem.abs().max(rao::FLOOR * largest);
+    let reference = bem.norm().max(rao::FLOOR * largest);
     let phase = (p.phase_deg[dof] - bem.arg().to_degrees() + 540.0).rem_euclid(360.0) - 180.0;
-    ((p.amplitude[dof] - bem.abs()) / reference, phase)
+    ((p.amplitude[dof] - bem.norm()) / reference, phase)
 }
 
 /// Checks `dofs` at each frequency and heading with the tolerances (10 % and 15°
@@ -126,7 +126,7 @@ fn quartering_sea_pitch_and_roll_match_the_bem_database() {
 /// update docs/simulator.md.
 #[test]
 fn the_constant_model_underestimates_long_wave_roll_where_the_bem_model_does_not() {
-    let oracle = db().rao(0.3, 90.0).unwrap()[3].abs();
+    let oracle = db().rao(0.3, 90.0).unwrap()[3].norm();
     let ratio = |m| measure(&ship(m), 0.3, 90.0).amplitude[3] / oracle;
     let (constant, bem) = (ratio(HydroModel::Constant), ratio(HydroModel::Bem));
     assert!(

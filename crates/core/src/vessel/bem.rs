@@ -67,36 +67,12 @@ struct Raw {
     rao: Raos,
 }
 
-/// A complex number as (re, im), for the few operations the comparison needs.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Phasor {
-    pub re: f64,
-    pub im: f64,
-}
+/// A complex amplitude: `|X| e^{i lead}`, the lead over the wave elevation at the CG.
+pub type Phasor = rustfft::num_complex::Complex64;
 
-impl Phasor {
-    /// `amplitude · e^{i phase}`.
-    pub fn polar(amplitude: f64, phase: f64) -> Self {
-        let (s, c) = phase.sin_cos();
-        Self {
-            re: amplitude * c,
-            im: amplitude * s,
-        }
-    }
-    pub fn abs(self) -> f64 {
-        self.re.hypot(self.im)
-    }
-    /// The argument (rad, in (−π, π]).
-    pub fn arg(self) -> f64 {
-        self.im.atan2(self.re)
-    }
-    /// `self + f (other − self)`.
-    pub fn lerp(self, other: Self, f: f64) -> Self {
-        Self {
-            re: self.re + f * (other.re - self.re),
-            im: self.im + f * (other.im - self.im),
-        }
-    }
+/// `a + f (b − a)`: linear interpolation between two phasors.
+pub fn lerp(a: Phasor, b: Phasor, f: f64) -> Phasor {
+    a + (b - a) * f
 }
 
 /// The database, checked for shape.
@@ -203,7 +179,10 @@ impl BemDatabase {
                 (0..nh)
                     .map(|h| {
                         std::array::from_fn(|d| {
-                            Phasor::polar(v.amplitude[i][h][d], v.phase_deg[i][h][d].to_radians())
+                            Phasor::from_polar(
+                                v.amplitude[i][h][d],
+                                v.phase_deg[i][h][d].to_radians(),
+                            )
                         })
                     })
                     .collect()
@@ -211,7 +190,7 @@ impl BemDatabase {
             .collect();
         let phasors = |f: &Force, i: usize, h: usize| -> [Phasor; 6] {
             std::array::from_fn(|d| {
-                Phasor::polar(f.amplitude[i][h][d], f.phase_deg[i][h][d].to_radians())
+                Phasor::from_polar(f.amplitude[i][h][d], f.phase_deg[i][h][d].to_radians())
             })
         };
         let froude_krylov = (0..nw)
@@ -272,7 +251,7 @@ impl BemDatabase {
         let (w0, w1) = (self.omegas[j - 1], self.omegas[j]);
         let f = ((omega - w0) / (w1 - w0)).clamp(0.0, 1.0);
         let (a, b) = (&self.raos[j - 1][h], &self.raos[j][h]);
-        Some(std::array::from_fn(|d| a[d].lerp(b[d], f)))
+        Some(std::array::from_fn(|d| lerp(a[d], b[d], f)))
     }
 }
 
@@ -303,7 +282,7 @@ mod tests {
     fn raos_interpolate_between_frequencies_and_stop_at_the_ends() {
         let db = BemDatabase::parse(&tiny(), "tiny").unwrap();
         let r = db.rao(0.75, 0.0).unwrap();
-        assert!((r[0].abs() - 2.0).abs() < 1e-12);
+        assert!((r[0].norm() - 2.0).abs() < 1e-12);
         assert!(db.rao(1.2, 0.0).is_none());
         assert!(db.rao(0.75, 45.0).is_none());
     }

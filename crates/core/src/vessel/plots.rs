@@ -199,7 +199,7 @@ pub fn write_rao_plots(
                 let r: Vec<_> = db.omegas.iter().filter_map(|&w| db.rao(w, h)).collect();
                 (
                     db.omegas.clone(),
-                    r.iter().map(|r| scale(d) * r[d].abs()).collect(),
+                    r.iter().map(|r| scale(d) * r[d].norm()).collect(),
                     r.iter().map(|r| r[d].arg().to_degrees()).collect(),
                 )
             } else {
@@ -268,7 +268,7 @@ pub fn write_rao_plots(
             lines.push((
                 "BEM (Capytaine), 0 kn".to_owned(),
                 db.omegas.clone(),
-                r.iter().map(|r| scale(d) * r[d].abs()).collect(),
+                r.iter().map(|r| scale(d) * r[d].norm()).collect(),
                 "#7f7f7f",
             ));
         }

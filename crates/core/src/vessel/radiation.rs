@@ -22,7 +22,7 @@
 //! used at the wave frequency of each component with its phase at the moving CG (encounter
 //! frequency); the speed terms of the radiation (A, B ∝ U) are left out.
 
-use super::bem::{BemDatabase, Phasor};
+use super::bem::{BemDatabase, Phasor, lerp};
 
 /// Length of the retardation kernels (s).
 pub const KERNEL_LENGTH: f64 = 60.0;
@@ -258,7 +258,7 @@ impl Diffraction {
         let values = (0..self.headings.len())
             .map(|h| {
                 std::array::from_fn(|d| {
-                    let p = self.table[j - 1][h][d].lerp(self.table[j][h][d], f);
+                    let p = lerp(self.table[j - 1][h][d], self.table[j][h][d], f);
                     Phasor {
                         re: p.re * taper,
                         im: p.im * taper,
@@ -299,7 +299,7 @@ impl Column<'_> {
         };
         let l1 = (l + 1).min(m - 1);
         std::array::from_fn(|d| {
-            let mut p = self.values[l][d].lerp(self.values[l1][d], g);
+            let mut p = lerp(self.values[l][d], self.values[l1][d], g);
             if mirror && matches!(d, 1 | 3 | 5) {
                 p.re = -p.re;
                 p.im = -p.im;
@@ -366,9 +366,9 @@ mod tests {
         let p = d.at(0.7, 300f64.to_radians());
         for dof in 0..6 {
             let sign = if matches!(dof, 1 | 3 | 5) { -1.0 } else { 1.0 };
-            assert!((s[dof].re * sign - p[dof].re).abs() <= 1e-9 * s[dof].abs().max(1.0));
-            assert!((s[dof].im * sign - p[dof].im).abs() <= 1e-9 * s[dof].abs().max(1.0));
+            assert!((s[dof].re * sign - p[dof].re).abs() <= 1e-9 * s[dof].norm().max(1.0));
+            assert!((s[dof].im * sign - p[dof].im).abs() <= 1e-9 * s[dof].norm().max(1.0));
         }
-        assert_eq!(d.at(3.0, 0.0)[2].abs(), 0.0);
+        assert_eq!(d.at(3.0, 0.0)[2].norm(), 0.0);
     }
 }

@@ -216,7 +216,7 @@ fn fit(
     for (d, x) in series.iter().enumerate() {
         let (cc, ss, r) = harmonic(&tau, &cos, &sin, x);
         let p = Phasor { re: cc, im: -ss };
-        amplitude[d] = p.abs() / wave.amplitude_m;
+        amplitude[d] = p.norm() / wave.amplitude_m;
         phase_deg[d] = p.arg().to_degrees();
         residual[d] = r;
     }
@@ -362,8 +362,8 @@ pub fn froude_krylov_table(
             out.push(FkPoint {
                 omega: w,
                 heading_deg: h,
-                simulator: f.map(Phasor::abs),
-                bem: db.froude_krylov[wi][hi].map(Phasor::abs),
+                simulator: f.map(|p| p.norm()),
+                bem: db.froude_krylov[wi][hi].map(|p| p.norm()),
             });
         }
     }
@@ -429,15 +429,15 @@ pub fn compare(
                 .iter()
                 .filter(|q| q.heading_deg == p.heading_deg)
                 .filter_map(|q| db.rao(q.omega, q.heading_deg))
-                .map(|r| r[d].abs())
+                .map(|r| r[d].norm())
                 .fold(0.0, f64::max);
-            let reference = bem[d].abs().max(floor * largest);
+            let reference = bem[d].norm().max(floor * largest);
             let relative = if reference > 0.0 {
-                (p.amplitude[d] - bem[d].abs()) / reference
+                (p.amplitude[d] - bem[d].norm()) / reference
             } else {
                 0.0
             };
-            let phase = (bem[d].abs() >= floor * largest && largest > 0.0).then(|| {
+            let phase = (bem[d].norm() >= floor * largest && largest > 0.0).then(|| {
                 crate::waves::heading::wrap_pi(
                     (p.phase_deg[d] - bem[d].arg().to_degrees()).to_radians(),
                 )
@@ -448,7 +448,7 @@ pub fn compare(
                 heading_deg: p.heading_deg,
                 dof: d,
                 simulator: p.amplitude[d],
-                bem: bem[d].abs(),
+                bem: bem[d].norm(),
                 relative,
                 phase_deg: phase,
             });
@@ -589,7 +589,7 @@ impl Report {
             let yb: Vec<f64> = db
                 .omegas
                 .iter()
-                .map(|&w| db.rao(w, 90.0).map_or(f64::NAN, |r| r[3].abs()))
+                .map(|&w| db.rao(w, 90.0).map_or(f64::NAN, |r| r[3].norm()))
                 .collect();
             let bem = peak_frequency(&db.omegas, &yb).unwrap_or(f64::NAN);
             [sim, bem, sim / bem - 1.0]
@@ -781,7 +781,7 @@ mod tests {
             .collect();
         let (c, s, r) = harmonic(&tau, &cos, &sin, &x);
         let p = Phasor { re: c, im: -s };
-        assert!((p.abs() - 0.4).abs() < 1e-9, "{}", p.abs());
+        assert!((p.norm() - 0.4).abs() < 1e-9, "{}", p.norm());
         assert!((p.arg() - 0.9).abs() < 1e-9, "{}", p.arg());
         assert!(r < 1e-9);
     }
