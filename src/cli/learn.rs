@@ -97,6 +97,15 @@ pub struct EvaluateArgs {
     /// --verification each row says how many forecasts the daemon flagged.
     #[arg(long, requires = "horizon", value_name = "NAME=DIR")]
     pub conditions: Vec<String>,
+    /// With --horizon: every cell of an envelope sweep (`simulate --sweep FILE --cells`: one
+    /// directory per cell) as a condition, scored as --conditions does.
+    #[arg(
+        long,
+        requires = "horizon",
+        conflicts_with = "conditions",
+        value_name = "DIR"
+    )]
+    pub envelope: Option<PathBuf>,
     /// With --conditions: the data time (s) of a mid-voyage change (a course change) in every
     /// voyage; the summary says how long after it the first flag came, and what was flagged
     /// before it.
@@ -303,7 +312,12 @@ fn show_epoch(pb: &ProgressBar, e: &crate::train::fit::EpochReport) {
         e.val_loss.map_or("-".into(), |v| format!("{v:.4}")),
         e.learning_rate
     ));
-    tracing::debug!(epoch = e.epoch, loss = e.train_loss, val = ?e.val_loss, "epoch");
+    // Off a terminal the bar is hidden: each epoch is a log line instead.
+    if pb.is_hidden() {
+        tracing::info!(epoch = e.epoch, loss = e.train_loss, val = ?e.val_loss, lr = e.learning_rate, "epoch");
+    } else {
+        tracing::debug!(epoch = e.epoch, loss = e.train_loss, val = ?e.val_loss, "epoch");
+    }
 }
 
 /// `train --from MODEL`: the onboard update.
@@ -405,7 +419,7 @@ pub fn train(a: TrainArgs) -> Result<()> {
 }
 
 pub fn evaluate(a: EvaluateArgs) -> Result<()> {
-    if a.horizon && !a.conditions.is_empty() {
+    if a.horizon && (!a.conditions.is_empty() || a.envelope.is_some()) {
         return evaluate_conditions(&a);
     }
     let voyages_dir = a
@@ -575,17 +589,49 @@ pub fn bench_model() -> Result<()> {
     Ok(())
 }
 
-/// `evaluate --horizon --conditions`: each voyage set scored apart, one summary.
+/// The cells of `evaluate --envelope DIR`: its subdirectories holding voyages, by name.
+fn envelope_cells(dir: &Path) -> Result<Vec<(String, PathBuf)>> {
+    let entries =
+        std::fs::read_dir(dir).with_context(|| format!("--envelope {}", dir.display()))?;
+    let mut cells = Vec::new();
+    for e in entries {
+        let path = e?.path();
+        let has_voyages = path.is_dir()
+            && std::fs::read_dir(&path)?
+                .filter_map(|f| f.ok())
+                .any(|f| f.path().extension().is_some_and(|x| x == "mcap"));
+        if has_voyages {
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+            cells.push((name.unwrap_or_default(), path));
+        }
+    }
+    cells.sort();
+    if cells.is_empty() {
+        anyhow::bail!(
+            "--envelope {}: no cell directories with voyages (made by `shipcast simulate --sweep FILE --cells --out DIR`)",
+            dir.display()
+        );
+    }
+    Ok(cells)
+}
+
+/// `evaluate --horizon --conditions` (or `--envelope`): each voyage set scored apart, one
+/// summary.
 fn evaluate_conditions(a: &EvaluateArgs) -> Result<()> {
     let cfg = a.run.config(a.members, a.seed)?;
-    let sets = a
-        .conditions
-        .iter()
-        .map(|c| match c.split_once('=') {
-            Some((n, d)) if !n.is_empty() && !d.is_empty() => Ok((n.to_owned(), PathBuf::from(d))),
-            _ => Err(anyhow::anyhow!("--conditions {c:?}: expected NAME=DIR")),
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let sets = match &a.envelope {
+        Some(dir) => envelope_cells(dir)?,
+        None => a
+            .conditions
+            .iter()
+            .map(|c| match c.split_once('=') {
+                Some((n, d)) if !n.is_empty() && !d.is_empty() => {
+                    Ok((n.to_owned(), PathBuf::from(d)))
+                }
+                _ => Err(anyhow::anyhow!("--conditions {c:?}: expected NAME=DIR")),
+            })
+            .collect::<Result<Vec<_>>>()?,
+    };
     let started = Instant::now();
     let md = crate::horizon::evaluate_conditions(&a.model, &sets, &a.out, &cfg, a.change_at)?;
     println!("{md}");
