@@ -173,3 +173,129 @@ fn validate_rao_names_a_bad_flag_and_writes_its_report() {
     let csv = std::fs::read_to_string(dir.path().join("rao.csv")).unwrap();
     assert_eq!(csv.lines().count(), 2, "a header and one point: {csv}");
 }
+
+/// `validate --sea` measures a scenario's short-crested sea as a buoy would and passes it; a
+/// scenario without a sea is named, not checked.
+#[test]
+fn validate_sea_measures_a_scenarios_spreading_and_names_a_calm_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let sea = root.join("config/scenarios/envelope/ss7-short-crested.toml");
+    let o = shipcast(&[
+        "validate",
+        "--sea",
+        "--sea-seeds",
+        "4",
+        "--scenario",
+        sea.to_str().unwrap(),
+        "--out",
+        out,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(dir.path().join("sea.md")).unwrap();
+    assert!(
+        md.contains("| ss7-short-crested | 4 |") && md.contains("| ok |"),
+        "{md}"
+    );
+    assert!(dir.path().join("sea.svg").exists());
+    let calm = root.join("config/scenarios/roll-decay.toml");
+    let o = shipcast(&[
+        "validate",
+        "--sea",
+        "--scenario",
+        calm.to_str().unwrap(),
+        "--out",
+        out,
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("has no [sea] to check"), "{err}");
+}
+
+/// `simulate --sweep` writes one voyage per drawn condition with the list of conditions, and
+/// with `--cells` one directory per cell of the grid; each voyage's metadata is its condition.
+#[test]
+fn simulate_sweep_draws_conditions_and_fills_cells() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("config/scenarios/envelope/sweep.toml"))
+        .unwrap()
+        .replace(
+            "\"../",
+            &format!("\"{}/", root.join("config/scenarios").display()),
+        )
+        .replace(
+            "heading_deg = [0.0, 45.0, 90.0, 135.0, 180.0]",
+            "heading_deg = [30.0]",
+        )
+        .replace("speed_kn = [5.0, 12.5, 20.0, 25.0]", "speed_kn = [10.0]")
+        .replace(
+            "spreading_s = [0.0, 5.0, 30.0]",
+            "spreading_s = [0.0, 10.0]",
+        )
+        .replace(
+            "manoeuvres = [\"course_keeping\", \"turning\"]",
+            "manoeuvres = [\"course_keeping\"]",
+        );
+    let sweep = dir.path().join("sweep.toml");
+    std::fs::write(&sweep, text).unwrap();
+    let drawn = dir.path().join("drawn");
+    let o = shipcast(&[
+        "simulate",
+        "--sweep",
+        sweep.to_str().unwrap(),
+        "--runs",
+        "3",
+        "--duration",
+        "10",
+        "--out",
+        drawn.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let list: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(drawn.join("conditions.json")).unwrap())
+            .unwrap();
+    assert_eq!(list.len(), 3);
+    for c in &list {
+        let file = drawn.join(c["voyage"].as_str().unwrap());
+        let v = Voyage::read(&file).unwrap();
+        let recorded: toml::Value =
+            toml::from_str(&v.metadata.scenario.as_ref().unwrap().toml).unwrap();
+        let speed = c["condition"]["speed_kn"].as_f64().unwrap();
+        assert_eq!(recorded["speed_kn"].as_float(), Some(speed), "{recorded}");
+        assert!((5.0..=25.0).contains(&speed));
+        let heading = c["condition"]["heading_deg"].as_f64();
+        assert_eq!(recorded["sea"]["heading_deg"].as_float(), heading);
+    }
+    let cells = dir.path().join("cells");
+    let o = shipcast(&[
+        "simulate",
+        "--sweep",
+        sweep.to_str().unwrap(),
+        "--cells",
+        "--runs",
+        "1",
+        "--duration",
+        "5",
+        "--out",
+        cells.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut names: Vec<String> = std::fs::read_dir(&cells)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_dir())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names.len(),
+        6,
+        "2 crests × 3 sea states of one heading and speed: {names:?}"
+    );
+    assert!(
+        names.contains(&"ck-h30-v10-hs7.5-tp15-s10".to_owned()),
+        "{names:?}"
+    );
+}

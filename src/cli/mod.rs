@@ -41,6 +41,8 @@ pub enum Command {
     ///   shipcast simulate                                   # 10 course-keeping runs → voyages/
     ///   shipcast simulate --scenario config/scenarios/turning-circle.toml --runs 640 --seed 1 --out data/tc
     ///   shipcast simulate --builtin roll-decay --runs 1
+    ///   shipcast simulate --sweep config/scenarios/envelope/sweep.toml --runs 2000 --out data/envelope-train
+    ///   shipcast simulate --sweep config/scenarios/envelope/sweep.toml --cells --runs 2 --seed 2 --out data/envelope-cells
     #[command(verbatim_doc_comment)]
     Simulate(sim::SimulateArgs),
     /// Print a voyage's channels, duration and the statistics of each degree of freedom.
@@ -83,12 +85,14 @@ pub enum Command {
     Hull(sim::HullCommand),
     /// Run the simulator's validation (calm speed, decays, turning circle, a batch of SS7
     /// seeds) and write the figures and plots of docs/simulator.md; with --rao, measure its
-    /// RAOs in regular waves and compare them with the BEM database.
+    /// RAOs in regular waves and compare them with the BEM database; with --sea, check its
+    /// seas (Hs, directional spread) as a buoy would measure them.
     ///
     /// Examples:
     ///   shipcast validate --out docs/simulator
     ///   shipcast validate --rao --hydrodynamics bem --out docs/simulator/rao/bem
     ///   shipcast validate --rao --speeds 0 --headings 90 --omegas 0.5,0.54,0.6 --out /tmp/rao
+    ///   shipcast validate --sea --out docs/simulator/sea
     #[command(verbatim_doc_comment)]
     Validate(sim::ValidateArgs),
     /// Train an LSTM on voyages (split, estimated frame, probes, scalers, Adam; progress bar).

@@ -71,6 +71,15 @@ pub struct SimulateArgs {
     /// Radiation and diffraction model (default: the ship file's `[hydrodynamics] model`).
     #[arg(long, value_enum)]
     pub hydrodynamics: Option<Hydrodynamics>,
+    /// A sweep over the operating envelope (config/scenarios/envelope/sweep.toml): --runs
+    /// voyages, each with its own condition drawn from the sweep's [draw] ranges, into --out
+    /// (with conditions.json); with --cells, --runs voyages of every cell of its [grid] into
+    /// OUT/CELL/.
+    #[arg(long, conflicts_with_all = ["scenario", "builtin"])]
+    pub sweep: Option<PathBuf>,
+    /// With --sweep: the grid's cells instead of drawn conditions.
+    #[arg(long, requires = "sweep")]
+    pub cells: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -106,8 +115,16 @@ pub struct ValidateArgs {
     /// rao-*.svg, rao.md into --out) and compare the zero-speed ones with a BEM database.
     #[arg(long)]
     pub rao: bool,
+    /// Check the simulator's seas instead, as a heave-pitch-roll buoy would measure them (Hs,
+    /// peak, mean direction, directional spread against what the sea asks for; sea.md,
+    /// sea.json, sea.svg into --out): the default seas, or --scenario's.
+    #[arg(long, conflicts_with = "rao")]
+    pub sea: bool,
+    /// With --sea: seeds per sea (an hour's record each).
+    #[arg(long, default_value_t = 16, requires = "sea")]
+    pub sea_seeds: u64,
     /// With --rao: a scenario file whose ship is measured (its sea and timing are not used);
-    /// default the built-in DTMB 5415.
+    /// with --sea: a scenario whose sea is checked; default the built-in DTMB 5415 / seas.
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// With --rao: the BEM database to compare with (scripts/bem's JSON).
@@ -135,6 +152,9 @@ pub struct ValidateArgs {
 }
 
 pub fn simulate(a: SimulateArgs) -> Result<()> {
+    if let Some(sweep) = &a.sweep {
+        return simulate_sweep(&a, sweep);
+    }
     let mut scenario = with_hydrodynamics(
         load_scenario(a.scenario.as_deref(), a.builtin.as_deref())?,
         a.hydrodynamics,
@@ -201,6 +221,132 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     );
     if failed > 0 {
         bail!("{failed} of {} runs failed", a.runs);
+    }
+    Ok(())
+}
+
+/// One voyage of a sweep: where it goes, its condition, its scenario and run index.
+struct SweepRun {
+    path: PathBuf,
+    condition: crate::vessel::envelope::Condition,
+    name: String,
+    index: u64,
+}
+
+/// `simulate --sweep FILE [--cells]`.
+fn simulate_sweep(a: &SimulateArgs, file: &Path) -> Result<()> {
+    use crate::vessel::envelope::Sweep;
+    let mut sweep = Sweep::load(file)?;
+    for s in [&mut sweep.course_keeping, &mut sweep.turning] {
+        *s = with_hydrodynamics(s.clone(), a.hydrodynamics)?;
+        if let Some(d) = a.duration {
+            if !(d.is_finite() && d > 0.0) {
+                bail!("--duration {d}: must be a positive number of seconds");
+            }
+            s.config.duration = d;
+        }
+    }
+    let indices = a.first_run..a.first_run + a.runs;
+    let runs: Vec<SweepRun> = if a.cells {
+        sweep
+            .cells()
+            .iter()
+            .flat_map(|c| {
+                let name = c.name();
+                let dir = a.out.join(&name);
+                indices.clone().map(move |i| SweepRun {
+                    path: dir.join(format!("{name}-{i:04}.mcap")),
+                    condition: *c,
+                    name: name.clone(),
+                    index: i,
+                })
+            })
+            .collect()
+    } else {
+        indices
+            .map(|i| {
+                let condition = sweep.draw(a.seed, i);
+                let name = format!("{}-{}", sweep.config.name, condition.manoeuvre.short());
+                SweepRun {
+                    path: a.out.join(format!("{name}-{i:04}.mcap")),
+                    condition,
+                    name,
+                    index: i,
+                }
+            })
+            .collect()
+    };
+    for dir in runs.iter().filter_map(|r| r.path.parent()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    tracing::info!(sweep = %file.display(), voyages = runs.len(), cells = a.cells, seed = a.seed, "simulating the envelope");
+    let started = Instant::now();
+    let pb = progress(
+        runs.len() as u64,
+        &format!("simulate {}", sweep.config.name),
+    );
+    let results: Vec<Result<f64>> = runs
+        .par_iter()
+        .progress_with(pb.clone())
+        .map(|r| {
+            let scenario = sweep.scenario(&r.condition, &r.name)?;
+            let run = scenario.run(a.seed, r.index)?;
+            voyage::write_voyage(&r.path, &scenario, a.seed, r.index, &run)?;
+            Ok(scenario.config.duration + scenario.config.preroll)
+        })
+        .collect();
+    pb.finish_and_clear();
+    let mut listing = Vec::new();
+    let (mut simulated, mut diverged, mut failed) = (0.0, 0, 0);
+    for (r, res) in runs.iter().zip(&results) {
+        let status = match res {
+            Ok(s) => {
+                simulated += s;
+                "written".to_owned()
+            }
+            Err(e) => {
+                let capsized = e
+                    .downcast_ref::<crate::vessel::scenario::ScenarioError>()
+                    .is_some_and(validation::is_divergence);
+                if capsized && a.skip_diverged {
+                    diverged += 1;
+                    eprintln!("skipped ({}): {}", r.condition.describe(), describe(e));
+                    "diverged".to_owned()
+                } else {
+                    failed += 1;
+                    eprintln!("error ({}): {}", r.condition.describe(), describe(e));
+                    format!("failed: {}", describe(e))
+                }
+            }
+        };
+        listing.push(serde_json::json!({
+            "voyage": r.path.strip_prefix(&a.out).unwrap_or(&r.path),
+            "condition": r.condition,
+            "description": r.condition.describe(),
+            "status": status,
+        }));
+    }
+    let list = a.out.join("conditions.json");
+    std::fs::write(&list, serde_json::to_string_pretty(&listing)?)
+        .with_context(|| format!("writing {}", list.display()))?;
+    let secs = started.elapsed().as_secs_f64();
+    println!(
+        "{} voyages of {} in {} ({} diverged and skipped; {:.1} s, {:.0}× real time on {} threads); conditions in {}",
+        runs.len() - diverged - failed,
+        if a.cells {
+            "its grid's cells"
+        } else {
+            "drawn conditions"
+        },
+        a.out.display(),
+        diverged,
+        secs,
+        simulated / secs,
+        rayon::current_num_threads(),
+        list.display()
+    );
+    if failed > 0 {
+        bail!("{failed} of {} runs failed", runs.len());
     }
     Ok(())
 }
@@ -397,6 +543,9 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
     if a.rao {
         return validate_rao(&a);
     }
+    if a.sea {
+        return validate_sea(&a);
+    }
     let (report, runs) = validation::report(a.hydrodynamics.map(Hydrodynamics::model))?;
     println!("{}", serde_json::to_string_pretty(&report)?);
     plots::write_validation_plots(&a.out, &runs)?;
@@ -432,6 +581,47 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
         a.out.join("validation.json"),
         serde_json::to_string_pretty(&json)?,
     )?;
+    Ok(())
+}
+
+fn validate_sea(a: &ValidateArgs) -> Result<()> {
+    use crate::waves::buoy;
+    let seas = match &a.scenario {
+        Some(p) => {
+            let sc = Scenario::load(p)?;
+            let Some(sea) = sc.config.sea.clone() else {
+                bail!("--scenario {}: has no [sea] to check", p.display());
+            };
+            vec![(sc.config.name.clone(), sea)]
+        }
+        None => buoy::default_seas(),
+    };
+    if a.sea_seeds == 0 {
+        bail!("--sea-seeds: 0, need at least 1");
+    }
+    let pb = progress(seas.len() as u64, "seas");
+    let checks = seas
+        .iter()
+        .map(|(name, sea)| {
+            let c = buoy::check(name, sea, a.sea_seeds);
+            pb.inc(1);
+            c.with_context(|| format!("sea {name:?}"))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    pb.finish_and_clear();
+    let md = buoy::markdown(&checks);
+    std::fs::write(a.out.join("sea.md"), &md)?;
+    std::fs::write(a.out.join("sea.json"), serde_json::to_string(&checks)?)?;
+    plots::write_sea_plots(&a.out, &checks)?;
+    println!("{md}");
+    let failed: Vec<&str> = checks
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| c.name.as_str())
+        .collect();
+    if !failed.is_empty() {
+        bail!("sea check failed for {}", failed.join(", "));
+    }
     Ok(())
 }
 

@@ -3,6 +3,7 @@
 //! sensor it can carry.
 
 pub mod bem;
+pub mod envelope;
 pub mod forces;
 pub mod hull;
 pub mod hydrostatics;

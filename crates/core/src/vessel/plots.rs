@@ -299,3 +299,109 @@ pub fn write_rao_plots(
     std::fs::write(dir.join("rao-speed.svg"), svg).context("writing rao-speed.svg")?;
     Ok(())
 }
+
+/// `sea.svg` of `shipcast validate --sea`: per sea, the buoy's mean elevation spectrum against
+/// the one asked for, and the histogram of the realised directions against `D(Δθ)`.
+pub fn write_sea_plots(dir: &Path, checks: &[crate::waves::buoy::SeaCheck]) -> Result<()> {
+    use crate::plot::{Chart, Series, XAxis, charts};
+    use crate::waves::buoy::distribution;
+    const BINS: usize = 72;
+    struct Data {
+        omega: Vec<f64>,
+        measured: Vec<f64>,
+        asked: Vec<f64>,
+        theta: Vec<f64>,
+        share: Vec<f64>,
+        d: Vec<f64>,
+    }
+    let data: Vec<Data> = checks
+        .iter()
+        .map(|c| {
+            let (lo, hi) = c.sea.band();
+            let keep: Vec<usize> = (0..c.omega.len())
+                .filter(|&b| c.omega[b] >= 0.5 * lo && c.omega[b] <= hi.min(2.5))
+                .collect();
+            let width = std::f64::consts::TAU / BINS as f64;
+            let mut counts = vec![0.0; BINS];
+            for &t in &c.dtheta {
+                let b = ((t + std::f64::consts::PI) / width).floor() as usize;
+                counts[b.min(BINS - 1)] += 1.0;
+            }
+            let total = c.dtheta.len().max(1) as f64;
+            let theta: Vec<f64> = (0..BINS)
+                .map(|b| (-std::f64::consts::PI + (b as f64 + 0.5) * width).to_degrees())
+                .collect();
+            Data {
+                omega: keep.iter().map(|&b| c.omega[b]).collect(),
+                measured: keep.iter().map(|&b| c.density[b]).collect(),
+                asked: keep
+                    .iter()
+                    .map(|&b| {
+                        let w = c.omega[b];
+                        if w >= lo && w <= hi {
+                            c.sea.spectrum.density(w)
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect(),
+                // Per radian, so that it reads against D.
+                share: counts.iter().map(|n| n / total / width).collect(),
+                d: theta
+                    .iter()
+                    .map(|t| distribution(c.sea.spreading, t.to_radians()).unwrap_or(f64::NAN))
+                    .collect(),
+                theta,
+            }
+        })
+        .collect();
+    let mut cs = Vec::new();
+    for (c, d) in checks.iter().zip(&data) {
+        cs.push(Chart {
+            ylabel: "S(ω) (m²·s/rad)",
+            xlabel: "wave frequency ω (rad/s)",
+            note: &c.name,
+            series: vec![
+                Series {
+                    label: "asked (the sea's spectrum in its band)",
+                    x: &d.omega,
+                    y: &d.asked,
+                    color: "#444",
+                },
+                Series {
+                    label: "buoy at the origin (Welch, mean over seeds)",
+                    x: &d.omega,
+                    y: &d.measured,
+                    color: "#d62728",
+                },
+            ],
+            ..Chart::default()
+        });
+        cs.push(Chart {
+            ylabel: "D(Δθ) (1/rad)",
+            xlabel: "direction of travel from the mean, Δθ (deg)",
+            note: &c.name,
+            series: vec![
+                Series {
+                    label: "cos-2s asked (none: long-crested)",
+                    x: &d.theta,
+                    y: &d.d,
+                    color: "#444",
+                },
+                Series {
+                    label: "realised components (histogram, 5° bins)",
+                    x: &d.theta,
+                    y: &d.share,
+                    color: "#1f77b4",
+                },
+            ],
+            ..Chart::default()
+        });
+    }
+    let svg = charts(
+        "The simulator's seas: spectrum and spreading as realised",
+        XAxis::PerPanel,
+        &cs,
+    );
+    std::fs::write(dir.join("sea.svg"), svg).context("writing sea.svg")
+}

@@ -361,6 +361,25 @@ impl Scenario {
         )
     }
 
+    /// The same ship and hull with another scenario `config` (a condition of a sweep), checked
+    /// as a file would be; its recorded source is `config` as TOML.
+    pub fn with_config(&self, config: ScenarioConfig) -> Result<Self, ScenarioError> {
+        let text = toml::to_string(&config).map_err(|e| ScenarioError::Invalid {
+            path: self.origin.clone(),
+            key: "scenario",
+            why: format!("cannot be written as TOML: {e}"),
+        })?;
+        let config = parse(&text, &self.origin)?;
+        Self::assemble(
+            config,
+            text,
+            self.origin.clone(),
+            self.ship.clone(),
+            self.simulator.model().hull.clone(),
+            self.simulator.bem().cloned(),
+        )
+    }
+
     /// The same scenario with the ship at `speed_kn` (the propellers tuned to it).
     pub fn at_speed(&self, speed_kn: f64) -> Result<Self, ScenarioError> {
         let mut config = self.config.clone();

@@ -4,9 +4,11 @@
 //! Owns nothing of the ship: the vessel samples the field through [`WaveField`]. The pieces:
 //! [`Spectrum`] (Bretschneider as in the paper, JONSWAP), [`dispersion`] (deep or finite
 //! depth), [`heading`] (DESIGN.md's convention, once), [`SeaConfig`] + [`realise`] (a seeded,
-//! reproducible field from a sea state), [`WaveField::elevation`] (the paper's `η`) and
-//! [`reconstruct`] (a field and its prediction zone from measured elevation records).
+//! reproducible field from a sea state), [`WaveField::elevation`] (the paper's `η`),
+//! [`reconstruct`] (a field and its prediction zone from measured elevation records) and
+//! [`buoy`] (what a heave-pitch-roll buoy would measure of a field: the check of the seas).
 
+pub mod buoy;
 pub mod dispersion;
 pub mod heading;
 pub mod radar;
