@@ -22,15 +22,21 @@ pub fn low_damping_scenario(dir: &Path, scale: f64) -> PathBuf {
     let ship = std::fs::read_to_string(root.join("config/vessels/dtmb5415.toml")).unwrap();
     let (lin, quad) = (3.18e7 * scale, 1.16e8 * scale);
     let hull = root.join("config/hulls/dtmb5415.toml");
+    let bem = root.join("docs/simulator/bem/capytaine-5415-equilibrium.json");
     let ship = ship
         .replace("linear = 3.18e7", &format!("linear = {lin:e}"))
         .replace("quadratic = 1.16e8", &format!("quadratic = {quad:e}"))
         .replace(
             "hull = \"../hulls/dtmb5415.toml\"",
             &format!("hull = {:?}", hull.display().to_string()),
+        )
+        .replace(
+            "database = \"../../docs/simulator/bem/capytaine-5415-equilibrium.json\"",
+            &format!("database = {:?}", bem.display().to_string()),
         );
     assert!(
-        ship.contains(&format!("linear = {lin:e}")),
+        ship.contains(&format!("linear = {lin:e}"))
+            && ship.contains(&format!("{:?}", bem.display().to_string())),
         "ship file changed?"
     );
     std::fs::write(dir.join("ship.toml"), ship).unwrap();

@@ -159,7 +159,11 @@ fn an_ss7_voyage_with_the_bem_hydrodynamics_repeats_and_rolls_more() {
             .sqrt()
             .to_degrees()
     };
-    let constant = base.run(1, 0).unwrap();
+    let constant = base
+        .with_hydrodynamics(HydroModel::Constant)
+        .unwrap()
+        .run(1, 0)
+        .unwrap();
     let (rb, rc) = (std(&a), std(&constant));
     assert!((3.0..20.0).contains(&rb), "roll std {rb:.2}°");
     assert!(rb > rc, "bem {rb:.2}° against constant {rc:.2}°");

@@ -59,8 +59,8 @@ pub struct EvaluateArgs {
     /// Model directory.
     #[arg(long)]
     pub model: PathBuf,
-    /// Held-out voyages to evaluate on (not with --conditions).
-    #[arg(long, required_unless_present = "conditions")]
+    /// Held-out voyages to evaluate on (not with --conditions or --envelope).
+    #[arg(long, required_unless_present_any = ["conditions", "envelope"])]
     pub voyages: Option<PathBuf>,
     /// The model's training voyages, to fit the linear FIR baseline on (skipped when absent).
     #[arg(long)]
