@@ -50,6 +50,19 @@ pub struct Acc {
     pub in2: u64,
 }
 
+/// Below this variance of the truth (units², an RMS of 30 µm, µm/s or µrad) skill is undefined
+/// (the independent scorer, scripts/verification/score.py, uses the same floor).
+pub const VAR_FLOOR: f64 = 1e-9;
+
+/// `v` to two decimals, or "–" when undefined.
+pub fn two_decimals(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.2}")
+    } else {
+        "–".to_owned()
+    }
+}
+
 impl Acc {
     /// Adds one forecast (mean `mu`, published σ `sigma` ≥ 0) of the realised value `y`.
     pub fn add(&mut self, mu: f64, sigma: f64, y: f64) {
@@ -80,9 +93,15 @@ impl Acc {
         (self.y2 / n - (self.y / n).powi(2)).max(0.0)
     }
 
-    /// `1 − MSE / var(y)`: 1 perfect, 0 no better than the realised mean.
+    /// `1 − MSE / var(y)`: 1 perfect, 0 no better than the realised mean; NaN (undefined) when
+    /// the truth barely moves (variance at most [`VAR_FLOOR`]: roll, sway and yaw in exactly head
+    /// or following long-crested seas, where the ratio is rounding noise over rounding noise).
     pub fn skill(&self) -> f64 {
-        1.0 - self.mse() / self.var_truth()
+        let var = self.var_truth();
+        if var <= VAR_FLOOR {
+            return f64::NAN;
+        }
+        1.0 - self.mse() / var
     }
 
     pub fn mse(&self) -> f64 {
@@ -716,10 +735,10 @@ pub fn evaluate_conditions(
                     .map(Acc::within_2sigma)
                     .fold(f64::INFINITY, f64::min);
                 format!(
-                    "{n} {:.2} / {:.2} / {:.2}, {:.0} %",
-                    row[0].skill(),
-                    row[lead(30.0)].skill(),
-                    row[lead(60.0)].skill(),
+                    "{n} {} / {} / {}, {:.0} %",
+                    two_decimals(row[0].skill()),
+                    two_decimals(row[lead(30.0)].skill()),
+                    two_decimals(row[lead(60.0)].skill()),
                     100.0 * least
                 )
             })

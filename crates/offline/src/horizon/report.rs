@@ -156,24 +156,24 @@ pub fn markdown(r: &HorizonReport) -> String {
             }
             md.push('\n');
         };
-        line("skill", &|h| format!("{:.2}", r.main[d][h].skill()));
+        line("skill", &|h| two_decimals(r.main[d][h].skill()));
         if let Some(t) = &r.mean_motion {
             line("skill, mean-motion frame", &|h| {
-                format!("{:.2}", t[d][h].skill())
+                two_decimals(t[d][h].skill())
             });
         }
         if let Some(t) = &r.true_track {
             line("skill, true-track frame", &|h| {
-                format!("{:.2}", t[d][h].skill())
+                two_decimals(t[d][h].skill())
             });
         }
         if let Some(t) = &r.start_anchored {
             line("skill, start-anchored frame", &|h| {
-                format!("{:.2}", t[d][h].skill())
+                two_decimals(t[d][h].skill())
             });
         }
         line("skill, persistence", &|h| {
-            format!("{:.2}", r.persistence[d][h].skill())
+            two_decimals(r.persistence[d][h].skill())
         });
         line("inside ±2σ", &|h| {
             if r.calibrated {

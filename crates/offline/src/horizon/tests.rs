@@ -32,6 +32,14 @@ fn scores_of_a_hand_made_forecast() {
     }
     assert_eq!(p.skill(), 1.0);
     assert!(c.skill().abs() < 1e-12);
+    // A truth that does not move (roll in exactly head long-crested seas): undefined, not a
+    // huge negative number.
+    let mut still = Acc::default();
+    for m in [0.1, -0.2, 0.3] {
+        still.add(m, 0.1, 1e-7);
+    }
+    assert!(still.skill().is_nan());
+    assert_eq!(two_decimals(still.skill()), "–");
 }
 
 #[test]
