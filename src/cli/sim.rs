@@ -236,13 +236,15 @@ struct SweepRun {
 /// `simulate --sweep FILE [--cells]`.
 fn simulate_sweep(a: &SimulateArgs, file: &Path) -> Result<()> {
     use crate::vessel::envelope::Sweep;
+    if let Some(d) = a.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        bail!("--duration {d}: must be a positive number of seconds");
+    }
     let mut sweep = Sweep::load(file)?;
     for s in [&mut sweep.course_keeping, &mut sweep.turning] {
         *s = with_hydrodynamics(s.clone(), a.hydrodynamics)?;
         if let Some(d) = a.duration {
-            if !(d.is_finite() && d > 0.0) {
-                bail!("--duration {d}: must be a positive number of seconds");
-            }
             s.config.duration = d;
         }
     }
