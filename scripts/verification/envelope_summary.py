@@ -7,7 +7,7 @@ Reads REPORT_DIR/<cell>/horizon.json and prints, per cell, whether the skill tar
 (nowcast >= 0.95 heave and pitch, >= 0.9 the others; +30 s >= 0.9 / 0.8; +60 s >= 0.85 / 0.7)
 and the calibrated +-2 sigma 88-98 % at every lead, with the worst DoF; then the share of cells
 that meet them, by heading, speed, sea and crest. A DoF whose truth does not move (its skill
-undefined: null, or beyond -1e6 in reports written before the variance floor) is left out.
+undefined, null in the report) is left out.
 """
 import glob
 import json
@@ -20,7 +20,7 @@ TARGETS = {0.0: (0.95, 0.9), 30.0: (0.9, 0.8), 60.0: (0.85, 0.7)}
 
 
 def defined(v):
-    return v is not None and v == v and v > -1e6
+    return v is not None
 
 
 def cell(path):

@@ -193,15 +193,10 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     let (mut failed, mut diverged) = (0, 0);
     for r in &results {
         if let Err(e) = r {
-            let capsized = e
-                .downcast_ref::<crate::vessel::scenario::ScenarioError>()
-                .is_some_and(validation::is_divergence);
-            if capsized && a.skip_diverged {
+            if skipped(e, a.skip_diverged, "") {
                 diverged += 1;
-                eprintln!("skipped: {}", describe(e));
             } else {
                 failed += 1;
-                eprintln!("error: {}", describe(e));
             }
         }
     }
@@ -223,6 +218,21 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         bail!("{failed} of {} runs failed", a.runs);
     }
     Ok(())
+}
+
+/// Whether a failed run is a capsize that `--skip-diverged` skips; either way it is said on
+/// stderr (`skipped…` or `error…`, `what` after the word).
+fn skipped(e: &anyhow::Error, skip_diverged: bool, what: &str) -> bool {
+    let capsized = e
+        .downcast_ref::<crate::vessel::scenario::ScenarioError>()
+        .is_some_and(validation::is_divergence);
+    let skip = capsized && skip_diverged;
+    eprintln!(
+        "{}{what}: {}",
+        if skip { "skipped" } else { "error" },
+        describe(e)
+    );
+    skip
 }
 
 /// One voyage of a sweep: where it goes, its condition, its scenario and run index.
@@ -307,16 +317,15 @@ fn simulate_sweep(a: &SimulateArgs, file: &Path) -> Result<()> {
                 "written".to_owned()
             }
             Err(e) => {
-                let capsized = e
-                    .downcast_ref::<crate::vessel::scenario::ScenarioError>()
-                    .is_some_and(validation::is_divergence);
-                if capsized && a.skip_diverged {
+                if skipped(
+                    e,
+                    a.skip_diverged,
+                    &format!(" ({})", r.condition.describe()),
+                ) {
                     diverged += 1;
-                    eprintln!("skipped ({}): {}", r.condition.describe(), describe(e));
                     "diverged".to_owned()
                 } else {
                     failed += 1;
-                    eprintln!("error ({}): {}", r.condition.describe(), describe(e));
                     format!("failed: {}", describe(e))
                 }
             }

@@ -384,14 +384,7 @@ impl Scenario {
     pub fn at_speed(&self, speed_kn: f64) -> Result<Self, ScenarioError> {
         let mut config = self.config.clone();
         config.speed_kn = speed_kn;
-        Self::assemble(
-            config,
-            self.source.clone(),
-            self.origin.clone(),
-            self.ship.clone(),
-            self.simulator.model().hull.clone(),
-            self.simulator.bem().cloned(),
-        )
+        self.with_config(config)
     }
 
     pub fn builtin_names() -> impl Iterator<Item = &'static str> {

@@ -70,9 +70,9 @@ pub struct Estimate {
 }
 
 /// The frequency (rad/s) and one-sided elevation spectral density (m²·s/rad) of Welch's
-/// estimate.
+/// estimate (the sea's own spectrum is [`super::Spectrum`]).
 #[derive(Debug, Clone)]
-pub struct Spectrum {
+pub struct Welch {
     pub omega: Vec<f64>,
     pub density: Vec<f64>,
 }
@@ -158,9 +158,9 @@ fn welch(rec: &Record, segment: usize) -> Option<Cross> {
 }
 
 /// The elevation spectrum of a record (Welch, Hann windows of `segment` samples).
-pub fn spectrum(rec: &Record, segment: usize) -> Option<Spectrum> {
+pub fn spectrum(rec: &Record, segment: usize) -> Option<Welch> {
     let c = welch(rec, segment)?;
-    Some(Spectrum {
+    Some(Welch {
         omega: c.omega,
         density: c.c11,
     })
@@ -204,16 +204,7 @@ pub fn estimate(rec: &Record, segment: usize, band: (f64, f64)) -> Option<Estima
 pub fn expected(cfg: &SeaConfig, ship_yaw0: f64) -> Estimate {
     let (lo, hi) = cfg.band();
     let spectrum = &cfg.spectrum;
-    // The band's m0 by the trapezoidal rule on a fine grid.
-    let n = 4000;
-    let h = (hi - lo) / n as f64;
-    let m0: f64 = (0..=n)
-        .map(|i| {
-            let w = if i == 0 || i == n { 0.5 } else { 1.0 };
-            w * spectrum.density(lo + i as f64 * h)
-        })
-        .sum::<f64>()
-        * h;
+    let m0 = spectrum.m0_between(lo, hi);
     let r1 = match cfg.spreading {
         Spreading::LongCrested => 1.0,
         Spreading::Cos2s { s } => s / (s + 1.0),
@@ -291,7 +282,7 @@ impl SeaCheck {
 pub fn check(name: &str, sea: &SeaConfig, seeds: u64) -> Result<SeaCheck, super::WavesError> {
     let want = expected(sea, 0.0);
     let mut estimates = Vec::new();
-    let mut spectra: Vec<Spectrum> = Vec::new();
+    let mut spectra: Vec<Welch> = Vec::new();
     let mut dtheta = Vec::new();
     for seed in 0..seeds {
         let field = super::realise(sea, 0.0, seed)?;
@@ -426,10 +417,10 @@ pub fn default_seas() -> Vec<(String, SeaConfig)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::waves::{Spectrum as Sea, realise};
+    use crate::waves::{Spectrum, realise};
 
     fn sea(heading_deg: f64, spreading: Spreading) -> SeaConfig {
-        let mut cfg = SeaConfig::new(Sea::Bretschneider { hs: 7.5, tp: 15.0 }, heading_deg);
+        let mut cfg = SeaConfig::new(Spectrum::Bretschneider { hs: 7.5, tp: 15.0 }, heading_deg);
         cfg.spreading = spreading;
         cfg
     }

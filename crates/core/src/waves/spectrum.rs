@@ -141,6 +141,14 @@ impl Spectrum {
         self.moment(0)
     }
 
+    /// The variance `∫ S dω` (m²) the band `[lo, hi]` holds (rad/s, `0 < lo < hi`), by the same
+    /// quadrature as [`Spectrum::moment`].
+    pub fn m0_between(&self, lo: f64, hi: f64) -> f64 {
+        let wp = self.omega_peak();
+        let s = |w: f64| (wp / w).powi(4);
+        self.shape().integrate_s(s(hi), s(lo).min(S_MAX), |_| 1.0)
+    }
+
     /// The band `[ω_lo, ω_hi]` (rad/s) that holds the central `fraction` of `m0`, leaving
     /// `(1 − fraction)/2` of it below `ω_lo` and as much above `ω_hi`. `fraction` in (0, 1).
     ///
@@ -504,6 +512,29 @@ mod tests {
             (hi - hi_exact).abs() / hi_exact < 1e-9,
             "{hi} vs {hi_exact}"
         );
+    }
+
+    #[test]
+    fn a_band_holds_its_share_of_m0() {
+        // Bretschneider's energy below ω is m0 · exp(−1.25 (ωp/ω)⁴), in closed form.
+        let wp = SS7.omega_peak();
+        let below = |w: f64| SS7.m0() * (-1.25 * (wp / w).powi(4)).exp();
+        for (lo, hi) in [(0.3, 0.5), (0.4, 2.0), (0.6, 1.1)] {
+            let got = SS7.m0_between(lo, hi);
+            let want = below(hi) - below(lo);
+            assert!(
+                (got / want - 1.0).abs() < 1e-9,
+                "[{lo}, {hi}]: {got} vs {want}"
+            );
+        }
+        let jonswap = Spectrum::Jonswap {
+            hs: 7.5,
+            tp: 15.0,
+            gamma: 3.3,
+        };
+        let (lo, hi) = jonswap.band(0.995);
+        let share = jonswap.m0_between(lo, hi) / jonswap.m0();
+        assert!((share - 0.995).abs() < 1e-9, "{share}");
     }
 
     #[test]
