@@ -61,6 +61,7 @@ fn course_keeping_voyages_to_standardised_dataset() {
     let mut spec = DatasetSpec {
         outputs: Outputs::CourseKeeping,
         probes: layout.clone(),
+        conditions: Vec::new(),
         frame: FrameMode::Estimated,
     };
     let est = build(&voyages, &spec, &estimated).unwrap();
@@ -144,6 +145,7 @@ fn voyages_of_different_lengths_are_rejected_by_name() {
     let spec = DatasetSpec {
         outputs: Outputs::CourseKeeping,
         probes: ProbeLayout::uniform(3, -50.0, 50.0).unwrap(),
+        conditions: Vec::new(),
         frame: FrameMode::Actual,
     };
     let e = build(&voyages, &spec, &voyages[0].track.clone()).unwrap_err();

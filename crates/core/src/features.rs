@@ -1,11 +1,14 @@
 //! What a model sees and says, shared by the model and its training: the output set of a model
-//! ([`Outputs`]: course-keeping or turning, their names, units and labels) and the standard
+//! ([`Outputs`]: course-keeping or turning, their names, units and labels), the condition
+//! inputs it may have beside the probes ([`Condition`]: the ship's speed) and the standard
 //! scaler of inputs and outputs ([`Scaler`]). Below both `model` and `train`, so that neither
 //! imports the other for them; fitting a scaler to a dataset is `train::dataset`'s.
 
 use serde::{Deserialize, Serialize};
 
 use shipcast_msg::ShipStateJson;
+
+use crate::frame::{self, Motion, Pose};
 
 /// Number of outputs (DoFs) of every model.
 pub const OUTPUT_COUNT: usize = 6;
@@ -61,6 +64,74 @@ impl Outputs {
             Outputs::Turning => "turning",
         }
     }
+}
+
+/// An input a model may have beside its probes, one column each after the probes' (`model.json`
+/// `conditions`, `[data] conditions` in a training file): what tells one network for the whole
+/// envelope which condition it is in. Every value comes from the ship's own recent track, the
+/// same way offline (each step's trailing window of the voyage) and live (the daemon's live
+/// frame): its mean motion over the last [`frame::LIVE_MOTION_WINDOW_S`] ([`frame::mean_motion`]).
+/// Over a forecast's horizon the nowcast's value holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Condition {
+    /// The mean forward speed (m/s): the wave-induced surge averaged out, the speed the ship
+    /// is making.
+    Speed,
+}
+
+impl Condition {
+    /// The name in configs and `model.json`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Condition::Speed => "speed",
+        }
+    }
+
+    /// The value from the ship's mean motion (`None`: fewer than two ship states yet, 0).
+    pub fn value(self, motion: Option<&Motion>) -> f64 {
+        match self {
+            Condition::Speed => motion.map_or(0.0, |m| m.u),
+        }
+    }
+}
+
+/// The values of `conditions` for one mean motion.
+pub fn condition_row(conditions: &[Condition], motion: Option<&Motion>) -> Vec<f64> {
+    conditions.iter().map(|c| c.value(motion)).collect()
+}
+
+/// `[T × C]`: the values of `conditions` at every step of a track (`times` ascending, one pose
+/// each), each from the states of the trailing [`frame::LIVE_MOTION_WINDOW_S`] up to and
+/// including the step, as the daemon keeps them.
+pub fn trailing_conditions(conditions: &[Condition], times: &[f64], poses: &[Pose]) -> Vec<f64> {
+    if conditions.is_empty() {
+        return Vec::new();
+    }
+    let window: Vec<(f64, Pose)> = times.iter().copied().zip(poses.iter().copied()).collect();
+    let mut first = 0;
+    let mut out = Vec::with_capacity(times.len() * conditions.len());
+    for (i, &t) in times.iter().enumerate() {
+        while window[first].0 < t - frame::LIVE_MOTION_WINDOW_S - 1e-9 {
+            first += 1;
+        }
+        let motion = frame::mean_motion(&window[first..=i]).map(|m| m.0);
+        out.extend(condition_row(conditions, motion.as_ref()));
+    }
+    out
+}
+
+/// Rows of `k` probe values followed by `c` condition values, from `[T × k]` probes and
+/// `[T × c]` conditions: a network's raw input rows. `c = 0`: the probes.
+pub fn with_conditions(probes: &[f32], k: usize, conditions: &[f64], c: usize) -> Vec<f32> {
+    if c == 0 {
+        return probes.to_vec();
+    }
+    probes
+        .chunks_exact(k)
+        .zip(conditions.chunks_exact(c))
+        .flat_map(|(p, q)| p.iter().copied().chain(q.iter().map(|&v| v as f32)))
+        .collect()
 }
 
 /// Zero-mean, unit-std scaling of each column: `z = (v − mean) / std`.
@@ -216,5 +287,39 @@ impl Scaler {
                     .map(|((&v, m), s)| ((f64::from(v) - m) / s) as f32)
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A straight track at 5 m/s, then 10 m/s from t = 60 s: the speed input is 0 at the first
+    /// step (no motion yet), 5 until the change, and 10 once the window holds only the new
+    /// speed (30 s later), a blend in between.
+    #[test]
+    fn the_speed_input_is_the_trailing_window_mean() {
+        let dt = 0.5;
+        let times: Vec<f64> = (0..241).map(|i| i as f64 * dt).collect();
+        let poses: Vec<Pose> = times
+            .iter()
+            .map(|&t| Pose {
+                x: 5.0 * t.min(60.0) + 10.0 * (t - 60.0).max(0.0),
+                y: 0.0,
+                yaw: 0.0,
+            })
+            .collect();
+        let v = trailing_conditions(&[Condition::Speed], &times, &poses);
+        assert_eq!(v.len(), 241);
+        assert_eq!(v[0], 0.0);
+        assert!((v[1] - 5.0).abs() < 1e-12 && (v[120] - 5.0).abs() < 1e-12);
+        assert!(v[140] > 5.0 && v[140] < 10.0, "{}", v[140]);
+        assert!((v[180] - 10.0).abs() < 1e-12, "{}", v[180]);
+        assert!(trailing_conditions(&[], &times, &poses).is_empty());
+        let rows = with_conditions(&[1.0, 2.0, 3.0, 4.0], 2, &[9.0, 8.0], 1);
+        assert_eq!(rows, vec![1.0, 2.0, 9.0, 3.0, 4.0, 8.0]);
+        let c: Vec<Condition> = serde_json::from_str(r#"["speed"]"#).unwrap();
+        assert_eq!(c, vec![Condition::Speed]);
+        assert!(serde_json::from_str::<Vec<Condition>>(r#"["heading"]"#).is_err());
     }
 }

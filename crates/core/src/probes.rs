@@ -1,6 +1,7 @@
 //! Wave probes: longitudinal layouts on the centreline (K = 1 at the CG; more probes refine the
-//! same extents, by default ±λp/2 about the CG with λp from Tp) and the elevation at each probe
-//! as it moves with a frame, the paper's `η_k(x_E, R_E, t)`.
+//! same extents, by default ±λp/2 about the CG with λp from Tp), or several such lines side by
+//! side (a grid, for short-crested seas, whose crests differ across the ship), and the
+//! elevation at each probe as it moves with a frame, the paper's `η_k(x_E, R_E, t)`.
 //!
 //! Owns the layouts ([`ProbeLayout`], [`ProbeConfig`]) and the sampling ([`elevations`],
 //! [`sample_into`]); not which frame the probes follow (that is [`crate::frame`] and the
@@ -14,10 +15,27 @@ use crate::waves::{self, Depth, WaveField};
 pub mod paths;
 pub use paths::PathSampler;
 
-/// Probe positions along the body x axis, relative to the CG (m, forward +).
+/// Probe positions in body axes relative to the CG: `offsets` along x (m, forward +) and, for
+/// a grid, `lateral` along y (m, to port +, as [`crate::frame::to_earth`]), one per probe.
+/// `lateral` empty (a `model.json` from before grids, and every single-line layout): every
+/// probe on the centreline.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ProbeLayout {
     pub offsets: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lateral: Vec<f64>,
+}
+
+/// One line of a layout: consecutive probes at one lateral offset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Line {
+    /// The probes of the line, as indices of the layout.
+    pub start: usize,
+    pub end: usize,
+    /// Body y of the line (m).
+    pub y: f64,
+    /// `Some((first offset, spacing))` when the line's probes are equally spaced.
+    pub uniform: Option<(f64, f64)>,
 }
 
 /// Most probes a layout may have (a guard against a typo such as `count = 27000`).
@@ -65,7 +83,7 @@ impl ProbeLayout {
             ));
         }
         if count == 1 {
-            return Ok(Self { offsets: vec![0.0] });
+            return Ok(Self::centreline(vec![0.0]));
         }
         for (key, v) in [("aft_m", aft), ("fwd_m", fwd)] {
             if !v.is_finite() {
@@ -86,7 +104,88 @@ impl ProbeLayout {
                 aft * (1.0 - s) + fwd * s
             })
             .collect();
-        Ok(Self { offsets })
+        Ok(Self::centreline(offsets))
+    }
+
+    /// Probes on the centreline at body x `offsets` (m).
+    pub fn centreline(offsets: Vec<f64>) -> Self {
+        Self {
+            offsets,
+            lateral: Vec::new(),
+        }
+    }
+
+    /// A grid: `lines` copies of [`ProbeLayout::uniform`]`(count, aft, fwd)` side by side,
+    /// equally spaced in body y over `±half_width` (m; both sides included), line by line from
+    /// starboard (−y) to port. `lines = 1` is the centreline line alone.
+    pub fn grid(
+        count: usize,
+        aft: f64,
+        fwd: f64,
+        lines: usize,
+        half_width: f64,
+    ) -> Result<Self, ProbeError> {
+        let line = Self::uniform(count, aft, fwd)?;
+        if lines == 0 || lines * line.len() > MAX_PROBES {
+            return Err(config_err(
+                "lines",
+                format!(
+                    "must be 1 to {} for {} probes a line, got {lines}",
+                    MAX_PROBES / line.len(),
+                    line.len()
+                ),
+            ));
+        }
+        if lines == 1 {
+            return Ok(line);
+        }
+        if !(half_width.is_finite() && half_width > 0.0) {
+            return Err(config_err(
+                "half_width_m",
+                format!("must be finite and > 0 with {lines} lines, got {half_width}"),
+            ));
+        }
+        let last = (lines - 1) as f64;
+        let mut out = Self {
+            offsets: Vec::with_capacity(lines * line.len()),
+            lateral: Vec::with_capacity(lines * line.len()),
+        };
+        for j in 0..lines {
+            let s = j as f64 / last;
+            let y = -half_width * (1.0 - s) + half_width * s;
+            out.offsets.extend_from_slice(&line.offsets);
+            out.lateral.extend(std::iter::repeat_n(y, line.len()));
+        }
+        Ok(out)
+    }
+
+    /// Body y of probe `i` (m): 0 on a centreline layout.
+    pub fn lateral_of(&self, i: usize) -> f64 {
+        self.lateral.get(i).copied().unwrap_or(0.0)
+    }
+
+    /// The layout's lines: maximal runs of consecutive probes at one lateral offset.
+    pub(crate) fn lines(&self) -> Vec<Line> {
+        let mut out = Vec::new();
+        let mut start = 0;
+        for i in 1..=self.offsets.len() {
+            if i == self.offsets.len() || self.lateral_of(i) != self.lateral_of(start) {
+                out.push(Line {
+                    start,
+                    end: i,
+                    y: self.lateral_of(start),
+                    uniform: uniform_spacing(&self.offsets[start..i]),
+                });
+                start = i;
+            }
+        }
+        out
+    }
+
+    /// The layout's earth positions at `pose`, probe by probe.
+    pub fn earth_points(&self, pose: Pose) -> impl Iterator<Item = (f64, f64)> + '_ {
+        (0..self.offsets.len())
+            .map(move |i| crate::frame::to_earth(pose, self.offsets[i], self.lateral_of(i)))
     }
 
     /// The paper's layout: `count` probes over ±λp/2 about the CG, λp = [`peak_wavelength`].
@@ -104,7 +203,8 @@ impl ProbeLayout {
         self.offsets.is_empty()
     }
 
-    /// Checks the layout: 1 to [`MAX_PROBES`] finite offsets (e.g. after reading `model.json`).
+    /// Checks the layout: 1 to [`MAX_PROBES`] finite offsets, and `lateral` empty or one
+    /// finite value per probe (e.g. after reading `model.json`).
     pub fn validate(&self) -> Result<(), ProbeError> {
         let n = self.offsets.len();
         if n == 0 || n > MAX_PROBES {
@@ -112,15 +212,20 @@ impl ProbeLayout {
                 reason: format!("must have 1 to {MAX_PROBES} probes, has {n}"),
             });
         }
-        if let Some((i, v)) = self
-            .offsets
-            .iter()
-            .enumerate()
-            .find(|(_, v)| !v.is_finite())
-        {
+        if !self.lateral.is_empty() && self.lateral.len() != n {
             return Err(ProbeError::Layout {
-                reason: format!("offsets[{i}] is not finite ({v})"),
+                reason: format!(
+                    "lateral has {} values for {n} offsets (need none or one per probe)",
+                    self.lateral.len()
+                ),
             });
+        }
+        for (name, values) in [("offsets", &self.offsets), ("lateral", &self.lateral)] {
+            if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(ProbeError::Layout {
+                    reason: format!("{name}[{i}] is not finite ({v})"),
+                });
+            }
         }
         Ok(())
     }
@@ -144,6 +249,17 @@ pub struct ProbeConfig {
     /// +`half_extent_wavelengths` · λp.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fwd_m: Option<f64>,
+    /// Lines of `count` probes side by side (a grid; `count · lines` inputs), equally spaced
+    /// over ±`half_width_m` in body y. Default 1: the centreline line alone.
+    #[serde(default = "default_lines")]
+    pub lines: usize,
+    /// Half the grid's width (m, > 0 with more than one line). Default 0.
+    #[serde(default)]
+    pub half_width_m: f64,
+}
+
+fn default_lines() -> usize {
+    1
 }
 
 fn default_half_extent() -> f64 {
@@ -158,6 +274,8 @@ impl ProbeConfig {
             half_extent_wavelengths: default_half_extent(),
             aft_m: None,
             fwd_m: None,
+            lines: default_lines(),
+            half_width_m: 0.0,
         }
     }
 
@@ -184,10 +302,12 @@ impl ProbeConfig {
         } else {
             0.0
         };
-        ProbeLayout::uniform(
+        ProbeLayout::grid(
             self.count,
             self.aft_m.unwrap_or(-half),
             self.fwd_m.unwrap_or(half),
+            self.lines,
+            self.half_width_m,
         )
     }
 }
@@ -235,28 +355,40 @@ fn uniform_spacing(offsets: &[f64]) -> Option<(f64, f64)> {
         .then_some((first, step))
 }
 
-fn sample_waves(waves: &[Wave], offsets: &[f64], pose: Pose, t: f64, out: &mut [f64]) {
+fn sample_waves(
+    waves: &[Wave],
+    offsets: &[f64],
+    lines: &[Line],
+    pose: Pose,
+    t: f64,
+    out: &mut [f64],
+) {
     out.fill(0.0);
     let (s, c) = pose.yaw.sin_cos();
-    let uniform = uniform_spacing(offsets);
     for w in waves {
-        // Phase at the frame origin, and its rate along the body x axis: the probe at offset
-        // o sits at x_E + R_E (o, 0) = (x + o cos ψ, y + o sin ψ).
+        // Phase at the frame origin, and its rates along the body x and y axes: the probe at
+        // (o, y) sits at x_E + R_E (o, y) = (x + o cos ψ − y sin ψ, y + o sin ψ + y cos ψ).
         let base = w.omega * t - (w.kx * pose.x + w.ky * pose.y) + w.phase;
         let along = w.kx * c + w.ky * s;
-        if let Some((first, step)) = uniform {
-            // Equally spaced probes: the phase falls by `along · step` from one to the next, so
-            // rotate (cos, sin) by that angle instead of calling cos per probe (two sin_cos per
-            // component instead of K cos; the rounding grows as K · 1e-16, far below 1e-9).
-            let (mut sn, mut cs) = (base - along * first).sin_cos();
-            let (sd, cd) = (along * step).sin_cos();
-            for eta in out.iter_mut() {
-                *eta += w.amplitude * cs;
-                (cs, sn) = (cs * cd + sn * sd, sn * cd - cs * sd);
-            }
-        } else {
-            for (eta, &o) in out.iter_mut().zip(offsets) {
-                *eta += w.amplitude * (base - along * o).cos();
+        let across = w.ky * c - w.kx * s;
+        for line in lines {
+            let base = base - across * line.y;
+            let out = &mut out[line.start..line.end];
+            if let Some((first, step)) = line.uniform {
+                // Equally spaced probes: the phase falls by `along · step` from one to the
+                // next, so rotate (cos, sin) by that angle instead of calling cos per probe
+                // (two sin_cos per component and line instead of K cos; the rounding grows as
+                // K · 1e-16, far below 1e-9).
+                let (mut sn, mut cs) = (base - along * first).sin_cos();
+                let (sd, cd) = (along * step).sin_cos();
+                for eta in out.iter_mut() {
+                    *eta += w.amplitude * cs;
+                    (cs, sn) = (cs * cd + sn * sd, sn * cd - cs * sd);
+                }
+            } else {
+                for (eta, &o) in out.iter_mut().zip(&offsets[line.start..line.end]) {
+                    *eta += w.amplitude * (base - along * o).cos();
+                }
             }
         }
     }
@@ -281,12 +413,12 @@ pub fn sample_into(
             ),
         });
     }
-    sample_waves(&waves_of(field), &layout.offsets, pose, t, out);
+    sample_waves(&waves_of(field), &layout.offsets, &layout.lines(), pose, t, out);
     Ok(())
 }
 
 /// The paper's `η_k(x_E, R_E, t) = Σ_n a_n cos(ω_n t − k_n · (x_E(t) + R_E(t) x_k) + φ_n)` for
-/// every probe `x_k = (offset_k, 0)` (body axes) of `layout` along the frame `poses` at data
+/// every probe `x_k = (offset_k, lateral_k)` (body axes) of `layout` along the frame `poses` at data
 /// times `times` (s): `[T × K]` row-major, `out[t * K + k]` (m), in f64.
 pub fn elevations_f64(
     field: &WaveField,
@@ -306,8 +438,9 @@ pub fn elevations_f64(
     if k == 0 {
         return Ok(out);
     }
+    let lines = layout.lines();
     for ((row, &pose), &t) in out.chunks_exact_mut(k).zip(poses).zip(times) {
-        sample_waves(&waves, &layout.offsets, pose, t, row);
+        sample_waves(&waves, &layout.offsets, &lines, pose, t, row);
     }
     Ok(out)
 }
@@ -400,6 +533,7 @@ mod tests {
             half_extent_wavelengths: 0.5,
             aft_m: Some(-40.0),
             fwd_m: Some(80.0),
+            ..ProbeConfig::new(5)
         };
         assert_eq!(
             cfg.layout(f64::NAN, Depth::Deep).unwrap().offsets,
@@ -417,14 +551,56 @@ mod tests {
         let c: ProbeConfig = toml::from_str("count = 27").unwrap();
         assert_eq!(c, ProbeConfig::new(27));
         assert!(toml::from_str::<ProbeConfig>("count = 3\nextent = 1.0").is_err());
-        assert!(ProbeLayout { offsets: vec![] }.validate().is_err());
+        assert!(ProbeLayout::centreline(vec![]).validate().is_err());
         assert!(
-            ProbeLayout {
-                offsets: vec![f64::INFINITY]
-            }
-            .validate()
-            .is_err()
+            ProbeLayout::centreline(vec![f64::INFINITY])
+                .validate()
+                .is_err()
         );
+        let mut bad = ProbeLayout::grid(3, -10.0, 10.0, 2, 5.0).unwrap();
+        bad.lateral.pop();
+        let e = bad.validate().unwrap_err().to_string();
+        assert!(e.contains("lateral has 5 values for 6 offsets"), "{e}");
+        bad.lateral.push(f64::NAN);
+        let e = bad.validate().unwrap_err().to_string();
+        assert!(e.contains("lateral[5] is not finite"), "{e}");
+    }
+
+    #[test]
+    fn grids_are_lines_side_by_side_and_name_their_keys() {
+        let g = ProbeLayout::grid(3, -10.0, 10.0, 3, 20.0).unwrap();
+        assert_eq!(g.offsets, [-10.0, 0.0, 10.0].repeat(3));
+        assert_eq!(
+            g.lateral,
+            vec![-20.0, -20.0, -20.0, 0.0, 0.0, 0.0, 20.0, 20.0, 20.0]
+        );
+        let lines = g.lines();
+        assert_eq!(lines.len(), 3);
+        assert_eq!((lines[2].start, lines[2].end, lines[2].y), (6, 9, 20.0));
+        assert_eq!(lines[1].uniform, Some((-10.0, 10.0)));
+        // One line is the centreline layout, with no lateral values written.
+        assert_eq!(
+            ProbeLayout::grid(3, -10.0, 10.0, 1, 0.0).unwrap(),
+            ProbeLayout::uniform(3, -10.0, 10.0).unwrap()
+        );
+        let e = ProbeLayout::grid(3, -10.0, 10.0, 2, 0.0).unwrap_err();
+        assert!(e.to_string().starts_with("probes: half_width_m:"), "{e}");
+        let e = ProbeLayout::grid(27, -10.0, 10.0, 0, 5.0).unwrap_err();
+        assert!(e.to_string().starts_with("probes: lines:"), "{e}");
+        let e = ProbeLayout::grid(27, -10.0, 10.0, 40, 5.0).unwrap_err();
+        assert!(e.to_string().contains("must be 1 to 37"), "{e}");
+        let c: ProbeConfig = toml::from_str(
+            "count = 21\naft_m = -160.0\nfwd_m = 160.0\nlines = 3\nhalf_width_m = 30.0",
+        )
+        .unwrap();
+        let l = c.layout(f64::NAN, Depth::Deep).unwrap();
+        assert_eq!(l.len(), 63);
+        assert_eq!((l.lateral_of(0), l.lateral_of(62)), (-30.0, 30.0));
+        // A model.json of a centreline layout reads and writes without `lateral`.
+        let json = serde_json::to_string(&ProbeLayout::uniform(3, -1.0, 1.0).unwrap()).unwrap();
+        assert!(!json.contains("lateral"), "{json}");
+        let back: ProbeLayout = serde_json::from_str(&json).unwrap();
+        assert!(back.lateral.is_empty());
     }
 
     fn sea() -> WaveField {
@@ -452,9 +628,9 @@ mod tests {
             ProbeLayout::paper(9, 15.0, Depth::Deep).unwrap(),
             ProbeLayout::paper(27, 15.0, Depth::Deep).unwrap(),
             // Not equally spaced: the direct path.
-            ProbeLayout {
-                offsets: vec![-100.0, -3.0, 0.0, 40.0, 170.0],
-            },
+            ProbeLayout::centreline(vec![-100.0, -3.0, 0.0, 40.0, 170.0]),
+            // A grid: lines across the ship.
+            ProbeLayout::grid(9, -120.0, 120.0, 3, 40.0).unwrap(),
         ];
         for layout in &layouts {
             let k = layout.len();
@@ -463,7 +639,7 @@ mod tests {
             let mut max_err: f64 = 0.0;
             for (t, (pose, &time)) in poses.iter().zip(&times).enumerate() {
                 for (j, &o) in layout.offsets.iter().enumerate() {
-                    let (x, y) = to_earth(*pose, o, 0.0);
+                    let (x, y) = to_earth(*pose, o, layout.lateral_of(j));
                     let want = field.elevation(x, y, time);
                     max_err = max_err.max((eta[t * k + j] - want).abs());
                 }

@@ -30,7 +30,7 @@ use sha2::{Digest, Sha256};
 
 use super::verify;
 pub use super::verify::{Verification, VerifySettings};
-use shipcast_core::features::Outputs;
+use shipcast_core::features::{self, Outputs};
 use shipcast_core::frame::{self, FrameMode, Motion, MotionProfile, Pose};
 use shipcast_core::model::ModelError;
 use shipcast_core::model::dir::{self, META_FILE, ModelFiles, ModelMeta, WEIGHTS_FILE};
@@ -522,11 +522,9 @@ pub fn valid_steps_upto(
 ) -> usize {
     let horizon = path.len().min(times.len()).saturating_sub(1).min(limit);
     let mut inside = |pose: &Pose, t: f64| {
-        let (s, c) = pose.yaw.sin_cos();
         layout
-            .offsets
-            .iter()
-            .all(|&o| check.contains(pose.x + o * c, pose.y + o * s, t))
+            .earth_points(*pose)
+            .all(|(x, y)| check.contains(x, y, t))
     };
     match path
         .iter()
@@ -540,16 +538,37 @@ pub fn valid_steps_upto(
     }
 }
 
-/// The standardised probe inputs `[step][probe]` along `path` at `times`.
-fn probe_inputs(
+/// The standardised network inputs `[step][input]` along `path` at `times`: the probes, then
+/// the model's `conditions` (physical units, one value each), the same at every step (over a
+/// horizon the nowcast's condition holds).
+fn model_inputs(
     model: &Model,
     field: &waves::WaveField,
     path: &[Pose],
     times: &[f64],
+    conditions: &[f64],
 ) -> Result<Vec<f32>, ModelError> {
     let raw = probes::elevations(field, &model.meta.probes, path, times)
         .map_err(|e| ModelError::Input(format!("probes: {e}")))?;
+    let c = conditions.len();
+    let held = conditions.repeat(path.len().min(times.len()));
+    let raw = features::with_conditions(&raw, model.meta.probes.len(), &held, c);
     Ok(model.meta.scaler_x.apply_f32(&raw))
+}
+
+impl TickState {
+    /// The model's condition inputs (physical units) from the ship's recent track, as training
+    /// measured them at each step ([`features::trailing_conditions`]: the mean motion over the
+    /// accepted states of the last [`MOTION_WINDOW_S`]). Empty for a model without conditions.
+    pub fn conditions(&self, model: &Model) -> Vec<f64> {
+        let c = &model.meta.conditions;
+        if c.is_empty() {
+            return Vec::new();
+        }
+        let window: Vec<(f64, Pose)> = self.track.iter().map(|s| (s.t, s.pose)).collect();
+        let motion = frame::mean_motion(&window).map(|m| m.0);
+        features::condition_row(c, motion.as_ref())
+    }
 }
 
 /// Applies the model's σ calibration, if it has one, to `std` (`[step][dof]`, physical units)
@@ -582,9 +601,9 @@ pub fn ahead_on_path(
         return Ok((vec![], vec![]));
     }
     let times: Vec<f64> = (0..=h).map(|i| t + i as f64 * model.dt()).collect();
-    let x = probe_inputs(model, field, path, &times)?;
-    let k = model.meta.probes.len();
-    let ahead = ensemble::rollout(&state.ensemble, &model.prepared, &x[k..], h)?;
+    let x = model_inputs(model, field, path, &times, &state.conditions(model))?;
+    let n = model.meta.inputs();
+    let ahead = ensemble::rollout(&state.ensemble, &model.prepared, &x[n..], h)?;
     let (mean, mut std) = ensemble::to_physical(&ahead, &model.meta.scaler_y)?;
     calibrate(model, 1, &mut std);
     Ok((mean, std))
@@ -699,12 +718,14 @@ pub fn catch_up(
     } else {
         frame_path(model, &live, 0)[0]
     };
-    let x = probe_inputs(model, &inputs.field.field, &[pose], &[t])?;
+    let conditions = state.conditions(model);
+    let x = model_inputs(model, &inputs.field.field, &[pose], &[t], &conditions)?;
     ensemble::step(&mut state.ensemble, &model.prepared, &x)?;
     state.ticks += 1;
     let vs = &settings.verification;
     if vs.enabled {
-        check_envelope(state, model, vs, inputs, &live, &x);
+        let k = model.meta.probes.len();
+        check_envelope(state, model, vs, inputs, &live, &x[..k]);
         let v = &mut state.verify;
         if let Some(y) = &inputs.ship.y {
             v.observe(vs, model.dt(), inputs.ship.t, y);
@@ -730,7 +751,9 @@ pub fn step_with_members(
     let times: Vec<f64> = (0..=h).map(|i| t + i as f64 * model.dt()).collect();
     let layout = &model.meta.probes;
     let k = layout.len();
+    let n = model.meta.inputs();
     let field = &inputs.field.field;
+    let conditions = state.conditions(model);
     let closed = rolls_closed(model, settings);
     // The mean-motion path (the nowcast's frame, its first pose, in every mode).
     let path = if closed {
@@ -738,9 +761,9 @@ pub fn step_with_members(
     } else {
         frame_path(model, &live, h)
     };
-    let x = probe_inputs(model, field, &path, &times[..path.len()])?;
+    let x = model_inputs(model, field, &path, &times[..path.len()], &conditions)?;
 
-    let y_now = ensemble::step(&mut state.ensemble, &model.prepared, &x[..k])?;
+    let y_now = ensemble::step(&mut state.ensemble, &model.prepared, &x[..n])?;
     let o = model.meta.spec.outputs;
     let mut now = Prediction {
         steps: 1,
@@ -763,6 +786,7 @@ pub fn step_with_members(
             pose: live.pose,
             yaw_rate: live_yaw_rate(&state.track, &live),
             t,
+            conditions: &x[k..n],
         };
         let own = closed_loop::rollout(
             &state.ensemble,
@@ -776,16 +800,16 @@ pub fn step_with_members(
         ahead_y = own.members_y;
         (own.prediction, own.tracks)
     } else if members.is_some() {
-        let xs = &x[k..];
+        let xs = &x[n..];
         let mut feed = |s: usize, _: &[f32], xi: &mut [f32]| {
-            xi.copy_from_slice(&xs[s * k..(s + 1) * k]);
+            xi.copy_from_slice(&xs[s * n..(s + 1) * n]);
             Ok(())
         };
         let own = ensemble::rollout_closed(&state.ensemble, &model.prepared, h, false, &mut feed)?;
         ahead_y = own.y;
         (own.summary, vec![path])
     } else {
-        let ahead = ensemble::rollout(&state.ensemble, &model.prepared, &x[k..], h)?;
+        let ahead = ensemble::rollout(&state.ensemble, &model.prepared, &x[n..], h)?;
         (ahead, vec![path])
     };
     if let Some(m) = members {
@@ -891,7 +915,7 @@ pub fn step_with_members(
 
 pub mod closed_loop;
 mod synthetic;
-pub use synthetic::synthetic_model;
+pub use synthetic::{synthetic_envelope_model, synthetic_model};
 
 #[cfg(test)]
 mod tests;

@@ -65,6 +65,10 @@ pub struct DataConfig {
     pub tp: f64,
     /// The probe layout.
     pub probes: ProbeConfig,
+    /// Inputs beside the probes (`["speed"]`: the ship's mean speed, for one network over
+    /// many speeds). Default none: the paper's probes alone.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub conditions: Vec<shipcast_core::features::Condition>,
     /// Fraction of the voyages held out for validation and early stopping, in [0, 1).
     /// Default 0.2.
     #[serde(default = "default_validation")]
@@ -199,6 +203,7 @@ pub fn prepare(voyages: &[VoyageData], data: &DataConfig) -> Result<Split, Workf
     let spec = DatasetSpec {
         outputs: data.outputs,
         probes: data.probes.layout(data.tp, Depth::Deep)?,
+        conditions: data.conditions.clone(),
         frame: data.frame,
     };
     let fit_phys = build(&fit_set, &spec, &estimated)?;
@@ -297,6 +302,7 @@ pub fn train_on(
             .map(|s| s.to_string())
             .collect(),
         probes: p.spec.probes.clone(),
+        conditions: p.spec.conditions.clone(),
         frame_mode: file.data.frame,
         estimated_frame: p.estimated.clone(),
         scaler_x: p.scaler_x.clone(),
@@ -350,7 +356,8 @@ pub fn measure_envelope(
     voyages: &[VoyageData],
 ) -> Result<Option<shipcast_core::model::envelope::Envelope>, String> {
     use shipcast_core::model::envelope::{Envelope, WINDOW_S, measure_voyage};
-    let scale = |raw: &[f32]| meta.scaler_x.apply_f32(raw);
+    let probe_scaler = meta.probe_scaler();
+    let scale = |raw: &[f32]| probe_scaler.apply_f32(raw);
     let mut all = Vec::new();
     for v in voyages {
         let states: Vec<(f64, shipcast_core::frame::Pose)> = v
@@ -419,12 +426,7 @@ pub fn model_dataset(
     voyages: &[VoyageData],
 ) -> Result<(Dataset, Dataset), WorkflowError> {
     let m = &model.meta;
-    let spec = DatasetSpec {
-        outputs: m.outputs,
-        probes: m.probes.clone(),
-        frame: m.frame_mode,
-    };
-    let phys = build(voyages, &spec, &m.estimated_frame)?;
+    let phys = build(voyages, &DatasetSpec::of(m), &m.estimated_frame)?;
     let std = phys.standardised(&m.scaler_x, &m.scaler_y)?;
     Ok((phys, std))
 }

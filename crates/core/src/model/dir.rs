@@ -40,9 +40,13 @@ pub struct ModelMeta {
     /// One unit per output, e.g. `"m"`, `"rad"`, `"m/s"`.
     pub dof_units: Vec<String>,
     pub probes: ProbeLayout,
+    /// Inputs beside the probes, one column each after them ([`crate::features::Condition`]);
+    /// absent: the probes alone (the paper's, and every model from before conditions).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub conditions: Vec<crate::features::Condition>,
     pub frame_mode: FrameMode,
     pub estimated_frame: Track,
-    /// Standardisation of the inputs, one entry per probe.
+    /// Standardisation of the inputs, one entry per probe, then one per condition.
     pub scaler_x: Scaler,
     /// Standardisation of the outputs, one entry per DoF.
     pub scaler_y: Scaler,
@@ -171,6 +175,21 @@ fn check_scaler(s: &Scaler, n: usize, what: &str, per: &str) -> Result<(), Strin
 }
 
 impl ModelMeta {
+    /// The network's input width: the probes, then the conditions.
+    pub fn inputs(&self) -> usize {
+        self.probes.len() + self.conditions.len()
+    }
+
+    /// The standardisation of the probe columns alone (what the envelope's probe statistics
+    /// use).
+    pub fn probe_scaler(&self) -> Scaler {
+        let k = self.probes.len().min(self.scaler_x.mean.len());
+        Scaler {
+            mean: self.scaler_x.mean[..k].to_vec(),
+            std: self.scaler_x.std[..k].to_vec(),
+        }
+    }
+
     /// Checks every field against the others; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
         if self.format_version != FORMAT_VERSION {
@@ -200,18 +219,18 @@ impl ModelMeta {
                 s.outputs
             ));
         }
-        if self.probes.offsets.len() != s.input {
+        if self.inputs() != s.input {
             return Err(format!(
-                "{META_FILE}: probes has {} offsets, spec.input is {}",
+                "{META_FILE}: probes has {} offsets and {} conditions, spec.input is {}",
                 self.probes.offsets.len(),
+                self.conditions.len(),
                 s.input
             ));
         }
-        if let Some(i) = self.probes.offsets.iter().position(|v| !v.is_finite()) {
-            return Err(format!("{META_FILE}: probes.offsets[{i}] is not finite"));
-        }
-        let k = self.probes.offsets.len();
-        check_scaler(&self.scaler_x, k, "scaler_x", "probe")?;
+        self.probes
+            .validate()
+            .map_err(|e| format!("{META_FILE}: {e}"))?;
+        check_scaler(&self.scaler_x, s.input, "scaler_x", "probe and condition")?;
         check_scaler(&self.scaler_y, s.outputs, "scaler_y", "output")?;
         let f = &self.estimated_frame;
         if !(f.dt.is_finite() && f.dt > 0.0 && f.dt <= 3600.0) {
@@ -352,9 +371,8 @@ mod tests {
             dof_units: ["m/s", "m/s", "m", "rad", "rad", "rad"]
                 .map(String::from)
                 .to_vec(),
-            probes: ProbeLayout {
-                offsets: vec![-10.0, 0.0, 10.0],
-            },
+            probes: ProbeLayout::centreline(vec![-10.0, 0.0, 10.0]),
+            conditions: Vec::new(),
             frame_mode: FrameMode::Estimated,
             estimated_frame: Track {
                 dt: 0.5,
@@ -569,7 +587,7 @@ mod tests {
         let e =
             load_err(|d| edit_meta(d, |v| v["scaler_x"]["mean"] = serde_json::json!([0.0, 0.0])));
         assert!(
-            e.contains("scaler_x has 2 means and 3 stds, expected 3 (one per probe)"),
+            e.contains("scaler_x has 2 means and 3 stds, expected 3 (one per probe and condition)"),
             "{e}"
         );
         let e = load_err(|d| edit_meta(d, |v| v["dof_names"] = serde_json::json!(["u"])));
@@ -580,7 +598,7 @@ mod tests {
         let e = load_err(|d| edit_meta(d, |v| v["scaler_y"]["std"][2] = 0.0.into()));
         assert!(e.contains("scaler_y.std[2] is 0"), "{e}");
         let e = load_err(|d| edit_meta(d, |v| v["probes"]["offsets"] = serde_json::json!([1.0])));
-        assert!(e.contains("probes has 1 offsets, spec.input is 3"), "{e}");
+        assert!(e.contains("probes has 1 offsets and 0 conditions, spec.input is 3"), "{e}");
         let e = load_err(|d| edit_meta(d, |v| v["spec"]["dropout"] = 1.5.into()));
         assert!(e.contains("dropout = 1.5"), "{e}");
         let e = load_err(|d| edit_meta(d, |v| v["colour"] = "red".into()));

@@ -10,14 +10,15 @@
 //!   a short polynomial gives it — no `sin_cos` of a large phase per step;
 //! - **equally spaced probes along one heading**: from the first probe the phase falls by
 //!   `k·(cos ψ, sin ψ) · spacing` per probe, so one rotation per component (again a small
-//!   angle) walks the whole line, `K` complex multiplies instead of `K` cosines;
+//!   angle) walks the whole line, `K` complex multiplies instead of `K` cosines; the lines of a
+//!   grid start from the first line's phasor turned by `k·R(ψ)(0, y)` each;
 //! - the components are laid out as arrays and walked together, so the loops vectorise (AVX2
 //!   when the CPU has it, picked at run time).
 //!
-//! A layout that is not equally spaced (or has fewer than 3 probes) falls back to the direct
-//! sum ([`super::sample_into`]'s path), the same numbers more slowly.
+//! A layout that is not equally spaced (or has fewer than 3 probes a line, or lines that differ)
+//! falls back to the direct sum ([`super::sample_into`]'s path), the same numbers more slowly.
 
-use super::{ProbeLayout, Wave, sample_waves, uniform_spacing, waves_of};
+use super::{Line, ProbeLayout, Wave, sample_waves, waves_of};
 use crate::frame::Pose;
 use crate::waves::WaveField;
 
@@ -27,9 +28,13 @@ use crate::waves::WaveField;
 pub struct PathSampler {
     k: usize,
     dt: f64,
-    /// `Some((first offset, spacing))` for an equally spaced layout.
+    /// `Some((first offset, spacing))` when every line is equally spaced alike.
     uniform: Option<(f64, f64)>,
+    /// Probes a line, and body y of each line, for the fast path.
+    per_line: usize,
+    ys: Vec<f64>,
     offsets: Vec<f64>,
+    lines: Vec<Line>,
     waves: Vec<Wave>,
     /// Per component: ω dt, kx, ky.
     wdt: Vec<f64>,
@@ -65,7 +70,16 @@ impl PathSampler {
         dt: f64,
     ) -> Self {
         let waves = waves_of(field);
-        let uniform = uniform_spacing(&layout.offsets);
+        let lines = layout.lines();
+        let per_line = lines.first().map_or(0, |l| l.end - l.start);
+        let uniform = lines
+            .first()
+            .and_then(|l| l.uniform)
+            .filter(|_| {
+                lines
+                    .iter()
+                    .all(|l| l.end - l.start == per_line && l.uniform == lines[0].uniform)
+            });
         let n = waves.len();
         let (mut re0, mut im0) = (vec![0.0; n], vec![0.0; n]);
         let first = uniform.map_or(0.0, |u| u.0);
@@ -81,7 +95,10 @@ impl PathSampler {
             k: layout.len(),
             dt,
             uniform,
+            per_line,
+            ys: lines.iter().map(|l| l.y).collect(),
             offsets: layout.offsets.clone(),
+            lines,
             wdt: waves.iter().map(|w| w.omega * dt).collect(),
             kx: waves.iter().map(|w| w.kx).collect(),
             ky: waves.iter().map(|w| w.ky).collect(),
@@ -103,7 +120,14 @@ impl PathSampler {
         debug_assert_eq!(out.len(), self.k);
         self.t[path] += self.dt;
         let Some((first, step)) = self.uniform else {
-            sample_waves(&self.waves, &self.offsets, pose, self.t[path], out);
+            sample_waves(
+                &self.waves,
+                &self.offsets,
+                &self.lines,
+                pose,
+                self.t[path],
+                out,
+            );
             return;
         };
         let n = self.waves.len();
@@ -124,6 +148,9 @@ impl PathSampler {
             ci: &mut self.ci,
             d,
             dir: [c * step, s * step],
+            across: [-s, c],
+            ys: &self.ys,
+            per_line: self.per_line,
             out,
         };
         #[cfg(target_arch = "x86_64")]
@@ -151,6 +178,10 @@ struct Args<'a> {
     d: [f64; 2],
     /// The probe spacing along the heading (m, earth axes).
     dir: [f64; 2],
+    /// The body y axis in earth axes, the lines' body y (m) and the probes a line.
+    across: [f64; 2],
+    ys: &'a [f64],
+    per_line: usize,
     out: &'a mut [f64],
 }
 
@@ -212,19 +243,35 @@ fn advance_body(a: Args<'_>) {
         a.rr[i] = c;
         a.ri[i] = -s;
     }
-    a.cr.copy_from_slice(a.re);
-    a.ci.copy_from_slice(a.im);
     let full = n / LANES * LANES;
-    for o in a.out.iter_mut() {
+    for (&y, out) in a.ys.iter().zip(a.out.chunks_exact_mut(a.per_line)) {
+        if y == 0.0 {
+            a.cr.copy_from_slice(a.re);
+            a.ci.copy_from_slice(a.im);
+        } else {
+            // The line's first probe: the first line's phasor turned by e^{−i k·R(ψ)(0, y)}.
+            for i in 0..n {
+                let (s, c) = sin_cos_small(-(a.kx[i] * a.across[0] + a.ky[i] * a.across[1]) * y);
+                let (x, v) = (a.re[i], a.im[i]);
+                a.cr[i] = x * c - v * s;
+                a.ci[i] = x * s + v * c;
+            }
+        }
+        walk_line(&mut *a.cr, &mut *a.ci, a.rr, a.ri, full, out);
+    }
+}
+
+/// Sums the phasors `cr` into each probe of `out` in turn, rotating them by `(rr, ri)` from one
+/// probe to the next.
+#[inline(always)]
+fn walk_line(cr: &mut [f64], ci: &mut [f64], rr: &[f64], ri: &[f64], full: usize, out: &mut [f64]) {
+    let n = cr.len();
+    for o in out.iter_mut() {
         let mut lanes = [0.0f64; LANES];
-        for ((cr, ci), (rr, ri)) in a.cr[..full]
+        for ((cr, ci), (rr, ri)) in cr[..full]
             .chunks_exact_mut(LANES)
-            .zip(a.ci[..full].chunks_exact_mut(LANES))
-            .zip(
-                a.rr[..full]
-                    .chunks_exact(LANES)
-                    .zip(a.ri[..full].chunks_exact(LANES)),
-            )
+            .zip(ci[..full].chunks_exact_mut(LANES))
+            .zip(rr[..full].chunks_exact(LANES).zip(ri[..full].chunks_exact(LANES)))
         {
             for l in 0..LANES {
                 lanes[l] += cr[l];
@@ -235,10 +282,10 @@ fn advance_body(a: Args<'_>) {
         }
         let mut sum = lanes.iter().sum::<f64>();
         for i in full..n {
-            sum += a.cr[i];
-            let (x, y) = (a.cr[i], a.ci[i]);
-            a.cr[i] = x * a.rr[i] - y * a.ri[i];
-            a.ci[i] = x * a.ri[i] + y * a.rr[i];
+            sum += cr[i];
+            let (x, y) = (cr[i], ci[i]);
+            cr[i] = x * rr[i] - y * ri[i];
+            ci[i] = x * ri[i] + y * rr[i];
         }
         *o = sum;
     }
@@ -268,8 +315,12 @@ mod tests {
         let field = realise(&sea, 0.2, 5).unwrap();
         let layouts = [
             ProbeLayout::paper(27, 15.0, Depth::Deep).unwrap(),
+            ProbeLayout::centreline(vec![-100.0, -3.0, 0.0, 40.0, 170.0]),
+            // A grid (the fast path's lines) and a grid of unequal lines (the direct sum).
+            ProbeLayout::grid(21, -160.0, 160.0, 3, 30.0).unwrap(),
             ProbeLayout {
-                offsets: vec![-100.0, -3.0, 0.0, 40.0, 170.0],
+                offsets: vec![-50.0, 0.0, 50.0, -20.0, 20.0],
+                lateral: vec![-10.0, -10.0, -10.0, 15.0, 15.0],
             },
         ];
         for layout in &layouts {

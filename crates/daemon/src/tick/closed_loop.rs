@@ -28,13 +28,15 @@ pub struct OwnTracks {
 
 /// The live frame's inputs to the closed loop.
 #[derive(Debug, Clone, Copy)]
-pub struct LiveStart {
+pub struct LiveStart<'a> {
     /// The pose at the tick's time (the nowcast's frame, every track's step 0).
     pub pose: Pose,
     /// The live yaw rate (rad/s): the heading's first step for a model that predicts yaw.
     pub yaw_rate: f64,
     /// The tick's data time (s).
     pub t: f64,
+    /// The model's condition inputs, standardised (the nowcast's, held over the horizon).
+    pub conditions: &'a [f32],
 }
 
 /// Which outputs drive the track: indices of u, v and yaw (or r) in the model's outputs.
@@ -49,7 +51,7 @@ pub fn rollout(
     ensemble: &EnsembleState,
     model: &Model,
     field: &WaveField,
-    live: LiveStart,
+    live: LiveStart<'_>,
     horizon: usize,
     nowcast_y: &[f32],
     frame: HorizonFrame,
@@ -59,6 +61,7 @@ pub fn rollout(
     let o = model.meta.spec.outputs;
     let layout = &model.meta.probes;
     let k = layout.len();
+    let width = model.meta.inputs();
     let dt = model.dt();
     let count = if per_member { n } else { 1 };
     let form = match model.meta.outputs {
@@ -98,10 +101,13 @@ pub fn rollout(
             let pose = track.step(motion(y, i), dt);
             path.push(pose);
             part.sampler.advance(i, pose, &mut part.raw);
-            // As `Scaler::apply_f32` on the f32 elevations (the nowcast's path).
-            for (j, (xv, &r)) in x[i * k..(i + 1) * k].iter_mut().zip(&part.raw).enumerate() {
+            // As `Scaler::apply_f32` on the f32 elevations (the nowcast's path), then the
+            // conditions.
+            let row = &mut x[i * width..(i + 1) * width];
+            for (j, (xv, &r)) in row[..k].iter_mut().zip(&part.raw).enumerate() {
                 *xv = ((f64::from(r as f32) - sx.mean[j]) / sx.std[j]) as f32;
             }
+            row[k..].copy_from_slice(live.conditions);
         }
         Ok(())
     };
@@ -137,7 +143,7 @@ pub fn rollout(
                 } else {
                     y.split_at(half * o)
                 };
-                let (xa, xb) = x.split_at_mut(half * k);
+                let (xa, xb) = x.split_at_mut(half * width);
                 let (ra, rb) = pair::join(|| feed(&mut a, h, ya, xa), || feed(&mut b, h, yb, xb));
                 ra.and(rb)
             })?;
@@ -221,24 +227,38 @@ mod tests {
         out
     }
 
-    /// The closed loop's inputs are the probes along the track it integrated: rolling the
-    /// ensemble over the direct sum's inputs along the returned track gives its forecast.
+    /// The closed loop's inputs are the probes along the track it integrated (and the
+    /// conditions, held): rolling the ensemble over the direct sum's inputs along the returned
+    /// track gives its forecast. For the paper's line of probes and for the envelope model's
+    /// grid with the speed input.
     #[test]
     fn the_closed_loop_forecasts_along_its_own_track() {
-        let model = crate::tick::synthetic_model(27).expect("model");
+        let models = [
+            crate::tick::synthetic_model(27).expect("model"),
+            crate::tick::synthetic_envelope_model(9, 3).expect("model"),
+        ];
+        for model in &models {
+            closed_loop_matches_the_direct_sum(model);
+        }
+    }
+
+    fn closed_loop_matches_the_direct_sum(model: &Model) {
         let field = sea();
         let s = settings(4, HorizonFrame::ClosedLoopMean, true);
-        let mut state = TickState::new(&model, &s).expect("state");
+        let mut state = TickState::new(model, &s).expect("state");
         let (t, pose) = (3.0, model.meta.estimated_frame.pose_at(3.0));
-        let x0 = probe_inputs(&model, &field.field, &[pose], &[t]).expect("x");
+        let speed = vec![10.0; model.meta.conditions.len()];
+        let x0 = model_inputs(model, &field.field, &[pose], &[t], &speed).expect("x");
         let y = ensemble::step(&mut state.ensemble, &model.prepared, &x0).expect("step");
+        let (k, n) = (model.meta.probes.len(), model.meta.inputs());
         let live = LiveStart {
             pose,
             yaw_rate: 0.0,
             t,
+            conditions: &x0[k..n],
         };
         for frame in [HorizonFrame::ClosedLoopMean, HorizonFrame::ClosedLoop] {
-            let own = rollout(&state.ensemble, &model, &field.field, live, 30, &y, frame)
+            let own = rollout(&state.ensemble, model, &field.field, live, 30, &y, frame)
                 .expect("closed loop");
             assert_eq!(
                 own.tracks.len(),
@@ -261,9 +281,9 @@ mod tests {
                 continue;
             }
             let times: Vec<f64> = (0..=30).map(|h| t + 0.5 * h as f64).collect();
-            let x = probe_inputs(&model, &field.field, &own.tracks[0], &times).expect("x");
+            let x = model_inputs(model, &field.field, &own.tracks[0], &times, &speed).expect("x");
             let want =
-                ensemble::rollout(&state.ensemble, &model.prepared, &x[27..], 30).expect("rollout");
+                ensemble::rollout(&state.ensemble, &model.prepared, &x[n..], 30).expect("rollout");
             for (a, b) in own.prediction.mean.iter().zip(&want.mean) {
                 assert!((a - b).abs() < 1e-4, "{a} vs {b}");
             }

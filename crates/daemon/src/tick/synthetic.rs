@@ -12,10 +12,26 @@ use shipcast_core::waves::Depth;
 
 /// A model of the paper's size with random weights, for benchmarks.
 pub fn synthetic_model(probes: usize) -> Result<Model, ModelError> {
-    let spec = Spec::paper(probes);
-    let weights = Weights::init(&spec, 1)?;
     let layout = ProbeLayout::paper(probes, 15.0, Depth::Deep)
         .map_err(|e| ModelError::Input(e.to_string()))?;
+    synthetic_with(layout, Vec::new())
+}
+
+/// [`synthetic_model`] with the envelope model's inputs: a grid of `lines` lines of `per_line`
+/// probes over ±160 m × ±30 m, and the speed.
+pub fn synthetic_envelope_model(per_line: usize, lines: usize) -> Result<Model, ModelError> {
+    let layout = ProbeLayout::grid(per_line, -160.0, 160.0, lines, 30.0)
+        .map_err(|e| ModelError::Input(e.to_string()))?;
+    synthetic_with(layout, vec![shipcast_core::features::Condition::Speed])
+}
+
+fn synthetic_with(
+    layout: ProbeLayout,
+    conditions: Vec<shipcast_core::features::Condition>,
+) -> Result<Model, ModelError> {
+    let inputs = layout.len() + conditions.len();
+    let spec = Spec::paper(inputs);
+    let weights = Weights::init(&spec, 1)?;
     let poses = (0..721)
         .map(|i| Pose {
             x: 10.29 * 0.5 * i as f64,
@@ -33,11 +49,12 @@ pub fn synthetic_model(probes: usize) -> Result<Model, ModelError> {
         dof_names: outputs.names().iter().map(|s| s.to_string()).collect(),
         dof_units: outputs.units().iter().map(|s| s.to_string()).collect(),
         probes: layout,
+        conditions,
         frame_mode: FrameMode::Anchored,
         estimated_frame,
         scaler_x: Scaler {
-            mean: vec![0.0; probes],
-            std: vec![1.0; probes],
+            mean: vec![0.0; inputs],
+            std: vec![1.0; inputs],
         },
         scaler_y: Scaler {
             mean: vec![0.0; 6],

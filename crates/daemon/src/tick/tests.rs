@@ -85,9 +85,7 @@ fn on_frame(model: &Model, t: f64) -> ShipSample {
 
 #[test]
 fn a_zone_that_ends_mid_horizon_gives_the_steps_before_its_end() {
-    let layout = probes::ProbeLayout {
-        offsets: vec![-20.0, 0.0, 20.0],
-    };
+    let layout = probes::ProbeLayout::centreline(vec![-20.0, 0.0, 20.0]);
     // Ship at rest with its CG at x = 100 m from t = 100 s, H = 40 steps (20 s): the probes
     // at 80, 100, 120 m are valid until 100 + 80/10 = 108 s (the aft probe ends first), so
     // steps h = 0..=16 (t ≤ 108) are inside and 17.. are not: 16 valid steps.
@@ -231,11 +229,11 @@ fn measure_zone_check() {
     use shipcast_core::probes::ProbeLayout;
     use shipcast_core::waves::reconstruct::radar::fixtures::{SPEED, moving_zone};
     let zone: shipcast_core::waves::Zone = moving_zone([0.0, std::f64::consts::PI]).into();
-    let layout = ProbeLayout {
-        offsets: (0..27)
+    let layout = ProbeLayout::centreline(
+        (0..27)
             .map(|p| -80.0 + 160.0 * f64::from(p) / 26.0)
             .collect(),
-    };
+    );
     let times: Vec<f64> = (0..=120).map(|h| 60.0 + 0.5 * f64::from(h)).collect();
     let tracks: Vec<Vec<Pose>> = (0..16)
         .map(|m| {
@@ -327,4 +325,41 @@ fn a_caught_up_tick_leaves_the_state_as_a_full_tick() {
         assert_eq!(b.warmup_remaining, 3, "{frame:?}");
         assert_eq!((a.seq, b.seq), (6, 3), "{frame:?}");
     }
+}
+
+/// The envelope model's speed input, live: tick by tick on a voyage whose speed changes, the
+/// daemon's condition equals what training computes from the same track
+/// ([`features::trailing_conditions`]), and the network's inputs at another speed differ in the
+/// speed column alone.
+#[test]
+fn the_live_speed_input_is_the_trainings() {
+    let model = crate::tick::synthetic_envelope_model(5, 3).expect("model");
+    assert_eq!(model.meta.inputs(), 16);
+    let s = settings(4, 10, 0, HorizonFrame::ClosedLoopMean);
+    let field = sea();
+    let mut state = TickState::new(&model, &s).expect("state");
+    let times: Vec<f64> = (0..160).map(|i| 0.5 * f64::from(i)).collect();
+    let poses: Vec<Pose> = times
+        .iter()
+        .map(|&t| Pose {
+            x: 6.0 * t.min(40.0) + 11.0 * (t - 40.0).max(0.0),
+            y: 0.2 * t,
+            yaw: 0.01,
+        })
+        .collect();
+    let want = features::trailing_conditions(&model.meta.conditions, &times, &poses);
+    let mut out = Forecast::default();
+    for (i, (&t, &pose)) in times.iter().zip(&poses).enumerate() {
+        let ship = ShipSample { t, pose, y: None };
+        step(&mut state, &clean(t, &ship, &field), &model, &s, &mut out).expect("tick");
+        let live = state.conditions(&model);
+        assert!((live[0] - want[i]).abs() < 1e-9, "tick {i}: {live:?} vs {}", want[i]);
+    }
+    assert!((want[159] - 11.0).abs() < 0.05, "{}", want[159]);
+    // The same tick at another speed: the same probes, another speed column.
+    let (t, pose) = (80.0, poses[159]);
+    let x_fast = model_inputs(&model, &field.field, &[pose], &[t], &[11.0]).expect("x");
+    let x_slow = model_inputs(&model, &field.field, &[pose], &[t], &[6.0]).expect("x");
+    assert_eq!(x_fast[..15], x_slow[..15]);
+    assert_ne!(x_fast[15], x_slow[15]);
 }

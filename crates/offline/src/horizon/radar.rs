@@ -132,18 +132,24 @@ pub fn score(
 ) {
     let first_voyage = report.voyages == 0;
     let stats = report.radar.get_or_insert_with(Stats::default);
-    let offsets = &model.meta.probes.offsets;
+    let layout = &model.meta.probes;
     if stats.probe_inside_horizon.is_empty() {
-        stats.probe_inside_horizon = vec![0; offsets.len()];
+        stats.probe_inside_horizon = vec![0; layout.len()];
     }
     stats.forecasts += 1;
     let mut all = true;
     if let Some(zone) = &received.zone {
         let mut check = zone.checker();
-        for (p, &o) in offsets.iter().enumerate() {
+        for p in 0..layout.len() {
+            let (o, lat) = (layout.offsets[p], layout.lateral_of(p));
             let inside = ahead.iter().all(|s| {
-                let (sy, cy) = s.yaw.sin_cos();
-                check.contains(s.x + o * cy, s.y + o * sy, s.t)
+                let pose = shipcast_core::frame::Pose {
+                    x: s.x,
+                    y: s.y,
+                    yaw: s.yaw,
+                };
+                let (x, y) = shipcast_core::frame::to_earth(pose, o, lat);
+                check.contains(x, y, s.t)
             });
             stats.probe_inside_horizon[p] += u64::from(inside);
             all &= inside;

@@ -345,6 +345,7 @@ impl StudyConfig {
                     half_extent_wavelengths: self.inputs.half_extent_wavelengths,
                     ..ProbeConfig::new(key.probes)
                 },
+                conditions: Vec::new(),
                 validation_fraction: self.inputs.validation_fraction,
                 split_seed: self.inputs.split_seed,
             },

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use shipcast_core::features::ScalerError;
+use shipcast_core::features::{self, ScalerError};
 pub use shipcast_core::features::{CONSTANT_COLUMN_RELATIVE_STD, OUTPUT_COUNT, Outputs, Scaler};
 use shipcast_core::frame::{FrameError, FrameMode, Pose, Track};
 use shipcast_core::probes::{self, ProbeError, ProbeLayout};
@@ -365,7 +365,21 @@ pub fn estimate_frame(voyages: &[VoyageData]) -> Result<Track, DatasetError> {
 pub struct DatasetSpec {
     pub outputs: Outputs,
     pub probes: ProbeLayout,
+    /// Inputs after the probes (each step's from the voyage's trailing track).
+    pub conditions: Vec<shipcast_core::features::Condition>,
     pub frame: FrameMode,
+}
+
+impl DatasetSpec {
+    /// What the model `meta` sees: its outputs, probes, conditions and frame.
+    pub fn of(meta: &shipcast_core::model::dir::ModelMeta) -> Self {
+        Self {
+            outputs: meta.outputs,
+            probes: meta.probes.clone(),
+            conditions: meta.conditions.clone(),
+            frame: meta.frame_mode,
+        }
+    }
 }
 
 /// The path the probes follow for voyage `v` under `mode`: the estimated frame at the voyage's
@@ -382,7 +396,8 @@ pub fn frame_poses(v: &VoyageData, mode: FrameMode, estimated: &Track) -> Vec<Po
     }
 }
 
-/// Builds `X[M, T, K]` (probe elevations, m, along the frame of `spec.frame`) and `Y[M, T, 6]`
+/// Builds `X[M, T, K + C]` (probe elevations, m, along the frame of `spec.frame`, then the
+/// conditions, each from the voyage's own trailing track as the daemon's) and `Y[M, T, 6]`
 /// (the labels of `spec.outputs`) in physical units, one run per voyage in the given order.
 /// All voyages must have the same number of steps (the error names the first that differs);
 /// `estimated` is only used (and validated) with [`FrameMode::Estimated`].
@@ -412,12 +427,15 @@ pub fn build(
             source,
         })?;
     }
-    let k = spec.probes.len();
+    let c = spec.conditions.len();
+    let k = spec.probes.len() + c;
     let parts: Vec<(Vec<f32>, Vec<f32>)> = voyages
         .par_iter()
         .map(|v| -> Result<_, DatasetError> {
             let poses = frame_poses(v, spec.frame, estimated);
             let x = probes::elevations(&v.field, &spec.probes, &poses, &v.times)?;
+            let q = features::trailing_conditions(&spec.conditions, &v.times, &v.track.poses);
+            let x = features::with_conditions(&x, spec.probes.len(), &q, c);
             let y = v
                 .states
                 .iter()

@@ -114,12 +114,7 @@ fn windows(voyages: &[VoyageData], len: usize) -> Result<Vec<VoyageData>, FitErr
 /// The model's standardised dataset of `voyages` (its probes, frame and scalers).
 fn dataset(model: &ModelFiles, voyages: &[VoyageData]) -> Result<Dataset, FitError> {
     let m = &model.meta;
-    let spec = DatasetSpec {
-        outputs: m.outputs,
-        probes: m.probes.clone(),
-        frame: m.frame_mode,
-    };
-    build(voyages, &spec, &m.estimated_frame)
+    build(voyages, &DatasetSpec::of(m), &m.estimated_frame)
         .and_then(|d| d.standardised(&m.scaler_x, &m.scaler_y))
         .map_err(|e| data_err(e.to_string()))
 }
