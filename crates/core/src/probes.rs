@@ -413,7 +413,14 @@ pub fn sample_into(
             ),
         });
     }
-    sample_waves(&waves_of(field), &layout.offsets, &layout.lines(), pose, t, out);
+    sample_waves(
+        &waves_of(field),
+        &layout.offsets,
+        &layout.lines(),
+        pose,
+        t,
+        out,
+    );
     Ok(())
 }
 

@@ -598,7 +598,10 @@ mod tests {
         let e = load_err(|d| edit_meta(d, |v| v["scaler_y"]["std"][2] = 0.0.into()));
         assert!(e.contains("scaler_y.std[2] is 0"), "{e}");
         let e = load_err(|d| edit_meta(d, |v| v["probes"]["offsets"] = serde_json::json!([1.0])));
-        assert!(e.contains("probes has 1 offsets and 0 conditions, spec.input is 3"), "{e}");
+        assert!(
+            e.contains("probes has 1 offsets and 0 conditions, spec.input is 3"),
+            "{e}"
+        );
         let e = load_err(|d| edit_meta(d, |v| v["spec"]["dropout"] = 1.5.into()));
         assert!(e.contains("dropout = 1.5"), "{e}");
         let e = load_err(|d| edit_meta(d, |v| v["colour"] = "red".into()));

@@ -72,14 +72,11 @@ impl PathSampler {
         let waves = waves_of(field);
         let lines = layout.lines();
         let per_line = lines.first().map_or(0, |l| l.end - l.start);
-        let uniform = lines
-            .first()
-            .and_then(|l| l.uniform)
-            .filter(|_| {
-                lines
-                    .iter()
-                    .all(|l| l.end - l.start == per_line && l.uniform == lines[0].uniform)
-            });
+        let uniform = lines.first().and_then(|l| l.uniform).filter(|_| {
+            lines
+                .iter()
+                .all(|l| l.end - l.start == per_line && l.uniform == lines[0].uniform)
+        });
         let n = waves.len();
         let (mut re0, mut im0) = (vec![0.0; n], vec![0.0; n]);
         let first = uniform.map_or(0.0, |u| u.0);
@@ -271,7 +268,11 @@ fn walk_line(cr: &mut [f64], ci: &mut [f64], rr: &[f64], ri: &[f64], full: usize
         for ((cr, ci), (rr, ri)) in cr[..full]
             .chunks_exact_mut(LANES)
             .zip(ci[..full].chunks_exact_mut(LANES))
-            .zip(rr[..full].chunks_exact(LANES).zip(ri[..full].chunks_exact(LANES)))
+            .zip(
+                rr[..full]
+                    .chunks_exact(LANES)
+                    .zip(ri[..full].chunks_exact(LANES)),
+            )
         {
             for l in 0..LANES {
                 lanes[l] += cr[l];

@@ -353,7 +353,11 @@ fn the_live_speed_input_is_the_trainings() {
         let ship = ShipSample { t, pose, y: None };
         step(&mut state, &clean(t, &ship, &field), &model, &s, &mut out).expect("tick");
         let live = state.conditions(&model);
-        assert!((live[0] - want[i]).abs() < 1e-9, "tick {i}: {live:?} vs {}", want[i]);
+        assert!(
+            (live[0] - want[i]).abs() < 1e-9,
+            "tick {i}: {live:?} vs {}",
+            want[i]
+        );
     }
     assert!((want[159] - 11.0).abs() < 0.05, "{}", want[159]);
     // The same tick at another speed: the same probes, another speed column.
