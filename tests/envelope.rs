@@ -150,4 +150,12 @@ fn a_tiny_envelope_model_trains_and_is_scored_cell_by_cell() {
         assert!(md.contains(cell), "no row for {cell}:\n{md}");
         assert!(report.join(cell).is_dir(), "no report for {cell}");
     }
+    // The overview: 4 tables (nowcast, +30 s, +60 s, ±2σ) of 2 headings × 2 crests.
+    let svg = std::fs::read_to_string(report.join("overview.svg")).expect("overview.svg");
+    for text in [
+        "45°", "135°", "15 kn", "lc", "s10", "nowcast", "+60 s", "±2σ",
+    ] {
+        assert!(svg.contains(text), "{text} not in the overview");
+    }
+    assert_eq!(svg.matches("<rect").count(), 1 + 3 + 4 * 4, "{svg}");
 }

@@ -726,6 +726,98 @@ pub fn maps(title: &str, xlabel: &str, ylabel: &str, maps: &[Map]) -> String {
     svg
 }
 
+/// One cell of a [`Grid`]: its text and CSS fill.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridCell {
+    pub text: String,
+    pub fill: &'static str,
+}
+
+/// A table of coloured cells (`rows × cols`, row-major; `None` a cell with nothing in it,
+/// drawn grey) under a caption, rows and columns labelled.
+#[derive(Debug, Clone)]
+pub struct Grid<'a> {
+    pub caption: &'a str,
+    pub rows: &'a [String],
+    pub cols: &'a [String],
+    pub cells: &'a [Option<GridCell>],
+}
+
+/// Grids stacked top to bottom (e.g. one verdict per cell of a sweep, one grid per lead time),
+/// with one legend of `(fill, meaning)` under the title.
+pub fn grids(title: &str, legend: &[(&str, &str)], grids: &[Grid]) -> String {
+    let row_label = 150.0;
+    let (cell_h, col_label) = (18.0, 34.0);
+    let heights: Vec<f64> = grids
+        .iter()
+        .map(|g| 20.0 + col_label + g.rows.len() as f64 * cell_h + 16.0)
+        .collect();
+    let height = TOP + 24.0 + heights.iter().sum::<f64>() + 10.0;
+    let mut svg = header(title, height);
+    let mut x = 10.0;
+    for (fill, text) in legend {
+        let _ = writeln!(
+            svg,
+            r##"<rect x="{x:.1}" y="{:.1}" width="14" height="12" fill="{fill}" stroke="#888"/><text x="{:.1}" y="{:.1}" font-size="11">{}</text>"##,
+            TOP - 6.0,
+            x + 18.0,
+            TOP + 4.0,
+            escape(text)
+        );
+        x += 26.0 + 6.5 * text.chars().count() as f64;
+    }
+    let mut top = TOP + 24.0;
+    for (g, h) in grids.iter().zip(&heights) {
+        let ncols = g.cols.len().max(1) as f64;
+        let cell_w = (W - 10.0 - row_label - RIGHT) / ncols;
+        let _ = writeln!(
+            svg,
+            r##"<text x="10" y="{:.1}" font-size="13">{}</text>"##,
+            top + 14.0,
+            escape(g.caption)
+        );
+        let grid_top = top + 20.0 + col_label;
+        for (j, c) in g.cols.iter().enumerate() {
+            let cx = 10.0 + row_label + (j as f64 + 0.5) * cell_w;
+            // Two lines: the label's halves at its first space (e.g. "135°" over "20 kn").
+            let (a, b) = c.split_once(' ').unwrap_or((c.as_str(), ""));
+            for (line, text) in [(0.0, a), (1.0, b)] {
+                let _ = writeln!(
+                    svg,
+                    r##"<text x="{cx:.1}" y="{:.1}" font-size="10" text-anchor="middle">{}</text>"##,
+                    grid_top - col_label + 12.0 + 12.0 * line,
+                    escape(text)
+                );
+            }
+        }
+        for (i, r) in g.rows.iter().enumerate() {
+            let y = grid_top + i as f64 * cell_h;
+            let _ = writeln!(
+                svg,
+                r##"<text x="{:.1}" y="{:.1}" font-size="10" text-anchor="end">{}</text>"##,
+                10.0 + row_label - 6.0,
+                y + cell_h - 5.0,
+                escape(r)
+            );
+            for j in 0..g.cols.len() {
+                let cx = 10.0 + row_label + j as f64 * cell_w;
+                let cell = g.cells.get(i * g.cols.len() + j).and_then(|c| c.as_ref());
+                let (fill, text) = cell.map_or(("#e0e0e0", ""), |c| (c.fill, c.text.as_str()));
+                let _ = writeln!(
+                    svg,
+                    r##"<rect x="{cx:.1}" y="{y:.1}" width="{cell_w:.1}" height="{cell_h:.1}" fill="{fill}" stroke="white"/><text x="{:.1}" y="{:.1}" font-size="9" text-anchor="middle">{}</text>"##,
+                    cx + 0.5 * cell_w,
+                    y + cell_h - 5.0,
+                    escape(text)
+                );
+            }
+        }
+        top += h;
+    }
+    svg.push_str("</svg>\n");
+    svg
+}
+
 fn header(title: &str, height: f64) -> String {
     format!(
         r##"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{height:.0}" viewBox="0 0 {W} {height:.0}" font-family="sans-serif">
@@ -740,6 +832,48 @@ fn header(title: &str, height: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_grid_draws_every_cell_its_labels_and_the_legend() {
+        let rows = ["Hs 2 <lc>".to_owned(), "Hs 7.5 s5".to_owned()];
+        let cols = [
+            "0° 5 kn".to_owned(),
+            "90° 25 kn".to_owned(),
+            "180° 5 kn".to_owned(),
+        ];
+        let ok = |t: &str| {
+            Some(GridCell {
+                text: t.to_owned(),
+                fill: "#a6d96a",
+            })
+        };
+        let cells = [ok("0.99"), None, ok("0.12"), ok("0.98"), ok("0.50"), None];
+        let svg = grids(
+            "envelope",
+            &[("#a6d96a", "meets")],
+            &[Grid {
+                caption: "nowcast",
+                rows: &rows,
+                cols: &cols,
+                cells: &cells,
+            }],
+        );
+        assert_eq!(svg.matches("<rect").count(), 1 + 1 + 6, "{svg}");
+        assert_eq!(svg.matches("#e0e0e0").count(), 2);
+        for text in [
+            "0.99",
+            "0.12",
+            "0.50",
+            "90°",
+            "25 kn",
+            "Hs 2 &lt;lc&gt;",
+            "meets",
+            "nowcast",
+        ] {
+            assert!(svg.contains(text), "{text}: {svg}");
+        }
+        assert!(svg.ends_with("</svg>\n"));
+    }
 
     #[test]
     fn a_map_draws_values_and_masked_cells_and_leaves_empty_ones_out() {

@@ -609,6 +609,7 @@ pub fn calibration(
 }
 
 pub mod operability;
+pub mod overview;
 pub mod radar;
 pub mod reconstructed;
 mod report;
@@ -715,6 +716,7 @@ pub fn evaluate_conditions(
     let mut md = String::from(
         "| condition | voyages | forecasts | flagged | DoF: skill +0 / +30 / +60 s, least ±2σ over 0–60 s |\n| --- | ---: | ---: | --- | --- |\n",
     );
+    let mut verdicts = Vec::with_capacity(sets.len());
     for (name, dir) in sets {
         let data = crate::train::dataset::load_voyages(&[dir])
             .with_context(|| format!("--conditions {name}={}", dir.display()))?;
@@ -750,10 +752,16 @@ pub fn evaluate_conditions(
             dofs.join("; ")
         ));
         tracing::info!(condition = %name, forecasts = report.forecasts, "condition scored");
+        verdicts.push(overview::CellVerdict::of(name, &report));
     }
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
     std::fs::write(out.join("conditions.md"), &md)
         .with_context(|| format!("writing {}", out.join("conditions.md").display()))?;
+    let title = format!("{} over {} cells", model_dir.display(), verdicts.len());
+    if let Some(svg) = overview::svg(&title, &verdicts) {
+        let path = out.join("overview.svg");
+        std::fs::write(&path, svg).with_context(|| format!("writing {}", path.display()))?;
+    }
     Ok(md)
 }
 
