@@ -119,7 +119,8 @@ fn run_epoch(
         }
         let grads = loss.backward().map_err(candle("backward pass"))?;
         let before = linear_values(net)?;
-        st.adam.step(&net.vars, &grads)?;
+        st.adam
+            .step_clipped(&net.vars, &grads, cfg.clip_grad_norm)?;
         scale_linear_update(net, &before, cfg.linear_lr_scale, &kept)?;
         sum += lv as f64 * b as f64;
     }

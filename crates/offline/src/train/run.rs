@@ -77,6 +77,11 @@ pub struct TrainConfig {
     /// The learning rate is never reduced below this (> 0). Default 1e-5.
     #[serde(default = "d_min_lr")]
     pub min_learning_rate: f64,
+    /// Scale each mini-batch's gradient down to this global L2 norm when it is longer (Pascanu
+    /// et al. 2013, the LSTM's exploding gradients); > 0. Default none: no clipping (every
+    /// recipe from before it trains exactly as it did).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip_grad_norm: Option<f64>,
 }
 
 /// The label index of an output name of either kind (`yaw` and `yaw_rate` are both the last).
@@ -152,6 +157,7 @@ impl Default for TrainConfig {
             lr_patience: 0,
             lr_factor: d_lr_factor(),
             min_learning_rate: d_min_lr(),
+            clip_grad_norm: None,
         }
     }
 }
@@ -193,6 +199,11 @@ impl TrainConfig {
         }
         if self.epochs == 0 {
             return bad("epochs = 0, expected at least 1".into());
+        }
+        if let Some(c) = self.clip_grad_norm
+            && !(c.is_finite() && c > 0.0)
+        {
+            return bad(format!("clip_grad_norm = {c}, expected finite and > 0"));
         }
         if self.batch_size == 0 || self.batch_size > 65536 {
             return bad(format!(
