@@ -9,6 +9,8 @@ use std::process::Command;
 
 use shipcast::voyage::Voyage;
 
+mod common;
+
 fn shipcast(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_shipcast"))
         .args(args)
@@ -218,26 +220,21 @@ fn validate_sea_measures_a_scenarios_spreading_and_names_a_calm_one() {
 #[test]
 fn simulate_sweep_draws_conditions_and_fills_cells() {
     let dir = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(root.join("config/scenarios/envelope/sweep.toml"))
-        .unwrap()
-        .replace(
-            "\"../",
-            &format!("\"{}/", root.join("config/scenarios").display()),
-        )
-        .replace(
+    let text = common::sweep_with(&[
+        (
             "heading_deg = [0.0, 45.0, 90.0, 135.0, 180.0]",
             "heading_deg = [30.0]",
-        )
-        .replace("speed_kn = [5.0, 12.5, 20.0, 25.0]", "speed_kn = [10.0]")
-        .replace(
+        ),
+        ("speed_kn = [5.0, 12.5, 20.0, 25.0]", "speed_kn = [10.0]"),
+        (
             "spreading_s = [0.0, 5.0, 30.0]",
             "spreading_s = [0.0, 10.0]",
-        )
-        .replace(
+        ),
+        (
             "manoeuvres = [\"course_keeping\", \"turning\"]",
             "manoeuvres = [\"course_keeping\"]",
-        );
+        ),
+    ]);
     let sweep = dir.path().join("sweep.toml");
     std::fs::write(&sweep, text).unwrap();
     let drawn = dir.path().join("drawn");

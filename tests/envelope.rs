@@ -7,6 +7,8 @@
 use std::path::Path;
 use std::process::Command;
 
+mod common;
+
 fn shipcast(args: &[&str]) -> String {
     let o = Command::new(env!("CARGO_BIN_EXE_shipcast"))
         .args(args)
@@ -27,30 +29,26 @@ fn a_tiny_envelope_model_trains_and_is_scored_cell_by_cell() {
     let dir = tempfile::tempdir().unwrap();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     // Two headings, one speed and sea, long-crested and short-crested: 4 course-keeping cells.
-    let sweep = std::fs::read_to_string(root.join("config/scenarios/envelope/sweep.toml"))
-        .unwrap()
-        .replace(
-            "\"../",
-            &format!("\"{}/", root.join("config/scenarios").display()),
-        )
-        .replace(
+    let sweep = common::sweep_with(&[
+        (
             "heading_deg = [0.0, 45.0, 90.0, 135.0, 180.0]",
             "heading_deg = [45.0, 135.0]",
-        )
-        .replace("speed_kn = [5.0, 12.5, 20.0, 25.0]", "speed_kn = [15.0]")
-        .replace(
+        ),
+        ("speed_kn = [5.0, 12.5, 20.0, 25.0]", "speed_kn = [15.0]"),
+        (
             "seas = [{ hs = 2.0, tp = 7.0 }, { hs = 4.5, tp = 11.0 }, { hs = 7.5, tp = 15.0 }]",
             "seas = [{ hs = 4.5, tp = 11.0 }]",
-        )
-        .replace(
+        ),
+        (
             "spreading_s = [0.0, 5.0, 30.0]",
             "spreading_s = [0.0, 10.0]",
-        )
-        .replace(
+        ),
+        (
             "manoeuvres = [\"course_keeping\", \"turning\"]",
             "manoeuvres = [\"course_keeping\"]",
-        )
-        .replace("turning_share = 0.3", "turning_share = 0.0");
+        ),
+        ("turning_share = 0.3", "turning_share = 0.0"),
+    ]);
     let sweep_path = dir.path().join("sweep.toml");
     std::fs::write(&sweep_path, sweep).unwrap();
     let sweep_arg = sweep_path.to_str().unwrap();

@@ -426,3 +426,22 @@ pub fn watched_by_python(
     );
     lines
 }
+
+/// The envelope sweep (`config/scenarios/envelope/sweep.toml`) with its scenario paths made
+/// absolute (so it runs from a temporary directory) and each `(from, to)` replaced, for tests
+/// that shrink the grid. Panics when a `from` is not in the file, so a test cannot silently
+/// run the full grid after the file changed.
+pub fn sweep_with(edits: &[(&str, &str)]) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut text = std::fs::read_to_string(root.join("config/scenarios/envelope/sweep.toml"))
+        .expect("sweep.toml")
+        .replace(
+            "\"../",
+            &format!("\"{}/", root.join("config/scenarios").display()),
+        );
+    for (from, to) in edits {
+        assert!(text.contains(from), "sweep.toml no longer has {from:?}");
+        text = text.replace(from, to);
+    }
+    text
+}
