@@ -4,7 +4,6 @@
 //! the horizon evaluation over the sweep's cells (`evaluate --horizon --envelope`), one report
 //! row per cell.
 
-use std::path::Path;
 use std::process::Command;
 
 mod common;
@@ -27,7 +26,6 @@ fn shipcast(args: &[&str]) -> String {
 #[test]
 fn a_tiny_envelope_model_trains_and_is_scored_cell_by_cell() {
     let dir = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     // Two headings, one speed and sea, long-crested and short-crested: 4 course-keeping cells.
     let sweep = common::sweep_with(&[
         (
@@ -81,13 +79,15 @@ fn a_tiny_envelope_model_trains_and_is_scored_cell_by_cell() {
         cells.to_str().unwrap(),
     ]);
 
-    let recipe = root.join("config/train/envelope-course-keeping.toml");
-    let cfg = std::fs::read_to_string(&recipe)
-        .unwrap()
-        .replace("count = 21", "count = 5")
-        .replace("hidden = 250", "hidden = 8")
-        .replace("layers = 3", "layers = 1")
-        .replace("epochs = 40", "epochs = 2");
+    let cfg = common::edited(
+        "config/train/envelope-course-keeping.toml",
+        &[
+            ("count = 21", "count = 5"),
+            ("hidden = 250", "hidden = 8"),
+            ("layers = 3", "layers = 1"),
+            ("epochs = 40", "epochs = 2"),
+        ],
+    );
     let cfg_path = dir.path().join("tiny.toml");
     std::fs::write(&cfg_path, cfg).unwrap();
     let model = dir.path().join("model");

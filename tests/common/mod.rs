@@ -433,14 +433,21 @@ pub fn watched_by_python(
 /// run the full grid after the file changed.
 pub fn sweep_with(edits: &[(&str, &str)]) -> String {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut text = std::fs::read_to_string(root.join("config/scenarios/envelope/sweep.toml"))
-        .expect("sweep.toml")
-        .replace(
-            "\"../",
-            &format!("\"{}/", root.join("config/scenarios").display()),
-        );
+    let scenarios = format!("\"{}/", root.join("config/scenarios").display());
+    let mut all = vec![("\"../", scenarios.as_str())];
+    all.extend_from_slice(edits);
+    edited("config/scenarios/envelope/sweep.toml", &all)
+}
+
+/// The project file `path` (relative to the checkout) with each `(from, to)` replaced; panics
+/// when a `from` is not in it, so a test that shrinks a bundled config (a sweep, a training
+/// recipe) cannot silently run it full size after the file changed.
+pub fn edited(path: &str, edits: &[(&str, &str)]) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut text =
+        std::fs::read_to_string(root.join(path)).unwrap_or_else(|e| panic!("{path}: {e}"));
     for (from, to) in edits {
-        assert!(text.contains(from), "sweep.toml no longer has {from:?}");
+        assert!(text.contains(from), "{path} no longer has {from:?}");
         text = text.replace(from, to);
     }
     text

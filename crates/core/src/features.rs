@@ -108,17 +108,11 @@ pub fn trailing_conditions(conditions: &[Condition], times: &[f64], poses: &[Pos
     if conditions.is_empty() {
         return Vec::new();
     }
-    let window: Vec<(f64, Pose)> = times.iter().copied().zip(poses.iter().copied()).collect();
-    let mut first = 0;
-    let mut out = Vec::with_capacity(times.len() * conditions.len());
-    for (i, &t) in times.iter().enumerate() {
-        while window[first].0 < t - frame::LIVE_MOTION_WINDOW_S - 1e-9 {
-            first += 1;
-        }
-        let motion = frame::mean_motion(&window[first..=i]).map(|m| m.0);
-        out.extend(condition_row(conditions, motion.as_ref()));
-    }
-    out
+    let states: Vec<(f64, Pose)> = times.iter().copied().zip(poses.iter().copied()).collect();
+    frame::trailing_mean_motions(&states, frame::LIVE_MOTION_WINDOW_S)
+        .into_iter()
+        .flat_map(|m| condition_row(conditions, m.map(|m| m.0).as_ref()))
+        .collect()
 }
 
 /// Rows of `k` probe values followed by `c` condition values, from `[T × k]` probes and

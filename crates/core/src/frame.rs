@@ -440,6 +440,24 @@ pub fn mean_motion(window: &[(f64, Pose)]) -> Option<(Motion, f64)> {
     Some((m, ym + r * (last.0 - tm)))
 }
 
+/// At each state of `states` (`(t, pose)`, time ascending) the [`mean_motion`] over the states
+/// of the last `window_s` seconds up to and including it, as the daemon keeps its live track
+/// ([`LIVE_MOTION_WINDOW_S`]): what training's condition inputs and the training envelope
+/// measure step by step.
+pub fn trailing_mean_motions(states: &[(f64, Pose)], window_s: f64) -> Vec<Option<(Motion, f64)>> {
+    let mut first = 0;
+    states
+        .iter()
+        .enumerate()
+        .map(|(i, &(t, _))| {
+            while states[first].0 < t - window_s - 1e-9 {
+                first += 1;
+            }
+            mean_motion(&states[first..=i])
+        })
+        .collect()
+}
+
 /// A track's mean motion against time: at each pose of the track the [`mean_motion`] over the
 /// window of `window_s` seconds centred on it (shortened at the ends), so that the wave-induced
 /// oscillation left in a mean of few runs does not enter. Beyond the ends the end values hold: a

@@ -556,19 +556,14 @@ fn model_inputs(
     Ok(model.meta.scaler_x.apply_f32(&raw))
 }
 
-impl TickState {
-    /// The model's condition inputs (physical units) from the ship's recent track, as training
-    /// measured them at each step ([`features::trailing_conditions`]: the mean motion over the
-    /// accepted states of the last [`MOTION_WINDOW_S`]). Empty for a model without conditions.
-    pub fn conditions(&self, model: &Model) -> Vec<f64> {
-        let c = &model.meta.conditions;
-        if c.is_empty() {
-            return Vec::new();
-        }
-        let window: Vec<(f64, Pose)> = self.track.iter().map(|s| (s.t, s.pose)).collect();
-        let motion = frame::mean_motion(&window).map(|m| m.0);
-        features::condition_row(c, motion.as_ref())
-    }
+/// The model's condition inputs (physical units) from the live frame's mean motion (over the
+/// accepted states of the last [`MOTION_WINDOW_S`]), as training measured them at each step
+/// ([`features::trailing_conditions`]). Empty for a model without conditions.
+pub fn live_conditions(model: &Model, live: &LiveFrame) -> Vec<f64> {
+    features::condition_row(
+        &model.meta.conditions,
+        live.measured.then_some(&live.motion),
+    )
 }
 
 /// Applies the model's σ calibration, if it has one, to `std` (`[step][dof]`, physical units)
@@ -601,7 +596,11 @@ pub fn ahead_on_path(
         return Ok((vec![], vec![]));
     }
     let times: Vec<f64> = (0..=h).map(|i| t + i as f64 * model.dt()).collect();
-    let x = model_inputs(model, field, path, &times, &state.conditions(model))?;
+    let conditions = match state.track.back() {
+        Some(ship) => live_conditions(model, &live_frame(model, &state.track, ship, t)),
+        None => features::condition_row(&model.meta.conditions, None),
+    };
+    let x = model_inputs(model, field, path, &times, &conditions)?;
     let n = model.meta.inputs();
     let ahead = ensemble::rollout(&state.ensemble, &model.prepared, &x[n..], h)?;
     let (mean, mut std) = ensemble::to_physical(&ahead, &model.meta.scaler_y)?;
@@ -718,7 +717,7 @@ pub fn catch_up(
     } else {
         frame_path(model, &live, 0)[0]
     };
-    let conditions = state.conditions(model);
+    let conditions = live_conditions(model, &live);
     let x = model_inputs(model, &inputs.field.field, &[pose], &[t], &conditions)?;
     ensemble::step(&mut state.ensemble, &model.prepared, &x)?;
     state.ticks += 1;
@@ -753,7 +752,7 @@ pub fn step_with_members(
     let k = layout.len();
     let n = model.meta.inputs();
     let field = &inputs.field.field;
-    let conditions = state.conditions(model);
+    let conditions = live_conditions(model, &live);
     let closed = rolls_closed(model, settings);
     // The mean-motion path (the nowcast's frame, its first pose, in every mode).
     let path = if closed {

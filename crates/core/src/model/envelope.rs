@@ -366,18 +366,15 @@ pub fn measure_voyage(
     let Some(first) = states.first() else {
         return Ok(out);
     };
-    let mut start = 0;
-    for (i, &(t, pose)) in states.iter().enumerate() {
-        while states[start].0 < t - motion_window_s - 1e-9 {
-            start += 1;
-        }
+    let motions = frame::trailing_mean_motions(states, motion_window_s);
+    for (&(t, pose), motion) in states.iter().zip(motions) {
         let raw = crate::probes::elevations(field, layout, &[pose], &[t])
             .map_err(|e| format!("probes at t = {t} s: {e}"))?;
         probes.push(t, &scale(&raw));
         if t - first.0 < motion_window_s.max(window_s) - 1e-9 {
             continue;
         }
-        let Some((motion, mean_yaw)) = frame::mean_motion(&states[start..=i]) else {
+        let Some((motion, mean_yaw)) = motion else {
             continue;
         };
         out.push(conditions(stats.as_ref(), mean_yaw, motion.u, &probes));

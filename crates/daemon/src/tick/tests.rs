@@ -352,7 +352,7 @@ fn the_live_speed_input_is_the_trainings() {
     for (i, (&t, &pose)) in times.iter().zip(&poses).enumerate() {
         let ship = ShipSample { t, pose, y: None };
         step(&mut state, &clean(t, &ship, &field), &model, &s, &mut out).expect("tick");
-        let live = state.conditions(&model);
+        let live = live_conditions(&model, &live_frame(&model, &state.track, &ship, t));
         assert!(
             (live[0] - want[i]).abs() < 1e-9,
             "tick {i}: {live:?} vs {}",
