@@ -62,6 +62,7 @@ fn course_keeping_voyages_to_standardised_dataset() {
         outputs: Outputs::CourseKeeping,
         probes: layout.clone(),
         conditions: Vec::new(),
+        about: Default::default(),
         frame: FrameMode::Estimated,
     };
     let est = build(&voyages, &spec, &estimated).unwrap();
@@ -146,6 +147,7 @@ fn voyages_of_different_lengths_are_rejected_by_name() {
         outputs: Outputs::CourseKeeping,
         probes: ProbeLayout::uniform(3, -50.0, 50.0).unwrap(),
         conditions: Vec::new(),
+        about: Default::default(),
         frame: FrameMode::Actual,
     };
     let e = build(&voyages, &spec, &voyages[0].track.clone()).unwrap_err();

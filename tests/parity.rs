@@ -463,6 +463,7 @@ fn training_step_matches_pytorch() {
         y,
         names: (0..m.runs).map(|r| format!("run{r}")).collect(),
         standardised: true,
+        offsets: Default::default(),
     };
     let empty = ds.subset(&[]).unwrap();
     let first = ds.subset(&idx).unwrap();

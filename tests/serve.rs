@@ -350,3 +350,125 @@ fn a_killed_daemon_leaves_a_recording_readable_to_the_last_flush() {
     // A forecast and its status are queued together: at most one apart at the cut.
     assert!(v.forecasts.len().abs_diff(v.statuses.len()) <= 1);
 }
+
+/// `serve --model <course keeping> --turning-model <turning>`: the daemon chooses the model by
+/// what the ship does. Replaying the bundled turning circle (rudder over at t = 0), it
+/// forecasts with the course-keeping model until the live mean motion spans its window and
+/// with the turning model from then on, without switching back; replaying a course-keeping
+/// voyage it never switches. Both models tick all along, so the one taken over is warm.
+#[test]
+fn serve_switches_to_the_turning_model_while_the_ship_turns() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let turning = format!("{root}/config/models/turning-circle");
+    let ids: Vec<String> = [MODEL, turning.as_str()]
+        .iter()
+        .map(|m| {
+            shipcast::daemon::tick::Model::load(Path::new(m))
+                .unwrap()
+                .id_hex()
+        })
+        .collect();
+    for (name, ticks) in [("turning-circle-0000", 160), ("course-keeping-0000", 160)] {
+        let voyage = Path::new(root).join(format!("replay/{name}.mcap"));
+        let p = prefix(&format!("switch-{name}"));
+        let rec = dir.path().join(format!("rec-{name}"));
+        let serve_log = dir.path().join(format!("serve-{name}.log"));
+        let t = ticks.to_string();
+        let mut serve = spawn(
+            &[
+                "serve",
+                "--model",
+                MODEL,
+                "--turning-model",
+                &turning,
+                "--prefix",
+                &p,
+                "--clock",
+                "lockstep",
+                "--members",
+                "2",
+                "--horizon",
+                "4",
+                "--ticks",
+                &t,
+                "--record-dir",
+                rec.to_str().unwrap(),
+            ],
+            &serve_log,
+        );
+        wait_listening(&serve_log);
+        let replay_log = dir.path().join(format!("replay-{name}.log"));
+        let mut replay = spawn_replay(&voyage, &p, "max", None, &replay_log);
+        let status = wait(&mut serve, Duration::from_secs(120), "serve", &serve_log);
+        let log = std::fs::read_to_string(&serve_log).unwrap();
+        assert!(status.success(), "serve failed: {log}");
+        let _ = wait(&mut replay, Duration::from_secs(30), "replay", &replay_log);
+        let forecasts = Voyage::read(&recordings(&rec)[0]).unwrap().forecasts;
+        assert_eq!(forecasts.len(), ticks, "{name}: a forecast per tick: {log}");
+        for f in &forecasts {
+            let want = if f.outputs == "turning" {
+                &ids[1]
+            } else {
+                &ids[0]
+            };
+            assert_eq!(&f.model_id, want, "{name} t = {}: {}", f.t, f.outputs);
+        }
+        let first_turning = forecasts.iter().position(|f| f.outputs == "turning");
+        if name.starts_with("turning") {
+            let i = first_turning.unwrap_or_else(|| panic!("never switched: {log}"));
+            let t = forecasts[i].t;
+            assert!((29.0..=45.0).contains(&t), "switched at t = {t} s");
+            assert!(forecasts[i..].iter().all(|f| f.outputs == "turning"));
+            assert!(log.contains("the ship is turning"), "{log}");
+            // Stopped in the turn, restarted where the voyage goes on: the keyframe is the
+            // turning model's, and the daemon resumes with it, warm, from the first tick.
+            let again_log = dir.path().join("serve-again.log");
+            let p2 = prefix("switch-again");
+            let mut again = spawn(
+                &[
+                    "serve",
+                    "--model",
+                    MODEL,
+                    "--turning-model",
+                    &turning,
+                    "--prefix",
+                    &p2,
+                    "--clock",
+                    "lockstep",
+                    "--members",
+                    "2",
+                    "--horizon",
+                    "4",
+                    "--ticks",
+                    "10",
+                    "--record-dir",
+                    rec.to_str().unwrap(),
+                ],
+                &again_log,
+            );
+            wait_listening(&again_log);
+            let from = forecasts.last().unwrap().t + 0.5;
+            let mut replay = spawn_replay(&voyage, &p2, "max", Some(from), &replay_log);
+            let status = wait(&mut again, Duration::from_secs(60), "serve", &again_log);
+            let log = std::fs::read_to_string(&again_log).unwrap();
+            assert!(status.success(), "serve failed: {log}");
+            let _ = wait(&mut replay, Duration::from_secs(30), "replay", &replay_log);
+            assert!(log.contains("the keyframe is the turning model's"), "{log}");
+            let files = recordings(&rec);
+            let resumed = Voyage::read(files.last().unwrap()).unwrap().forecasts;
+            assert_eq!(resumed.len(), 10, "{log}");
+            assert!(
+                resumed
+                    .iter()
+                    .all(|f| f.outputs == "turning" && f.model_id == ids[1])
+            );
+        } else {
+            assert_eq!(
+                first_turning, None,
+                "a course-keeping voyage switched: {log}"
+            );
+        }
+    }
+}

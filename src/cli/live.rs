@@ -22,6 +22,12 @@ pub struct DaemonArgs {
     /// Override [model] dir.
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Override [model] turning_dir: a turning model that forecasts while the ship turns
+    /// (--model then the course-keeping one; the daemon switches by the live mean track's
+    /// curvature, e.g. --model config/models/course-keeping --turning-model
+    /// config/models/turning-circle).
+    #[arg(long)]
+    pub turning_model: Option<PathBuf>,
     /// Override [ensemble] members.
     #[arg(long)]
     pub members: Option<usize>,
@@ -38,6 +44,7 @@ impl DaemonArgs {
         for (flag, v) in [
             ("--config", self.config.as_ref().map(path)),
             ("--model", self.model.as_ref().map(path)),
+            ("--turning-model", self.turning_model.as_ref().map(path)),
             ("--members", self.members.map(|n| n.to_string())),
             ("--horizon", self.horizon.map(|h| h.to_string())),
         ] {
@@ -139,6 +146,9 @@ fn effective_config(a: &ServeArgs) -> Result<ServeConfig> {
     };
     if let Some(m) = &d.model {
         c.model.dir = m.clone();
+    }
+    if let Some(m) = &d.turning_model {
+        c.model.turning_dir = Some(m.clone());
     }
     if let Some(n) = d.members {
         c.ensemble.members = n;

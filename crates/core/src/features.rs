@@ -88,31 +88,114 @@ impl Condition {
         }
     }
 
-    /// The value from the ship's mean motion (`None`: fewer than two ship states yet, 0).
-    pub fn value(self, motion: Option<&Motion>) -> f64 {
+    /// The value from the ship's mean motion; `None` (fewer than two ship states yet): from
+    /// the latest state's own reading `surge` (its log's `u`), or 0 without one.
+    pub fn value(self, motion: Option<&Motion>, surge: Option<f64>) -> f64 {
         match self {
-            Condition::Speed => motion.map_or(0.0, |m| m.u),
+            Condition::Speed => motion.map_or(surge.unwrap_or(0.0), |m| m.u),
         }
     }
 }
 
-/// The values of `conditions` for one mean motion.
-pub fn condition_row(conditions: &[Condition], motion: Option<&Motion>) -> Vec<f64> {
-    conditions.iter().map(|c| c.value(motion)).collect()
+/// The values of `conditions` for one mean motion (`surge`: the latest state's reported `u`,
+/// what stands in before there is a mean motion; [`Condition::value`]).
+pub fn condition_row(
+    conditions: &[Condition],
+    motion: Option<&Motion>,
+    surge: Option<f64>,
+) -> Vec<f64> {
+    conditions.iter().map(|c| c.value(motion, surge)).collect()
 }
 
 /// `[T × C]`: the values of `conditions` at every step of a track (`times` ascending, one pose
-/// each), each from the states of the trailing [`frame::LIVE_MOTION_WINDOW_S`] up to and
-/// including the step, as the daemon keeps them.
-pub fn trailing_conditions(conditions: &[Condition], times: &[f64], poses: &[Pose]) -> Vec<f64> {
+/// and one reported surge velocity `u` each), each from the states of the trailing
+/// [`frame::LIVE_MOTION_WINDOW_S`] up to and including the step, as the daemon keeps them.
+pub fn trailing_conditions(
+    conditions: &[Condition],
+    times: &[f64],
+    poses: &[Pose],
+    surge: &[f64],
+) -> Vec<f64> {
     if conditions.is_empty() {
         return Vec::new();
     }
     let states: Vec<(f64, Pose)> = times.iter().copied().zip(poses.iter().copied()).collect();
     frame::trailing_mean_motions(&states, frame::LIVE_MOTION_WINDOW_S)
         .into_iter()
-        .flat_map(|m| condition_row(conditions, m.map(|m| m.0).as_ref()))
+        .zip(surge)
+        .flat_map(|(m, &u)| condition_row(conditions, m.map(|m| m.0).as_ref(), Some(u)))
         .collect()
+}
+
+/// Which outputs a model predicts about one of its condition inputs instead of absolutely, by
+/// output name (`model.json` `about`, `[data] about` in a training file): `{ u = "speed" }`
+/// makes the label of surge `u − U`, `U` the speed input of the same step (over a forecast's
+/// horizon, the nowcast's held), and the forecast adds `U` back. What a linear filter does
+/// for free by passing the input through, an LSTM otherwise has to learn: surge across the
+/// envelope is mostly the speed, and its wave-induced part a small difference of two large
+/// numbers in a label scaled to the speed's spread. Empty: every output absolute (the paper's).
+pub type About = std::collections::BTreeMap<String, Condition>;
+
+/// A model's [`About`] resolved against its outputs and conditions: `(output, condition)`
+/// index pairs, and how many condition values end every raw input row.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct LabelOffsets {
+    pairs: Vec<(usize, usize)>,
+    conditions: usize,
+}
+
+impl LabelOffsets {
+    /// Checks `about` for a model with `outputs` and `conditions`: every key one of the
+    /// outputs' names, every value one of the conditions (the message names the entry).
+    pub fn new(outputs: Outputs, conditions: &[Condition], about: &About) -> Result<Self, String> {
+        let names = outputs.names();
+        let mut pairs = Vec::with_capacity(about.len());
+        for (name, c) in about {
+            let Some(d) = names.iter().position(|n| n == name) else {
+                return Err(format!(
+                    "about: `{name}` is not an output of a {} model (its outputs: {})",
+                    outputs.as_str(),
+                    names.join(", ")
+                ));
+            };
+            let Some(j) = conditions.iter().position(|x| x == c) else {
+                return Err(format!(
+                    "about: `{name}` is predicted about `{}`, which is not one of the conditions \
+                     (add it to `conditions`)",
+                    c.as_str()
+                ));
+            };
+            pairs.push((d, j));
+        }
+        Ok(Self {
+            pairs,
+            conditions: conditions.len(),
+        })
+    }
+
+    /// No output is relative.
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+
+    /// What each output's label is relative to (`[OUTPUT_COUNT]`, 0 for an absolute one),
+    /// from a row whose last values are the model's conditions (a raw input row, or the
+    /// condition values alone).
+    pub fn of(&self, row: &[f64]) -> [f64; OUTPUT_COUNT] {
+        let mut off = [0.0; OUTPUT_COUNT];
+        let first = row.len().saturating_sub(self.conditions);
+        for &(d, j) in &self.pairs {
+            off[d] = row.get(first + j).copied().unwrap_or(0.0);
+        }
+        off
+    }
+
+    /// [`LabelOffsets::of`] from an f32 raw input row.
+    pub fn of_f32(&self, row: &[f32]) -> [f64; OUTPUT_COUNT] {
+        let first = row.len().saturating_sub(self.conditions);
+        let tail: Vec<f64> = row[first..].iter().map(|&v| f64::from(v)).collect();
+        self.of(&tail)
+    }
 }
 
 /// Rows of `k` probe values followed by `c` condition values, from `[T × k]` probes and
@@ -303,17 +386,40 @@ mod tests {
                 yaw: 0.0,
             })
             .collect();
-        let v = trailing_conditions(&[Condition::Speed], &times, &poses);
+        let surge = vec![4.5; times.len()];
+        let v = trailing_conditions(&[Condition::Speed], &times, &poses, &surge);
         assert_eq!(v.len(), 241);
-        assert_eq!(v[0], 0.0);
+        // One state: its own reported surge stands in.
+        assert_eq!(v[0], 4.5);
         assert!((v[1] - 5.0).abs() < 1e-12 && (v[120] - 5.0).abs() < 1e-12);
         assert!(v[140] > 5.0 && v[140] < 10.0, "{}", v[140]);
         assert!((v[180] - 10.0).abs() < 1e-12, "{}", v[180]);
-        assert!(trailing_conditions(&[], &times, &poses).is_empty());
+        assert!(trailing_conditions(&[], &times, &poses, &surge).is_empty());
+        assert_eq!(Condition::Speed.value(None, None), 0.0);
         let rows = with_conditions(&[1.0, 2.0, 3.0, 4.0], 2, &[9.0, 8.0], 1);
         assert_eq!(rows, vec![1.0, 2.0, 9.0, 3.0, 4.0, 8.0]);
         let c: Vec<Condition> = serde_json::from_str(r#"["speed"]"#).unwrap();
         assert_eq!(c, vec![Condition::Speed]);
         assert!(serde_json::from_str::<Vec<Condition>>(r#"["heading"]"#).is_err());
+    }
+
+    /// `{ u = "speed" }` puts surge about the speed column at the end of any row; a wrong
+    /// output name or a condition the model lacks is refused by name.
+    #[test]
+    fn label_offsets_put_an_output_about_a_condition() {
+        let about: About = [("u".to_string(), Condition::Speed)].into();
+        let off = LabelOffsets::new(Outputs::CourseKeeping, &[Condition::Speed], &about).unwrap();
+        assert!(!off.is_empty());
+        assert_eq!(off.of(&[0.1, 0.2, 7.5]), [7.5, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(off.of(&[7.5]), off.of_f32(&[0.3, 7.5]));
+        let none = LabelOffsets::new(Outputs::Turning, &[], &About::new()).unwrap();
+        assert!(none.is_empty() && none.of(&[1.0, 2.0]) == [0.0; OUTPUT_COUNT]);
+        let bad: About = [("surge".to_string(), Condition::Speed)].into();
+        let e = LabelOffsets::new(Outputs::CourseKeeping, &[Condition::Speed], &bad).unwrap_err();
+        assert!(e.contains("`surge`") && e.contains("u, v, heave"), "{e}");
+        let e = LabelOffsets::new(Outputs::CourseKeeping, &[], &about).unwrap_err();
+        assert!(e.contains("`speed`") && e.contains("conditions"), "{e}");
+        let a: About = toml::from_str(r#"u = "speed""#).unwrap();
+        assert_eq!(a, about);
     }
 }

@@ -70,12 +70,41 @@ pub struct ModelSection {
     /// Model directory (`model.json` + `weights.safetensors`). Default
     /// `config/models/course-keeping`, the bundled course-keeping model.
     pub dir: PathBuf,
+    /// A turning model beside `dir` (a course-keeping one): the daemon forecasts with it while
+    /// the ship turns and with `dir` otherwise, by the curvature of the live mean track
+    /// ([`tick::Manoeuvre`](crate::tick::Manoeuvre)); both step every tick, so the one
+    /// taken over is warm. Default none: `dir` alone, whatever the ship does.
+    pub turning_dir: Option<PathBuf>,
+    /// The live mean track's curvature in ship lengths (L/R = |r| L / U) above which the ship
+    /// is turning. Default 0.25: measured over 150 drawn voyages of each (`python3
+    /// scripts/verification/turn_rate.py`), the course keeping's L/R has q99 0.18 and the
+    /// turning circles' q5 0.29 (median 0.60).
+    pub turn_enter: f64,
+    /// ... below which it is course keeping again (hysteresis). Default 0.15.
+    pub turn_leave: f64,
+    /// The ship's length L for the curvature (m). Default 142, the DTMB 5415's LPP.
+    pub ship_length_m: f64,
 }
 
 impl Default for ModelSection {
     fn default() -> Self {
         Self {
             dir: PathBuf::from(BUNDLED_COURSE_KEEPING),
+            turning_dir: None,
+            turn_enter: 0.25,
+            turn_leave: 0.15,
+            ship_length_m: 142.0,
+        }
+    }
+}
+
+impl ModelSection {
+    /// The manoeuvre rule of `turn_enter`, `turn_leave` and `ship_length_m`.
+    pub fn manoeuvre(&self) -> crate::tick::Manoeuvre {
+        crate::tick::Manoeuvre {
+            enter: self.turn_enter,
+            leave: self.turn_leave,
+            length_m: self.ship_length_m,
         }
     }
 }
@@ -648,6 +677,21 @@ impl ServeConfig {
             }
         }
         const DAY: f64 = 86_400.0;
+        let m = &self.model;
+        positive("model.turn_leave", m.turn_leave)?;
+        positive("model.turn_enter", m.turn_enter)?;
+        if m.turn_enter <= m.turn_leave {
+            return Err((
+                "model.turn_enter",
+                format!(
+                    "{} must be above model.turn_leave = {} (the hysteresis between them keeps \
+                     the daemon from switching back and forth)",
+                    m.turn_enter, m.turn_leave
+                ),
+            ));
+        }
+        positive("model.ship_length_m", m.ship_length_m)?;
+        at_most("model.ship_length_m", m.ship_length_m, 1000.0, "m")?;
         let e = &self.ensemble;
         if !(1..=4096).contains(&e.members) {
             return Err((

@@ -139,12 +139,25 @@ impl Throttle {
     }
 }
 
+/// `[model] turning_dir`: the model of the other manoeuvre and its state, caught up every tick
+/// beside the active one ([`tick::catch_up`]: its ensemble takes each input, nothing ahead is
+/// computed or published) and swapped in when the manoeuvre rule says the ship changed
+/// manoeuvre, warm.
+struct Standby {
+    model: Model,
+    state: TickState,
+    rule: tick::Manoeuvre,
+}
+
 /// Everything the loop owns.
 struct Daemon {
     config: ServeConfig,
+    /// The model that forecasts now (with `[model] turning_dir`, the one of the ship's
+    /// manoeuvre) and its state.
     model: Model,
     settings: TickSettings,
     state: TickState,
+    standby: Option<Standby>,
     gate: Gate,
     /// Accepted ship states with a valid pose (position and yaw), newest last.
     ships: VecDeque<ShipSample>,
@@ -227,6 +240,17 @@ fn run(
     if let Err((key, reason)) = settings.check(&model) {
         bail!("ensemble.{key}: {reason}");
     }
+    let mut standby = start_standby(&config, &model, &settings)?;
+    // A keyframe the turning model wrote (the daemon stopped in a turn): resume with it.
+    if let Some(sb) = &mut standby
+        && config.keyframe.enabled
+        && keyframe::read(&keyframe::path_of(&config))
+            .is_ok_and(|k| k.model_id == sb.model.id_hex())
+    {
+        std::mem::swap(&mut model, &mut sb.model);
+        sb.state = TickState::new(&sb.model, &settings)?;
+        tracing::info!("the keyframe is the turning model's: resuming with it");
+    }
     let dt = model.dt();
     let node = ipc::node(&config.services.node_name)?;
     let names = Names::new(&config.services.prefix);
@@ -275,6 +299,7 @@ fn run(
 
     let mut d = Daemon {
         state: TickState::new(&model, &settings)?,
+        standby,
         gate: Gate::new(config.inputs.max_time_jump_s),
         ships: VecDeque::with_capacity(SHIP_RING),
         latest: None,
@@ -344,6 +369,56 @@ fn run(
         }
     });
     stop(d, result)
+}
+
+/// With `[model] turning_dir`: the turning model beside the course-keeping `dir`, checked as
+/// `dir` is (same sample period, settings that fit it) and its state.
+fn start_standby(
+    config: &ServeConfig,
+    model: &Model,
+    settings: &TickSettings,
+) -> anyhow::Result<Option<Standby>> {
+    use shipcast_core::features::Outputs;
+    let Some(dir) = &config.model.turning_dir else {
+        return Ok(None);
+    };
+    let key = format!("model.turning_dir = {}", dir.display());
+    let mut turning = Model::load(dir).with_context(|| key.clone())?;
+    if model.meta.outputs != Outputs::CourseKeeping {
+        bail!(
+            "model.dir = {}: with model.turning_dir set, model.dir must be a course-keeping model (its outputs are {})",
+            config.model.dir.display(),
+            model.meta.outputs.as_str()
+        );
+    }
+    if turning.meta.outputs != Outputs::Turning {
+        bail!(
+            "{key}: not a turning model (its outputs are {})",
+            turning.meta.outputs.as_str()
+        );
+    }
+    if (turning.dt() - model.dt()).abs() > 1e-9 {
+        bail!(
+            "{key}: its sample period is {} s, model.dir's {} s (both must tick together)",
+            turning.dt(),
+            model.dt()
+        );
+    }
+    use_source_calibration(&mut turning, config);
+    if let Err((k, reason)) = settings.check(&turning) {
+        bail!("ensemble.{k}: {reason} ({key})");
+    }
+    tracing::info!(
+        id = %turning.id_hex(),
+        enter = config.model.turn_enter,
+        leave = config.model.turn_leave,
+        "turning model ready: forecasts switch to it while the mean track's curvature L/R is above model.turn_enter"
+    );
+    Ok(Some(Standby {
+        state: TickState::new(&turning, settings)?,
+        model: turning,
+        rule: config.model.manoeuvre(),
+    }))
 }
 
 /// The operability answers' step and output, when `[operability]` is on and names an

@@ -53,6 +53,8 @@ pub struct Model {
     pub id: [u8; 16],
     /// The estimated frame's mean motion against time (windows of [`MOTION_WINDOW_S`]).
     pub profile: MotionProfile,
+    /// What each output is predicted about ([`ModelMeta::label_offsets`]).
+    pub offsets: features::LabelOffsets,
 }
 
 /// The window (s of data time) over which the live ship's mean motion is measured: long enough
@@ -85,6 +87,7 @@ impl Model {
             prepared: Prepared::new(&files.weights),
             id,
             profile: MotionProfile::of(&files.meta.estimated_frame, MOTION_WINDOW_S),
+            offsets: files.meta.label_offsets(),
         }
     }
 
@@ -559,11 +562,50 @@ fn model_inputs(
 /// The model's condition inputs (physical units) from the live frame's mean motion (over the
 /// accepted states of the last [`MOTION_WINDOW_S`]), as training measured them at each step
 /// ([`features::trailing_conditions`]). Empty for a model without conditions.
-pub fn live_conditions(model: &Model, live: &LiveFrame) -> Vec<f64> {
+pub fn live_conditions(model: &Model, live: &LiveFrame, ship: &ShipSample) -> Vec<f64> {
     features::condition_row(
         &model.meta.conditions,
         live.measured.then_some(&live.motion),
+        ship.y.map(|y| y[0]),
     )
+}
+
+/// The rule that tells turning from course keeping by the live mean track's curvature in ship
+/// lengths, `L/R = |r| L / U` ([`Manoeuvre::curvature`]; `r` and `U` the live frame's mean
+/// yaw rate and speed over [`MOTION_WINDOW_S`]), with hysteresis: turning above `enter`,
+/// course keeping again below `leave` (`[model] turn_enter`, `turn_leave`,
+/// `ship_length_m`). Dimensionless, so one threshold holds at every speed: a turning circle's
+/// radius scales with the ship, not with its speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Manoeuvre {
+    pub enter: f64,
+    pub leave: f64,
+    pub length_m: f64,
+}
+
+impl Manoeuvre {
+    /// `L/R` of a mean motion (`U` floored at 0.1 m/s, so a ship at rest has a finite one).
+    pub fn curvature(&self, m: &Motion) -> f64 {
+        m.r.abs() * self.length_m / m.u.hypot(m.v).max(0.1)
+    }
+
+    /// Whether the ship is turning now, given whether it was and its live frame: unchanged
+    /// until the mean motion is measured over a full window.
+    pub fn turning(&self, was: bool, live: &LiveFrame, window_full: bool) -> bool {
+        if !(live.measured && window_full) {
+            return was;
+        }
+        let c = self.curvature(&live.motion);
+        if was { c > self.leave } else { c > self.enter }
+    }
+}
+
+/// Whether `state`'s track spans a full [`MOTION_WINDOW_S`] (within one tick) up to `t`.
+pub fn window_full(state: &TickState, model: &Model) -> bool {
+    match (state.track.front(), state.track.back()) {
+        (Some(a), Some(b)) => b.t - a.t >= MOTION_WINDOW_S - model.dt() - 1e-9,
+        _ => false,
+    }
 }
 
 /// Applies the model's σ calibration, if it has one, to `std` (`[step][dof]`, physical units)
@@ -597,13 +639,14 @@ pub fn ahead_on_path(
     }
     let times: Vec<f64> = (0..=h).map(|i| t + i as f64 * model.dt()).collect();
     let conditions = match state.track.back() {
-        Some(ship) => live_conditions(model, &live_frame(model, &state.track, ship, t)),
-        None => features::condition_row(&model.meta.conditions, None),
+        Some(ship) => live_conditions(model, &live_frame(model, &state.track, ship, t), ship),
+        None => features::condition_row(&model.meta.conditions, None, None),
     };
     let x = model_inputs(model, field, path, &times, &conditions)?;
     let n = model.meta.inputs();
     let ahead = ensemble::rollout(&state.ensemble, &model.prepared, &x[n..], h)?;
-    let (mean, mut std) = ensemble::to_physical(&ahead, &model.meta.scaler_y)?;
+    let offsets = model.offsets.of(&conditions);
+    let (mean, mut std) = ensemble::to_physical(&ahead, &model.meta.scaler_y, &offsets)?;
     calibrate(model, 1, &mut std);
     Ok((mean, std))
 }
@@ -629,10 +672,12 @@ pub fn masks_of_calibration(c: &shipcast_core::model::dir::Calibration) -> Optio
 }
 
 /// The members' physical trajectories from their standardised nowcast (`[members × o]`) and
-/// rollout (`[h × members × o]`) outputs, each member's deviation from the mean scaled by the
-/// model's calibration at that lead (the published σ's spread).
+/// rollout (`[h × members × o]`) outputs (each output about its `offsets`), each member's
+/// deviation from the mean scaled by the model's calibration at that lead (the published σ's
+/// spread).
 fn member_trajectories(
     model: &Model,
+    offsets: &[f64],
     now_y: &[f32],
     ahead_y: &[f32],
     n: usize,
@@ -650,7 +695,7 @@ fn member_trajectories(
             .chain(ahead_y)
             .take(out.samples * n * o)
             .enumerate()
-            .map(|(i, &v)| v as f64 * sc.std[i % o] + sc.mean[i % o]),
+            .map(|(i, &v)| v as f64 * sc.std[i % o] + sc.mean[i % o] + offsets[i % o]),
     );
     if let Some(c) = &model.meta.calibration {
         shipcast_core::operability::spread_members(&mut out.y, n, out.samples, &|d, s| {
@@ -717,7 +762,7 @@ pub fn catch_up(
     } else {
         frame_path(model, &live, 0)[0]
     };
-    let conditions = live_conditions(model, &live);
+    let conditions = live_conditions(model, &live, inputs.ship);
     let x = model_inputs(model, &inputs.field.field, &[pose], &[t], &conditions)?;
     ensemble::step(&mut state.ensemble, &model.prepared, &x)?;
     state.ticks += 1;
@@ -752,7 +797,8 @@ pub fn step_with_members(
     let k = layout.len();
     let n = model.meta.inputs();
     let field = &inputs.field.field;
-    let conditions = live_conditions(model, &live);
+    let conditions = live_conditions(model, &live, inputs.ship);
+    let offsets = model.offsets.of(&conditions);
     let closed = rolls_closed(model, settings);
     // The mean-motion path (the nowcast's frame, its first pose, in every mode).
     let path = if closed {
@@ -786,6 +832,7 @@ pub fn step_with_members(
             yaw_rate: live_yaw_rate(&state.track, &live),
             t,
             conditions: &x[k..n],
+            offsets: &offsets,
         };
         let own = closed_loop::rollout(
             &state.ensemble,
@@ -812,13 +859,21 @@ pub fn step_with_members(
         (ahead, vec![path])
     };
     if let Some(m) = members {
-        member_trajectories(model, &y_now, &ahead_y, state.ensemble.members, h, m);
+        member_trajectories(
+            model,
+            &offsets,
+            &y_now,
+            &ahead_y,
+            state.ensemble.members,
+            h,
+            m,
+        );
     }
     state.ticks += 1;
     state.issued += 1;
     let scaler = &model.meta.scaler_y;
-    let (now_mean, mut now_std) = ensemble::to_physical(&now, scaler)?;
-    let (mean, mut std) = ensemble::to_physical(&ahead, scaler)?;
+    let (now_mean, mut now_std) = ensemble::to_physical(&now, scaler, &offsets)?;
+    let (mean, mut std) = ensemble::to_physical(&ahead, scaler, &offsets)?;
     calibrate(model, 0, &mut now_std);
     calibrate(model, 1, &mut std);
     let vs = &settings.verification;

@@ -69,6 +69,10 @@ pub struct DataConfig {
     /// many speeds). Default none: the paper's probes alone.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub conditions: Vec<shipcast_core::features::Condition>,
+    /// Outputs predicted about a condition (`{ u = "speed" }`: surge's label is `u − U`, the
+    /// forecast adds the speed back; [`shipcast_core::features::About`]). Default none.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub about: shipcast_core::features::About,
     /// Fraction of the voyages held out for validation and early stopping, in [0, 1).
     /// Default 0.2.
     #[serde(default = "default_validation")]
@@ -150,6 +154,12 @@ impl TrainFile {
             .probes
             .layout(f.data.tp, Depth::Deep)
             .map_err(|e| invalid("data.probes", e.to_string()))?;
+        shipcast_core::features::LabelOffsets::new(
+            f.data.outputs,
+            &f.data.conditions,
+            &f.data.about,
+        )
+        .map_err(|e| invalid("data.about", e))?;
         f.train
             .validate()
             .map_err(|e| invalid("train", e.to_string()))?;
@@ -204,6 +214,7 @@ pub fn prepare(voyages: &[VoyageData], data: &DataConfig) -> Result<Split, Workf
         outputs: data.outputs,
         probes: data.probes.layout(data.tp, Depth::Deep)?,
         conditions: data.conditions.clone(),
+        about: data.about.clone(),
         frame: data.frame,
     };
     let fit_phys = build(&fit_set, &spec, &estimated)?;
@@ -303,6 +314,7 @@ pub fn train_on(
             .collect(),
         probes: p.spec.probes.clone(),
         conditions: p.spec.conditions.clone(),
+        about: p.spec.about.clone(),
         frame_mode: file.data.frame,
         estimated_frame: p.estimated.clone(),
         scaler_x: p.scaler_x.clone(),
@@ -451,7 +463,7 @@ pub fn predict_voyages(
                 ensemble.seed,
                 Mode::MonteCarlo,
             )?;
-            let (mean, mut sd) = to_physical(&p, &model.meta.scaler_y)?;
+            let (mean, mut sd) = to_physical(&p, &model.meta.scaler_y, &phys.offsets_run(m))?;
             // The nowcast's σ calibration (lead 0), as the daemon publishes it.
             if let Some(c) = &model.meta.calibration {
                 let o = model.meta.spec.outputs;

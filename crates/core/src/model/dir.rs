@@ -44,6 +44,10 @@ pub struct ModelMeta {
     /// absent: the probes alone (the paper's, and every model from before conditions).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub conditions: Vec<crate::features::Condition>,
+    /// Outputs predicted about a condition input (`{"u": "speed"}`: surge's label is `u − U`;
+    /// [`crate::features::About`]); absent: every output absolute.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub about: crate::features::About,
     pub frame_mode: FrameMode,
     pub estimated_frame: Track,
     /// Standardisation of the inputs, one entry per probe, then one per condition.
@@ -180,6 +184,14 @@ impl ModelMeta {
         self.probes.len() + self.conditions.len()
     }
 
+    /// [`ModelMeta::about`] resolved: what each output's label is relative to, from a row of
+    /// condition values ([`crate::features::LabelOffsets::of`]). Checked by
+    /// [`ModelMeta::validate`]; an unchecked one that does not resolve is empty.
+    pub fn label_offsets(&self) -> crate::features::LabelOffsets {
+        crate::features::LabelOffsets::new(self.outputs, &self.conditions, &self.about)
+            .unwrap_or_default()
+    }
+
     /// The standardisation of the probe columns alone (what the envelope's probe statistics
     /// use).
     pub fn probe_scaler(&self) -> Scaler {
@@ -229,6 +241,8 @@ impl ModelMeta {
         }
         self.probes
             .validate()
+            .map_err(|e| format!("{META_FILE}: {e}"))?;
+        crate::features::LabelOffsets::new(self.outputs, &self.conditions, &self.about)
             .map_err(|e| format!("{META_FILE}: {e}"))?;
         check_scaler(&self.scaler_x, s.input, "scaler_x", "probe and condition")?;
         check_scaler(&self.scaler_y, s.outputs, "scaler_y", "output")?;
@@ -373,6 +387,7 @@ mod tests {
                 .to_vec(),
             probes: ProbeLayout::centreline(vec![-10.0, 0.0, 10.0]),
             conditions: Vec::new(),
+            about: Default::default(),
             frame_mode: FrameMode::Estimated,
             estimated_frame: Track {
                 dt: 0.5,

@@ -681,8 +681,15 @@ pub fn summarise(y: &[f32], members: usize, mean: &mut [f32], std: &mut [f32]) {
     }
 }
 
-/// Maps a prediction to physical units with the label scaler: `mean·σ + μ`, `std·σ`.
-pub fn to_physical(p: &Prediction, scaler: &Scaler) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
+/// Maps a prediction to physical units with the label scaler and what each output is
+/// predicted about (`offsets`, [`crate::features::LabelOffsets::of`]): `mean·σ + μ + offset`,
+/// `std·σ`. `offsets`: one row of `outputs` held over every step, or one row per step; empty
+/// when every output is absolute.
+pub fn to_physical(
+    p: &Prediction,
+    scaler: &Scaler,
+    offsets: &[f64],
+) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
     let o = p.outputs;
     if scaler.mean.len() != o || scaler.std.len() != o {
         return Err(ModelError::Input(format!(
@@ -691,11 +698,25 @@ pub fn to_physical(p: &Prediction, scaler: &Scaler) -> Result<(Vec<f64>, Vec<f64
             scaler.std.len()
         )));
     }
+    if !(offsets.is_empty() || offsets.len() == o || offsets.len() == p.mean.len()) {
+        return Err(ModelError::Input(format!(
+            "to_physical: {} offsets for {} steps of {o} outputs",
+            offsets.len(),
+            p.steps
+        )));
+    }
+    let offset = |i: usize| {
+        if offsets.is_empty() {
+            0.0
+        } else {
+            offsets[i % offsets.len()]
+        }
+    };
     let mean = p
         .mean
         .iter()
         .enumerate()
-        .map(|(i, &v)| v as f64 * scaler.std[i % o] + scaler.mean[i % o])
+        .map(|(i, &v)| v as f64 * scaler.std[i % o] + scaler.mean[i % o] + offset(i))
         .collect();
     let std = p
         .std

@@ -231,6 +231,12 @@ impl Daemon {
                         self.fail(e.into());
                         return false;
                     }
+                    if let Some(sb) = &mut self.standby
+                        && let Err(e) = sb.state.restart(&sb.model, &self.settings)
+                    {
+                        self.fail(e.into());
+                        return false;
+                    }
                     self.keyframes.forget();
                     self.ships.clear();
                     self.pending_fields.clear();

@@ -72,6 +72,7 @@ impl Daemon {
                 self.on_tick_problem(t, TickProblem::Failed(e.to_string()));
             }
         }
+        self.follow_manoeuvre(t, ship.as_ref());
         self.status.ticks_caught_up += 1;
         self.throttle.warn("caught_up", || {
             format!(
@@ -168,6 +169,7 @@ impl Daemon {
         if let Some(json) = answered {
             self.out(Item::Operability(json));
         }
+        self.follow_manoeuvre(t, ship.as_ref());
         self.keyframes.after_tick(
             t,
             &self.state,
@@ -180,6 +182,57 @@ impl Daemon {
         if self.limits.ticks.is_some_and(|n| self.status.ticks >= n) {
             self.done = true;
         }
+    }
+
+    /// With a standby model (`[model] turning_dir`): catches its state up on this tick's
+    /// inputs (its own outputs are not verified: it published nothing), then swaps it in if
+    /// the manoeuvre rule says the ship has changed manoeuvre; the next tick forecasts with it.
+    fn follow_manoeuvre(&mut self, t: f64, ship: Option<&ShipSample>) {
+        let Some(mut sb) = self.standby.take() else {
+            return;
+        };
+        if let (Some(field), Some(ship)) = (&self.field, ship) {
+            let unverified = ShipSample { y: None, ..*ship };
+            let inputs = TickInputs {
+                t,
+                ship: &unverified,
+                field,
+                degraded: false,
+            };
+            if let Err(e) = tick::catch_up(&mut sb.state, &inputs, &sb.model, &self.settings) {
+                self.throttle.warn("standby_failed", || {
+                    format!("the standby model's tick t = {t} s failed: {e}; it restarts")
+                });
+                if let Err(e) = sb.state.restart(&sb.model, &self.settings) {
+                    self.fail(e.into());
+                }
+            }
+        }
+        if let Some(last) = self.state.track.back() {
+            let live = tick::live_frame(&self.model, &self.state.track, last, t);
+            let full = tick::window_full(&self.state, &self.model);
+            let was = self.model.meta.outputs == shipcast_core::features::Outputs::Turning;
+            let turning = sb.rule.turning(was, &live, full);
+            if turning != was {
+                std::mem::swap(&mut self.model, &mut sb.model);
+                std::mem::swap(&mut self.state, &mut sb.state);
+                // One sequence of forecasts whichever model issues them.
+                self.state.issued = sb.state.issued;
+                // The ship states held carry the realised outputs in the other model's order.
+                for s in &mut self.ships {
+                    s.y = None;
+                }
+                tracing::info!(
+                    t,
+                    curvature = sb.rule.curvature(&live.motion),
+                    model = %self.model.id_hex(),
+                    "the ship is {}: forecasting with the {} model from the next tick",
+                    if turning { "turning" } else { "keeping its course" },
+                    self.model.meta.outputs.as_str()
+                );
+            }
+        }
+        self.standby = Some(sb);
     }
 
     /// The operability answers to the forecast just published (`head`), from its members:

@@ -37,6 +37,9 @@ pub struct LiveStart<'a> {
     pub t: f64,
     /// The model's condition inputs, standardised (the nowcast's, held over the horizon).
     pub conditions: &'a [f32],
+    /// What each output is predicted about, from the nowcast's conditions
+    /// ([`shipcast_core::features::LabelOffsets::of`]; `[outputs]`).
+    pub offsets: &'a [f64],
 }
 
 /// Which outputs drive the track: indices of u, v and yaw (or r) in the model's outputs.
@@ -70,13 +73,18 @@ pub fn rollout(
     };
     let sy = &model.meta.scaler_y;
     let sx = &model.meta.scaler_x;
-    if o <= YAW || sy.mean.len() != o || sy.std.len() != o || nowcast_y.len() != n * o {
+    if o <= YAW
+        || sy.mean.len() != o
+        || sy.std.len() != o
+        || live.offsets.len() != o
+        || nowcast_y.len() != n * o
+    {
         return Err(ModelError::Input(format!(
             "closed loop: {o} outputs, {} nowcast values for {n} members",
             nowcast_y.len()
         )));
     }
-    let phys = |y: &[f32], d: usize| y[d] as f64 * sy.std[d] + sy.mean[d];
+    let phys = |y: &[f32], d: usize| y[d] as f64 * sy.std[d] + sy.mean[d] + live.offsets[d];
     // The motion `[u, v, yaw or r]` that moves track `i` of a part from the outputs `y` of a
     // step (the part's members' outputs, or every member's for the mean track).
     let motion = |y: &[f32], i: usize| -> [f64; 3] {
@@ -251,12 +259,28 @@ mod tests {
         let x0 = model_inputs(model, &field.field, &[pose], &[t], &speed).expect("x");
         let y = ensemble::step(&mut state.ensemble, &model.prepared, &x0).expect("step");
         let (k, n) = (model.meta.probes.len(), model.meta.inputs());
+        let offsets = model.offsets.of(&speed);
         let live = LiveStart {
             pose,
             yaw_rate: 0.0,
             t,
             conditions: &x0[k..n],
+            offsets: &offsets,
         };
+        if !model.offsets.is_empty() {
+            // Surge about the speed: the nowcast's same outputs carry the first step 10 m/s ×
+            // 0.5 s further along the same heading than they would absolutely.
+            let absolute = LiveStart {
+                offsets: &[0.0; 6],
+                ..live
+            };
+            let f = HorizonFrame::ClosedLoopMean;
+            let a = rollout(&state.ensemble, model, &field.field, live, 30, &y, f).expect("a");
+            let b = rollout(&state.ensemble, model, &field.field, absolute, 30, &y, f).expect("b");
+            let (p, q) = (a.tracks[0][1], b.tracks[0][1]);
+            let gap = (p.x - q.x).hypot(p.y - q.y);
+            assert!((gap - 5.0).abs() < 1e-9 && p.yaw == q.yaw, "{gap}");
+        }
         for frame in [HorizonFrame::ClosedLoopMean, HorizonFrame::ClosedLoop] {
             let own = rollout(&state.ensemble, model, &field.field, live, 30, &y, frame)
                 .expect("closed loop");

@@ -14,20 +14,22 @@ use shipcast_core::waves::Depth;
 pub fn synthetic_model(probes: usize) -> Result<Model, ModelError> {
     let layout = ProbeLayout::paper(probes, 15.0, Depth::Deep)
         .map_err(|e| ModelError::Input(e.to_string()))?;
-    synthetic_with(layout, Vec::new())
+    synthetic_with(layout, Vec::new(), Default::default())
 }
 
 /// [`synthetic_model`] with the envelope model's inputs: a grid of `lines` lines of `per_line`
-/// probes over ±160 m × ±30 m, and the speed.
+/// probes over ±160 m × ±30 m, and the speed, surge predicted about it.
 pub fn synthetic_envelope_model(per_line: usize, lines: usize) -> Result<Model, ModelError> {
     let layout = ProbeLayout::grid(per_line, -160.0, 160.0, lines, 30.0)
         .map_err(|e| ModelError::Input(e.to_string()))?;
-    synthetic_with(layout, vec![shipcast_core::features::Condition::Speed])
+    let speed = shipcast_core::features::Condition::Speed;
+    synthetic_with(layout, vec![speed], [("u".to_string(), speed)].into())
 }
 
 fn synthetic_with(
     layout: ProbeLayout,
     conditions: Vec<shipcast_core::features::Condition>,
+    about: shipcast_core::features::About,
 ) -> Result<Model, ModelError> {
     let inputs = layout.len() + conditions.len();
     let spec = Spec::paper(inputs);
@@ -49,6 +51,7 @@ fn synthetic_with(
         dof_names: outputs.names().iter().map(|s| s.to_string()).collect(),
         dof_units: outputs.units().iter().map(|s| s.to_string()).collect(),
         probes: layout,
+        about,
         conditions,
         frame_mode: FrameMode::Anchored,
         estimated_frame,

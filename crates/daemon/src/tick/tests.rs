@@ -347,12 +347,20 @@ fn the_live_speed_input_is_the_trainings() {
             yaw: 0.01,
         })
         .collect();
-    let want = features::trailing_conditions(&model.meta.conditions, &times, &poses);
+    // The ship's log reads 5.9 m/s: what stands in at the first tick, before a mean motion.
+    let log = [5.9, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let want =
+        features::trailing_conditions(&model.meta.conditions, &times, &poses, &[log[0]; 160]);
+    assert_eq!(want[0], 5.9);
     let mut out = Forecast::default();
     for (i, (&t, &pose)) in times.iter().zip(&poses).enumerate() {
-        let ship = ShipSample { t, pose, y: None };
+        let ship = ShipSample {
+            t,
+            pose,
+            y: Some(log),
+        };
         step(&mut state, &clean(t, &ship, &field), &model, &s, &mut out).expect("tick");
-        let live = live_conditions(&model, &live_frame(&model, &state.track, &ship, t));
+        let live = live_conditions(&model, &live_frame(&model, &state.track, &ship, t), &ship);
         assert!(
             (live[0] - want[i]).abs() < 1e-9,
             "tick {i}: {live:?} vs {}",
@@ -366,4 +374,42 @@ fn the_live_speed_input_is_the_trainings() {
     let x_slow = model_inputs(&model, &field.field, &[pose], &[t], &[6.0]).expect("x");
     assert_eq!(x_fast[..15], x_slow[..15]);
     assert_ne!(x_fast[15], x_slow[15]);
+}
+
+/// The manoeuvre rule: the curvature in ship lengths is the same turn at any speed; turning
+/// above `enter`, back below `leave` only; nothing changes before the window is full or
+/// without a measured mean motion.
+#[test]
+fn the_manoeuvre_rule_has_hysteresis_and_waits_for_a_full_window() {
+    let rule = Manoeuvre {
+        enter: 0.25,
+        leave: 0.15,
+        length_m: 142.0,
+    };
+    let frame = |u: f64, r: f64, measured: bool| LiveFrame {
+        pose: Pose::default(),
+        motion: Motion { u, v: 0.0, r },
+        mean_yaw: 0.0,
+        phase: 0.0,
+        measured,
+    };
+    // A 500 m turning radius: L/R = 0.284 at 10 m/s and at 3 m/s.
+    for u in [10.0, 3.0] {
+        let turn = frame(u, u / 500.0, true);
+        assert!((rule.curvature(&turn.motion) - 0.284).abs() < 1e-12);
+        assert!(rule.turning(false, &turn, true));
+        assert!(!rule.turning(false, &turn, false), "window not full");
+    }
+    assert!(
+        !rule.turning(false, &frame(10.0, 0.02, false), true),
+        "unmeasured"
+    );
+    let between = frame(10.0, 0.2 * 10.0 / 142.0, true);
+    assert!(rule.turning(true, &between, true) && !rule.turning(false, &between, true));
+    assert!(!rule.turning(true, &frame(10.0, 0.1 * 10.0 / 142.0, true), true));
+    assert_eq!(
+        rule.curvature(&frame(0.0, 0.0, true).motion),
+        0.0,
+        "stopped, not turning"
+    );
 }

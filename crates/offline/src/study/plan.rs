@@ -346,6 +346,7 @@ impl StudyConfig {
                     ..ProbeConfig::new(key.probes)
                 },
                 conditions: Vec::new(),
+                about: Default::default(),
                 validation_fraction: self.inputs.validation_fraction,
                 split_seed: self.inputs.split_seed,
             },

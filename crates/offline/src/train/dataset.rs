@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use shipcast_core::features::{self, ScalerError};
+use shipcast_core::features::{self, LabelOffsets, ScalerError};
 pub use shipcast_core::features::{CONSTANT_COLUMN_RELATIVE_STD, OUTPUT_COUNT, Outputs, Scaler};
 use shipcast_core::frame::{FrameError, FrameMode, Pose, Track};
 use shipcast_core::probes::{self, ProbeError, ProbeLayout};
@@ -57,6 +57,10 @@ pub struct Dataset {
     /// Names of the voyages, one per run.
     pub names: Vec<String>,
     pub standardised: bool,
+    /// The outputs whose labels are relative to a condition input (`DatasetSpec::about`):
+    /// `y` holds the physical labels; the scaler is fitted to, and the standardised `y` is,
+    /// the label minus its offset from the same row of `x`.
+    pub offsets: LabelOffsets,
 }
 
 impl From<ScalerError> for DatasetError {
@@ -367,6 +371,8 @@ pub struct DatasetSpec {
     pub probes: ProbeLayout,
     /// Inputs after the probes (each step's from the voyage's trailing track).
     pub conditions: Vec<shipcast_core::features::Condition>,
+    /// Outputs predicted about a condition ([`shipcast_core::features::About`]).
+    pub about: shipcast_core::features::About,
     pub frame: FrameMode,
 }
 
@@ -377,6 +383,7 @@ impl DatasetSpec {
             outputs: meta.outputs,
             probes: meta.probes.clone(),
             conditions: meta.conditions.clone(),
+            about: meta.about.clone(),
             frame: meta.frame_mode,
         }
     }
@@ -427,6 +434,8 @@ pub fn build(
             source,
         })?;
     }
+    let offsets = LabelOffsets::new(spec.outputs, &spec.conditions, &spec.about)
+        .map_err(|reason| DatasetError::Shape { reason })?;
     let c = spec.conditions.len();
     let k = spec.probes.len() + c;
     let parts: Vec<(Vec<f32>, Vec<f32>)> = voyages
@@ -434,7 +443,9 @@ pub fn build(
         .map(|v| -> Result<_, DatasetError> {
             let poses = frame_poses(v, spec.frame, estimated);
             let x = probes::elevations(&v.field, &spec.probes, &poses, &v.times)?;
-            let q = features::trailing_conditions(&spec.conditions, &v.times, &v.track.poses);
+            let surge: Vec<f64> = v.states.iter().map(|s| s.u).collect();
+            let q =
+                features::trailing_conditions(&spec.conditions, &v.times, &v.track.poses, &surge);
             let x = features::with_conditions(&x, spec.probes.len(), &q, c);
             let y = v
                 .states
@@ -460,6 +471,7 @@ pub fn build(
         y,
         names: voyages.iter().map(|v| v.name.clone()).collect(),
         standardised: false,
+        offsets,
     })
 }
 
@@ -475,7 +487,25 @@ impl Dataset {
     /// [`Dataset::scaler_x`].
     pub fn scaler_y(&self) -> Result<Scaler, DatasetError> {
         self.check_physical("scaler_y")?;
-        Ok(Scaler::fit(&self.y, self.outputs)?)
+        Ok(Scaler::fit(&self.relative_y(), self.outputs)?)
+    }
+
+    /// The labels less their offsets ([`Dataset::offsets`]), row by row: what the network
+    /// is trained to predict, before scaling. The labels themselves when none is relative.
+    fn relative_y(&self) -> std::borrow::Cow<'_, [f32]> {
+        if self.offsets.is_empty() || self.outputs != OUTPUT_COUNT {
+            return std::borrow::Cow::Borrowed(&self.y);
+        }
+        let mut y = self.y.clone();
+        for (row, x) in y
+            .chunks_exact_mut(self.outputs)
+            .zip(self.x.chunks_exact(self.features))
+        {
+            for (v, o) in row.iter_mut().zip(self.offsets.of_f32(x)) {
+                *v = (f64::from(*v) - o) as f32;
+            }
+        }
+        std::borrow::Cow::Owned(y)
     }
 
     fn check_physical(&self, what: &str) -> Result<(), DatasetError> {
@@ -549,9 +579,10 @@ impl Dataset {
         }
         Ok(Dataset {
             x: sx.apply_f32(&self.x),
-            y: sy.apply_f32(&self.y),
+            y: sy.apply_f32(&self.relative_y()),
             names: self.names.clone(),
             standardised: true,
+            offsets: self.offsets.clone(),
             ..*self
         })
     }
@@ -575,6 +606,7 @@ impl Dataset {
             x,
             y,
             names: indices.iter().map(|&i| self.names[i].clone()).collect(),
+            offsets: self.offsets.clone(),
             ..*self
         })
     }
@@ -583,6 +615,19 @@ impl Dataset {
     pub fn x_run(&self, m: usize) -> &[f32] {
         let n = self.steps * self.features;
         &self.x[m * n..(m + 1) * n]
+    }
+
+    /// What run `m`'s labels are relative to, `steps × outputs` row-major
+    /// ([`Dataset::offsets`], from its physical inputs); empty when no output is. Panics if
+    /// `m ≥ runs`.
+    pub fn offsets_run(&self, m: usize) -> Vec<f64> {
+        if self.offsets.is_empty() {
+            return Vec::new();
+        }
+        self.x_run(m)
+            .chunks_exact(self.features)
+            .flat_map(|x| self.offsets.of_f32(x))
+            .collect()
     }
 
     /// The labels of run `m`: `steps × outputs`, row-major. Panics if `m ≥ runs`.
@@ -615,6 +660,7 @@ mod tests {
             y,
             names: vec!["a".into(), "b".into()],
             standardised: false,
+            offsets: Default::default(),
         }
     }
 
@@ -651,6 +697,42 @@ mod tests {
         assert!(z.scaler_x().is_err(), "fitting on standardised data");
         assert!(z.standardised(&sx, &sy).is_err());
         assert!(d.standardised(&sy, &sx).is_err(), "swapped scalers");
+    }
+
+    /// Surge about the speed (the last input column): the label scaler is fitted to `u − U`,
+    /// the standardised surge is `(u − U − μ) / σ`, the other outputs are as before, and the
+    /// offsets of a run are each row's speed.
+    #[test]
+    fn a_relative_output_is_scaled_about_its_condition() {
+        use shipcast_core::features::{Condition, Outputs};
+        let mut d = toy();
+        // The speed is the last column, and varies.
+        for row in d.x.chunks_exact_mut(2) {
+            row.swap(0, 1);
+        }
+        let absolute = d.scaler_y().unwrap();
+        let about = [("u".to_string(), Condition::Speed)].into();
+        d.offsets = LabelOffsets::new(Outputs::CourseKeeping, &[Condition::Speed], &about).unwrap();
+        let (sx, sy) = (d.scaler_x().unwrap(), d.scaler_y().unwrap());
+        let rel: Vec<f32> =
+            d.y.chunks_exact(6)
+                .zip(d.x.chunks_exact(2))
+                .map(|(y, x)| y[0] - x[1])
+                .collect();
+        let (m, s) = column_stats(&rel, 1, 0);
+        assert!((sy.mean[0] - m).abs() < 1e-9 && (sy.std[0] - s).abs() < 1e-9);
+        assert_ne!(sy.mean[0], absolute.mean[0]);
+        assert_eq!(sy.mean[1..], absolute.mean[1..]);
+        let z = d.standardised(&sx, &sy).unwrap();
+        for (i, r) in z.y.chunks_exact(6).enumerate() {
+            let want = (f64::from(rel[i]) - sy.mean[0]) / sy.std[0];
+            assert!((f64::from(r[0]) - want).abs() < 1e-5, "{} vs {want}", r[0]);
+        }
+        let off = d.offsets_run(1);
+        assert_eq!(off.len(), 4 * 6);
+        assert_eq!(off[6], f64::from(d.x_run(1)[3]));
+        assert!(off.chunks_exact(6).all(|r| r[1..] == [0.0; 5]));
+        assert!(toy().offsets_run(0).is_empty());
     }
 
     #[test]

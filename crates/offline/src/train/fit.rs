@@ -389,6 +389,7 @@ mod tests {
             y,
             names: (0..runs).map(|m| format!("run{m}")).collect(),
             standardised: true,
+            offsets: Default::default(),
         }
     }
 
