@@ -118,9 +118,15 @@ fn a_tiny_envelope_model_trains_and_is_scored_cell_by_cell() {
     assert!(meta.scaler_x.mean[..15].iter().all(|m| m.abs() < 1.0));
     // Surge about the speed: its label u − U has a mean near 0 and a spread of the wave-induced
     // surge, well under a metre a second (the speed itself spreads over metres a second).
-    assert_eq!(meta.about.get("u"), Some(&shipcast::features::Condition::Speed));
+    assert_eq!(
+        meta.about.get("u"),
+        Some(&shipcast::features::Condition::Speed)
+    );
     let (u_mean, u_std) = (meta.scaler_y.mean[0], meta.scaler_y.std[0]);
-    assert!(u_mean.abs() < 0.5 && u_std < 1.0, "u − U: {u_mean} ± {u_std}");
+    assert!(
+        u_mean.abs() < 0.5 && u_std < 1.0,
+        "u − U: {u_mean} ± {u_std}"
+    );
     let json = std::fs::read_to_string(model.join("model.json")).unwrap();
     assert!(json.contains("\"conditions\"") && json.contains("\"lateral\""));
 
