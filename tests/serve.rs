@@ -370,34 +370,36 @@ fn serve_switches_to_the_turning_model_while_the_ship_turns() {
                 .id_hex()
         })
         .collect();
+    // A lockstep daemon with both bundled models, N 2, H 4, stopping after `ticks` ticks.
+    let serve_pair = |p: &str, ticks: usize, rec: &Path, log: &Path| {
+        let t = ticks.to_string();
+        let args = [
+            "serve",
+            "--model",
+            MODEL,
+            "--turning-model",
+            &turning,
+            "--prefix",
+            p,
+            "--clock",
+            "lockstep",
+            "--members",
+            "2",
+            "--horizon",
+            "4",
+            "--ticks",
+            &t,
+            "--record-dir",
+            rec.to_str().unwrap(),
+        ];
+        spawn(&args, log)
+    };
     for (name, ticks) in [("turning-circle-0000", 160), ("course-keeping-0000", 160)] {
         let voyage = Path::new(root).join(format!("replay/{name}.mcap"));
         let p = prefix(&format!("switch-{name}"));
         let rec = dir.path().join(format!("rec-{name}"));
         let serve_log = dir.path().join(format!("serve-{name}.log"));
-        let t = ticks.to_string();
-        let mut serve = spawn(
-            &[
-                "serve",
-                "--model",
-                MODEL,
-                "--turning-model",
-                &turning,
-                "--prefix",
-                &p,
-                "--clock",
-                "lockstep",
-                "--members",
-                "2",
-                "--horizon",
-                "4",
-                "--ticks",
-                &t,
-                "--record-dir",
-                rec.to_str().unwrap(),
-            ],
-            &serve_log,
-        );
+        let mut serve = serve_pair(&p, ticks, &rec, &serve_log);
         wait_listening(&serve_log);
         let replay_log = dir.path().join(format!("replay-{name}.log"));
         let mut replay = spawn_replay(&voyage, &p, "max", None, &replay_log);
@@ -426,28 +428,7 @@ fn serve_switches_to_the_turning_model_while_the_ship_turns() {
             // turning model's, and the daemon resumes with it, warm, from the first tick.
             let again_log = dir.path().join("serve-again.log");
             let p2 = prefix("switch-again");
-            let mut again = spawn(
-                &[
-                    "serve",
-                    "--model",
-                    MODEL,
-                    "--turning-model",
-                    &turning,
-                    "--prefix",
-                    &p2,
-                    "--clock",
-                    "lockstep",
-                    "--members",
-                    "2",
-                    "--horizon",
-                    "4",
-                    "--ticks",
-                    "10",
-                    "--record-dir",
-                    rec.to_str().unwrap(),
-                ],
-                &again_log,
-            );
+            let mut again = serve_pair(&p2, 10, &rec, &again_log);
             wait_listening(&again_log);
             let from = forecasts.last().unwrap().t + 0.5;
             let mut replay = spawn_replay(&voyage, &p2, "max", Some(from), &replay_log);
