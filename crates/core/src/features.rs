@@ -179,22 +179,15 @@ impl LabelOffsets {
     }
 
     /// What each output's label is relative to (`[OUTPUT_COUNT]`, 0 for an absolute one),
-    /// from a row whose last values are the model's conditions (a raw input row, or the
-    /// condition values alone).
-    pub fn of(&self, row: &[f64]) -> [f64; OUTPUT_COUNT] {
+    /// from a row (f64, or a network's f32 input row) whose last values are the model's
+    /// conditions (a raw input row, or the condition values alone).
+    pub fn of<T: Copy + Into<f64>>(&self, row: &[T]) -> [f64; OUTPUT_COUNT] {
         let mut off = [0.0; OUTPUT_COUNT];
         let first = row.len().saturating_sub(self.conditions);
         for &(d, j) in &self.pairs {
-            off[d] = row.get(first + j).copied().unwrap_or(0.0);
+            off[d] = row.get(first + j).map_or(0.0, |&v| v.into());
         }
         off
-    }
-
-    /// [`LabelOffsets::of`] from an f32 raw input row.
-    pub fn of_f32(&self, row: &[f32]) -> [f64; OUTPUT_COUNT] {
-        let first = row.len().saturating_sub(self.conditions);
-        let tail: Vec<f64> = row[first..].iter().map(|&v| f64::from(v)).collect();
-        self.of(&tail)
     }
 }
 
@@ -411,7 +404,7 @@ mod tests {
         let off = LabelOffsets::new(Outputs::CourseKeeping, &[Condition::Speed], &about).unwrap();
         assert!(!off.is_empty());
         assert_eq!(off.of(&[0.1, 0.2, 7.5]), [7.5, 0.0, 0.0, 0.0, 0.0, 0.0]);
-        assert_eq!(off.of(&[7.5]), off.of_f32(&[0.3, 7.5]));
+        assert_eq!(off.of(&[7.5]), off.of(&[0.3f32, 7.5]));
         let none = LabelOffsets::new(Outputs::Turning, &[], &About::new()).unwrap();
         assert!(none.is_empty() && none.of(&[1.0, 2.0]) == [0.0; OUTPUT_COUNT]);
         let bad: About = [("surge".to_string(), Condition::Speed)].into();

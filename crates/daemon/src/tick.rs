@@ -598,13 +598,16 @@ impl Manoeuvre {
         let c = self.curvature(&live.motion);
         if was { c > self.leave } else { c > self.enter }
     }
-}
 
-/// Whether `state`'s track spans a full [`MOTION_WINDOW_S`] (within one tick) up to `t`.
-pub fn window_full(state: &TickState, model: &Model) -> bool {
-    match (state.track.front(), state.track.back()) {
-        (Some(a), Some(b)) => b.t - a.t >= MOTION_WINDOW_S - model.dt() - 1e-9,
-        _ => false,
+    /// The judgement after a tick at `t` by `model` (the one forecasting: turning if its
+    /// outputs are): whether the ship is turning now, and the curvature it was judged by, from
+    /// the live frame over `state`'s track. `None` before the first ship state.
+    pub fn judge(&self, state: &TickState, model: &Model, t: f64) -> Option<(bool, f64)> {
+        let (first, last) = (state.track.front()?, state.track.back()?);
+        let live = live_frame(model, &state.track, last, t);
+        let full = last.t - first.t >= MOTION_WINDOW_S - model.dt() - 1e-9;
+        let was = model.meta.outputs == Outputs::Turning;
+        Some((self.turning(was, &live, full), self.curvature(&live.motion)))
     }
 }
 

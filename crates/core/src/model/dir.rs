@@ -188,8 +188,11 @@ impl ModelMeta {
     /// condition values ([`crate::features::LabelOffsets::of`]). Checked by
     /// [`ModelMeta::validate`]; an unchecked one that does not resolve is empty.
     pub fn label_offsets(&self) -> crate::features::LabelOffsets {
+        self.resolve_about().unwrap_or_default()
+    }
+
+    fn resolve_about(&self) -> Result<crate::features::LabelOffsets, String> {
         crate::features::LabelOffsets::new(self.outputs, &self.conditions, &self.about)
-            .unwrap_or_default()
     }
 
     /// The standardisation of the probe columns alone (what the envelope's probe statistics
@@ -242,7 +245,7 @@ impl ModelMeta {
         self.probes
             .validate()
             .map_err(|e| format!("{META_FILE}: {e}"))?;
-        crate::features::LabelOffsets::new(self.outputs, &self.conditions, &self.about)
+        self.resolve_about()
             .map_err(|e| format!("{META_FILE}: {e}"))?;
         check_scaler(&self.scaler_x, s.input, "scaler_x", "probe and condition")?;
         check_scaler(&self.scaler_y, s.outputs, "scaler_y", "output")?;

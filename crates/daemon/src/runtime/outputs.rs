@@ -208,29 +208,26 @@ impl Daemon {
                 }
             }
         }
-        if let Some(last) = self.state.track.back() {
-            let live = tick::live_frame(&self.model, &self.state.track, last, t);
-            let full = tick::window_full(&self.state, &self.model);
-            let was = self.model.meta.outputs == shipcast_core::features::Outputs::Turning;
-            let turning = sb.rule.turning(was, &live, full);
-            if turning != was {
-                std::mem::swap(&mut self.model, &mut sb.model);
-                std::mem::swap(&mut self.state, &mut sb.state);
-                // One sequence of forecasts whichever model issues them.
-                self.state.issued = sb.state.issued;
-                // The ship states held carry the realised outputs in the other model's order.
-                for s in &mut self.ships {
-                    s.y = None;
-                }
-                tracing::info!(
-                    t,
-                    curvature = sb.rule.curvature(&live.motion),
-                    model = %self.model.id_hex(),
-                    "the ship is {}: forecasting with the {} model from the next tick",
-                    if turning { "turning" } else { "keeping its course" },
-                    self.model.meta.outputs.as_str()
-                );
+        let was = self.model.meta.outputs == shipcast_core::features::Outputs::Turning;
+        if let Some((turning, curvature)) = sb.rule.judge(&self.state, &self.model, t)
+            && turning != was
+        {
+            std::mem::swap(&mut self.model, &mut sb.model);
+            std::mem::swap(&mut self.state, &mut sb.state);
+            // One sequence of forecasts whichever model issues them.
+            self.state.issued = sb.state.issued;
+            // The ship states held carry the realised outputs in the other model's order.
+            for s in &mut self.ships {
+                s.y = None;
             }
+            tracing::info!(
+                t,
+                curvature,
+                model = %self.model.id_hex(),
+                "the ship is {}: forecasting with the {} model from the next tick",
+                if turning { "turning" } else { "keeping its course" },
+                self.model.meta.outputs.as_str()
+            );
         }
         self.standby = Some(sb);
     }

@@ -501,7 +501,7 @@ impl Dataset {
             .chunks_exact_mut(self.outputs)
             .zip(self.x.chunks_exact(self.features))
         {
-            for (v, o) in row.iter_mut().zip(self.offsets.of_f32(x)) {
+            for (v, o) in row.iter_mut().zip(self.offsets.of(x)) {
                 *v = (f64::from(*v) - o) as f32;
             }
         }
@@ -626,7 +626,7 @@ impl Dataset {
         }
         self.x_run(m)
             .chunks_exact(self.features)
-            .flat_map(|x| self.offsets.of_f32(x))
+            .flat_map(|x| self.offsets.of(x))
             .collect()
     }
 
