@@ -71,16 +71,16 @@ fn tables() -> String {
         ticks: "uint64_t", d; forecasts: "uint64_t", d; late_ticks: "uint64_t", d;
         resyncs: "uint64_t", d; dead_nodes: "uint64_t", d; ship_state_age: "double", d;
         wave_field_age: "double", d; ship_state_accepted: "uint64_t", d;
-        wave_field_accepted: "uint64_t", d; ship_state_rejected: "uint64_t[9]", 72;
-        wave_field_rejected: "uint64_t[9]", 72; tick_compute: "double", d;
+        wave_field_accepted: "uint64_t", d; ship_state_rejected: "uint64_t[10]", 80;
+        wave_field_rejected: "uint64_t[10]", 80; tick_compute: "double", d;
         tick_compute_p99: "double", d; recorder: "uint32_t", 4; members: "uint32_t", 4;
         recorded: "uint64_t", d; record_dropped: "uint64_t", d; record_files: "uint64_t", d;
-        wave_record_accepted: "uint64_t", d; wave_record_rejected: "uint64_t[9]", 72;
+        wave_record_accepted: "uint64_t", d; wave_record_rejected: "uint64_t[10]", 80;
         reconstructions: "uint64_t", d; reconstruction_failures: "uint64_t", d;
         reconstruction_compute: "double", d; tick_failures: "uint64_t", d;
         forecasts_withheld: "uint64_t", d; ship_state_pose_invalid: "uint64_t", d;
         record_errors: "uint64_t", d; wave_scan_accepted: "uint64_t", d;
-        wave_scan_rejected: "uint64_t[9]", 72; operability_withheld: "uint64_t", d;
+        wave_scan_rejected: "uint64_t[10]", 80; operability_withheld: "uint64_t", d;
         ticks_caught_up: "uint64_t", d; outputs: "uint32_t", 4; verify_leads: "uint32_t", 4;
         verify_scored: "uint64_t", d; verify_window_s: "double", d;
         nowcast_skill: "double[6]", 48; envelope_known: "uint32_t", 4;
@@ -89,7 +89,8 @@ fn tables() -> String {
         verify_skill: "float[6][257]", 6 * 257 * 4; verify_rmse: "float[6][257]", 6 * 257 * 4;
         verify_within_1sigma: "float[6][257]", 6 * 257 * 4;
         verify_within_2sigma: "float[6][257]", 6 * 257 * 4;
-        sigma_scale: "float[6][257]", 6 * 257 * 4);
+        sigma_scale: "float[6][257]", 6 * 257 * 4; rollout_members: "uint32_t", 4;
+        rollout_horizon: "uint32_t", 4; ticks_shed: "uint64_t", d; demand: "double", d);
     let sample =
         fields!(WaveSample; t: "double", d; x: "double", d; y: "double", d; eta: "double", d);
     let record = fields!(WaveRecord;
@@ -156,7 +157,7 @@ fn tables() -> String {
             &fc,
         ),
         table(
-            "shipcast::Status.v5",
+            "shipcast::Status.v6",
             size_of::<Status>(),
             align_of::<Status>(),
             &st,

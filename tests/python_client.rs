@@ -40,7 +40,7 @@ fn the_python_payloads_have_the_rust_layout() {
     check_layout!(
         v,
         Status,
-        "shipcast::Status.v5",
+        "shipcast::Status.v6",
         [
             version,
             quality,
@@ -92,6 +92,10 @@ fn the_python_payloads_have_the_rust_layout() {
             verify_within_1sigma,
             verify_within_2sigma,
             sigma_scale,
+            rollout_members,
+            rollout_horizon,
+            ticks_shed,
+            demand,
         ]
     );
 }

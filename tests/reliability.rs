@@ -259,11 +259,13 @@ fn a_live_daemon_that_fell_behind_catches_up_instead_of_publishing_late() {
     let rec = dir.path().join("rec");
     let p = prefix("catchup");
     let serve_log = dir.path().join("serve.log");
-    let mut serve = spawn_env(
-        &serve_args(&p, "live", "", &rec),
-        &[("SHIPCAST_FAULT_STALL", "5:3.0")],
-        &serve_log,
-    );
+    // Shedding off: overtaken ticks are caught up without a forecast (with it on they are
+    // published at the least work: `an_overloaded_live_daemon_sheds_work…`).
+    let config = dir.path().join("serve.toml");
+    std::fs::write(&config, "[shed]\nenabled = false\n").unwrap();
+    let mut args = serve_args(&p, "live", "", &rec);
+    args.extend(["--config", config.to_str().unwrap()]);
+    let mut serve = spawn_env(&args, &[("SHIPCAST_FAULT_STALL", "5:3.0")], &serve_log);
     wait_listening(&serve_log);
     let ship = Ship::new(&p);
     ship.waves.send(&field(3, 0.0)).unwrap();
@@ -325,6 +327,115 @@ fn a_live_daemon_that_fell_behind_catches_up_instead_of_publishing_late() {
         log.contains("behind the data clock: tick t = 2.5 s overtaken"),
         "{log}"
     );
+}
+
+/// A live daemon fed faster than it can compute: SHIPCAST_OVERLOAD_MEMBERS members (64 in CI)
+/// and 120 steps (300-470 ms a tick here) with the ship states at SHIPCAST_OVERLOAD times
+/// real time (4 in CI: a tick due every 125 ms) for SHIPCAST_OVERLOAD_S s of wall time (15). It sheds work instead of falling
+/// behind: every tick of the data publishes a forecast (none caught up without one), every
+/// ship state sent is taken (none refused, none lost), no new time line, one recording file,
+/// the forecasts made with less work flagged `load_shed` and `/status` saying what was shed.
+#[test]
+fn an_overloaded_live_daemon_sheds_work_and_publishes_every_tick() {
+    let _serial = serial();
+    let factor = env_count("SHIPCAST_OVERLOAD", 4) as f64;
+    let members = env_count("SHIPCAST_OVERLOAD_MEMBERS", 64).to_string();
+    let wall_s = env_count("SHIPCAST_OVERLOAD_S", 15) as f64;
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let p = prefix("overload");
+    let log = dir.path().join("serve.log");
+    let args = [
+        "serve",
+        "--model",
+        MODEL,
+        "--prefix",
+        &p,
+        "--clock",
+        "live",
+        "--members",
+        "64",
+        "--horizon",
+        "120",
+        "--record-dir",
+        rec.to_str().unwrap(),
+    ];
+    let mut serve = spawn_env(&args, &[], &log);
+    wait_listening(&log);
+    let ship = Ship::new(&p);
+    ship.waves.send(&field(3, 0.0)).unwrap();
+    pace();
+    let n = (wall_s * factor * 2.0) as u64;
+    let t0 = Instant::now();
+    for i in 0..n {
+        let at = Duration::from_secs_f64(0.5 * i as f64 / factor);
+        if let Some(wait) = at.checked_sub(t0.elapsed()) {
+            std::thread::sleep(wait);
+        }
+        ship.ships.send(&state(i, i as f64 * 0.5)).unwrap();
+    }
+    let sent_for = t0.elapsed().as_secs_f64();
+    // Time for the last ticks to run before the stop.
+    std::thread::sleep(Duration::from_millis(1500));
+    stop_within(&mut serve, libc::SIGTERM, &log, Duration::from_secs(30));
+    let text = std::fs::read_to_string(&log).unwrap();
+    let files = recordings(&rec);
+    let (forecasts, statuses) = read_all(&files);
+    let v = Voyage::read(&files[0]).unwrap();
+    let last = statuses.last().unwrap();
+    let shed: Vec<&ForecastJson> = forecasts
+        .iter()
+        .filter(|f| f.quality.iter().any(|q| q == "load_shed"))
+        .collect();
+    let fewest = forecasts.iter().map(|f| f.members).min().unwrap_or(0);
+    println!(
+        "R15: N {members}, {n} states at {factor}x real time in {sent_for:.1} s: {} forecasts for {} ticks, {} caught up, {} with less work (fewest members {fewest}, shortest horizon {}), demand {:.2} at the stop, {} ship states recorded, {} rejected, {} resyncs, {} files",
+        last.forecasts,
+        last.ticks,
+        last.ticks_caught_up,
+        last.ticks_shed,
+        forecasts.iter().map(|f| f.horizon).min().unwrap_or(0),
+        last.demand,
+        v.ship_states.len(),
+        last.ship_state_rejected.values().sum::<u64>(),
+        last.resyncs,
+        files.len()
+    );
+    assert_eq!(files.len(), 1, "one recording file: {text}");
+    assert_eq!(last.resyncs, 0, "{text}");
+    assert_eq!(last.ship_state_rejected.values().sum::<u64>(), 0, "{text}");
+    assert_eq!(
+        v.ship_states.len() as u64,
+        n,
+        "every ship state sent is taken: {text}"
+    );
+    assert_eq!(last.ticks_caught_up, 0);
+    assert_eq!(last.forecasts, last.ticks);
+    let times: Vec<f64> = forecasts.iter().map(|f| f.t).collect();
+    assert!(
+        times.windows(2).all(|w| (w[1] - w[0] - 0.5).abs() < 1e-9),
+        "a forecast every tick: {times:?}"
+    );
+    assert!(
+        !shed.is_empty() && last.ticks_shed == shed.len() as u64,
+        "{text}"
+    );
+    let configured: u32 = members.parse().unwrap();
+    assert!(
+        shed.iter()
+            .all(|f| f.members < configured || f.horizon < 120)
+    );
+    assert!(fewest < configured);
+    assert!(
+        text.contains("shedding work to keep the deadline"),
+        "{text}"
+    );
+    for line in text
+        .lines()
+        .filter(|l| l.contains("shedding work") || l.contains("work restored"))
+    {
+        println!("{line}");
+    }
 }
 
 /// A model whose output scale is absurd (a corrupt or mistrained scaler): every forecast it
@@ -431,6 +542,152 @@ fn a_ship_state_without_a_valid_pose_is_not_used_as_the_pose() {
         age[7], 2.0,
         "the pose used at t = 3.5 s is the one of t = 1.5 s"
     );
+}
+
+/// Jumps injected into the ship state stream (SHIPCAST_JUMPS of each kind, 8 in CI; the
+/// campaign's R14 1000): a position 5,000 km off, the yaw 500 rad off, a state stamped 9 s
+/// ahead, one after each genuine state. None is taken: every forecast equals the clean run's
+/// bit for bit, the one after each injection is flagged `degraded` (and no other), each is
+/// counted by reason, the first of each kind is in the log, the recording's data times
+/// strictly increase in one file. Then a GNSS reset that persists: followed as a new time
+/// line, nothing published from it marked good.
+#[test]
+fn implausible_jumps_are_never_taken_and_a_persisting_one_starts_a_new_time_line() {
+    let _serial = serial();
+    let per_kind = env_count("SHIPCAST_JUMPS", 8);
+    let n = 3 * per_kind as u64 + 4;
+    let ticks = (n - 2).to_string();
+    let run = |name: &str, inject: bool| {
+        let dir = tempfile::tempdir().unwrap();
+        let rec = dir.path().join("rec");
+        let p = prefix(name);
+        let log = dir.path().join("serve.log");
+        let mut serve = spawn_env(&serve_args(&p, "lockstep", &ticks, &rec), &[], &log);
+        wait_listening(&log);
+        let ship = Ship::new(&p);
+        ship.waves.send(&field(3, 0.0)).unwrap();
+        pace();
+        let mut seq = 0;
+        let mut injected = Vec::new();
+        for i in 0..n {
+            let t = i as f64 * 0.5;
+            ship.ships.send(&state(seq, t)).unwrap();
+            seq += 1;
+            pace();
+            if inject && (1..n - 2).contains(&i) && injected.len() < 3 * per_kind {
+                let mut bad = state(seq, t + 0.25);
+                match injected.len() % 3 {
+                    0 => bad.x += 5.0e6,
+                    1 => bad.yaw += 500.0,
+                    _ => bad.t = t + 9.0,
+                }
+                ship.ships.send(&bad).unwrap();
+                seq += 1;
+                injected.push(t + 0.5);
+                pace();
+            }
+        }
+        let status = wait(&mut serve, Duration::from_secs(600), "serve", &log);
+        assert!(status.success());
+        let files = recordings(&rec);
+        let v = Voyage::read(&files[0]).unwrap();
+        (
+            files.len(),
+            v,
+            injected,
+            std::fs::read_to_string(&log).unwrap(),
+        )
+    };
+    let (_, clean, _, _) = run("jumps-clean", false);
+    let (files, hit, injected, log) = run("jumps", true);
+    assert_eq!(injected.len(), 3 * per_kind);
+    assert_eq!(files, 1, "no new time line, one recording file");
+    assert_eq!(hit.forecasts.len(), clean.forecasts.len());
+    for (a, b) in clean.forecasts.iter().zip(&hit.forecasts) {
+        assert_eq!((a.t, &a.dofs), (b.t, &b.dofs), "forecast at t = {}", a.t);
+        assert!(!a.quality.iter().any(|q| q == "degraded"));
+        let after = injected.iter().any(|t| (t - b.t).abs() < 1e-9);
+        assert_eq!(
+            b.quality.iter().any(|q| q == "degraded"),
+            after,
+            "t = {}: {:?}",
+            b.t,
+            b.quality
+        );
+    }
+    let times: Vec<f64> = hit.ship_states.iter().map(|s| s.t).collect();
+    assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
+    assert_eq!(times.len(), clean.ship_states.len());
+    let last = hit.statuses.last().unwrap();
+    let rejected = |r: &str| last.ship_state_rejected.get(r).copied().unwrap_or(0);
+    assert_eq!(rejected("implausible"), 2 * per_kind as u64);
+    assert_eq!(rejected("time_outlier"), per_kind as u64);
+    // The first of each reason in the log with its detail; what the throttle swallowed
+    // reported by the stop at the latest.
+    for words in [
+        "position moved".to_owned(),
+        "ahead of the latest ship state".to_owned(),
+        format!("ship_state/implausible: {} more like it", 2 * per_kind - 1),
+        format!("ship_state/time_outlier: {} more like it", per_kind - 1),
+    ] {
+        assert!(log.contains(&words), "the log says {words:?}: {log}");
+    }
+    println!(
+        "R14: {} injected jumps ({per_kind} of each kind), 0 taken, {} forecasts equal to the clean run's",
+        injected.len(),
+        hit.forecasts.len()
+    );
+
+    // A GNSS reset from state 8 on: 12 km off, the track otherwise the same.
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let p = prefix("reset");
+    let log = dir.path().join("serve.log");
+    // A warm-up of 1 s, so that the forecasts either side of the reset could be good.
+    let config = dir.path().join("serve.toml");
+    std::fs::write(&config, "[ensemble]\nwarmup_s = 1.0\n").unwrap();
+    let mut args = serve_args(&p, "lockstep", "20", &rec);
+    args.extend(["--config", config.to_str().unwrap()]);
+    let mut serve = spawn_env(&args, &[], &log);
+    wait_listening(&log);
+    let ship = Ship::new(&p);
+    ship.waves.send(&field(3, 0.0)).unwrap();
+    pace();
+    for i in 0..24u64 {
+        let mut s = state(i, i as f64 * 0.5);
+        if i >= 8 {
+            s.x += 12.0e3;
+        }
+        ship.ships.send(&s).unwrap();
+        pace();
+    }
+    let status = wait(&mut serve, Duration::from_secs(60), "serve", &log);
+    assert!(status.success());
+    let files = recordings(&rec);
+    assert_eq!(files.len(), 2, "the new time line in a new file");
+    let (forecasts, statuses) = read_all(&files);
+    assert_eq!(statuses.last().unwrap().resyncs, 1);
+    let first_new = Voyage::read(&files[1]).unwrap();
+    assert_eq!(
+        first_new.ship_states[0].t, 5.5,
+        "followed at the fourth consistent state"
+    );
+    // From the first refused state (t = 4 s) until the new time line has warmed up (1 s
+    // after 5.5 s), every forecast says why it is not to be trusted. Lockstep, refused states
+    // run no tick: none at 4-5 s, the new line's first two warming up.
+    let across: Vec<_> = forecasts
+        .iter()
+        .filter(|f| (4.0..6.5).contains(&f.t))
+        .collect();
+    let ts: Vec<f64> = across.iter().map(|f| f.t).collect();
+    assert_eq!(ts, [5.5, 6.0]);
+    for f in across {
+        assert!(
+            !f.quality.is_empty(),
+            "t = {}: marked good across the reset",
+            f.t
+        );
+    }
 }
 
 /// A field in effect from later than the data clock is held until a tick reaches its time:

@@ -44,10 +44,10 @@ import iceoryx2 as iox2
 # ---------------------------------------------------------------------------------------------
 
 FORECAST_VERSION = 1
-STATUS_VERSION = 3
+STATUS_VERSION = 6
 FORECAST_DOFS = 6
 MAX_HORIZON = 256
-REJECT_REASON_COUNT = 9
+REJECT_REASON_COUNT = 10
 WAVE_SCAN_VERSION = 1
 MAX_SCAN_RAYS = 128
 MAX_SCAN_VALUES = 16384
@@ -65,6 +65,7 @@ QUALITY_FLAGS = (
     ("outside_envelope", 1 << 6),
     ("live_skill_low", 1 << 7),
     ("sigma_adapted", 1 << 8),
+    ("load_shed", 1 << 9),
 )
 
 #: ``Status`` verification series: the nowcast and every horizon step.
@@ -91,6 +92,7 @@ REJECT_REASONS = (
     "too_many_components",
     "invalid",
     "out_of_range",
+    "implausible",
 )
 
 #: ``Status.recorder``, by value.
@@ -151,7 +153,7 @@ class Forecast(ctypes.Structure):
 
 
 class Status(ctypes.Structure):
-    """``shipcast::Status.v5``: the daemon's health after a tick, 37 720 bytes, alignment 8.
+    """``shipcast::Status.v6``: the daemon's health after a tick, 37 776 bytes, alignment 8.
 
     Ages are seconds of data time since the latest accepted input (NaN before the first);
     compute times are seconds of wall time. From ``outputs`` on: the live verification
@@ -209,12 +211,16 @@ class Status(ctypes.Structure):
         ("verify_within_1sigma", (ctypes.c_float * VERIFY_LEADS) * 6),
         ("verify_within_2sigma", (ctypes.c_float * VERIFY_LEADS) * 6),
         ("sigma_scale", (ctypes.c_float * VERIFY_LEADS) * 6),
+        ("rollout_members", ctypes.c_uint32),
+        ("rollout_horizon", ctypes.c_uint32),
+        ("ticks_shed", ctypes.c_uint64),
+        ("demand", ctypes.c_double),
     ]
 
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name the Rust side registers (``#[type_name(...)]``)."""
-        return "shipcast::Status.v5"
+        return "shipcast::Status.v6"
 
 
 # /operability (crates/msg/src/operability.rs): per operation go/no-go, the quiet probability per
@@ -356,11 +362,11 @@ class WaveScan(ctypes.Structure):
 # The documented sizes (docs/payloads.md). A mismatch would make iceoryx2 refuse the service;
 # failing here says why.
 assert ctypes.sizeof(Forecast) == 24_744 and ctypes.alignment(Forecast) == 8
-assert ctypes.sizeof(Status) == 37_720 and ctypes.alignment(Status) == 8
+assert ctypes.sizeof(Status) == 37_776 and ctypes.alignment(Status) == 8
 assert Forecast.mean.offset == 168 and Forecast.std.offset == 12_456
-assert Status.record_files.offset == 280 and Status.record_errors.offset == 416
-assert Status.wave_scan_rejected.offset == 432 and Status.ticks_caught_up.offset == 512
-assert Status.verify_count.offset == 712 and Status.sigma_scale.offset == 31_552
+assert Status.record_files.offset == 296 and Status.record_errors.offset == 440
+assert Status.wave_scan_rejected.offset == 456 and Status.ticks_caught_up.offset == 544
+assert Status.verify_count.offset == 744 and Status.sigma_scale.offset == 31_584
 assert ctypes.sizeof(OperationSlot) == 16_704 and ctypes.sizeof(Operability) == 100_288
 assert ctypes.alignment(Operability) == 8 and Operability.slots.offset == 64
 assert ctypes.sizeof(ScanRay) == 40 and ctypes.sizeof(WaveScan) == 70_728
@@ -574,6 +580,10 @@ def status_to_dict(s: Status) -> dict:
         "wave_scan_rejected": dict(zip(REJECT_REASONS, s.wave_scan_rejected)),
         "operability_withheld": s.operability_withheld,
         "ticks_caught_up": s.ticks_caught_up,
+        "rollout_members": s.rollout_members,
+        "rollout_horizon": s.rollout_horizon,
+        "ticks_shed": s.ticks_shed,
+        "demand": s.demand,
         **_verification_dicts(s),
     }
 

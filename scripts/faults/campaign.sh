@@ -21,7 +21,7 @@ FLIPS=${FLIPS:-100000}     # R4
 R7_S=${R7_S:-300}          # R7: seconds of saturated serving
 RESULTS=scripts/faults/results
 items=("$@")
-[ ${#items[@]} -eq 0 ] && items=(R1 R2 R3 R4 R5 R7 R8 R10 R11 R12 R13)
+[ ${#items[@]} -eq 0 ] && items=(R1 R2 R3 R4 R5 R7 R8 R10 R11 R12 R13 R14 R15)
 
 need_build() {
   cargo test --locked --no-run --test faults --test reliability --test serve --test demo \
@@ -126,7 +126,7 @@ for item in "${items[@]}"; do
            "$(($(date +%s) - t0))" "$(echo "$out" | grep '^R10:' | tail -1)" \
            "FUZZ_SECONDS=${FUZZ_SECONDS:-240} scripts/faults/fuzz.sh" ;;
     R11) run R11 "10^6 property cases each: bad ship states, wave fields, wave records" 1 \
-           PROPTEST_CASES=1000000 -- --lib daemon::gate::tests::out_of_range ;;
+           PROPTEST_CASES=1000000 -- -p shipcast-daemon --lib gate::tests::out_of_range ;;
     R12) need_build
          run R12 "SIGTERM after a killed and restarted publisher" "$REPEAT" X=1 -- \
            --test serve a_killed_publisher
@@ -135,7 +135,20 @@ for item in "${items[@]}"; do
          run R13 "failed ticks (fault hook)" "$REPEAT" X=1 -- --test reliability failed_tick
          run R13w "withheld forecasts" "$REPEAT" X=1 -- --test reliability withheld
          run R13d "SIGHUP to the demo and its process group" "$REPEAT" X=1 -- --test demo sighup ;;
-    *) echo "unknown item $item (R1 R2 R3 R4 R5 R7 R8 R10 R11 R12 R13 report)"; exit 2 ;;
+    R14) need_build
+         run R14 "position, heading and time jumps injected (1000 each), then a GNSS reset that persists" 1 \
+           SHIPCAST_JUMPS="${JUMPS:-1000}" -- --test reliability implausible_jumps
+         run R14p "10^4 property cases of 1-199 injected jumps each against the gate" 1 \
+           PROPTEST_CASES=10000 -- -p shipcast-daemon --lib gate::tests::injected_jumps ;;
+    R15) need_build
+         for f in 2 4 5 10; do
+           run "R15x$f" "64 members, 120 steps, live, ship states at ${f}x real time for 30 s" 1 \
+             SHIPCAST_OVERLOAD="$f" SHIPCAST_OVERLOAD_S=30 -- --test reliability overloaded
+         done
+         run R15d "the defaults (16 members, 120 steps), live, at 10x real time for 30 s" 1 \
+           SHIPCAST_OVERLOAD=10 SHIPCAST_OVERLOAD_MEMBERS=16 SHIPCAST_OVERLOAD_S=30 -- \
+           --test reliability overloaded ;;
+    *) echo "unknown item $item (R1 R2 R3 R4 R5 R7 R8 R10 R11 R12 R13 R14 R15 report)"; exit 2 ;;
   esac
 done
 report

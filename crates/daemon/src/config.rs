@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::gate::Plausibility;
 use super::radar_feed::RadarFeedConfig;
 use super::tick::{HorizonFrame, TickSettings};
 use shipcast_core::model::ensemble::RolloutMasks;
@@ -22,6 +23,8 @@ pub struct ServeConfig {
     pub ensemble: EnsembleSection,
     pub inputs: InputsSection,
     pub clock: ClockSection,
+    /// `[shed]`: keeping the deadline under load (live clock).
+    pub shed: super::shed::ShedSection,
     pub services: ServicesSection,
     pub recording: RecordingSection,
     pub keyframe: KeyframeSection,
@@ -184,14 +187,52 @@ pub struct InputsSection {
     /// A ship state further than this from the latest one (or a wave field in effect from
     /// further ahead) is a `time_outlier` (s). Default 10.
     pub max_time_jump_s: f64,
+    /// Plausibility: a ship state whose position moved further since the latest one than
+    /// this speed over the time between, plus `position_slack_m`, is `implausible` (m/s).
+    /// Default 25 (49 kn).
+    pub max_speed_mps: f64,
+    /// Position noise allowed on top of `max_speed_mps` (m). Default 10.
+    pub position_slack_m: f64,
+    /// Plausibility of the heading: fastest turn (°/s). Default 10.
+    pub max_yaw_rate_dps: f64,
+    /// Heading noise allowed on top of `max_yaw_rate_dps` (°). Default 5.
+    pub yaw_slack_deg: f64,
+    /// A ship state further ahead than this of the latest one (live: of the daemon's clock)
+    /// is held until the next state confirms it; one continuing from the latest accepted
+    /// state instead discards it (`time_outlier`) (s). Default 2.
+    pub max_ahead_s: f64,
+    /// Implausible states in a row, consistent with one another, after which the daemon
+    /// follows them as a new time line (a GNSS reset, a re-datum). Default 4.
+    pub jump_confirm_states: u32,
 }
 
 impl Default for InputsSection {
     fn default() -> Self {
+        let p = Plausibility::default();
         Self {
             ship_state_max_age_s: 0.75,
             wave_field_max_age_s: 0.0,
             max_time_jump_s: 10.0,
+            max_speed_mps: p.max_speed,
+            position_slack_m: p.position_slack,
+            max_yaw_rate_dps: p.max_yaw_rate.to_degrees(),
+            yaw_slack_deg: p.yaw_slack.to_degrees(),
+            max_ahead_s: p.max_ahead,
+            jump_confirm_states: p.confirm_after,
+        }
+    }
+}
+
+impl InputsSection {
+    /// The gate's plausibility bounds, in its units.
+    pub fn plausibility(&self) -> Plausibility {
+        Plausibility {
+            max_speed: self.max_speed_mps,
+            max_yaw_rate: self.max_yaw_rate_dps.to_radians(),
+            position_slack: self.position_slack_m,
+            yaw_slack: self.yaw_slack_deg.to_radians(),
+            max_ahead: self.max_ahead_s,
+            confirm_after: self.jump_confirm_states,
         }
     }
 }
@@ -724,6 +765,46 @@ impl ServeConfig {
         )?;
         positive("inputs.max_time_jump_s", i.max_time_jump_s)?;
         at_most("inputs.max_time_jump_s", i.max_time_jump_s, DAY, "s")?;
+        positive("inputs.max_speed_mps", i.max_speed_mps)?;
+        at_most("inputs.max_speed_mps", i.max_speed_mps, 340.0, "m/s")?;
+        non_negative("inputs.position_slack_m", i.position_slack_m)?;
+        at_most("inputs.position_slack_m", i.position_slack_m, 1e5, "m")?;
+        positive("inputs.max_yaw_rate_dps", i.max_yaw_rate_dps)?;
+        at_most("inputs.max_yaw_rate_dps", i.max_yaw_rate_dps, 360.0, "°/s")?;
+        non_negative("inputs.yaw_slack_deg", i.yaw_slack_deg)?;
+        at_most("inputs.yaw_slack_deg", i.yaw_slack_deg, 360.0, "°")?;
+        positive("inputs.max_ahead_s", i.max_ahead_s)?;
+        at_most(
+            "inputs.max_ahead_s",
+            i.max_ahead_s,
+            i.max_time_jump_s,
+            "s (inputs.max_time_jump_s)",
+        )?;
+        if !(1..=1000).contains(&i.jump_confirm_states) {
+            return Err((
+                "inputs.jump_confirm_states",
+                format!("{} must be 1 to 1000 states", i.jump_confirm_states),
+            ));
+        }
+        let sh = &self.shed;
+        if !(sh.busy > 0.0 && sh.busy <= 1.0) {
+            return Err((
+                "shed.busy",
+                format!("{} must be a share of the wall clock in (0, 1]", sh.busy),
+            ));
+        }
+        positive("shed.window_s", sh.window_s)?;
+        at_most("shed.window_s", sh.window_s, 3600.0, "s")?;
+        non_negative("shed.restore_after_s", sh.restore_after_s)?;
+        at_most("shed.restore_after_s", sh.restore_after_s, DAY, "s")?;
+        if !(1..=4096).contains(&sh.min_members) {
+            return Err((
+                "shed.min_members",
+                format!("{} is not in 1..=4096", sh.min_members),
+            ));
+        }
+        non_negative("shed.min_horizon_s", sh.min_horizon_s)?;
+        at_most("shed.min_horizon_s", sh.min_horizon_s, 3600.0, "s")?;
         non_negative("clock.live_latency_s", self.clock.live_latency_s)?;
         at_most("clock.live_latency_s", self.clock.live_latency_s, 60.0, "s")?;
         let p = &self.services.prefix;
@@ -873,6 +954,30 @@ mod tests {
         );
     }
 
+    /// The plausibility bounds: refused by name where they contradict one another or count
+    /// nothing; the defaults are the gate's own.
+    #[test]
+    fn plausibility_keys_are_checked_by_name() {
+        for (text, key) in [
+            ("[inputs]\nmax_ahead_s = 20.0\n", "inputs.max_ahead_s"),
+            (
+                "[inputs]\njump_confirm_states = 0\n",
+                "inputs.jump_confirm_states",
+            ),
+            ("[inputs]\nmax_speed_mps = 0.0\n", "inputs.max_speed_mps"),
+            ("[inputs]\nyaw_slack_deg = -1.0\n", "inputs.yaw_slack_deg"),
+        ] {
+            let e = parse(text).unwrap_err();
+            assert!(e.contains(key), "{text}: {e}");
+        }
+        let p = ServeConfig::default().inputs.plausibility();
+        assert_eq!(p.max_speed, Plausibility::default().max_speed);
+        assert!((p.max_yaw_rate - Plausibility::default().max_yaw_rate).abs() < 1e-15);
+        assert_eq!(p.confirm_after, Plausibility::default().confirm_after);
+        let ok = parse("[inputs]\nmax_ahead_s = 4.0\nmax_speed_mps = 40.0\n").unwrap();
+        assert_eq!(ok.inputs.plausibility().max_ahead, 4.0);
+    }
+
     /// Values that are "positive" but absurd are refused with the key named, never reach a
     /// `Duration::from_secs_f64` panic (1e30 s, inf).
     #[test]
@@ -881,7 +986,14 @@ mod tests {
             ("inputs", "ship_state_max_age_s"),
             ("inputs", "wave_field_max_age_s"),
             ("inputs", "max_time_jump_s"),
+            ("inputs", "max_speed_mps"),
+            ("inputs", "position_slack_m"),
+            ("inputs", "max_yaw_rate_dps"),
+            ("inputs", "yaw_slack_deg"),
             ("clock", "live_latency_s"),
+            ("shed", "window_s"),
+            ("shed", "restore_after_s"),
+            ("shed", "min_horizon_s"),
             ("ensemble", "warmup_s"),
             ("log", "throttle_s"),
             ("log", "summary_s"),

@@ -20,7 +20,20 @@
 //!   latest ship state is one too. When a *new* publisher's first message is far away in time,
 //!   or [`RESYNC_AFTER`] consecutive outliers agree with one another, the gate *resynchronises*:
 //!   it accepts the message and tells the caller to start over from it (the old time line is
-//!   gone: a replay restarted, a clock reset), rather than rejecting forever.
+//!   gone: a replay restarted, a clock reset), rather than rejecting forever;
+//! - a ship state whose position or heading moved further since the latest accepted one than
+//!   the ship can in that time ([`Plausibility`]: speed and yaw rate with slacks; yaw is
+//!   unwrapped by contract, so a heading wrapped at ±π is a jump too) is `implausible`. If the
+//!   jump persists ([`Plausibility::confirm_after`] states in a row consistent with one another:
+//!   a GNSS reset, a re-datum) the gate resynchronises on it, so the frame is anchored afresh
+//!   rather than stretched across the jump;
+//! - a ship state further ahead than [`Plausibility::max_ahead`] of the latest accepted one (or,
+//!   live, of the daemon's clock) is *held*, not accepted: a single future stamp must never
+//!   advance the time line. The next state decides: one continuing from it releases both
+//!   ([`Accepted::AfterHeld`]: a real gap in the stream), one continuing from the latest
+//!   accepted state discards it (`time_outlier`).
+//!
+//! A refused state is never fed to the model; the tick after it is flagged `degraded`.
 
 use std::collections::BTreeMap;
 
@@ -53,6 +66,7 @@ pub enum Reject {
     TooManyComponents = 6,
     Invalid = 7,
     OutOfRange = 8,
+    Implausible = 9,
 }
 
 impl Reject {
@@ -96,12 +110,124 @@ pub struct Counts {
 }
 
 /// What the gate says about an accepted message.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Accepted {
     /// In line with what came before.
     InLine,
     /// Accepted as the start of a new time line: the caller starts over (warm-up, frame).
     Resync,
+    /// Held: further ahead than [`Plausibility::max_ahead`]; the next state decides. Not
+    /// accepted yet (the caller does nothing with it).
+    Held,
+    /// In line with a held state, which is accepted too: the caller takes the held state
+    /// first, then this one (a real gap in the stream, not a single future stamp).
+    AfterHeld(ShipState),
+}
+
+impl Accepted {
+    /// Whether the message was taken (everything but [`Accepted::Held`]).
+    pub fn taken(&self) -> bool {
+        !matches!(self, Accepted::Held)
+    }
+}
+
+/// `[inputs]`: how far a ship can move between two states. A state beyond these from the
+/// latest accepted one is `implausible` (position, heading) or held (time ahead).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plausibility {
+    /// Fastest the ship moves over ground (m/s).
+    pub max_speed: f64,
+    /// Fastest it turns (rad/s).
+    pub max_yaw_rate: f64,
+    /// Position noise allowed on top of `max_speed · dt` (m): GNSS jitter.
+    pub position_slack: f64,
+    /// Heading noise allowed on top of `max_yaw_rate · dt` (rad).
+    pub yaw_slack: f64,
+    /// A state further ahead than this (s) of the latest accepted one (live: of the daemon's
+    /// clock) is held until the next state confirms it.
+    pub max_ahead: f64,
+    /// Consecutive mutually consistent implausible states after which the gate follows them
+    /// (a new time line).
+    pub confirm_after: u32,
+}
+
+impl Default for Plausibility {
+    /// 25 m/s (49 kn), 10 °/s, 10 m, 5°, 2 s, [`RESYNC_AFTER`] states.
+    fn default() -> Self {
+        Self {
+            max_speed: 25.0,
+            max_yaw_rate: 10f64.to_radians(),
+            position_slack: 10.0,
+            yaw_slack: 5f64.to_radians(),
+            max_ahead: 2.0,
+            confirm_after: RESYNC_AFTER,
+        }
+    }
+}
+
+/// The pose of a ship state, for the plausibility checks: its time, and its position and yaw
+/// where valid (with the time each was last valid).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Anchor {
+    t: f64,
+    xy: Option<(f64, f64, f64)>,
+    yaw: Option<(f64, f64)>,
+}
+
+impl Anchor {
+    fn of(m: &ShipState) -> Self {
+        Self {
+            t: m.t,
+            xy: (m.validity & msg::validity::POSITION_XY != 0).then_some((m.t, m.x, m.y)),
+            yaw: (m.validity & msg::validity::YAW != 0).then_some((m.t, m.yaw)),
+        }
+    }
+
+    /// This anchor moved on to `m` (its pose where `m`'s is valid, the older one kept where
+    /// not).
+    fn to(self, m: &ShipState) -> Self {
+        let next = Self::of(m);
+        Self {
+            t: m.t,
+            xy: next.xy.or(self.xy),
+            yaw: next.yaw.or(self.yaw),
+        }
+    }
+
+    /// Why `m` cannot follow this anchor, if it cannot: position or heading further than the
+    /// ship can move in the time between.
+    fn jump(&self, m: &ShipState, p: &Plausibility) -> Option<String> {
+        if let Some((t0, x0, y0)) = self.xy
+            && m.validity & msg::validity::POSITION_XY != 0
+        {
+            let dt = (m.t - t0).abs();
+            let moved = (m.x - x0).hypot(m.y - y0);
+            let most = p.max_speed * dt + p.position_slack;
+            if moved > most {
+                return Some(format!(
+                    "position moved {moved:.1} m in {dt:.3} s (at most {most:.1} m: inputs.max_speed_mps {} m/s, inputs.position_slack_m {} m)",
+                    p.max_speed, p.position_slack
+                ));
+            }
+        }
+        if let Some((t0, yaw0)) = self.yaw
+            && m.validity & msg::validity::YAW != 0
+        {
+            let dt = (m.t - t0).abs();
+            let turned = (m.yaw - yaw0).abs();
+            let most = p.max_yaw_rate * dt + p.yaw_slack;
+            if turned > most {
+                return Some(format!(
+                    "yaw moved {:.1}° in {dt:.3} s (at most {:.1}°: inputs.max_yaw_rate_dps {:.1} °/s, inputs.yaw_slack_deg {:.1}°; yaw is unwrapped)",
+                    turned.to_degrees(),
+                    most.to_degrees(),
+                    p.max_yaw_rate.to_degrees(),
+                    p.yaw_slack.to_degrees()
+                ));
+            }
+        }
+        None
+    }
 }
 
 /// The gate's memory.
@@ -114,9 +240,16 @@ pub struct Gate {
     last_seq: BTreeMap<(Stream, u128), (u64, u64)>,
     /// Messages accepted: the clock of `last_seq`.
     heard: u64,
-    last_ship_t: Option<f64>,
+    pub plausibility: Plausibility,
+    /// The latest accepted ship state's time and last valid pose.
+    last_ship: Option<Anchor>,
     last_ship_publisher: Option<u128>,
-    outliers: Option<(f64, u32)>,
+    /// A run of mutually consistent outliers (time or pose): the latest of them and how many.
+    outliers: Option<(Anchor, u32)>,
+    /// A state further ahead than `max_ahead`, waiting for the next one to decide.
+    held: Option<(ShipState, u128)>,
+    /// The held state discarded by the latest ship state, not yet taken for the log.
+    discarded: Option<Rejection>,
     pub ship_state: Counts,
     pub wave_field: Counts,
     pub wave_record: Counts,
@@ -134,9 +267,15 @@ enum Stream {
 }
 
 impl Gate {
+    /// A gate with the default [`Plausibility`].
     pub fn new(max_time_jump: f64) -> Self {
+        Self::with(max_time_jump, Plausibility::default())
+    }
+
+    pub fn with(max_time_jump: f64, plausibility: Plausibility) -> Self {
         Self {
             max_time_jump,
+            plausibility,
             ..Self::default()
         }
     }
@@ -171,7 +310,12 @@ impl Gate {
 
     /// Data time of the latest accepted ship state.
     pub fn latest_ship_t(&self) -> Option<f64> {
-        self.last_ship_t
+        self.last_ship.map(|a| a.t)
+    }
+
+    /// Whether a state is held waiting for the next one ([`Accepted::Held`]).
+    pub fn holding(&self) -> bool {
+        self.held.is_some()
     }
 
     fn count(
@@ -186,6 +330,8 @@ impl Gate {
             Stream::WaveScan => &mut self.wave_scan,
         };
         match &r {
+            Ok(Accepted::Held) => {}
+            Ok(Accepted::AfterHeld(_)) => c.accepted += 2,
             Ok(_) => c.accepted += 1,
             Err(e) => {
                 c.rejected[e.reason as usize] += 1;
@@ -208,13 +354,51 @@ impl Gate {
         }
     }
 
-    /// Checks a received ship state from `publisher`.
+    /// Checks a received ship state from `publisher` (lockstep: no clock but the data).
     pub fn ship_state(&mut self, m: &ShipState, publisher: u128) -> Result<Accepted, Rejection> {
-        let r = self.ship_state_inner(m, publisher);
+        self.ship_state_at(m, publisher, None)
+    }
+
+    /// Checks a received ship state from `publisher`; `now` is the daemon's data clock where
+    /// it has one of its own (live), so a state is ahead only when ahead of it.
+    pub fn ship_state_at(
+        &mut self,
+        m: &ShipState,
+        publisher: u128,
+        now: Option<f64>,
+    ) -> Result<Accepted, Rejection> {
+        let r = self.ship_state_inner(m, publisher, now);
         self.count(Stream::ShipState, r)
     }
 
-    fn ship_state_inner(&mut self, m: &ShipState, publisher: u128) -> Result<Accepted, Rejection> {
+    /// A held state that the next one did not confirm: counted as a time outlier.
+    fn discard_held(&mut self) -> Option<Rejection> {
+        let (h, _) = self.held.take()?;
+        let last = self.latest_ship_t().unwrap_or(f64::NAN);
+        let r = reject(
+            Reject::TimeOutlier,
+            format!(
+                "t = {} s was {:+.3} s ahead of the latest ship state (t = {last} s) and the next state did not continue from it: discarded",
+                h.t,
+                h.t - last
+            ),
+        );
+        self.ship_state.rejected[r.reason as usize] += 1;
+        self.rejected_since += 1;
+        Some(r)
+    }
+
+    /// The rejection of the held state the latest call discarded, for the caller's log.
+    pub fn take_discarded(&mut self) -> Option<Rejection> {
+        self.discarded.take()
+    }
+
+    fn ship_state_inner(
+        &mut self,
+        m: &ShipState,
+        publisher: u128,
+        now: Option<f64>,
+    ) -> Result<Accepted, Rejection> {
         if m.version != SHIP_STATE_VERSION {
             return Err(reject(
                 Reject::UnknownVersion,
@@ -228,41 +412,98 @@ impl Gate {
             .validate()
             .map_err(|e| reject(Reject::of(&e), e.to_string()))?;
         self.check_seq(Stream::ShipState, publisher, m.seq)?;
-        let mut verdict = Accepted::InLine;
-        if let Some(last) = self.last_ship_t {
-            let jump = m.t - last;
-            let far = jump <= 0.0 || jump > self.max_time_jump;
-            if far {
-                let new_publisher = self.last_ship_publisher != Some(publisher);
-                // Outliers that agree with one another (each within max_time_jump of the
-                // previous, forward) are a new time line once there are RESYNC_AFTER of them.
-                let run = match self.outliers {
-                    Some((t, n)) if m.t > t && m.t - t <= self.max_time_jump => n + 1,
-                    _ => 1,
+        let Some(last) = self.last_ship else {
+            return Ok(self.take(m, publisher, Accepted::InLine));
+        };
+        let p = self.plausibility;
+        // A held state continued by this one: a real gap in the stream, both taken.
+        if let Some((h, hp)) = self.held
+            && hp == publisher
+            && m.t > h.t
+            && m.t - h.t <= p.max_ahead
+            && Anchor::of(&h).jump(m, &p).is_none()
+        {
+            self.held = None;
+            self.take(&h, hp, Accepted::InLine);
+            return Ok(self.take(m, publisher, Accepted::AfterHeld(h)));
+        }
+        let step = m.t - last.t;
+        let far = step <= 0.0 || step > self.max_time_jump;
+        let jumped = if far { None } else { last.jump(m, &p) };
+        if far || jumped.is_some() {
+            self.discarded = self.discard_held();
+            let new_publisher = self.last_ship_publisher != Some(publisher);
+            // Outliers that agree with one another (each forward of the previous by at most
+            // max_time_jump, and within what the ship can move) are a new time line once
+            // there are enough of them.
+            let run = match self.outliers {
+                Some((a, n))
+                    if m.t > a.t && m.t - a.t <= self.max_time_jump && a.jump(m, &p).is_none() =>
+                {
+                    n + 1
+                }
+                _ => 1,
+            };
+            let needed = if jumped.is_some() {
+                p.confirm_after
+            } else {
+                RESYNC_AFTER
+            };
+            let follow_new_publisher = far && new_publisher && step != 0.0;
+            if !follow_new_publisher && run < needed {
+                let anchor = match self.outliers {
+                    Some((a, _)) if run > 1 => a.to(m),
+                    _ => Anchor::of(m),
                 };
-                if !(new_publisher && jump != 0.0) && run < RESYNC_AFTER {
-                    self.outliers = Some((m.t, run));
-                    return Err(reject(
+                self.outliers = Some((anchor, run));
+                return Err(match jumped {
+                    Some(why) => reject(
+                        Reject::Implausible,
+                        format!(
+                            "t = {} s: {why} since the latest ship state (t = {} s)",
+                            m.t, last.t
+                        ),
+                    ),
+                    None => reject(
                         Reject::TimeOutlier,
                         format!(
-                            "t = {} s is {jump:+.3} s from the latest ship state (t = {last} s); at most +{} s accepted",
-                            m.t, self.max_time_jump
+                            "t = {} s is {step:+.3} s from the latest ship state (t = {} s); at most +{} s accepted",
+                            m.t, last.t, self.max_time_jump
                         ),
-                    ));
-                }
-                verdict = Accepted::Resync;
+                    ),
+                });
             }
+            return Ok(self.take(m, publisher, Accepted::Resync));
         }
+        // Ahead of the stream (or, live, of the daemon's clock) by more than max_ahead: held
+        // until the next state says whether it is a gap or a single future stamp.
+        let reference = now.map_or(last.t, |c| c.max(last.t));
+        if m.t - reference > p.max_ahead {
+            self.discarded = self.discard_held();
+            self.held = Some((*m, publisher));
+            return Ok(Accepted::Held);
+        }
+        self.discarded = self.discard_held();
+        Ok(self.take(m, publisher, Accepted::InLine))
+    }
+
+    /// Accepts `m` as the latest ship state.
+    fn take(&mut self, m: &ShipState, publisher: u128, verdict: Accepted) -> Accepted {
         self.outliers = None;
-        self.last_ship_t = Some(m.t);
+        self.last_ship = Some(match (self.last_ship, verdict) {
+            (Some(a), Accepted::InLine | Accepted::AfterHeld(_)) => a.to(m),
+            _ => Anchor::of(m),
+        });
         self.last_ship_publisher = Some(publisher);
         self.note_seq(Stream::ShipState, publisher, m.seq);
         if verdict == Accepted::Resync {
-            // A new time line: other publishers' sequence counts no longer apply.
+            // A new time line: other publishers' sequence counts no longer apply, and nothing
+            // held from the old one is taken.
+            self.held = None;
             self.last_seq
                 .retain(|(s, p), _| *s != Stream::ShipState || *p == publisher);
         }
-        Ok(verdict)
+        verdict
     }
 
     /// Checks a received wave field from `publisher`; on success returns the field.
@@ -305,7 +546,7 @@ impl Gate {
         m.validate()
             .map_err(|e| reject(Reject::of(&e), e.to_string()))?;
         self.check_seq(Stream::WaveField, publisher, m.seq)?;
-        if let Some(last) = self.last_ship_t
+        if let Some(last) = self.latest_ship_t()
             && m.t > last + self.max_time_jump
         {
             return Err(reject(
@@ -358,7 +599,7 @@ impl Gate {
         m.validate()
             .map_err(|e| reject(Reject::of(&e), e.to_string()))?;
         self.check_seq(Stream::WaveRecord, publisher, m.seq)?;
-        if let Some(last) = self.last_ship_t
+        if let Some(last) = self.latest_ship_t()
             && m.t > last + self.max_time_jump
         {
             return Err(reject(
@@ -401,7 +642,7 @@ impl Gate {
         m.validate()
             .map_err(|e| reject(Reject::of(&e), e.to_string()))?;
         self.check_seq(Stream::WaveScan, publisher, m.seq)?;
-        if let Some(last) = self.last_ship_t
+        if let Some(last) = self.latest_ship_t()
             && m.t > last + self.max_time_jump
         {
             return Err(reject(
@@ -482,7 +723,7 @@ mod tests {
         assert_eq!(g.ship_state(&state(6, 1.0), 1), Ok(Accepted::InLine));
         let counts = g.ship_state;
         assert_eq!(counts.accepted, 3);
-        assert_eq!(counts.rejected, [1, 1, 1, 1, 2, 0, 0, 0, 0]);
+        assert_eq!(counts.rejected, [1, 1, 1, 1, 2, 0, 0, 0, 0, 0]);
         assert_eq!(g.take_rejected(), 6);
         assert_eq!(g.take_rejected(), 0);
 
@@ -514,7 +755,7 @@ mod tests {
             Reject::TimeOutlier
         );
         assert_eq!(g.wave_field.accepted, 1);
-        assert_eq!(g.wave_field.rejected, [0, 0, 1, 0, 1, 1, 1, 1, 0]);
+        assert_eq!(g.wave_field.rejected, [0, 0, 1, 0, 1, 1, 1, 1, 0, 0]);
     }
 
     fn record(seq: u64, t: f64, n: usize) -> WaveRecord {
@@ -575,7 +816,7 @@ mod tests {
         assert_eq!(w(&mut g, record(2, 60.0, 2)), Reject::TimeOutlier);
         assert!(g.wave_record(&record(3, 11.0, 2), 3).is_ok());
         assert_eq!(g.wave_record.accepted, 3);
-        assert_eq!(g.wave_record.rejected, [1, 1, 1, 1, 1, 0, 1, 1, 0]);
+        assert_eq!(g.wave_record.rejected, [1, 1, 1, 1, 1, 0, 1, 1, 0, 0]);
         assert_eq!(g.take_rejected(), 7);
     }
 
@@ -687,7 +928,7 @@ mod tests {
         assert_eq!(w(&mut g, scan(1, 60.0)).reason, Reject::TimeOutlier);
         assert!(g.wave_scan(&scan(1, 10.5), 4).is_ok());
         assert_eq!(g.wave_scan.accepted, 2);
-        assert_eq!(g.wave_scan.rejected, [2, 1, 1, 0, 1, 0, 2, 2, 1]);
+        assert_eq!(g.wave_scan.rejected, [2, 1, 1, 0, 1, 0, 2, 2, 1, 0]);
     }
 
     proptest! {
@@ -970,6 +1211,201 @@ mod tests {
             prop_assert_eq!(g.wave_record.rejected[Reject::OutOfRange as usize], cases.len() as u64);
             prop_assert_eq!(g.wave_record.accepted, 0);
             prop_assert!(g.wave_record(&record(cases.len() as u64), 1).is_ok());
+        }
+    }
+
+    /// A ship on its way: 7.7 m/s (15 kn) along x, turning at 0.02 rad/s (1.1 °/s).
+    fn moving(seq: u64, t: f64) -> ShipState {
+        ShipState {
+            x: 7.7 * t,
+            y: 0.0,
+            yaw: 0.02 * t,
+            ..state(seq, t)
+        }
+    }
+
+    /// A clean track through the gate up to `n` states (0.5 s apart).
+    fn clean(g: &mut Gate, n: u64) {
+        for i in 0..n {
+            assert_eq!(
+                g.ship_state(&moving(i, 0.5 * i as f64), 1),
+                Ok(Accepted::InLine)
+            );
+        }
+    }
+
+    #[test]
+    fn a_position_or_heading_jump_is_implausible_and_never_taken() {
+        let mut g = Gate::new(10.0);
+        clean(&mut g, 4);
+        let far = ShipState {
+            x: 5.0e6,
+            ..moving(4, 1.75)
+        };
+        let e = g.ship_state(&far, 1).unwrap_err();
+        assert_eq!(e.reason, Reject::Implausible);
+        assert!(
+            e.detail.contains("position moved") && e.detail.contains("inputs.max_speed_mps"),
+            "{}",
+            e.detail
+        );
+        let spun = ShipState {
+            yaw: 500.0,
+            ..moving(5, 1.8)
+        };
+        let e = g.ship_state(&spun, 1).unwrap_err();
+        assert_eq!(e.reason, Reject::Implausible);
+        assert!(
+            e.detail.contains("yaw moved") && e.detail.contains("unwrapped"),
+            "{}",
+            e.detail
+        );
+        // The track goes on as if neither had come; the rejections flag the next tick.
+        assert_eq!(g.latest_ship_t(), Some(1.5));
+        assert_eq!(g.ship_state(&moving(6, 2.0), 1), Ok(Accepted::InLine));
+        assert_eq!(g.ship_state.rejected[Reject::Implausible as usize], 2);
+        assert_eq!(g.take_rejected(), 2);
+        // A state without a valid position is judged by its heading alone, and the position
+        // check afterwards against the last valid position, over the time since it.
+        let blind = ShipState {
+            validity: msg::validity::ALL & !msg::validity::POSITION_XY,
+            x: 9.9e6,
+            ..moving(7, 2.5)
+        };
+        assert_eq!(g.ship_state(&blind, 1), Ok(Accepted::InLine));
+        assert_eq!(g.ship_state(&moving(8, 3.0), 1), Ok(Accepted::InLine));
+    }
+
+    #[test]
+    fn a_single_future_stamp_is_held_then_discarded_and_never_advances_the_time_line() {
+        let mut g = Gate::new(10.0);
+        clean(&mut g, 4);
+        assert_eq!(g.ship_state(&moving(4, 1.5 + 9.0), 1), Ok(Accepted::Held));
+        assert!(g.holding());
+        assert_eq!(
+            g.latest_ship_t(),
+            Some(1.5),
+            "a held state does not move the clock"
+        );
+        // The genuine next state continues from the latest accepted one: the stamp is dropped.
+        assert_eq!(g.ship_state(&moving(5, 2.0), 1), Ok(Accepted::InLine));
+        let d = g.take_discarded().expect("the held state is discarded");
+        assert_eq!(d.reason, Reject::TimeOutlier);
+        assert!(
+            d.detail.contains("ahead") && d.detail.contains("discarded"),
+            "{}",
+            d.detail
+        );
+        assert!(!g.holding());
+        assert_eq!(g.ship_state.rejected[Reject::TimeOutlier as usize], 1);
+        assert_eq!(g.ship_state.accepted, 5);
+        for i in 6..10 {
+            assert_eq!(
+                g.ship_state(&moving(i, 0.5 * (i - 1) as f64), 1),
+                Ok(Accepted::InLine)
+            );
+        }
+    }
+
+    #[test]
+    fn a_real_gap_is_taken_whole_once_the_next_state_continues_from_it() {
+        let mut g = Gate::new(10.0);
+        clean(&mut g, 4);
+        let after = moving(4, 1.5 + 6.0);
+        assert_eq!(g.ship_state(&after, 1), Ok(Accepted::Held));
+        assert_eq!(
+            g.ship_state(&moving(5, 8.0), 1),
+            Ok(Accepted::AfterHeld(after))
+        );
+        assert_eq!(g.latest_ship_t(), Some(8.0));
+        assert_eq!(g.ship_state.accepted, 6, "the held state is accepted too");
+        assert_eq!(g.take_rejected(), 0);
+        // Live, the daemon's clock ran through the gap: nothing is held.
+        let mut live = Gate::new(10.0);
+        clean(&mut live, 4);
+        assert_eq!(
+            live.ship_state_at(&after, 1, Some(7.4)),
+            Ok(Accepted::InLine)
+        );
+        // ... but a stamp ahead of the clock is.
+        assert_eq!(
+            live.ship_state_at(&moving(5, 12.0), 1, Some(8.0)),
+            Ok(Accepted::Held)
+        );
+    }
+
+    #[test]
+    fn a_jump_that_persists_becomes_a_new_time_line() {
+        let mut g = Gate::new(10.0);
+        clean(&mut g, 4);
+        // A GNSS reset: every position from now on 12 km off, the track otherwise the same.
+        let reset = |seq: u64, t: f64| ShipState {
+            x: 7.7 * t + 12.0e3,
+            ..moving(seq, t)
+        };
+        for i in 4..4 + RESYNC_AFTER as u64 - 1 {
+            let e = g.ship_state(&reset(i, 0.5 * i as f64), 1).unwrap_err();
+            assert_eq!(e.reason, Reject::Implausible, "{}", e.detail);
+        }
+        let n = 4 + RESYNC_AFTER as u64 - 1;
+        assert_eq!(
+            g.ship_state(&reset(n, 0.5 * n as f64), 1),
+            Ok(Accepted::Resync)
+        );
+        assert_eq!(
+            g.ship_state(&reset(n + 1, 0.5 * (n + 1) as f64), 1),
+            Ok(Accepted::InLine)
+        );
+        // Jumps that do not agree with one another never become one.
+        let mut h = Gate::with(
+            10.0,
+            Plausibility {
+                confirm_after: 2,
+                ..Plausibility::default()
+            },
+        );
+        clean(&mut h, 4);
+        for i in 4..20u64 {
+            let off = if i % 2 == 0 { 1.0e4 } else { -1.0e4 };
+            let m = ShipState {
+                x: 7.7 * 0.5 * i as f64 + off,
+                ..moving(i, 0.5 * i as f64)
+            };
+            assert_eq!(h.ship_state(&m, 1).unwrap_err().reason, Reject::Implausible);
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+        /// Jumps of every kind injected into a clean track, one between each pair of genuine
+        /// states: none is ever taken, the clock follows the genuine states only, and each is
+        /// counted.
+        #[test]
+        fn injected_jumps_are_never_taken(jumps in proptest::collection::vec(
+            (0usize..3, 50.0f64..1e7, any::<bool>()), 1..200)) {
+            let mut g = Gate::new(10.0);
+            g.ship_state(&moving(0, 0.0), 1).unwrap();
+            let mut seq = 1;
+            for (i, (kind, size, negative)) in jumps.iter().enumerate() {
+                let t = 0.5 * (i + 1) as f64;
+                let sign = if *negative { -1.0 } else { 1.0 };
+                let mut bad = moving(seq, t - 0.25);
+                match kind {
+                    0 => bad.x += sign * size,
+                    1 => bad.yaw += sign * (0.2 + size.log10()),
+                    _ => bad.t = t - 0.5 + 2.0 + (size.log10() / 7.0) * 7.9,
+                }
+                seq += 1;
+                let v = g.ship_state(&bad, 1);
+                prop_assert!(matches!(v, Err(_) | Ok(Accepted::Held)), "{kind}: {v:?}");
+                prop_assert_eq!(g.latest_ship_t(), Some(t - 0.5));
+                prop_assert_eq!(g.ship_state(&moving(seq, t), 1), Ok(Accepted::InLine));
+                seq += 1;
+                prop_assert_eq!(g.latest_ship_t(), Some(t));
+            }
+            let c = g.ship_state;
+            prop_assert_eq!(c.accepted, jumps.len() as u64 + 1);
+            prop_assert_eq!(c.rejected.iter().sum::<u64>(), jumps.len() as u64);
         }
     }
 }

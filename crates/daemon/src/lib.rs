@@ -38,6 +38,7 @@ pub mod radar_feed;
 pub mod reconstructor;
 pub mod recorder;
 pub mod runtime;
+pub mod shed;
 pub mod signals;
 pub mod systemd;
 pub mod tick;

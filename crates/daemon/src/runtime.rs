@@ -43,6 +43,7 @@ use super::ipc::{self, Direction, Names, Receiver, Sender, Svc};
 use super::keyframe::{self, Keyframes, Resume};
 use super::reconstructor::Reconstructor;
 use super::recorder::{self, Item, Recorder, RecorderConfig};
+use super::shed::Shedder;
 use super::systemd::{self, Notifier};
 use super::tick::{
     self, FieldSample, Members, Model, ShipSample, TickInputs, TickSettings, TickState,
@@ -137,6 +138,23 @@ impl Throttle {
             }
         }
     }
+
+    /// Reports what the throttle swallowed and has not reported yet: of every kind whose last
+    /// report is `every` old (housekeeping), or of every kind (`all`: the stop), so a kind that
+    /// never comes again is still counted in the log.
+    fn flush(&mut self, all: bool) {
+        let now = Instant::now();
+        for (kind, (last, suppressed)) in &mut self.seen {
+            if *suppressed > 0 && (all || now.duration_since(*last) >= self.every) {
+                tracing::warn!(
+                    "{kind}: {} more like it since the last report, {:.1} s ago",
+                    std::mem::take(suppressed),
+                    now.duration_since(*last).as_secs_f64()
+                );
+                *last = now;
+            }
+        }
+    }
 }
 
 /// `[model] turning_dir`: the model of the other manoeuvre and its state, caught up every tick
@@ -187,6 +205,10 @@ struct Daemon {
     /// they come and go).
     last_quality: u32,
     compute: VecDeque<f64>,
+    /// `[shed]` on with the live clock: the work the next tick may do.
+    shed: Option<Shedder>,
+    /// When the daemon started: the shedder's wall clock.
+    started: Instant,
     last_housekeeping: Instant,
     last_summary: Instant,
     limits: RunLimits,
@@ -300,7 +322,7 @@ fn run(
     let mut d = Daemon {
         state: TickState::new(&model, &settings)?,
         standby,
-        gate: Gate::new(config.inputs.max_time_jump_s),
+        gate: Gate::with(config.inputs.max_time_jump_s, config.inputs.plausibility()),
         ships: VecDeque::with_capacity(SHIP_RING),
         latest: None,
         field: None,
@@ -324,6 +346,14 @@ fn run(
         },
         last_quality: 0,
         compute: VecDeque::with_capacity(COMPUTE_WINDOW),
+        shed: (config.shed.enabled && config.clock.mode == ClockMode::Live).then(|| {
+            let full = tick::Work {
+                members: settings.members,
+                horizon: settings.horizon,
+            };
+            Shedder::new(full, &config.shed, dt)
+        }),
+        started: Instant::now(),
         last_housekeeping: Instant::now(),
         last_summary: Instant::now(),
         limits,
@@ -569,6 +599,7 @@ fn stop<E: std::fmt::Debug>(
         }
     }
     .to_owned();
+    d.throttle.flush(true);
     let s = &d.status;
     tracing::info!(
         forecasts = s.forecasts,
@@ -636,6 +667,7 @@ impl Daemon {
                 "iceoryx2 node {name:?} died without cleaning up: its resources are removed; a restarted publisher is picked up"
             );
         }
+        self.throttle.flush(false);
         let every = self.config.log.summary_s;
         if every > 0.0 && self.last_summary.elapsed().as_secs_f64() >= every {
             self.last_summary = Instant::now();
@@ -647,7 +679,8 @@ impl Daemon {
                 p99_ms = s.tick_compute_p99 * 1e3,
                 rejected = s.ship_state_rejected.iter().sum::<u64>()
                     + s.wave_field_rejected.iter().sum::<u64>()
-                    + s.wave_record_rejected.iter().sum::<u64>(),
+                    + s.wave_record_rejected.iter().sum::<u64>()
+                    + s.wave_scan_rejected.iter().sum::<u64>(),
                 reconstructions = s.reconstructions,
                 recorded = s.recorded,
                 dropped = s.record_dropped,

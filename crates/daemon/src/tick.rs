@@ -288,6 +288,18 @@ pub struct TickInputs<'a> {
     pub field: &'a FieldSample,
     /// Inputs were rejected since the previous tick (flags the forecast degraded).
     pub degraded: bool,
+    /// Less work than the settings' for this tick's rollout ([`Work`], the daemon shedding
+    /// load: the forecast is flagged `load_shed`); `None`: all of it.
+    pub work: Option<Work>,
+}
+
+/// What a tick's rollout computes: its members (the first of the ensemble's) and horizon
+/// steps. The live ensemble always steps every member, so nothing is lost when the work
+/// comes back; only the forecast ahead is thinner or shorter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Work {
+    pub members: usize,
+    pub horizon: usize,
 }
 
 /// The daemon's state between ticks: the live ensemble and the ship's recent track.
@@ -794,7 +806,11 @@ pub fn step_with_members(
     state.start.get_or_insert(t);
     state.observe(inputs.ship);
     let live = live_frame(model, &state.track, inputs.ship, t);
-    let h = settings.horizon;
+    let all = state.ensemble.members;
+    let (rolled, h) = inputs.work.map_or((all, settings.horizon), |w| {
+        (w.members.clamp(1, all), w.horizon.min(settings.horizon))
+    });
+    let shed = rolled < all || h < settings.horizon;
     let times: Vec<f64> = (0..=h).map(|i| t + i as f64 * model.dt()).collect();
     let layout = &model.meta.probes;
     let k = layout.len();
@@ -813,6 +829,15 @@ pub fn step_with_members(
 
     let y_now = ensemble::step(&mut state.ensemble, &model.prepared, &x[..n])?;
     let o = model.meta.spec.outputs;
+    // Shedding: the rollout from the first members only (exactly their part of the whole).
+    let subset;
+    let ahead_of = if rolled < all {
+        subset = state.ensemble.first(rolled);
+        &subset
+    } else {
+        &state.ensemble
+    };
+    let y_rolled = &y_now[..rolled * o];
     let mut now = Prediction {
         steps: 1,
         outputs: o,
@@ -837,15 +862,7 @@ pub fn step_with_members(
             conditions: &x[k..n],
             offsets: &offsets,
         };
-        let own = closed_loop::rollout(
-            &state.ensemble,
-            model,
-            field,
-            start,
-            h,
-            &y_now,
-            settings.frame,
-        )?;
+        let own = closed_loop::rollout(ahead_of, model, field, start, h, y_rolled, settings.frame)?;
         ahead_y = own.members_y;
         (own.prediction, own.tracks)
     } else if members.is_some() {
@@ -854,23 +871,15 @@ pub fn step_with_members(
             xi.copy_from_slice(&xs[s * n..(s + 1) * n]);
             Ok(())
         };
-        let own = ensemble::rollout_closed(&state.ensemble, &model.prepared, h, false, &mut feed)?;
+        let own = ensemble::rollout_closed(ahead_of, &model.prepared, h, false, &mut feed)?;
         ahead_y = own.y;
         (own.summary, vec![path])
     } else {
-        let ahead = ensemble::rollout(&state.ensemble, &model.prepared, &x[n..], h)?;
+        let ahead = ensemble::rollout(ahead_of, &model.prepared, &x[n..], h)?;
         (ahead, vec![path])
     };
     if let Some(m) = members {
-        member_trajectories(
-            model,
-            &offsets,
-            &y_now,
-            &ahead_y,
-            state.ensemble.members,
-            h,
-            m,
-        );
+        member_trajectories(model, &offsets, y_rolled, &ahead_y, rolled, h, m);
     }
     state.ticks += 1;
     state.issued += 1;
@@ -921,6 +930,9 @@ pub fn step_with_members(
     if inputs.degraded {
         q |= quality::DEGRADED;
     }
+    if shed {
+        q |= quality::LOAD_SHED;
+    }
     // Every member's probes inside the zone (the closed loop: along every track).
     let valid = match &inputs.field.zone {
         None => tracks
@@ -946,7 +958,7 @@ pub fn step_with_members(
         t,
         dt: model.dt(),
         horizon: h as u32,
-        members: settings.members as u32,
+        members: rolled as u32,
         outputs: model.outputs_code(),
         warmup_remaining: settings.warmup_ticks.saturating_sub(state.ticks) as u32,
         valid_steps: valid as u32,

@@ -58,8 +58,13 @@ pub mod quality {
     /// offline calibration for at least one DoF and lead: the published σ holds, the model's
     /// own idea of its error did not.
     pub const SIGMA_ADAPTED: u32 = 1 << 8;
+    /// The daemon was short of time (its ticks took more than `[shed] busy` of the wall
+    /// clock, or it fell behind the data clock): this forecast was rolled out with fewer
+    /// members (`members`) or a shorter horizon (`horizon`) than configured, to keep the
+    /// deadline; `/status` says what was shed. The nowcast is from every member.
+    pub const LOAD_SHED: u32 = 1 << 9;
     /// Every flag, with its name (for logs and the JSON twin).
-    pub const NAMES: [(u32, &str); 9] = [
+    pub const NAMES: [(u32, &str); 10] = [
         (WARMING_UP, "warming_up"),
         (STALE_SHIP_STATE, "stale_ship_state"),
         (STALE_WAVE_FIELD, "stale_wave_field"),
@@ -69,6 +74,7 @@ pub mod quality {
         (OUTSIDE_ENVELOPE, "outside_envelope"),
         (LIVE_SKILL_LOW, "live_skill_low"),
         (SIGMA_ADAPTED, "sigma_adapted"),
+        (LOAD_SHED, "load_shed"),
     ];
 
     /// The names of the bits set in `bits`.

@@ -16,11 +16,11 @@ use super::forecast::{
 use super::{ConversionError, ValidationError};
 
 /// Version of the status message this build writes.
-pub const STATUS_VERSION: u32 = 5;
+pub const STATUS_VERSION: u32 = 6;
 /// JSON Schema of the `/status` channel ([`StatusJson`]).
 pub const STATUS_SCHEMA: &str = include_str!("../../../schemas/status.schema.json");
 /// Schema name of [`STATUS_SCHEMA`].
-pub const STATUS_SCHEMA_NAME: &str = "shipcast.Status.v5";
+pub const STATUS_SCHEMA_NAME: &str = "shipcast.Status.v6";
 /// Leads per verification series in a [`Status`]: the nowcast and every horizon step.
 pub const VERIFY_LEADS: usize = MAX_HORIZON + 1;
 /// The quantities of a model's training envelope, in order, with their units
@@ -39,7 +39,7 @@ pub const ENVELOPE_QUANTITY_COUNT: usize = 7;
 
 /// Reasons an input message is rejected, counted per reason in [`Status`] (index = the
 /// reason's position in [`REJECT_REASONS`]).
-pub const REJECT_REASONS: [&str; 9] = [
+pub const REJECT_REASONS: [&str; 10] = [
     "not_finite",
     "unknown_version",
     "seq_repeated",
@@ -49,6 +49,7 @@ pub const REJECT_REASONS: [&str; 9] = [
     "too_many_components",
     "invalid",
     "out_of_range",
+    "implausible",
 ];
 /// Number of [`REJECT_REASONS`].
 pub const REJECT_REASON_COUNT: usize = REJECT_REASONS.len();
@@ -68,7 +69,7 @@ pub const RECORDER_FAILED: u32 = 2;
 #[cfg_attr(
     feature = "iceoryx2",
     derive(ZeroCopySend),
-    type_name("shipcast::Status.v5")
+    type_name("shipcast::Status.v6")
 )]
 #[repr(C)]
 pub struct Status {
@@ -183,6 +184,17 @@ pub struct Status {
     pub verify_within_1sigma: [[f32; VERIFY_LEADS]; FORECAST_DOFS],
     pub verify_within_2sigma: [[f32; VERIFY_LEADS]; FORECAST_DOFS],
     pub sigma_scale: [[f32; VERIFY_LEADS]; FORECAST_DOFS],
+    /// Keeping the deadline (`[shed]`): the members and horizon steps the latest forecast was
+    /// rolled out with (the configured `members` and horizon unless the daemon shed work; the
+    /// forecast then carries `load_shed`).
+    pub rollout_members: u32,
+    pub rollout_horizon: u32,
+    /// Ticks published with less work than configured (fewer members or a shorter horizon).
+    pub ticks_shed: u64,
+    /// The ticks' demand over the last `[shed] window_s`: the share of the wall clock they
+    /// need at the rate the data arrive (live with `[shed]` on; 0 otherwise). Above `[shed]
+    /// busy` the daemon sheds work.
+    pub demand: f64,
 }
 
 impl Default for Status {
@@ -238,6 +250,10 @@ impl Default for Status {
             verify_within_1sigma: [[f32::NAN; VERIFY_LEADS]; FORECAST_DOFS],
             verify_within_2sigma: [[f32::NAN; VERIFY_LEADS]; FORECAST_DOFS],
             sigma_scale: [[1.0; VERIFY_LEADS]; FORECAST_DOFS],
+            rollout_members: 0,
+            rollout_horizon: 0,
+            ticks_shed: 0,
+            demand: 0.0,
         }
     }
 }
@@ -311,6 +327,15 @@ pub struct StatusJson {
     pub wave_scan_rejected: RejectCounts,
     pub operability_withheld: u64,
     pub ticks_caught_up: u64,
+    /// Default 0 in recordings made before v6 (as the other v6 fields).
+    #[serde(default)]
+    pub rollout_members: u32,
+    #[serde(default)]
+    pub rollout_horizon: u32,
+    #[serde(default)]
+    pub ticks_shed: u64,
+    #[serde(default)]
+    pub demand: f64,
     /// The live verification (absent: off).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verification: Option<VerificationJson>,
@@ -545,6 +570,10 @@ impl From<&Status> for StatusJson {
             wave_scan_rejected: reject_map(&s.wave_scan_rejected),
             operability_withheld: s.operability_withheld,
             ticks_caught_up: s.ticks_caught_up,
+            rollout_members: s.rollout_members,
+            rollout_horizon: s.rollout_horizon,
+            ticks_shed: s.ticks_shed,
+            demand: s.demand,
             verification: verification_json(s),
             envelope: envelope_json(s),
         }
@@ -627,6 +656,10 @@ impl TryFrom<&StatusJson> for Status {
             wave_scan_rejected: reject_array(&j.wave_scan_rejected),
             operability_withheld: j.operability_withheld,
             ticks_caught_up: j.ticks_caught_up,
+            rollout_members: j.rollout_members,
+            rollout_horizon: j.rollout_horizon,
+            ticks_shed: j.ticks_shed,
+            demand: j.demand,
             outputs: match j.verification.as_ref().and_then(|v| v.dofs.last()) {
                 Some(d) if d.name == "yaw_rate" => OUTPUTS_TURNING,
                 _ => OUTPUTS_COURSE_KEEPING,
@@ -709,6 +742,6 @@ mod tests {
     #[test]
     fn payload_size_is_the_documented_one() {
         // docs/payloads.md gives it to clients in other languages.
-        assert_eq!(std::mem::size_of::<Status>(), 37_720);
+        assert_eq!(std::mem::size_of::<Status>(), 37_776);
     }
 }

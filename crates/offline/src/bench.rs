@@ -385,6 +385,7 @@ fn frame_cells(
             ship: &ship,
             field,
             degraded: false,
+            work: None,
         };
         for ((state, s), times) in states.iter_mut().zip(&settings).zip(&mut times) {
             let t0 = Instant::now();

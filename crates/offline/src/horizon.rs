@@ -456,6 +456,7 @@ pub fn add_voyage_with(
             ship: &ship,
             field: received,
             degraded: false,
+            work: None,
         };
         // With the live verification on, every tick is the daemon's full tick (its forecasts
         // are what it scores and adapts to); otherwise the ticks between scored ones only

@@ -276,6 +276,40 @@ impl EnsembleState {
         })
     }
 
+    /// The first `m` members alone (their states, generators and linear history), for a
+    /// rollout that sheds work: what it forecasts is exactly those members' part of the whole
+    /// ensemble's rollout. `m` is clamped to 1..=members.
+    pub fn first(&self, m: usize) -> EnsembleState {
+        let m = m.clamp(1, self.members);
+        let hid = self.spec.hidden;
+        let rows = |k: usize, v: &Vec<f32>| {
+            if k == 0 {
+                v.clone()
+            } else {
+                v[..m * hid].to_vec()
+            }
+        };
+        let linear = self.linear.as_ref().map(|l| {
+            let mut l = l.clone();
+            if l.rows == self.members && l.rows > 1 {
+                l.ring.truncate(m * l.taps * l.inputs);
+                l.rows = m;
+            }
+            l
+        });
+        EnsembleState {
+            spec: self.spec,
+            members: m,
+            mode: self.mode,
+            ticks: self.ticks,
+            h: self.h.iter().enumerate().map(|(k, v)| rows(k, v)).collect(),
+            c: self.c.iter().enumerate().map(|(k, v)| rows(k, v)).collect(),
+            rngs: self.rngs[..m].to_vec(),
+            rollout_masks: self.rollout_masks,
+            linear,
+        }
+    }
+
     /// Checks that a restored state fits `spec` (sizes of every buffer and generator).
     pub fn check(&self, spec: &Spec) -> Result<(), ModelError> {
         let bad = |m: String| Err(ModelError::Input(format!("ensemble state: {m}")));

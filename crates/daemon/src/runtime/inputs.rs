@@ -6,6 +6,11 @@ use std::time::Instant;
 use super::*;
 
 impl Daemon {
+    /// Lockstep: takes the inputs, each accepted ship state's ticks run as it comes. Live:
+    /// takes the inputs and runs the next due tick, again until none is due, so the inputs
+    /// are drained between any two ticks (a slow tick never fills the subscriber's buffer
+    /// and loses ship states); a tick whose successor is due as well is overtaken
+    /// ([`Daemon::overtaken`]).
     pub(super) fn wake(
         &mut self,
         ship_in: &Receiver<ShipState>,
@@ -13,6 +18,49 @@ impl Daemon {
         record_in: &Receiver<WaveRecord>,
         scan_in: &Receiver<WaveScan>,
     ) {
+        if self.config.clock.mode == ClockMode::Lockstep {
+            self.take_inputs(ship_in, wave_in, record_in, scan_in, false);
+            return;
+        }
+        let mut until = None;
+        for _ in 0..MAX_TICKS_PER_WAKE {
+            // Where the daemon's own clock had run to before these ship states: a tick a
+            // period older than that was overtaken while the daemon was busy; ticks made due
+            // only by these states (a publisher restarted ahead of the clock) run in full.
+            let (clock_before, resyncs) = (self.live_clock(), self.status.resyncs);
+            let front = self.take_inputs(ship_in, wave_in, record_in, scan_in, true);
+            if let (Some(shed), Some(data_t)) = (&mut self.shed, front) {
+                shed.arrived(self.started.elapsed().as_secs_f64(), data_t);
+            }
+            let Some(now) = self.live_clock() else { return };
+            // A new time line makes the old clock meaningless: nothing of it is overtaken.
+            let overtaken = clock_before.filter(|_| self.status.resyncs == resyncs);
+            let to = front.map_or(now, |f: f64| f.max(now));
+            until = Some(to);
+            if !self.run_due(to, overtaken, 1) {
+                return;
+            }
+        }
+        // A long gap: jump to the latest due tick instead of ticking through it.
+        if let (Some(t), Some(until)) = (self.next_due, until)
+            && t <= until
+        {
+            let dt = self.model.dt();
+            self.next_due = Some(t + ((until - t) / dt).floor() * dt);
+        }
+    }
+
+    /// Drains every input through the gate: records, scans and fields first, then the ship
+    /// states (lockstep: each accepted one's ticks run as it comes). The newest accepted ship
+    /// state's time, live.
+    fn take_inputs(
+        &mut self,
+        ship_in: &Receiver<ShipState>,
+        wave_in: &Receiver<WaveField>,
+        record_in: &Receiver<WaveRecord>,
+        scan_in: &Receiver<WaveScan>,
+        live: bool,
+    ) -> Option<f64> {
         // Ship states are taken first: a field or record its publisher sent before a ship state
         // is then taken too, and applied before that ship state's tick.
         let mut ships = Vec::new();
@@ -39,33 +87,27 @@ impl Daemon {
             self.on_wave_field(&m, p);
         }
         tracing::trace!(fields = fields_n, ships = ships.len(), "woke");
-        let live = self.config.clock.mode == ClockMode::Live;
-        // Live: where the daemon's own clock had run to before this wake's ship states. A tick
-        // a period older than that was overtaken while the daemon was busy (caught up); ticks
-        // made due only by this wake's ship states (a publisher restarted ahead of the clock)
-        // run in full.
-        let (clock_before, resyncs) = (self.live_clock(), self.status.resyncs);
-        // Live: the newest accepted ship state of this wake (a backlog is taken whole, then
-        // the ticks it makes due run).
+        // Live: the newest accepted ship state (a backlog is taken whole, then the ticks it
+        // makes due run).
         let mut front = None;
         for (m, p) in ships {
             if self.done {
                 break;
             }
-            // Only an accepted ship state moves the data clock.
-            if self.on_ship_state(&m, p) {
+            // Only an accepted ship state moves the data clock (a held one released by this
+            // one first, each with its own ticks).
+            for (m, verdict) in self.on_ship_state(&m, p).into_iter().flatten() {
+                if !self.take_ship_state(&m, verdict) {
+                    break;
+                }
                 if live {
                     front = Some(m.t);
                 } else {
-                    self.run_due(Some(m.t), None);
+                    self.run_due(m.t, None, MAX_TICKS_PER_WAKE);
                 }
             }
         }
-        if live && let Some(now) = self.live_clock() {
-            // A new time line makes the old clock meaningless: nothing of it is overtaken.
-            let overtaken = clock_before.filter(|_| self.status.resyncs == resyncs);
-            self.run_due(Some(front.map_or(now, |f: f64| f.max(now))), overtaken);
-        }
+        front
     }
 
     /// Live data time: the newest ship state's time plus the wall time since it arrived, less
@@ -218,93 +260,128 @@ impl Daemon {
         }
     }
 
-    /// Takes a received ship state through the gate; true if accepted.
-    fn on_ship_state(&mut self, m: &ShipState, publisher: u128) -> bool {
-        match self.gate.ship_state(m, publisher) {
-            Ok(verdict) => {
-                if verdict == Accepted::Resync {
-                    tracing::warn!(
-                        t = m.t,
-                        "a new time line (a restarted publisher or a clock reset): starting over"
-                    );
-                    if let Err(e) = self.state.restart(&self.model, &self.settings) {
-                        self.fail(e.into());
-                        return false;
-                    }
-                    if let Some(sb) = &mut self.standby
-                        && let Err(e) = sb.state.restart(&sb.model, &self.settings)
-                    {
-                        self.fail(e.into());
-                        return false;
-                    }
-                    self.keyframes.forget();
-                    self.ships.clear();
-                    self.pending_fields.clear();
-                    self.next_due = None;
-                    if let Some(r) = &mut self.recon {
-                        r.restart();
-                    }
-                    self.status.resyncs += 1;
-                    self.recorder.rotate();
-                }
-                self.latest = Some((m.t, Instant::now()));
-                const POSE: u32 = validity::POSITION_XY | validity::YAW;
-                if m.validity & POSE == POSE {
-                    if self.ships.len() == SHIP_RING {
-                        self.ships.pop_front();
-                    }
-                    self.ships
-                        .push_back(ShipSample::of(m, self.model.meta.outputs));
-                } else {
-                    // docs/voyage-format.md: values whose bit is clear must be ignored. The
-                    // latest valid pose is dead reckoned instead (stale once old).
-                    self.status.ship_state_pose_invalid += 1;
-                    self.throttle.warn("pose_invalid", || {
-                        format!(
-                            "ship state t = {} s has no valid position or yaw (validity {:#x}): the latest valid pose is dead reckoned",
-                            m.t, m.validity
-                        )
-                    });
-                }
-                self.next_due.get_or_insert(m.t);
-                self.out(Item::ShipState(ShipStateJson::from(m)));
-                true
+    /// Takes a received ship state through the gate; the states it accepted, in order (a held
+    /// state released by this one first), each to be taken into use and ticked up to.
+    fn on_ship_state(
+        &mut self,
+        m: &ShipState,
+        publisher: u128,
+    ) -> [Option<(ShipState, Accepted)>; 2] {
+        let now = match self.config.clock.mode {
+            ClockMode::Live => self.live_clock(),
+            ClockMode::Lockstep => None,
+        };
+        let verdict = self.gate.ship_state_at(m, publisher, now);
+        if let Some(r) = self.gate.take_discarded() {
+            self.on_rejected("ship_state", r);
+        }
+        match verdict {
+            Ok(Accepted::Held) => {
+                tracing::debug!(
+                    t = m.t,
+                    "ship state ahead of the stream held until the next one confirms it"
+                );
+                [None, None]
             }
+            Ok(Accepted::AfterHeld(held)) => {
+                tracing::info!(
+                    held = held.t,
+                    t = m.t,
+                    "a gap in the ship states: the state after it confirmed by the next one"
+                );
+                [Some((held, Accepted::InLine)), Some((*m, Accepted::InLine))]
+            }
+            Ok(verdict) => [Some((*m, verdict)), None],
             Err(r) => {
                 self.on_rejected("ship_state", r);
-                false
+                [None, None]
             }
         }
     }
 
-    /// Runs the ticks due up to data time `until`. A tick whose successor was due as well by
-    /// `overtaken` (live: the daemon's clock before this wake) is caught up (its ensemble step
-    /// only, no forecast), so a daemon that fell behind the data clock is back on it at the
-    /// next tick instead of publishing forecasts that are late by more and more. Lockstep
-    /// (`overtaken` none), every tick runs in full.
-    fn run_due(&mut self, until: Option<f64>, overtaken: Option<f64>) {
-        let Some(until) = until else { return };
+    /// Takes an accepted ship state into use; false if starting over failed.
+    fn take_ship_state(&mut self, m: &ShipState, verdict: Accepted) -> bool {
+        if verdict == Accepted::Resync {
+            tracing::warn!(
+                t = m.t,
+                "a new time line (a restarted publisher, a clock reset, or a position or heading jump that persisted): starting over"
+            );
+            if let Err(e) = self.state.restart(&self.model, &self.settings) {
+                self.fail(e.into());
+                return false;
+            }
+            if let Some(sb) = &mut self.standby
+                && let Err(e) = sb.state.restart(&sb.model, &self.settings)
+            {
+                self.fail(e.into());
+                return false;
+            }
+            self.keyframes.forget();
+            self.ships.clear();
+            self.pending_fields.clear();
+            self.next_due = None;
+            if let Some(r) = &mut self.recon {
+                r.restart();
+            }
+            self.status.resyncs += 1;
+            self.recorder.rotate();
+        }
+        self.latest = Some((m.t, Instant::now()));
+        const POSE: u32 = validity::POSITION_XY | validity::YAW;
+        if m.validity & POSE == POSE {
+            if self.ships.len() == SHIP_RING {
+                self.ships.pop_front();
+            }
+            self.ships
+                .push_back(ShipSample::of(m, self.model.meta.outputs));
+        } else {
+            // docs/voyage-format.md: values whose bit is clear must be ignored. The
+            // latest valid pose is dead reckoned instead (stale once old).
+            self.status.ship_state_pose_invalid += 1;
+            self.throttle.warn("pose_invalid", || {
+                format!(
+                    "ship state t = {} s has no valid position or yaw (validity {:#x}): the latest valid pose is dead reckoned",
+                    m.t, m.validity
+                )
+            });
+        }
+        self.next_due.get_or_insert(m.t);
+        self.out(Item::ShipState(ShipStateJson::from(m)));
+        true
+    }
+
+    /// Runs at most `max` of the ticks due up to data time `until`; whether one is still due.
+    /// A tick whose successor was due as well by `overtaken` (live: the daemon's clock before
+    /// these inputs) is overtaken ([`Daemon::overtaken`]), so a daemon that fell behind the
+    /// data clock is back on it at the next tick instead of publishing forecasts that are
+    /// late by more and more. Lockstep (`overtaken` none), every tick runs in full, and a long
+    /// gap is ticked through up to `max` ticks, then jumped.
+    fn run_due(&mut self, until: f64, overtaken: Option<f64>, max: u32) -> bool {
         let dt = self.model.dt();
-        for _ in 0..MAX_TICKS_PER_WAKE {
+        for _ in 0..max {
             match self.next_due {
                 Some(t) if t <= until + 1e-9 && !self.done => {
                     let successor_due = t + dt <= until + 1e-9;
                     if successor_due && overtaken.is_some_and(|o| t + dt <= o + 1e-9) {
-                        self.catch_up(t);
+                        self.overtaken(t);
                     } else {
                         self.tick(t);
                     }
                     self.next_due = Some(t + dt);
                 }
-                _ => return,
+                _ => return false,
             }
         }
-        // A long gap (live mode): jump to the latest due tick instead of ticking through it.
-        if let Some(t) = self.next_due
-            && t <= until
-        {
-            let skip = ((until - t) / dt).floor();
-            self.next_due = Some(t + skip * dt);
+        let due = self
+            .next_due
+            .is_some_and(|t| t <= until + 1e-9 && !self.done);
+        if due && overtaken.is_none() && max == MAX_TICKS_PER_WAKE {
+            // A long gap in lockstep: jump to the latest due tick.
+            if let Some(t) = self.next_due {
+                let skip = ((until - t) / dt).floor();
+                self.next_due = Some(t + skip * dt);
+            }
         }
+        due
     }
 }

@@ -67,6 +67,7 @@ impl Daemon {
                 ship,
                 field,
                 degraded: false,
+                work: None,
             };
             if let Err(e) = tick::catch_up(&mut self.state, &inputs, &self.model, &self.settings) {
                 self.on_tick_problem(t, TickProblem::Failed(e.to_string()));
@@ -88,7 +89,42 @@ impl Daemon {
         );
     }
 
+    /// A live tick at `t` overtaken by a later due one. Shedding on (`[shed]`): a tick at
+    /// the least work there is, published (flagged `load_shed`), so a backlog clears at once;
+    /// off: caught up without a forecast ([`Daemon::catch_up`]).
+    pub(super) fn overtaken(&mut self, t: f64) {
+        match self.shed.as_ref().map(Shedder::floor) {
+            Some(floor) => self.tick_with(t, Some(floor)),
+            None => self.catch_up(t),
+        }
+    }
+
+    fn log_shed(&self, c: &crate::shed::Change) {
+        let what = format!(
+            "rollout {} -> {} members, {} -> {} steps (the ticks needed {:.0} % of the wall clock at the rate the data arrive)",
+            c.from.members,
+            c.to.members,
+            c.from.horizon,
+            c.to.horizon,
+            c.demand * 1e2
+        );
+        if c.to.members < c.from.members || c.to.horizon < c.from.horizon {
+            tracing::warn!("shedding work to keep the deadline: {what}");
+        } else {
+            tracing::info!("work restored: {what}");
+        }
+    }
+
     pub(super) fn tick(&mut self, t: f64) {
+        let work = self
+            .shed
+            .as_ref()
+            .filter(|s| s.shedding())
+            .map(|s| s.work());
+        self.tick_with(t, work);
+    }
+
+    fn tick_with(&mut self, t: f64, work: Option<tick::Work>) {
         let _span = tracing::debug_span!("tick", t).entered();
         if !self.begin_tick(t) {
             return;
@@ -108,6 +144,7 @@ impl Daemon {
                     ship,
                     field,
                     degraded,
+                    work,
                 };
                 let (state, model, settings) = (&mut self.state, &self.model, &self.settings);
                 let members = self.answers.as_mut().map(|a| &mut a.members);
@@ -151,7 +188,16 @@ impl Daemon {
                     std::thread::sleep(stall);
                 }
                 // The operability step is part of the tick's compute.
-                self.note_compute(started.elapsed().as_secs_f64());
+                let compute = started.elapsed().as_secs_f64();
+                self.note_compute(compute);
+                if let Some(shed) = &mut self.shed {
+                    let now = self.started.elapsed().as_secs_f64();
+                    let change = shed.note(now, compute);
+                    self.status.demand = shed.demand();
+                    if let Some(c) = change {
+                        self.log_shed(&c);
+                    }
+                }
             }
             (None, _) => self
                 .throttle
@@ -162,6 +208,11 @@ impl Daemon {
         }
         if let Some((json, q)) = published {
             self.log_verification(t, q);
+            self.status.rollout_members = json.members;
+            self.status.rollout_horizon = json.horizon;
+            if q & shipcast_msg::quality::LOAD_SHED != 0 {
+                self.status.ticks_shed += 1;
+            }
             self.status.forecasts += 1;
             self.status.quality = q;
             self.out(Item::Forecast(Box::new(json)));
@@ -198,6 +249,7 @@ impl Daemon {
                 ship: &unverified,
                 field,
                 degraded: false,
+                work: None,
             };
             if let Err(e) = tick::catch_up(&mut sb.state, &inputs, &sb.model, &self.settings) {
                 self.throttle.warn("standby_failed", || {

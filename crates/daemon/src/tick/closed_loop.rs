@@ -229,6 +229,7 @@ mod tests {
                 ship: &ship,
                 field,
                 degraded: false,
+                work: None,
             };
             step(&mut state, &inputs, model, s, &mut out).expect("tick");
         }

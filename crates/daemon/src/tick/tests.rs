@@ -71,6 +71,7 @@ fn clean<'a>(t: f64, ship: &'a ShipSample, field: &'a FieldSample) -> TickInputs
         ship,
         field,
         degraded: false,
+        work: None,
     }
 }
 
@@ -412,4 +413,70 @@ fn the_manoeuvre_rule_has_hysteresis_and_waits_for_a_full_window() {
         0.0,
         "stopped, not turning"
     );
+}
+
+/// A tick that sheds work ([`TickInputs::work`]) forecasts ahead exactly what a daemon with
+/// only those members and that horizon would, from an ensemble that kept stepping every
+/// member (so the full work, given back, is the unshed forecast bit for bit), and says so.
+#[test]
+fn a_shed_tick_forecasts_what_its_members_alone_would_and_is_flagged() {
+    let model = crate::tick::synthetic_model(3).expect("model");
+    let field = sea();
+    for frame in HorizonFrame::ALL {
+        let (all, few) = (settings(6, 20, 0, frame), settings(3, 10, 0, frame));
+        let mut whole = TickState::new(&model, &all).expect("state");
+        let mut alone = TickState::new(&model, &few).expect("state");
+        let mut unshed = whole.clone();
+        let (mut a, mut b, mut c) = (
+            Forecast::default(),
+            Forecast::default(),
+            Forecast::default(),
+        );
+        for i in 0..6 {
+            let t = i as f64 * 0.5;
+            let ship = on_frame(&model, t);
+            let mut inputs = clean(t, &ship, &field);
+            // Shed on the odd ticks; the full work on the even ones is the unshed forecast.
+            let shed = i % 2 == 1;
+            inputs.work = Some(if shed {
+                Work {
+                    members: 3,
+                    horizon: 10,
+                }
+            } else {
+                Work {
+                    members: 6,
+                    horizon: 20,
+                }
+            });
+            step(&mut whole, &inputs, &model, &all, &mut a).expect("tick");
+            step(&mut unshed, &clean(t, &ship, &field), &model, &all, &mut c).expect("tick");
+            step(&mut alone, &clean(t, &ship, &field), &model, &few, &mut b).expect("tick");
+            assert_eq!(
+                a.quality & quality::LOAD_SHED != 0,
+                shed,
+                "{frame:?} tick {i}"
+            );
+            if shed {
+                assert_eq!((a.members, a.horizon), (3, 10));
+                assert_eq!(
+                    (a.mean, a.std),
+                    (b.mean, b.std),
+                    "{frame:?} tick {i}: as 3 members alone"
+                );
+                // The nowcast stays every member's.
+                assert_eq!(a.nowcast_mean, c.nowcast_mean);
+            } else {
+                assert_eq!(
+                    (a.mean, a.std, a.members),
+                    (c.mean, c.std, c.members),
+                    "{frame:?} tick {i}"
+                );
+            }
+        }
+        assert_eq!(
+            whole, unshed,
+            "{frame:?}: the live ensemble is untouched by shedding"
+        );
+    }
 }

@@ -105,6 +105,7 @@ pub fn add_voyage(
             ship: &ship,
             field: &sea,
             degraded: false,
+            work: None,
         };
         let settings = if score { &opts.settings } else { &quiet };
         let want = score.then_some(&mut members);
@@ -373,6 +374,7 @@ pub fn bench(members: usize, horizon: usize, ticks: usize) -> Result<Operability
             ship: &ship,
             field: &field,
             degraded: false,
+            work: None,
         };
         let t0 = Instant::now();
         tick::step_with_members(

@@ -251,3 +251,51 @@ fn held_masks_keep_each_member_one_network_over_the_rollout() {
             .contains("per_step")
     );
 }
+
+/// A rollout of the first `m` members ([`EnsembleState::first`], the daemon shedding work)
+/// forecasts exactly those members' part of the whole ensemble's rollout, and the first of
+/// all is the whole.
+#[test]
+fn the_first_members_roll_out_as_they_do_in_the_whole_ensemble() {
+    let spec = Spec {
+        input: 5,
+        hidden: 16,
+        layers: 3,
+        dropout: 0.2,
+        outputs: 6,
+    };
+    let w = Prepared::new(&Weights::init(&spec, 4).unwrap());
+    let mut r = member_rng(5, 0);
+    let x: Vec<f32> = (0..30 * 5).map(|_| r.random_range(-1.0..1.0)).collect();
+    let (n, steps, o) = (8, 20, 6);
+    let mut live = EnsembleState::new(&spec, n, 3, Mode::MonteCarlo).unwrap();
+    run(&mut live, &w, &x[..10 * 5], 10).unwrap();
+    let ahead = &x[10 * 5..];
+    let mut feed = |h: usize, _: &[f32], xs: &mut [f32]| {
+        for row in xs.chunks_mut(5) {
+            row.copy_from_slice(&ahead[h * 5..(h + 1) * 5]);
+        }
+        Ok(())
+    };
+    let whole = rollout_closed(&live, &w, steps, true, &mut feed).unwrap();
+    for m in [1, 3, 8, 100] {
+        let sub = live.first(m);
+        let m = m.min(n);
+        assert_eq!(sub.members, m);
+        let got = rollout_closed(&sub, &w, steps, true, &mut feed).unwrap();
+        for t in 0..steps {
+            assert_eq!(
+                &got.y[t * m * o..(t + 1) * m * o],
+                &whole.y[t * n * o..t * n * o + m * o],
+                "{m} members, step {t}"
+            );
+        }
+        let open = rollout(&sub, &w, ahead, steps).unwrap();
+        close(
+            &open.mean,
+            &got.summary.mean,
+            "open rollout of the first members",
+        );
+    }
+    assert_eq!(live.first(n), live);
+}
