@@ -622,16 +622,35 @@ fn implausible_jumps_are_never_taken_and_a_persisting_one_starts_a_new_time_line
     let rejected = |r: &str| last.ship_state_rejected.get(r).copied().unwrap_or(0);
     assert_eq!(rejected("implausible"), 2 * per_kind as u64);
     assert_eq!(rejected("time_outlier"), per_kind as u64);
-    // The first of each reason in the log with its detail; what the throttle swallowed
-    // reported by the stop at the latest.
-    for words in [
-        "position moved".to_owned(),
-        "ahead of the latest ship state".to_owned(),
-        format!("ship_state/implausible: {} more like it", 2 * per_kind - 1),
-        format!("ship_state/time_outlier: {} more like it", per_kind - 1),
-    ] {
-        assert!(log.contains(&words), "the log says {words:?}: {log}");
+    // The first of each reason in the log with its detail, and every one accounted for:
+    // the lines that report one, plus the counts the throttle reported for those it
+    // swallowed (on the next report of the kind, at the housekeeping, at the stop).
+    for words in ["position moved", "ahead of the latest ship state"] {
+        assert!(log.contains(words), "the log says {words:?}: {log}");
     }
+    let logged = |reason: &str| -> u64 {
+        let count_before = |line: &str, tail: &str| -> u64 {
+            line.split(tail)
+                .next()
+                .and_then(|h| h.rsplit(' ').next())
+                .map(|n| n.trim_start_matches('('))
+                .and_then(|n| n.parse().ok())
+                .unwrap_or(0)
+        };
+        log.lines()
+            .map(|l| {
+                if l.contains(&format!("rejected ({reason})")) {
+                    1 + count_before(l, " more like it since the last report)")
+                } else if l.contains(&format!("ship_state/{reason}: ")) {
+                    count_before(l, " more like it")
+                } else {
+                    0
+                }
+            })
+            .sum()
+    };
+    assert_eq!(logged("implausible"), 2 * per_kind as u64, "{log}");
+    assert_eq!(logged("time_outlier"), per_kind as u64, "{log}");
     println!(
         "R14: {} injected jumps ({per_kind} of each kind), 0 taken, {} forecasts equal to the clean run's",
         injected.len(),

@@ -141,13 +141,15 @@ for item in "${items[@]}"; do
          run R14p "10^4 property cases of 1-199 injected jumps each against the gate" 1 \
            PROPTEST_CASES=10000 -- -p shipcast-daemon --lib gate::tests::injected_jumps ;;
     R15) need_build
+         release_build
          for f in 2 4 5 10; do
-           run "R15x$f" "64 members, 120 steps, live, ship states at ${f}x real time for 30 s" 1 \
-             SHIPCAST_OVERLOAD="$f" SHIPCAST_OVERLOAD_S=30 -- --test reliability overloaded
+           run "R15x$f" "release daemon, 64 members, 120 steps, live, ship states at ${f}x real time for 30 s" 1 \
+             SHIPCAST_OVERLOAD="$f" SHIPCAST_OVERLOAD_S=30 SHIPCAST_BIN="$PWD/target/release/shipcast" \
+             -- --test reliability overloaded
          done
-         run R15d "the defaults (16 members, 120 steps), live, at 10x real time for 30 s" 1 \
-           SHIPCAST_OVERLOAD=10 SHIPCAST_OVERLOAD_MEMBERS=16 SHIPCAST_OVERLOAD_S=30 -- \
-           --test reliability overloaded ;;
+         run R15d "release daemon, the defaults (16 members, 120 steps), live, at 10x real time for 30 s" 1 \
+           SHIPCAST_OVERLOAD=10 SHIPCAST_OVERLOAD_MEMBERS=16 SHIPCAST_OVERLOAD_S=30 \
+           SHIPCAST_BIN="$PWD/target/release/shipcast" -- --test reliability overloaded ;;
     *) echo "unknown item $item (R1 R2 R3 R4 R5 R7 R8 R10 R11 R12 R13 R14 R15 report)"; exit 2 ;;
   esac
 done

@@ -19,6 +19,7 @@
 //! | 0 | [`verify`] | live verification and the adaptive σ (pure) |
 //! | 1 | [`tick`] | the pure core: `step(state, inputs, model, settings) → forecast` |
 //! | 2 | [`radar_feed`] | the radar's rotations inverted into wave fields |
+//! | 2 | [`shed`] | keeping the deadline: how much work the next live tick may do (pure) |
 //! | 3 | [`config`] | the TOML configuration, checked with errors that name the key |
 //! | 4 | [`clients`] | `replay` and `watch` |
 //! | 4 | [`foxglove`] | the live view over the Foxglove WebSocket protocol |

@@ -12,7 +12,7 @@
 //! horizon steps: the rollout dominates a tick), is within `busy`; once the demand of a level
 //! with more work would have stayed within four fifths of `busy` for `restore_after_s`, it goes
 //! back up to it. After each change the next decision waits for three ticks measured at the
-//! new level. A tick overtaken by the next (the daemon behind its data clock: a backlog from
+//! new level (one, for a demand over twice `busy`). A tick overtaken by the next (the daemon behind its data clock: a backlog from
 //! before the last change, a stall) runs at the least work there is ([`Shedder::floor`]), so
 //! the backlog clears at once without a level shed for it.
 //!
@@ -194,10 +194,15 @@ impl Shedder {
             self.computes.pop_front();
         }
         self.computes.push_back(compute);
-        if self.computes.len() < MIN_TICKS || self.rate().is_none() {
+        if self.rate().is_none() {
             return None;
         }
         let demand = self.demand();
+        // Three ticks measure a level; one is enough for an overload beyond doubt (twice
+        // `busy`): waiting two more ticks of it would fill the inputs' buffers.
+        if self.computes.len() < MIN_TICKS && demand <= 2.0 * self.busy {
+            return None;
+        }
         let here = work_of(self.work());
         let at = |l: &Work| demand * work_of(*l) / here;
         if demand > self.busy {

@@ -22,7 +22,8 @@ impl Daemon {
             self.take_inputs(ship_in, wave_in, record_in, scan_in, false);
             return;
         }
-        let mut until = None;
+        // At most MAX_TICKS_PER_WAKE ticks before the WaitSet is back (signals, housekeeping);
+        // it wakes again at once while states or ticks are pending.
         for _ in 0..MAX_TICKS_PER_WAKE {
             // Where the daemon's own clock had run to before these ship states: a tick a
             // period older than that was overtaken while the daemon was busy; ticks made due
@@ -36,17 +37,17 @@ impl Daemon {
             // A new time line makes the old clock meaningless: nothing of it is overtaken.
             let overtaken = clock_before.filter(|_| self.status.resyncs == resyncs);
             let to = front.map_or(now, |f: f64| f.max(now));
-            until = Some(to);
+            // A long gap (more ticks due than a wake runs): jump to the latest due tick
+            // instead of ticking through it.
+            let dt = self.model.dt();
+            if let Some(t) = self.next_due
+                && to - t > f64::from(MAX_TICKS_PER_WAKE) * dt
+            {
+                self.next_due = Some(t + ((to - t) / dt).floor() * dt);
+            }
             if !self.run_due(to, overtaken, 1) {
                 return;
             }
-        }
-        // A long gap: jump to the latest due tick instead of ticking through it.
-        if let (Some(t), Some(until)) = (self.next_due, until)
-            && t <= until
-        {
-            let dt = self.model.dt();
-            self.next_due = Some(t + ((until - t) / dt).floor() * dt);
         }
     }
 
