@@ -194,9 +194,8 @@ impl Shedder {
             self.computes.pop_front();
         }
         self.computes.push_back(compute);
-        if self.rate().is_none() {
-            return None;
-        }
+        // Nothing to decide until the arrivals give a rate.
+        self.rate()?;
         let demand = self.demand();
         // Three ticks measure a level; one is enough for an overload beyond doubt (twice
         // `busy`): waiting two more ticks of it would fill the inputs' buffers.
