@@ -354,7 +354,7 @@ fn an_overloaded_live_daemon_sheds_work_and_publishes_every_tick() {
         "--clock",
         "live",
         "--members",
-        "64",
+        &members,
         "--horizon",
         "120",
         "--record-dir",
