@@ -72,6 +72,18 @@ fn deployed_nice() -> i32 {
 }
 
 fn serve_args<'a>(p: &'a str, clock: &'a str, ticks: &'a str, rec: &'a Path) -> Vec<&'a str> {
+    serve_args_sized(p, clock, ticks, rec, "4", "4")
+}
+
+/// [`serve_args`] with `members` and `horizon` (steps) of one's own.
+fn serve_args_sized<'a>(
+    p: &'a str,
+    clock: &'a str,
+    ticks: &'a str,
+    rec: &'a Path,
+    members: &'a str,
+    horizon: &'a str,
+) -> Vec<&'a str> {
     let mut v = vec![
         "serve",
         "--model",
@@ -81,9 +93,9 @@ fn serve_args<'a>(p: &'a str, clock: &'a str, ticks: &'a str, rec: &'a Path) -> 
         "--clock",
         clock,
         "--members",
-        "4",
+        members,
         "--horizon",
-        "4",
+        horizon,
         "--record-dir",
         rec.to_str().unwrap(),
     ];
@@ -345,21 +357,7 @@ fn an_overloaded_live_daemon_sheds_work_and_publishes_every_tick() {
     let rec = dir.path().join("rec");
     let p = prefix("overload");
     let log = dir.path().join("serve.log");
-    let args = [
-        "serve",
-        "--model",
-        MODEL,
-        "--prefix",
-        &p,
-        "--clock",
-        "live",
-        "--members",
-        &members,
-        "--horizon",
-        "120",
-        "--record-dir",
-        rec.to_str().unwrap(),
-    ];
+    let args = serve_args_sized(&p, "live", "", &rec, &members, "120");
     let mut serve = spawn_env(&args, &[], &log);
     wait_listening(&log);
     let ship = Ship::new(&p);

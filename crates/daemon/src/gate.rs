@@ -124,13 +124,6 @@ pub enum Accepted {
     AfterHeld(ShipState),
 }
 
-impl Accepted {
-    /// Whether the message was taken (everything but [`Accepted::Held`]).
-    pub fn taken(&self) -> bool {
-        !matches!(self, Accepted::Held)
-    }
-}
-
 /// `[inputs]`: how far a ship can move between two states. A state beyond these from the
 /// latest accepted one is `implausible` (position, heading) or held (time ahead).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -383,9 +376,7 @@ impl Gate {
                 h.t - last
             ),
         );
-        self.ship_state.rejected[r.reason as usize] += 1;
-        self.rejected_since += 1;
-        Some(r)
+        self.count(Stream::ShipState, Err(r)).err()
     }
 
     /// The rejection of the held state the latest call discarded, for the caller's log.
