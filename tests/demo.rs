@@ -18,6 +18,8 @@ fn demo(p: &str, rec: &Path, duration: &str, speed: &str) -> Command {
         .args(["demo", "--prefix", p, "--record-dir", rec.to_str().unwrap()])
         .args(["--duration", duration, "--speed", speed])
         .args(["--members", "4", "--horizon", "20", "--plain"])
+        // The crew page on a free port (the tests run side by side).
+        .args(["--crew", "0"])
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
@@ -72,6 +74,12 @@ fn the_demo_forecasts_a_whole_voyage_and_records_it() {
     );
     // The daemon and the ship ran as their own processes with their own logs.
     assert!(v.serve_log.contains("listening on"), "{}", v.serve_log);
+    // The crew's page was served beside the terminal view.
+    assert!(
+        v.serve_log.contains("crew page on http://127.0.0.1:"),
+        "{}",
+        v.serve_log
+    );
     python_reads(&v.recording);
 }
 

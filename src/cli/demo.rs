@@ -3,7 +3,8 @@
 //! real-time pace, another child process: the sensors publishing over iceoryx2), subscribes
 //! to the forecasts and the ship's motion itself, and shows them in the terminal
 //! ([`crate::daemon::display`]) until the voyage ends or Ctrl-C. The daemon records MCAP as it
-//! would onboard; the children's logs and the simulated voyage go to `RECORD_DIR/demo/`.
+//! would onboard; the children's logs and the simulated voyage go to `RECORD_DIR/demo/`. The
+//! daemon also serves the crew's page (`--crew`, http://127.0.0.1:8780/ by default).
 
 use std::collections::VecDeque;
 use std::io::{IsTerminal, Write};
@@ -55,6 +56,13 @@ pub struct DemoArgs {
     /// deploy/foxglove-layout.json).
     #[arg(long, value_name = "PORT")]
     pub foxglove: Option<u16>,
+    /// The crew's page (go/no-go lights, the next quiet window, the motion and its forecast)
+    /// on http://127.0.0.1:PORT/; 0 picks a free port (the URL is printed).
+    #[arg(long, value_name = "PORT", default_value_t = 8780)]
+    pub crew: u16,
+    /// No crew page.
+    #[arg(long)]
+    pub no_crew: bool,
     /// A line every 10 s of data instead of the redrawn view (the default when stdout is not
     /// a terminal).
     #[arg(long)]
@@ -161,6 +169,14 @@ fn wait_listening(serve: &mut Proc) -> Result<()> {
     }
 }
 
+/// The crew page's URL, from the daemon's "crew page on …" line.
+fn crew_url(serve: &Proc) -> Option<String> {
+    let log = std::fs::read_to_string(&serve.log).ok()?;
+    log.lines()
+        .find_map(|l| l.split("crew page on ").nth(1))
+        .map(|u| u.trim().to_owned())
+}
+
 pub fn demo(a: DemoArgs) -> Result<()> {
     if !(a.duration.is_finite() && a.duration > 0.0) {
         bail!(
@@ -200,6 +216,9 @@ pub fn demo(a: DemoArgs) -> Result<()> {
     if let Some(port) = a.foxglove {
         serve_args.extend(["--foxglove".into(), port.to_string()]);
     }
+    if !a.no_crew {
+        serve_args.extend(["--crew".into(), a.crew.to_string()]);
+    }
     if a.speed != 1.0 {
         // The live clock follows the wall clock (data from 10 s ahead would be an outlier);
         // a faster ship needs the daemon to tick on data time.
@@ -211,7 +230,11 @@ pub fn demo(a: DemoArgs) -> Result<()> {
         return Err(e);
     }
 
-    let result = watch_while_the_ship_sails(&a, &voyage, &dir, &mut serve);
+    let crew = crew_url(&serve);
+    if let Some(url) = &crew {
+        eprintln!("the crew's page: {url} (open it in a browser)");
+    }
+    let result = watch_while_the_ship_sails(&a, &voyage, &dir, &mut serve, crew.as_deref());
     let stopped = serve.stop(Duration::from_secs(10));
     let view = result?;
     let status = stopped?;
@@ -288,6 +311,7 @@ fn watch_while_the_ship_sails(
     voyage: &Path,
     dir: &Path,
     serve: &mut Proc,
+    crew: Option<&str>,
 ) -> Result<Seen> {
     let node = ipc::node("shipcast-demo")?;
     let names = Names::new(&a.prefix);
@@ -326,13 +350,15 @@ fn watch_while_the_ship_sails(
 
     let redraw = !a.plain && std::io::stdout().is_terminal();
     let header = format!(
-        "shipcast demo: {} ({}) → serve → this view. Ctrl-C stops.",
+        "shipcast demo: {} ({}) → serve → this view{}. Ctrl-C stops.",
         voyage.file_name().unwrap_or_default().to_string_lossy(),
         if a.speed == 1.0 {
             "real time".to_owned()
         } else {
             format!("{}× real time", a.speed)
-        }
+        },
+        crew.map(|u| format!(" and the crew's page {u}"))
+            .unwrap_or_default()
     );
     let mut skill = Skill::new(300.0);
     let mut past: VecDeque<ShipState> = VecDeque::new();

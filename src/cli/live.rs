@@ -76,6 +76,11 @@ pub struct ServeArgs {
     /// any free port, logged). Open ws://127.0.0.1:PORT in Foxglove.
     #[arg(long, value_name = "PORT")]
     pub foxglove: Option<u16>,
+    /// Serve the crew's page on this port (sets [crew] enabled and port; 0 = any free port,
+    /// logged). Open http://127.0.0.1:PORT/ in a browser: go/no-go lights, the next quiet
+    /// window, the motion and its forecast.
+    #[arg(long, value_name = "PORT")]
+    pub crew: Option<u16>,
     /// Stop after this many ticks (default: run until SIGTERM / Ctrl-C).
     #[arg(long)]
     pub ticks: Option<u64>,
@@ -171,6 +176,10 @@ fn effective_config(a: &ServeArgs) -> Result<ServeConfig> {
     if let Some(port) = a.foxglove {
         c.foxglove.enabled = true;
         c.foxglove.port = port;
+    }
+    if let Some(port) = a.crew {
+        c.crew.enabled = true;
+        c.crew.port = port;
     }
     c.check()
         .map_err(|(key, reason)| anyhow::anyhow!("{key}: {reason} (from the command line)"))?;

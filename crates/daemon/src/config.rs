@@ -30,6 +30,8 @@ pub struct ServeConfig {
     pub keyframe: KeyframeSection,
     pub log: LogSection,
     pub foxglove: FoxgloveConfig,
+    /// `[crew]`: the crew's page over HTTP (`docs/crew.md`).
+    pub crew: super::crew_view::CrewSettings,
     pub reconstruction: ReconstructionSection,
     pub operability: OperabilitySection,
     /// `[verification]`: the live verification, the adaptive σ and the envelope check
@@ -876,6 +878,7 @@ impl ServeConfig {
         if self.foxglove.host.trim().is_empty() {
             return Err(("foxglove.host", "must name an address".to_owned()));
         }
+        self.crew.check()?;
         self.reconstruction.check()?;
         self.verification.check()?;
         Ok(())
@@ -1062,6 +1065,9 @@ mod tests {
         assert!(c.recording.dir.starts_with("/var/lib/shipcast"));
         assert!(c.model.dir.starts_with("/usr/local/share/shipcast/models"));
         assert!(c.recording.keep_mb > 0.0);
+        assert!(c.crew.enabled && c.crew.host == "127.0.0.1");
+        let e = parse("[crew]\nahead_s = 0\n").unwrap_err();
+        assert!(e.contains("crew.ahead_s"), "{e}");
         let e = parse("[reconstruction]\nomega_max = 0.1\n").unwrap_err();
         assert!(e.contains("reconstruction.omega_max"), "{e}");
         let e = parse("[reconstruction]\nevery_ticks = 0\n").unwrap_err();

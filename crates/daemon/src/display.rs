@@ -485,8 +485,19 @@ pub const BAND_TOPIC: &str = "/forecast_band";
 /// Builds the band of forecast `f` with the realised motion `past` ((t, [heave, roll, pitch])
 /// in SI, oldest first; only the last 30 s are used).
 pub fn band(f: &shipcast_msg::ForecastJson, past: &VecDeque<(f64, [f64; 3])>) -> BandJson {
-    let n_past = (PAST_S / f.dt).round() as usize;
-    let h = f.horizon as usize;
+    band_over(f, past, PAST_S, f64::INFINITY)
+}
+
+/// [`band`] over `past_s` seconds of the realised motion before now and at most `ahead_s` of
+/// the forecast after it (the crew page's minute either side, `crew_view`).
+pub fn band_over(
+    f: &shipcast_msg::ForecastJson,
+    past: &VecDeque<(f64, [f64; 3])>,
+    past_s: f64,
+    ahead_s: f64,
+) -> BandJson {
+    let n_past = (past_s.max(0.0) / f.dt).round() as usize;
+    let h = (f.horizon as usize).min((ahead_s.max(0.0) / f.dt).round().min(1e9) as usize);
     let lead_s: Vec<f64> = (0..=n_past + h)
         .map(|i| (i as f64 - n_past as f64) * f.dt)
         .collect();

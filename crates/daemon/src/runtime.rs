@@ -37,6 +37,7 @@ pub use super::output::{OUTPUT_BOUNDS, POINT_BOUNDS, check_forecast, check_opera
 pub use super::signals::{catch_sighup, hangup_requested};
 
 use super::config::{ClockMode, ServeConfig};
+use super::crew::CrewPage;
 use super::foxglove::LiveView;
 use super::gate::{Accepted, Gate, Rejection};
 use super::ipc::{self, Direction, Names, Receiver, Sender, Svc};
@@ -197,6 +198,8 @@ struct Daemon {
     /// The keyframe to resume (until the first tick) and the keyframe writer.
     keyframes: Keyframes,
     live: Option<LiveView>,
+    /// `[crew]` on: the crew's page.
+    crew: Option<CrewPage>,
     /// `[reconstruction]` on: the field comes from the wave records.
     recon: Option<Reconstructor>,
     throttle: Throttle,
@@ -295,6 +298,7 @@ fn run(
     let recorder = start_recorder(&config, &config_text, &model)?;
     let keyframes = start_keyframes(&config, &model, &settings)?;
     let live = start_live(&config, &names)?;
+    let crew = start_crew(&config)?;
     log_start(&config, &model, &settings, &names);
     let waitset = WaitSetBuilder::new()
         .create::<Svc>()
@@ -335,6 +339,7 @@ fn run(
         recorder,
         keyframes,
         live,
+        crew,
         recon,
         throttle: Throttle {
             every: seconds("log.throttle_s", config.log.throttle_s)?,
@@ -544,6 +549,17 @@ fn start_live(config: &ServeConfig, names: &Names) -> anyhow::Result<Option<Live
     })
 }
 
+/// The crew's page, when `[crew]` is on.
+fn start_crew(config: &ServeConfig) -> anyhow::Result<Option<CrewPage>> {
+    Ok(if config.crew.enabled {
+        let page = CrewPage::start(&config.crew)?;
+        tracing::info!("crew page on http://{}:{}/", config.crew.host, page.port());
+        Some(page)
+    } else {
+        None
+    })
+}
+
 /// The start's log: what listens where, with which model, and what the verification can do.
 fn log_start(config: &ServeConfig, model: &Model, settings: &TickSettings, names: &Names) {
     tracing::info!(
@@ -640,6 +656,9 @@ fn stop<E: std::fmt::Debug>(
     if let Some(v) = d.live.take() {
         v.stop();
     }
+    if let Some(c) = d.crew.take() {
+        c.stop();
+    }
     let files = d.recorder.finish();
     for f in &files {
         tracing::info!("recorded {}", f.display());
@@ -651,10 +670,14 @@ fn stop<E: std::fmt::Debug>(
 }
 
 impl Daemon {
-    /// One message out: to the live view's subscribers, if any, and to the recorder.
+    /// One message out: to the live view's subscribers, if any, the crew's page and the
+    /// recorder.
     fn out(&mut self, item: Item) {
         if let Some(v) = &mut self.live {
             v.log(&item);
+        }
+        if let Some(c) = &mut self.crew {
+            c.log(&item);
         }
         self.recorder.record(item);
     }

@@ -77,6 +77,56 @@ pub mod quality {
         (LOAD_SHED, "load_shed"),
     ];
 
+    /// Every flag in words for the crew (the crew page's legend and its list of what is wrong
+    /// now), in [`NAMES`]' order: what it means for trusting the forecast, not how it is made.
+    pub const WORDS: [(u32, &str); 10] = [
+        (
+            WARMING_UP,
+            "Warming up: the forecast has not settled since the start",
+        ),
+        (
+            STALE_SHIP_STATE,
+            "Stale ship state: the ship's own motion is not arriving",
+        ),
+        (
+            STALE_WAVE_FIELD,
+            "Stale wave field: the wave measurement is not arriving",
+        ),
+        (
+            DEGRADED,
+            "Degraded: inputs were refused or the forecast ran late",
+        ),
+        (
+            OUTSIDE_PREDICTION_ZONE,
+            "Waves beyond the horizon unmeasured: the later part of the forecast is a guess",
+        ),
+        (
+            UNCALIBRATED_SIGMA,
+            "Uncertainty not calibrated: the band is too narrow ahead",
+        ),
+        (
+            OUTSIDE_ENVELOPE,
+            "Forecast outside its training conditions: do not rely on it",
+        ),
+        (
+            LIVE_SKILL_LOW,
+            "The forecast has been wrong over the last minute: do not rely on it",
+        ),
+        (
+            SIGMA_ADAPTED,
+            "The band was widened: the forecast has been less accurate than it claimed",
+        ),
+        (
+            LOAD_SHED,
+            "Reduced forecast: fewer members or a shorter horizon to keep up",
+        ),
+    ];
+
+    /// The crew's words for flag `bit` (one of [`NAMES`]), `None` for another value.
+    pub fn words(bit: u32) -> Option<&'static str> {
+        WORDS.iter().find(|(b, _)| *b == bit).map(|(_, w)| *w)
+    }
+
     /// The names of the bits set in `bits`.
     pub fn names(bits: u32) -> Vec<String> {
         NAMES

@@ -417,3 +417,14 @@ fn schemas_describe_every_field_with_a_unit() {
         keys(&wv["components"][0])
     );
 }
+
+#[test]
+fn every_quality_flag_has_words_for_the_crew_in_the_same_order() {
+    assert_eq!(quality::WORDS.len(), quality::NAMES.len());
+    for ((bit, name), (wbit, words)) in quality::NAMES.iter().zip(quality::WORDS.iter()) {
+        assert_eq!(bit, wbit, "{name}: WORDS out of NAMES' order");
+        assert!(words.len() > 10, "{name}: {words:?} says too little");
+        assert_eq!(quality::words(*bit), Some(*words));
+    }
+    assert_eq!(quality::words(1 << 31), None);
+}
