@@ -53,7 +53,7 @@ use outputs::Answers;
 use shipcast_core::operability::{ForecastHead, OperabilityStep, Trajectories};
 use shipcast_msg::{
     Forecast, ForecastJson, Operability, OperabilityJson, STATUS_VERSION, ShipState, ShipStateJson,
-    Status, StatusJson, WaveField, WaveFieldJson, WaveRecord, WaveScan, validity,
+    Status, StatusJson, WaveField, WaveFieldJson, WaveRecord, WaveScan, quality, validity,
 };
 
 /// How long `serve` runs.
@@ -577,6 +577,16 @@ fn log_start(config: &ServeConfig, model: &Model, settings: &TickSettings, names
         names.prefix,
         names.prefix
     );
+    for (bit, why) in tick::standing_flags(model, settings) {
+        let name = quality::NAMES
+            .iter()
+            .find(|(b, _)| *b == bit)
+            .map_or("?", |(_, n)| n);
+        tracing::warn!(
+            "model.dir = {}: every forecast will be flagged {name}: {why}",
+            config.model.dir.display()
+        );
+    }
     if settings.verification.enabled {
         match &model.meta.envelope {
             Some(e) => tracing::info!(

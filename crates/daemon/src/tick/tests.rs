@@ -480,3 +480,45 @@ fn a_shed_tick_forecasts_what_its_members_alone_would_and_is_flagged() {
         );
     }
 }
+
+#[test]
+fn a_model_without_a_fitting_calibration_says_why_every_forecast_is_flagged() {
+    let mut model = crate::tick::synthetic_model(3).expect("model");
+    let s = settings(4, 8, 0, HorizonFrame::MeanMotion);
+    model.meta.calibration = None;
+    let standing = standing_flags(&model, &s);
+    assert_eq!(standing.len(), 1);
+    assert_eq!(standing[0].0, quality::UNCALIBRATED_SIGMA);
+    assert!(
+        standing[0].1.contains("shipcast calibrate"),
+        "{}",
+        standing[0].1
+    );
+    // A calibration fitted for this frame and these masks: nothing standing.
+    model.meta.calibration = Some(shipcast_core::model::dir::Calibration {
+        method: "conformal_q95".into(),
+        voyages_hash: String::new(),
+        voyages: 1,
+        forecasts: 1,
+        members: 4,
+        dt: 0.5,
+        frame: HorizonFrame::MeanMotion.as_str().into(),
+        masks: RolloutMasks::Held.as_str().into(),
+        warmup_s: 0.0,
+        scale: vec![vec![1.0; 9]; 6],
+        info: serde_json::Value::Null,
+    });
+    assert!(standing_flags(&model, &s).is_empty());
+    // Fitted with other masks: applied, but flagged, and the reason names both.
+    let per_step = TickSettings {
+        rollout_masks: RolloutMasks::PerStep,
+        ..s
+    };
+    let standing = standing_flags(&model, &per_step);
+    assert_eq!(standing.len(), 1);
+    assert!(
+        standing[0].1.contains("rollout masks held") && standing[0].1.contains("per_step"),
+        "{}",
+        standing[0].1
+    );
+}
