@@ -415,6 +415,9 @@ pub fn train(a: TrainArgs) -> Result<()> {
         },
         fitted.seconds
     );
+    if let Some(w) = fitted.still_falling() {
+        tracing::warn!("{w}");
+    }
     Ok(())
 }
 

@@ -358,6 +358,46 @@ fn run_loop(
 mod tests {
     use super::*;
 
+    #[test]
+    fn a_loss_still_falling_at_the_budget_is_warned_of_a_flat_one_is_not() {
+        let history = |losses: &[f64]| -> Vec<EpochReport> {
+            losses
+                .iter()
+                .enumerate()
+                .map(|(i, &l)| EpochReport {
+                    epoch: i + 1,
+                    train_loss: l,
+                    val_loss: Some(l),
+                    seconds: 1.0,
+                    learning_rate: 1e-3,
+                })
+                .collect()
+        };
+        let falling: Vec<f64> = (0..20).map(|i| 1.0 / (1.0 + i as f64)).collect();
+        let w = crate::train::run::still_falling(&history(&falling), 20, false).expect("warned");
+        assert!(w.contains("20 epochs") && w.contains("--resume"), "{w}");
+        // Flat over the last fifth (best long ago, or less than 1 % better): no warning.
+        let mut flat = falling.clone();
+        for l in &mut flat[10..] {
+            *l = 0.09;
+        }
+        assert_eq!(
+            crate::train::run::still_falling(&history(&flat), 11, false),
+            None
+        );
+        let mut barely = flat.clone();
+        barely[19] = 0.0895;
+        assert_eq!(
+            crate::train::run::still_falling(&history(&barely), 20, false),
+            None
+        );
+        // Stopped early: the loss had flattened by definition.
+        assert_eq!(
+            crate::train::run::still_falling(&history(&falling), 20, true),
+            None
+        );
+    }
+
     /// A tiny dataset: y_t = 0.8·x0_t − 0.5·x1_{t−2} (a memory of two steps), x a few sines
     /// with run-dependent phases.
     fn tiny(runs: usize, steps: usize) -> Dataset {

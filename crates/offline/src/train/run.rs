@@ -284,6 +284,41 @@ pub struct Fitted {
     pub seconds: f64,
 }
 
+impl Fitted {
+    /// [`still_falling`] of this training.
+    pub fn still_falling(&self) -> Option<String> {
+        still_falling(&self.history, self.best_epoch, self.stopped_early)
+    }
+}
+
+/// When training ended on its epoch budget while the validation loss was still falling: the
+/// best epoch (1-based) is among the last fifth of the epochs run (at least the last 3), and
+/// the best loss there is more than 1 % below the best before. The warning says so and what to
+/// do; `None` when training stopped early (the loss flattened) or it had flattened.
+pub fn still_falling(
+    history: &[EpochReport],
+    best_epoch: usize,
+    stopped_early: bool,
+) -> Option<String> {
+    let run = history.len();
+    if stopped_early || run < 4 {
+        return None;
+    }
+    let start = run - (run / 5).max(3);
+    let loss = |r: &EpochReport| r.val_loss.unwrap_or(r.train_loss);
+    let best = |rs: &[EpochReport]| rs.iter().map(loss).fold(f64::INFINITY, f64::min);
+    let (before, late) = (best(&history[..start]), best(&history[start..]));
+    (best_epoch > start && late < 0.99 * before).then(|| {
+        format!(
+            "training ended on its epoch budget ({run} epochs) while the validation loss was still \
+             falling ({before:.4} at best before epoch {}, {late:.4} at epoch {best_epoch}): more \
+             epochs would likely give a better model (`shipcast train --resume` with a larger \
+             `epochs`)",
+            start + 1
+        )
+    })
+}
+
 /// Errors of training.
 #[derive(Debug, thiserror::Error)]
 pub enum FitError {
