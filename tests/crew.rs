@@ -196,7 +196,7 @@ fn percentile(v: &[f64], q: f64) -> f64 {
     s[((q * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1]
 }
 
-/// A helicopter-landing roll limit inside the recorded voyage's range (its largest roll over
+/// A helicopter-landing roll limit near the recorded voyage's median (its largest roll over
 /// 10 s: 11° at the 10th percentile, 18.6° median, 24.8° at the 90th), so that the light goes
 /// from go to no-go and back within its minutes (the bundled limits, CAP 437's, never hold in
 /// this SS7 sea).
@@ -205,7 +205,7 @@ const CHANGING: &str = r#"
 point = "helideck"
 window_s = 10.0
 probability = 0.9
-limits = [ { quantity = "roll", measure = "amplitude", value = 16.0, source = "tests/crew.rs: a limit the voyage crosses" } ]
+limits = [ { quantity = "roll", measure = "amplitude", value = 18.0, source = "tests/crew.rs: a limit the voyage crosses" } ]
 "#;
 
 #[test]
@@ -218,7 +218,7 @@ fn the_crew_page_in_a_real_browser_follows_the_daemon_and_its_lights_follow_the_
     let ticks: u64 = std::env::var("SHIPCAST_CREW_TICKS")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(300);
+        .unwrap_or(356);
     let speed = std::env::var("SHIPCAST_CREW_SPEED").unwrap_or_else(|_| "2".to_owned());
     let (mut serve, log, url) = spawn_crew_serve(dir.path(), &p, ticks, CHANGING);
     let shots = root.join("target/crew-shots");
@@ -328,6 +328,18 @@ fn the_crew_page_in_a_real_browser_follows_the_daemon_and_its_lights_follow_the_
         .map(|(bit, name)| ((*name).into(), quality::words(*bit).unwrap().into()))
         .collect();
     assert_eq!(legend, want);
+
+    // Heave at the helideck, picked in the chart's title: the chart shows the point's series,
+    // not the centre of gravity's.
+    let pt = &report["point"];
+    assert_eq!(pt["value"], "helideck", "{pt}");
+    let (at, cg) = (
+        pt["point_now"].as_f64().unwrap(),
+        pt["cg_now"].as_f64().unwrap(),
+    );
+    let shown = pt["shown"].as_str().unwrap();
+    assert!(shown.starts_with(&format!("now {at:.2} ±")), "{pt}");
+    assert!(format!("{at:.2}") != format!("{cg:.2}"), "{pt}");
 
     // The daemon gone, the page says its lights are not current.
     assert_eq!(report["stale"], true, "{report}");

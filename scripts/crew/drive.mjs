@@ -66,6 +66,10 @@ try {
   out.heap.start_tick = await page.evaluate(() => window.crew.ticks);
   const shoot = async (name) => {
     if (!shots) return;
+    // A screenshot of a live page: one taken after the daemon stopped shows its grey lights.
+    if (!await page.evaluate(() => window.crew.connected && !document.body.classList.contains("stale"))) {
+      errors.push(`${name}: the stream had ended or gone stale before the screenshot (give the daemon more ticks)`);
+    }
     fs.mkdirSync(shots, { recursive: true });
     const file = path.join(shots, name);
     await page.screenshot({ path: file, fullPage: true });
@@ -82,11 +86,28 @@ try {
     if (nogo) await shoot("no-go.png");
     else errors.push("no tick showed a no-go with a quiet window ahead");
     // The day view once the live verification has scored the leads shown.
-    // (a go or a caution when one comes within 60 ticks: the other light of the pair)
+    // (a go or a caution when one comes within 20 s: the other light of the pair)
     await ticksAtLeast(dayAfter);
     await page.waitForFunction(() => [...document.querySelectorAll(".tile")]
-      .some((t) => !t.hidden && t.dataset.light !== "no_go"), null, { timeout: 30000 }).catch(() => {});
+      .some((t) => !t.hidden && t.dataset.light !== "no_go"), null, { timeout: 20000 }).catch(() => {});
     await shoot("day.png");
+    // Heave at the helideck instead of the centre of gravity, as the helideck officer picks it:
+    // the chart's value now and both series' of the tick it shows, read in one go.
+    const picked = await page.selectOption("#point", "helideck").then(() => true, () => false);
+    if (picked) {
+      await page.waitForTimeout(600);
+      out.point = await page.evaluate(() => {
+        const t = window.crew.lastTick;
+        const i = t.motion.lead_s.findIndex((l) => Math.abs(l) < 1e-9);
+        const at = t.points.find((p) => p.name === "helideck");
+        return {
+          value: document.getElementById("point").value,
+          shown: document.querySelector("#chart-heave .title .meta").textContent,
+          point_now: at ? at.points[i].mean : null,
+          cg_now: t.motion.dofs.find((d) => d.name === "heave").points[i].mean,
+        };
+      });
+    }
     await page.click("#theme");
     await page.waitForTimeout(600);
     await shoot("night.png");

@@ -14,7 +14,8 @@ use std::collections::VecDeque;
 
 use serde::{Deserialize, Serialize};
 
-use super::display::{self, BandJson};
+use super::display::{self, BandDofJson, BandJson, BandPointJson};
+use shipcast_core::operability::vertical_displacement;
 use shipcast_msg::{
     ForecastJson, OperabilityJson, OperationJson, ShipStateJson, StatusJson, quality,
 };
@@ -205,6 +206,11 @@ pub struct CrewTick {
     /// now and ahead as forecast (absent before the first forecast).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub motion: Option<BandJson>,
+    /// Heave at each operation's point (its vertical displacement, m, roll and pitch
+    /// included), on `motion`'s lead axis: measured before now, the answers' forecast mean
+    /// ± 2σ from now (`name` is the point's).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<BandDofJson>,
     pub operations: Vec<TileJson>,
     /// The flags of the forecast shown, in words.
     pub flags: Vec<FlagJson>,
@@ -288,12 +294,63 @@ impl CrewView {
             motion: f.map(|f| {
                 display::band_over(f, &self.past, self.settings.past_s, self.settings.ahead_s)
             }),
+            points: match (f, answers) {
+                (Some(f), Some(o)) => point_heave(f, o, &self.past, &self.settings),
+                _ => Vec::new(),
+            },
             operations,
             flags: flags(bits),
             skill: skill(status, f.map_or(0.5, |f| f.dt)),
             outside: outside(status),
         }
     }
+}
+
+/// Heave at each distinct point of the answers `o` to forecast `f`, on the lead axis of
+/// [`display::band_over`] with the same spans: the measured states' vertical displacement at
+/// the point before now ([`vertical_displacement`]), the answers' mean ± 2σ from now.
+fn point_heave(
+    f: &ForecastJson,
+    o: &OperabilityJson,
+    past: &VecDeque<(f64, [f64; 3])>,
+    settings: &CrewSettings,
+) -> Vec<BandDofJson> {
+    let n_past = (settings.past_s / f.dt).round() as usize;
+    let h = (f.horizon as usize).min((settings.ahead_s / f.dt).round() as usize);
+    let mut out: Vec<BandDofJson> = Vec::new();
+    for op in &o.operations {
+        if out.iter().any(|p| p.name == op.point) {
+            continue;
+        }
+        let Some(m) = op
+            .motion
+            .iter()
+            .find(|m| m.quantity == "vertical_displacement")
+        else {
+            continue;
+        };
+        let mut points = vec![BandPointJson::default(); n_past + h + 1];
+        for &(t, [z, roll, pitch]) in past {
+            let i = ((t - f.t) / f.dt).round() + n_past as f64;
+            if (0.0..=n_past as f64).contains(&i) {
+                points[i as usize].realised =
+                    Some(vertical_displacement(z, roll, pitch, op.offset));
+            }
+        }
+        for (j, p) in points[n_past..].iter_mut().enumerate() {
+            if let (Some(&mean), Some(&std)) = (m.mean.get(j), m.std.get(j)) {
+                p.mean = Some(mean);
+                p.lower = Some(mean - 2.0 * std);
+                p.upper = Some(mean + 2.0 * std);
+            }
+        }
+        out.push(BandDofJson {
+            name: op.point.clone(),
+            unit: m.unit.clone(),
+            points,
+        });
+    }
+    out
 }
 
 /// The light of operation `op` (answers issued at `t`) under forecast flags `bits`, with its

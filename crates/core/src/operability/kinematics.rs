@@ -67,6 +67,13 @@ pub struct Scratch {
     dv: [Derivatives; 2],
 }
 
+/// The vertical displacement `ζ = z + (R r)_z − r_z` (m, up +) of the point at body offset
+/// `r` (m from the CG) for heave `z` (m, up +), roll and pitch (rad), as [`point_motion`] gives
+/// it per sample (yaw does not enter it): for one measured ship state.
+pub fn vertical_displacement(z: f64, roll: f64, pitch: f64, r: [f64; 3]) -> f64 {
+    z + mul(&body_to_earth(roll, pitch, 0.0), r)[2] - r[2]
+}
+
 /// The motion at body offset `r` (m from the CG) along `rows` (`[samples][6]`: `u, v, heave,
 /// roll, pitch` and `yaw` or `yaw rate` as `outputs` says; SI units) sampled at `diff`'s `dt`.
 pub fn point_motion(

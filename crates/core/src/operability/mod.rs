@@ -27,7 +27,7 @@ pub use assess::{
 };
 pub use config::{ConfigError, Limit, Measure, OperabilityConfig, Operation, Quantity};
 pub use derivative::Differentiator;
-pub use kinematics::{G, PointMotion, point_motion};
+pub use kinematics::{G, PointMotion, point_motion, vertical_displacement};
 pub use step::{ForecastHead, OperabilityStep};
 
 #[cfg(test)]

@@ -236,3 +236,40 @@ fn crew_settings_name_the_key_that_is_wrong() {
     assert_eq!(bad(|s| s.ahead_s = f64::NAN), "crew.ahead_s");
     assert_eq!(bad(|s| s.caution_margin = 0.6), "crew.caution_margin");
 }
+
+#[test]
+fn heave_at_an_operations_point_is_measured_before_now_and_its_answer_after() {
+    let mut v = CrewView::new(CrewSettings::default());
+    for i in 0..200 {
+        v.ship_state(&ShipStateJson::from(&ShipState {
+            t: i as f64 * 0.5,
+            z: 0.25,
+            pitch: 0.1,
+            ..ShipState::default()
+        }));
+    }
+    v.forecast(&forecast(3, 99.5, 0), 1.7e12);
+    let mut op = operation(0.99, vec![], None);
+    op.motion = vec![shipcast_msg::MotionJson {
+        quantity: "vertical_displacement".into(),
+        unit: "m".into(),
+        mean: vec![0.1; 241],
+        std: vec![0.05; 241],
+    }];
+    // Two operations at one point: one series.
+    v.operability(&answers(3, 99.5, vec![op.clone(), op]));
+    let tick = v.tick(&status(4, 99.5));
+    assert_eq!(tick.points.len(), 1);
+    let p = &tick.points[0];
+    assert_eq!(
+        (p.name.as_str(), p.unit.as_str(), p.points.len()),
+        ("helideck", "m", 241)
+    );
+    // 50 m aft and 8 m up with the bow 0.1 rad down: the deck rises 50 sin 0.1 and drops
+    // 8 (1 − cos 0.1) on top of the 0.25 m heave.
+    let want = 0.25 + 50.0 * 0.1f64.sin() - 8.0 * (1.0 - 0.1f64.cos());
+    assert!((p.points[0].realised.unwrap() - want).abs() < 1e-12);
+    assert_eq!(p.points[119].mean, None);
+    assert_eq!(p.points[120].mean, Some(0.1));
+    assert!((p.points[240].upper.unwrap() - 0.2).abs() < 1e-12);
+}
