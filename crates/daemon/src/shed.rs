@@ -154,18 +154,21 @@ impl Shedder {
         }
     }
 
-    /// Data seconds per wall second over the last window (none until the arrivals span a
-    /// quarter of a second).
-    fn rate(&self) -> Option<f64> {
-        let (first, last) = (self.arrivals.front()?, self.arrivals.back()?);
+    /// Data seconds per wall second over the window before wall time `now` (none until the
+    /// arrivals in it span a quarter of a second: none either once they have stopped).
+    fn rate(&self, now: f64) -> Option<f64> {
+        let recent = |a: &&(f64, f64)| now - a.0 <= self.window_s;
+        let first = self.arrivals.iter().find(recent)?;
+        let last = self.arrivals.back().filter(recent)?;
         let wall = last.0 - first.0;
         (wall >= 0.25).then(|| ((last.1 - first.1) / wall).max(0.0))
     }
 
-    /// The demand: the share of the wall clock the ticks need at the rate the data arrive,
-    /// from the ticks at the current level (0 until known).
-    pub fn demand(&self) -> f64 {
-        let (Some(rate), false) = (self.rate(), self.computes.is_empty()) else {
+    /// The demand at wall time `now`: the share of the wall clock the ticks need at the rate
+    /// the data arrive, from the ticks at the current level (0 until known, and once the data
+    /// have stopped coming for `window_s`).
+    pub fn demand(&self, now: f64) -> f64 {
+        let (Some(rate), false) = (self.rate(now), self.computes.is_empty()) else {
             return 0.0;
         };
         let mean = self.computes.iter().sum::<f64>() / self.computes.len() as f64;
@@ -195,8 +198,8 @@ impl Shedder {
         }
         self.computes.push_back(compute);
         // Nothing to decide until the arrivals give a rate.
-        self.rate()?;
-        let demand = self.demand();
+        self.rate(now)?;
+        let demand = self.demand(now);
         // Three ticks measure a level; one is enough for an overload beyond doubt (twice
         // `busy`): waiting two more ticks of it would fill the inputs' buffers.
         if self.computes.len() < MIN_TICKS && demand <= 2.0 * self.busy {
@@ -307,7 +310,13 @@ mod tests {
             (changes[0].demand - 2.0).abs() < 0.05,
             "250 ms x 4 / 0.5 s: {changes:?}"
         );
-        assert!((s.demand() - 0.5).abs() < 0.01, "{}", s.demand());
+        assert!(
+            (s.demand(clock.0) - 0.5).abs() < 0.01,
+            "{}",
+            s.demand(clock.0)
+        );
+        // The data stop: the demand is not the last window's forever.
+        assert_eq!(s.demand(clock.0 + 2.5), 0.0);
         // Real time again (2 Hz): back to 64 members.
         drive(&mut s, &mut clock, 1.0, 200, &members);
         assert_eq!(s.work().members, 64);

@@ -193,7 +193,7 @@ impl Daemon {
                 if let Some(shed) = &mut self.shed {
                     let now = self.started.elapsed().as_secs_f64();
                     let change = shed.note(now, compute);
-                    self.status.demand = shed.demand();
+                    self.status.demand = shed.demand(now);
                     if let Some(c) = change {
                         self.log_shed(&c);
                     }
