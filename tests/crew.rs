@@ -82,15 +82,22 @@ fn sail(dir: &Path, p: &str, speed: &str, serve: &mut std::process::Child, log: 
     );
 }
 
+/// The page's `host:port`.
+fn host(url: &str) -> &str {
+    url.trim_start_matches("http://").trim_end_matches('/')
+}
+
+/// A connection to the page's server (reads time out after 30 s) and its `host:port`.
+fn connect(url: &str) -> (TcpStream, &str) {
+    let s = TcpStream::connect(host(url)).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    (s, host(url))
+}
+
 /// One HTTP/1.1 request (the connection closed after it): the status code, the headers and
 /// the body.
 fn http(url: &str, method: &str, path: &str) -> (u16, String, String) {
-    let host = url
-        .trim_start_matches("http://")
-        .trim_end_matches('/')
-        .to_owned();
-    let mut s = TcpStream::connect(&host).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    let (mut s, host) = connect(url);
     write!(
         s,
         "{method} {path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\nContent-Length: 0\r\n\r\n"
@@ -131,7 +138,7 @@ fn the_crew_page_serves_its_routes_read_only_and_pushes_each_tick() {
 
     sail(dir.path(), &p, "max", &mut serve, &log);
     // The server went with the daemon.
-    assert!(TcpStream::connect(url.trim_start_matches("http://").trim_end_matches('/')).is_err());
+    assert!(TcpStream::connect(host(&url)).is_err());
 }
 
 #[test]
@@ -147,12 +154,7 @@ fn a_page_that_connects_gets_the_latest_tick_first_then_each_new_one() {
     );
     let latest: CrewTick = serde_json::from_str(&http(&url, "GET", "/tick").2).unwrap();
     // Three events: the latest first, then ticks as they come (each a whole tick).
-    let host = url
-        .trim_start_matches("http://")
-        .trim_end_matches('/')
-        .to_owned();
-    let mut s = TcpStream::connect(&host).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    let (mut s, host) = connect(&url);
     write!(s, "GET /events HTTP/1.1\r\nHost: {host}\r\n\r\n").unwrap();
     let mut r = BufReader::new(s);
     let mut ticks: Vec<CrewTick> = Vec::new();
