@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 use common::*;
 use shipcast::daemon::crew_view::CrewTick;
 use shipcast::msg::quality;
+use shipcast::stats::quantile;
 use shipcast::voyage::Voyage;
 
 const VOYAGE: &str = concat!(
@@ -191,13 +192,6 @@ fn a_page_that_connects_gets_the_latest_tick_first_then_each_new_one() {
     let _ = replay.wait();
 }
 
-/// Percentile `q` of `v` (nearest rank).
-fn percentile(v: &[f64], q: f64) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    s[((q * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1]
-}
-
 /// A helicopter-landing roll limit near the recorded voyage's median (its largest roll over
 /// 10 s: 11° at the 10th percentile, 18.6° median, 24.8° at the 90th), so that the light goes
 /// from go to no-go and back within its minutes (the bundled limits, CAP 437's, never hold in
@@ -262,10 +256,10 @@ fn the_crew_page_in_a_real_browser_follows_the_daemon_and_its_lights_follow_the_
         .filter_map(|v| v.as_f64())
         .collect();
     let (p50, p95, p99, max) = (
-        percentile(&lat, 0.5),
-        percentile(&lat, 0.95),
-        percentile(&lat, 0.99),
-        percentile(&lat, 1.0),
+        quantile(&lat, 0.5),
+        quantile(&lat, 0.95),
+        quantile(&lat, 0.99),
+        quantile(&lat, 1.0),
     );
     eprintln!(
         "crew page: {shown} ticks shown, publication to frame p50 {p50:.1} ms, p95 {p95:.1}, p99 {p99:.1}, max {max:.1}; heap {} -> {} bytes",

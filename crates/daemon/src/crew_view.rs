@@ -277,6 +277,9 @@ impl CrewView {
             .operability
             .as_ref()
             .filter(|o| f.is_some_and(|f| f.seq == o.seq && f.t == o.t));
+        let motion = f.map(|f| {
+            display::band_over(f, &self.past, self.settings.past_s, self.settings.ahead_s)
+        });
         let operations = answers.map_or_else(Vec::new, |o| {
             o.operations
                 .iter()
@@ -291,13 +294,11 @@ impl CrewView {
             published_unix_ms: self.forecast.as_ref().map(|(_, ms)| *ms),
             members: f.map_or(status.members, |f| f.members),
             horizon_s: f.map_or(0.0, |f| f64::from(f.horizon) * f.dt),
-            motion: f.map(|f| {
-                display::band_over(f, &self.past, self.settings.past_s, self.settings.ahead_s)
-            }),
-            points: match (f, answers) {
-                (Some(f), Some(o)) => point_heave(f, o, &self.past, &self.settings),
+            points: match (f, answers, &motion) {
+                (Some(f), Some(o), Some(m)) => point_heave(f, o, &m.lead_s, &self.past),
                 _ => Vec::new(),
             },
+            motion,
             operations,
             flags: flags(bits),
             skill: skill(status, f.map_or(0.5, |f| f.dt)),
@@ -306,17 +307,16 @@ impl CrewView {
     }
 }
 
-/// Heave at each distinct point of the answers `o` to forecast `f`, on the lead axis of
-/// [`display::band_over`] with the same spans: the measured states' vertical displacement at
-/// the point before now ([`vertical_displacement`]), the answers' mean ± 2σ from now.
+/// Heave at each distinct point of the answers `o` to forecast `f`, on the motion's lead axis
+/// `lead_s` ([`display::band_over`]'s): the measured states' vertical displacement at the point
+/// before now ([`vertical_displacement`]), the answers' mean ± 2σ from now.
 fn point_heave(
     f: &ForecastJson,
     o: &OperabilityJson,
+    lead_s: &[f64],
     past: &VecDeque<(f64, [f64; 3])>,
-    settings: &CrewSettings,
 ) -> Vec<BandDofJson> {
-    let n_past = (settings.past_s / f.dt).round() as usize;
-    let h = (f.horizon as usize).min((settings.ahead_s / f.dt).round() as usize);
+    let n_past = lead_s.iter().filter(|&&l| l < 0.0).count();
     let mut out: Vec<BandDofJson> = Vec::new();
     for op in &o.operations {
         if out.iter().any(|p| p.name == op.point) {
@@ -329,7 +329,7 @@ fn point_heave(
         else {
             continue;
         };
-        let mut points = vec![BandPointJson::default(); n_past + h + 1];
+        let mut points = vec![BandPointJson::default(); lead_s.len()];
         for &(t, [z, roll, pitch]) in past {
             let i = ((t - f.t) / f.dt).round() + n_past as f64;
             if (0.0..=n_past as f64).contains(&i) {

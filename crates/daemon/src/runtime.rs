@@ -578,13 +578,10 @@ fn log_start(config: &ServeConfig, model: &Model, settings: &TickSettings, names
         names.prefix
     );
     for (bit, why) in tick::standing_flags(model, settings) {
-        let name = quality::NAMES
-            .iter()
-            .find(|(b, _)| *b == bit)
-            .map_or("?", |(_, n)| n);
         tracing::warn!(
-            "model.dir = {}: every forecast will be flagged {name}: {why}",
-            config.model.dir.display()
+            "model.dir = {}: every forecast will be flagged {}: {why}",
+            config.model.dir.display(),
+            quality::names(bit).join(", ")
         );
     }
     if settings.verification.enabled {
