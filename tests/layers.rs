@@ -2,7 +2,8 @@
 //!
 //! Between crates: each crate of the workspace depends only on the crates below it in the
 //! table of floors in `src/lib.rs`'s doc (the compiler forbids cycles; this holds the order).
-//! Inside a crate of several rooms (`shipcast-core`, `shipcast-daemon`, `shipcast-offline`):
+//! Inside a crate of several rooms (`shipcast-core`, `shipcast-ingest`, `shipcast-daemon`,
+//! `shipcast-offline`):
 //! every module imports only from modules listed before it in the table of rooms in that
 //! crate's `lib.rs` doc (the one place the order is written down). Every `crate::<module>` path
 //! and every `super::` path that climbs out of a top-level module, in code and in
@@ -149,12 +150,18 @@ fn back_edges(src: &Path) -> Vec<String> {
 }
 
 /// The crates whose `lib.rs` carries a table of rooms.
-const ROOMED: [&str; 3] = ["crates/core/src", "crates/daemon/src", "crates/offline/src"];
+const ROOMED: [&str; 4] = [
+    "crates/core/src",
+    "crates/ingest/src",
+    "crates/daemon/src",
+    "crates/offline/src",
+];
 
 /// The workspace's crates from the bottom floor up, with their directories.
-const FLOORS: [(&str, &str); 6] = [
+const FLOORS: [(&str, &str); 7] = [
     ("shipcast-msg", "crates/msg"),
     ("shipcast-core", "crates/core"),
+    ("shipcast-ingest", "crates/ingest"),
     ("shipcast-voyage", "crates/voyage"),
     ("shipcast-daemon", "crates/daemon"),
     ("shipcast-offline", "crates/offline"),
