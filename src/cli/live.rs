@@ -124,6 +124,8 @@ pub struct ReplayArgs {
     /// `demo --speed 10` does); always on with `--speed max`.
     #[arg(long)]
     pub flow_control: bool,
+    #[command(flatten)]
+    pub sensors: super::sensors::NmeaArgs,
 }
 
 #[derive(Debug, Args)]
@@ -206,7 +208,18 @@ pub fn serve(a: ServeArgs) -> Result<()> {
 }
 
 pub fn replay(a: ReplayArgs) -> Result<()> {
-    let s = clients::replay(
+    let mut sensors = match a.sensors.nmea {
+        Some(to) => {
+            let t0 = crate::voyage::Voyage::read(&a.voyage)?
+                .ship_states
+                .iter()
+                .find(|s| s.t >= a.from)
+                .map_or(a.from, |s| s.t);
+            Some(super::sensors::UdpSensors::new(&a.sensors, to, t0)?)
+        }
+        None => None,
+    };
+    let s = clients::replay_to(
         &a.voyage,
         &ReplayOptions {
             prefix: a.prefix,
@@ -218,7 +231,16 @@ pub fn replay(a: ReplayArgs) -> Result<()> {
             without: a.without,
             flow_control: a.flow_control,
         },
+        sensors
+            .as_mut()
+            .map(|s| s as &mut dyn clients::ShipStateSink),
     )?;
+    if let Some(s) = &sensors {
+        tracing::info!(
+            datagrams = s.datagrams,
+            "the ship states went as sensor datagrams"
+        );
+    }
     tracing::info!(
         ship_states = s.ship_states,
         wave_fields = s.wave_fields,

@@ -17,6 +17,7 @@ mod demo;
 mod learn;
 mod live;
 mod reconstruct;
+mod sensors;
 mod sim;
 
 /// shipcast — real-time 6-DoF ship motion forecasting in waves (Silva & Maki's LSTM method).
@@ -148,7 +149,8 @@ pub enum Command {
     },
     /// Benchmarks. `shipcast bench simulate` prints the simulator's real-time factor per core;
     /// `shipcast bench model` the LSTM's training and MC-dropout inference throughput;
-    /// `shipcast bench tick` the daemon's tick compute against the machine's sgemm rate.
+    /// `shipcast bench tick` the daemon's tick compute against the machine's sgemm rate;
+    /// `shipcast bench ingest` the sensors' ingest as a share of one core.
     #[command(subcommand)]
     Bench(BenchCommand),
     /// The forecasting daemon: subscribes to ship_state and wave_field over iceoryx2, ticks the
@@ -175,9 +177,24 @@ pub enum Command {
     /// Publish a voyage's ship states and wave fields over iceoryx2 (as the onboard sensors
     /// would), for `shipcast serve` to forecast from.
     ///
-    /// Example: shipcast replay voyages/course-keeping-0000.mcap --speed 10
+    /// Examples:
+    ///   shipcast replay voyages/course-keeping-0000.mcap --speed 10
+    ///   shipcast replay voyages/course-keeping-0000.mcap --nmea 127.0.0.1:10110   # as sensors, for `shipcast ingest`
     #[command(verbatim_doc_comment)]
     Replay(live::ReplayArgs),
+    /// Read the ship's own sensors (NMEA 0183 over UDP, IEC 61162-450, a serial line or a
+    /// file; Seapath and EM 3000 telegrams), check every sentence, and publish one ship state
+    /// per 0.5 s tick on /ship_state for `shipcast serve` (docs/sensors.md).
+    ///
+    /// Examples:
+    ///   shipcast ingest                                     # UDP 0.0.0.0:10110, sensor time
+    ///   shipcast ingest --udp 239.192.0.1:60001 --datum 43.4,-5.2
+    ///   shipcast ingest --config deploy/ingest.toml
+    ///   shipcast ingest --file bridge.nmea --time arrival
+    /// With the simulated sensors: shipcast replay VOYAGE --nmea 127.0.0.1:10110 (it prints the
+    /// --epoch and --datum the ingest needs).
+    #[command(verbatim_doc_comment)]
+    Ingest(sensors::IngestArgs),
     /// Subscribe to the daemon's forecasts and print them (a line per tick, or JSON lines).
     ///
     /// Example: shipcast watch --count 10
@@ -266,6 +283,17 @@ pub enum BenchCommand {
         /// of the output std) of the bundled models on these voyages.
         #[arg(long)]
         warmup_voyages: Vec<PathBuf>,
+    },
+    /// The cost of `shipcast ingest` at 100 Hz attitude and 10 Hz GNSS: the pure ingest per
+    /// suite in this process, then a real ingest process fed over UDP in real time, its CPU
+    /// from /proc as a share of one core (docs/sensors.md).
+    Ingest {
+        /// The voyage whose states the simulated sensors send.
+        #[arg(long, default_value = "replay/course-keeping-0000.mcap")]
+        voyage: PathBuf,
+        /// Seconds the real process is fed in real time.
+        #[arg(long, default_value_t = 30.0)]
+        seconds: f64,
     },
     /// Real-time factor of the simulator on the course-keeping scenario, per core and in all.
     Simulate {
@@ -365,6 +393,9 @@ fn run(cli: Cli) -> Result<()> {
             &radar_off,
         ),
         Command::ReconstructCheck { out, seeds, .. } => reconstruct::check(&out, seeds),
+        Command::Bench(BenchCommand::Ingest { voyage, seconds }) => {
+            sensors::bench_ingest(&voyage, seconds)
+        }
         Command::Bench(BenchCommand::Model) => learn::bench_model(),
         Command::Bench(BenchCommand::Tick {
             members,
@@ -379,6 +410,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Serve(a) => live::serve(a),
         Command::Demo(a) => demo::demo(a),
         Command::Replay(a) => live::replay(a),
+        Command::Ingest(a) => sensors::ingest(a),
         Command::Watch(a) => live::watch(a),
         Command::Study { config, out } => learn::study(&config, &out),
     }

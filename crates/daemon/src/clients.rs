@@ -10,7 +10,9 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 
 use super::ipc::{self, Direction, Names, Receiver};
-use shipcast_msg::{Forecast, ForecastJson, ShipState, Status, WaveField, WaveRecord, WaveScan};
+use shipcast_msg::{
+    Forecast, ForecastJson, ShipState, ShipStateJson, Status, WaveField, WaveRecord, WaveScan,
+};
 use shipcast_voyage::Voyage;
 
 /// How fast a replay runs.
@@ -133,6 +135,36 @@ pub struct ReplaySummary {
 /// has, less `options.without`) at their data times (scaled by the speed) over iceoryx2; wave
 /// fields, records and scans go out before the ship states from their time on.
 pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySummary> {
+    replay_to(path, options, None)
+}
+
+/// Where a replay's ship states go instead of `/ship_state`: e.g. written as a ship's sensors
+/// would send them, over UDP (`shipcast replay --nmea`, `shipcast_ingest::emit`).
+pub trait ShipStateSink {
+    /// Sends the voyage's state `s` (`next`: the one after it, if any): what is due from
+    /// `s.t` up to `next`'s time. `pace(t)` waits until data time `t` is due on the replay's
+    /// schedule (false: interrupted, stop).
+    fn send(
+        &mut self,
+        s: &ShipStateJson,
+        next: Option<&ShipStateJson>,
+        pace: &mut dyn FnMut(f64) -> bool,
+    ) -> anyhow::Result<bool>;
+}
+
+/// Where [`replay_to`]'s ship states go.
+enum ShipsOut<'a> {
+    Ipc(ipc::Sender<ShipState>),
+    Sink(&'a mut dyn ShipStateSink),
+}
+
+/// [`replay`], with the ship states sent to `ships` instead of `/ship_state` when given (the
+/// daemon's status, which the flow control reads, and the wave channels are as ever).
+pub fn replay_to(
+    path: &Path,
+    options: &ReplayOptions,
+    ships_to: Option<&mut dyn ShipStateSink>,
+) -> anyhow::Result<ReplaySummary> {
     let voyage = Voyage::read(path)?;
     if voyage.ship_states.is_empty() {
         bail!("{}: no /ship_state messages to replay", path.display());
@@ -142,7 +174,10 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
     let ship_stream = ipc::stream::<ShipState>(&node, &names.ship_state(), Direction::Input)?;
     let wave_stream = ipc::stream::<WaveField>(&node, &names.wave_field(), Direction::Input)?;
     let record_stream = ipc::stream::<WaveRecord>(&node, &names.wave_record(), Direction::Input)?;
-    let ships = ship_stream.sender()?;
+    let mut ships = match ships_to {
+        Some(sink) => ShipsOut::Sink(sink),
+        None => ShipsOut::Ipc(ship_stream.sender()?),
+    };
     let waves = wave_stream.sender()?;
     let records_out = record_stream.sender()?;
     let scan_stream = ipc::stream::<WaveScan>(&node, &names.wave_scan(), Direction::Input)?;
@@ -159,7 +194,10 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
     let waited = Instant::now();
     while ship_stream.subscribers() == 0 {
         if waited.elapsed() >= options.wait_for_subscriber {
-            tracing::warn!("no subscriber on {} yet: publishing anyway", ships.name);
+            tracing::warn!(
+                "no subscriber on {} yet: publishing anyway",
+                names.ship_state()
+            );
             break;
         }
         if node.wait(Duration::from_millis(20)).is_err() {
@@ -205,7 +243,7 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
     };
     let (t0, mut wall0) = (first.t, Instant::now());
     summary.span = (t0, t0);
-    for s in &states {
+    for (i, s) in states.iter().enumerate() {
         if let Speed::Factor(f) = options.speed {
             // Saturating: a voyage far longer than any wait is paced as "never".
             let due =
@@ -282,8 +320,27 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> anyhow::Result<ReplaySumm
             }
             summary.wave_scans += 1;
         }
-        ships
-            .send(&ShipState::try_from(*s).with_context(|| format!("ship state seq {}", s.seq))?)?;
+        match &mut ships {
+            ShipsOut::Sink(sink) => {
+                let (speed, w0) = (options.speed, wall0);
+                let mut pace = |t: f64| match speed {
+                    Speed::Factor(f) => {
+                        let due = Duration::try_from_secs_f64(((t - t0) / f).max(0.0))
+                            .unwrap_or(Duration::MAX);
+                        let now = w0.elapsed();
+                        due <= now || node.wait(due - now).is_ok()
+                    }
+                    Speed::Max => true,
+                };
+                if !sink.send(s, states.get(i + 1).copied(), &mut pace)? {
+                    summary.interrupted = true;
+                    break;
+                }
+            }
+            ShipsOut::Ipc(ships) => ships.send(
+                &ShipState::try_from(*s).with_context(|| format!("ship state seq {}", s.seq))?,
+            )?,
+        }
         summary.ship_states += 1;
         summary.span.1 = s.t;
     }
