@@ -94,3 +94,30 @@ pub fn model_loader(data: &[u8]) {
     std::fs::write(dir.join(shipcast::model::dir::WEIGHTS_FILE), weights).unwrap();
     let _ = shipcast::model::dir::load(&dir);
 }
+
+/// The ship's sensors (`shipcast ingest`): `data` as a run of datagrams (a length byte pair,
+/// then its bytes) through one [`shipcast::ingest::Ingest`] as UDP datagrams, and all of it as
+/// one byte stream (a serial line) through another; every ship state that comes out must
+/// hold the ship-state bounds.
+pub fn ingest(data: &[u8]) {
+    use shipcast::ingest::{Ingest, IngestSettings};
+    let s = IngestSettings::default();
+    let (mut datagrams, mut stream) = (Ingest::new(&s), Ingest::new(&s));
+    let check = |out: shipcast::ingest::Outcome| {
+        for st in &out.states {
+            let j = shipcast::msg::ShipStateJson::from(st);
+            assert!(j.validate().is_ok(), "{j:?}: {:?}", j.validate());
+        }
+    };
+    let mut rest = data;
+    let mut arrival = 1_798_070_400.0;
+    while let [len_lo, len_hi, tail @ ..] = rest {
+        let len = (usize::from(*len_lo) | usize::from(*len_hi) << 8).min(tail.len());
+        let (bytes, next) = tail.split_at(len);
+        rest = next;
+        arrival += 0.01;
+        check(datagrams.datagram(bytes, arrival));
+        check(stream.stream(bytes, arrival, false));
+    }
+    check(stream.stream(&[], arrival, true));
+}

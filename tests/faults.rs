@@ -254,6 +254,42 @@ mod fuzz_twin {
         })
     }
 
+    /// The simulated sensors' datagrams for the first second of a recorded voyage, every
+    /// suite, each behind its length (two bytes, little endian) as [`harness::ingest`] reads.
+    fn sensors() -> &'static [u8] {
+        use shipcast::ingest::emit::{EmitSettings, Emitter, Framing, Suite};
+        static BYTES: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+        BYTES.get_or_init(|| {
+            let path = concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/replay/course-keeping-0000.mcap"
+            );
+            let v = shipcast::voyage::Voyage::read(path).unwrap();
+            let mut out = Vec::new();
+            for (suite, framing) in [
+                (Suite::Nmea, Framing::Iec450),
+                (Suite::Seapath23, Framing::Plain),
+                (Suite::Em3000, Framing::Plain),
+            ] {
+                let mut e = Emitter::new(EmitSettings {
+                    suite,
+                    framing,
+                    epoch_unix_ms: 1_798_070_400_000,
+                    datum: shipcast::ingest::geo::Datum::new(43.4, -5.2),
+                    attitude_hz: 25,
+                    gnss_hz: 2,
+                });
+                for w in v.ship_states[..3].windows(2) {
+                    for (_, d) in e.between(&w[0], Some(&w[1])) {
+                        out.extend_from_slice(&(d.len() as u16).to_le_bytes());
+                        out.extend_from_slice(&d);
+                    }
+                }
+            }
+            out
+        })
+    }
+
     const CONFIG: &str = include_str!("../config/shipcast.toml");
     const MODEL_JSON: &str = include_str!("../config/models/course-keeping/model.json");
 
@@ -288,6 +324,14 @@ mod fuzz_twin {
         #[test]
         fn gate(bytes in proptest::collection::vec(any::<u8>(), 0..4096)) {
             harness::gate(&bytes);
+        }
+
+        #[test]
+        fn ingest(bytes in proptest::collection::vec(any::<u8>(), 0..1024),
+                  edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 0..8),
+                  cut in 0.0f64..=1.0) {
+            harness::ingest(&bytes);
+            harness::ingest(&mutate(sensors(), &edits, cut));
         }
 
         #[test]

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# R10: coverage-guided fuzzing (cargo-fuzz, libFuzzer) of shipcast's four input edges, one
+# R10: coverage-guided fuzzing (cargo-fuzz, libFuzzer) of shipcast's five input edges, one
 # target after the other, one job, at the lowest CPU priority (the machine is shared):
 # mcap_reader (Voyage::from_reader, strict and recovering), gate (the iceoryx2 payloads through
-# the Gate), config (ServeConfig::parse) and model_loader (model::dir::load). The harness is
+# the Gate), config (ServeConfig::parse), model_loader (model::dir::load) and ingest (the
+# ship's sensors through shipcast_ingest::Ingest, as datagrams and as a stream). The harness is
 # fuzz/harness.rs (its proptest twin runs in CI: tests/faults.rs). Seeds are fuzz/corpus/TARGET
 # (kept small in the repo); what the fuzzer finds goes to a scratch corpus under
 # target/fuzz-corpus/. Prints one line per target and a total line `R10: …`; exits non-zero
@@ -24,7 +25,7 @@ export CARGO_BUILD_JOBS=1
 nice -n 19 cargo +nightly fuzz build -O -s none --target-dir "$TARGET_DIR" >/tmp/fuzz-build.log 2>&1 ||
   { echo "cargo fuzz build failed: /tmp/fuzz-build.log"; tail -20 /tmp/fuzz-build.log; exit 1; }
 total_runs=0 total_s=0 crashes=0
-TARGETS=${FUZZ_TARGETS:-mcap_reader gate config model_loader}
+TARGETS=${FUZZ_TARGETS:-mcap_reader gate config model_loader ingest}
 ntargets=0
 for t in $TARGETS; do
   ntargets=$((ntargets + 1))
