@@ -48,17 +48,22 @@ say "== Foxglove layout"
 put 0644 deploy/foxglove-layout.json /usr/local/share/shipcast/foxglove-layout.json
 
 say "== configuration"
+for name in shipcast ingest; do
+    c=/etc/shipcast/$name.toml
+    if [ ! -f "$DESTDIR$c" ]; then
+        put 0644 "deploy/$name.toml" "$c"
+    elif ! cmp -s "deploy/$name.toml" "$DESTDIR$c"; then
+        # A local configuration is never overwritten; the new example goes beside it.
+        put 0644 "deploy/$name.toml" "$c.example"
+        say "kept the local $c (compare with $c.example)"
+    fi
+done
 conf=/etc/shipcast/shipcast.toml
-if [ ! -f "$DESTDIR$conf" ]; then
-    put 0644 deploy/shipcast.toml "$conf"
-elif ! cmp -s deploy/shipcast.toml "$DESTDIR$conf"; then
-    # A local configuration is never overwritten; the new example goes beside it.
-    put 0644 deploy/shipcast.toml "$conf.example"
-    say "kept the local $conf (compare with $conf.example)"
-fi
 
 say "== systemd unit, tmpfiles rule, install page"
 put 0644 deploy/shipcast.service /etc/systemd/system/shipcast.service
+put 0644 deploy/shipcast-ingest.service /etc/systemd/system/shipcast-ingest.service
+put 0644 docs/sensors.md /usr/local/share/doc/shipcast/docs/sensors.md
 put 0644 deploy/shipcast-tmpfiles.conf /etc/tmpfiles.d/shipcast.conf
 put 0644 deploy/README.md /usr/local/share/doc/shipcast/README.md
 
@@ -77,6 +82,8 @@ fi
 # The configuration must parse before systemd is told about it.
 /usr/local/bin/shipcast serve --config "$conf" --print-config >/dev/null \
     || die "$conf does not load (see the error above)"
+/usr/local/bin/shipcast ingest --config /etc/shipcast/ingest.toml --print-config >/dev/null \
+    || die "/etc/shipcast/ingest.toml does not load (see the error above)"
 
 if [ -d /run/systemd/system ]; then
     systemctl daemon-reload
@@ -84,7 +91,7 @@ if [ -d /run/systemd/system ]; then
     if systemctl is-active --quiet shipcast; then
         say "shipcast is running: 'systemctl restart shipcast' to run the new files"
     else
-        say "next: systemctl enable --now shipcast"
+        say "next: systemctl enable --now shipcast (and shipcast-ingest once /etc/shipcast/ingest.toml names the ship's sensors and datum)"
     fi
 else
     say "systemd is not running here: files installed, nothing started"
