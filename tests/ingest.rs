@@ -21,9 +21,9 @@ use shipcast::voyage::Voyage;
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 /// The in-envelope voyage (180 s, 361 ship states at 20 kn).
 const VOYAGE: &str = "replay/course-keeping-0000.mcap";
-/// Ticks each daemon runs: the ingest publishes the voyage's last state only once a later
-/// reading would complete it, so one short of the voyage.
-const TICKS: u64 = 360;
+/// Ticks each daemon runs: t = 0 … 120 s, the last forecast scored (the daemon's tick, not
+/// the sensors, sets the test's pace).
+const TICKS: u64 = 241;
 /// H: 60 s at 0.5 s (N is 8).
 const HORIZON: usize = 120;
 /// The forecasts scored: issued after the daemon's 90 s warm-up, up to where the voyage still
@@ -246,13 +246,17 @@ fn a_voyage_through_the_sensors_and_the_ingest_forecasts_as_one_fed_directly() {
     let _g = serial();
     let truth = Voyage::read(voyage()).unwrap();
     let tmp = tempfile::tempdir().unwrap();
-    let base = scores(&direct(&tmp.path().join("direct")), &truth);
+    let dir = |name: &str| {
+        let d = tmp.path().join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    };
+    let base = scores(&direct(&dir("direct")), &truth);
     for (suite, framing, which) in [
         ("nmea", "450", Suite::Nmea),
         ("seapath23", "450", Suite::Seapath23),
     ] {
-        let dir = tmp.path().join(suite);
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = dir(suite);
         let (rec, counts) = through_ingest(&dir, suite, framing);
         eprintln!("{suite}: the ingest's counts {counts}");
         assert_eq!(counts["lost"], 0, "{counts}");

@@ -120,10 +120,8 @@ pub fn ingest(a: IngestArgs) -> Result<()> {
         |st| sender.send(st).map_err(anyhow::Error::from),
         || node.wait(Duration::ZERO).is_ok(),
     )?;
+    // The counts as the line's last word, JSON, for whoever reads the log (tests, bench).
     tracing::info!(
-        published = counts.published,
-        refused = counts.rejected_total(),
-        lost = counts.lost,
         "ingest stopped: {}",
         serde_json::to_string(&counts).unwrap_or_default()
     );

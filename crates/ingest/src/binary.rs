@@ -230,6 +230,7 @@ impl Seapath23 {
             format: F,
             source: None,
             line: None,
+            sent_unix: None,
             stamp: Stamp::Unix(self.unix),
             values,
         })
@@ -315,6 +316,7 @@ impl Em3000 {
             format: F,
             source: None,
             line: None,
+            sent_unix: None,
             stamp: Stamp::None,
             values: vec![
                 Measured::Attitude {

@@ -2,8 +2,9 @@
 //!
 //! `[time] source = "sensor"` (the default): a telegram's or tag block's full UTC time is
 //! taken as it is; a UTC time of day (GGA, RMC, ZDA, PASHR) is put on the date that brings it
-//! nearest the latest full time the sensors gave (RMC's and ZDA's date, a telegram's clock, a
-//! tag block's `c:`), or, before any, nearest the host's clock; a sentence with no time at all
+//! nearest its own tag block's `c:` (when the datagram was sent), else the latest full time the
+//! sensors gave (RMC's and ZDA's date, a telegram's clock, a tag block's `c:`), or, before any,
+//! nearest the host's clock; a sentence with no time at all
 //! and no tag block (HDT, PSXN without IEC 61162-450, the EM 3000 telegram) takes its arrival
 //! time, and is counted (`arrival_stamped`): right only when the host's clock follows the
 //! sensors' (NTP from the GNSS). `"arrival"`: every reading takes the host's clock at arrival.
@@ -79,8 +80,8 @@ impl Clock {
                     Measured::Date { unix } => Some(*unix),
                     _ => None,
                 });
-                let unix =
-                    date.unwrap_or_else(|| nearest(s, self.reference.unwrap_or(arrival_unix)));
+                let near = r.sent_unix.or(self.reference).unwrap_or(arrival_unix);
+                let unix = date.unwrap_or_else(|| nearest(s, near));
                 self.reference = Some(unix);
                 (unix, false)
             }
@@ -109,6 +110,7 @@ mod tests {
             format: "GGA",
             source: None,
             line: None,
+            sent_unix: None,
             stamp,
             values: vec![],
         }
@@ -140,6 +142,22 @@ mod tests {
             Kind::OutOfRange
         );
         assert!(c.data_time(&at(Stamp::Unix(1e10)), 0.0).is_err());
+    }
+
+    #[test]
+    fn a_first_time_of_day_takes_its_tag_block_date_not_the_host_clock() {
+        // A recorded voyage from midnight, replayed a day later: the first GGA (00:00:00)
+        // comes in a datagram whose `c:` says midnight; the host's clock says tomorrow.
+        let midnight = 20_000.0 * DAY;
+        let mut c = Clock::new(TimeSource::Sensor, midnight);
+        let gga = Reading {
+            sent_unix: Some(midnight + 0.004),
+            ..at(Stamp::TimeOfDay(0.0))
+        };
+        assert_eq!(
+            c.data_time(&gga, midnight + DAY - 600.0).unwrap(),
+            (0.0, false)
+        );
     }
 
     #[test]

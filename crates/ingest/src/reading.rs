@@ -56,6 +56,9 @@ pub struct Reading {
     pub source: Option<String>,
     /// The tag block's line count (`n:`), which says when datagrams were lost.
     pub line: Option<u64>,
+    /// The tag block's time (`c:`, s since 1970): when the datagram was sent, which puts a
+    /// time of day on its date before the sensors have given a full time.
+    pub sent_unix: Option<f64>,
     pub stamp: Stamp,
     pub values: Vec<Measured>,
 }

@@ -151,10 +151,13 @@ pub fn run(
                     let out = ingest.datagram(&buf[..n], now_unix());
                     handle(&mut ingest, &mut log, out)?;
                 }
+                // A signal (the SIGTERM that stops it) interrupts the wait: `keep_going` says.
                 Err(e)
                     if matches!(
                         e.kind(),
-                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                        std::io::ErrorKind::WouldBlock
+                            | std::io::ErrorKind::TimedOut
+                            | std::io::ErrorKind::Interrupted
                     ) =>
                 {
                     log.report(&ingest.counts, false);
@@ -205,6 +208,9 @@ pub fn run(
                 let mut buf = vec![0u8; 4096];
                 loop {
                     let r = dev.read(&mut buf).map(|n| buf[..n].to_vec());
+                    if matches!(&r, Err(e) if e.kind() == std::io::ErrorKind::Interrupted) {
+                        continue;
+                    }
                     let end = !matches!(&r, Ok(b) if !b.is_empty());
                     if tx.send(r).is_err() || end {
                         break;

@@ -246,10 +246,19 @@ fn position(
     })
 }
 
+/// A field `nmea-0183-rs` gives as `f32`, as the decimal the sentence wrote: the shortest
+/// decimal that is that `f32` (what the sender wrote, for the 7 significant digits any of these
+/// fields has) read as `f64`. `f64::from` would keep the `f32`'s binary error: 19.438 kn becomes
+/// 19.4379997253 kn, 1.4e-7 m/s off, on top of the sender's own rounding to half of VBW's
+/// 0.001 kn step (found by `tests/ingest.rs`: 0.0002573 m/s off where the step allows 0.0002572).
+fn widen(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(f64::from(x))
+}
+
 fn heading(f: &Fields, i: usize, value: Option<f32>) -> Result<Measured, Rejected> {
     let deg = f.need(i, "heading", value)?;
     Ok(Measured::Heading {
-        deg: within(f.name, "heading", f64::from(deg), 0.0, 360.0)?,
+        deg: within(f.name, "heading", widen(deg), 0.0, 360.0)?,
     })
 }
 
@@ -309,6 +318,7 @@ pub fn parse(line: &str, formats: &Formats) -> Result<Option<Reading>, Rejected>
     }
     r.source = source;
     r.line = line_no;
+    r.sent_unix = tag_unix;
     Ok(Some(r))
 }
 
@@ -317,6 +327,7 @@ fn reading(format: &'static str, stamp: Stamp, values: Vec<Measured>) -> Option<
         format,
         source: None,
         line: None,
+        sent_unix: None,
         stamp,
         values,
     })
@@ -347,8 +358,8 @@ fn decode(frame: &NmeaFrame, formats: &Formats) -> Result<Option<Reading>, Rejec
             let cog = f.value(7, "course over ground", s.cog)?;
             if let (Some(sog), Some(cog)) = (sog, cog) {
                 values.push(Measured::CourseSpeed {
-                    cog_deg: within("RMC", "course over ground", f64::from(cog), 0.0, 360.0)?,
-                    sog: within("RMC", "speed over ground", f64::from(sog), 0.0, 90.0)? * KNOT,
+                    cog_deg: within("RMC", "course over ground", widen(cog), 0.0, 360.0)?,
+                    sog: within("RMC", "speed over ground", widen(sog), 0.0, 90.0)? * KNOT,
                 });
             }
             if let Some(d) = f.value(8, "date", s.date.clone())? {
@@ -379,8 +390,8 @@ fn decode(frame: &NmeaFrame, formats: &Formats) -> Result<Option<Reading>, Rejec
                 "VTG",
                 Stamp::None,
                 vec![Measured::CourseSpeed {
-                    cog_deg: within("VTG", "course over ground", f64::from(cog), 0.0, 360.0)?,
-                    sog: within("VTG", "speed over ground", f64::from(sog), 0.0, 90.0)? * KNOT,
+                    cog_deg: within("VTG", "course over ground", widen(cog), 0.0, 360.0)?,
+                    sog: within("VTG", "speed over ground", widen(sog), 0.0, 90.0)? * KNOT,
                 }],
             )
         }
@@ -395,14 +406,8 @@ fn decode(frame: &NmeaFrame, formats: &Formats) -> Result<Option<Reading>, Rejec
                 "VBW",
                 Stamp::None,
                 vec![Measured::BodyGroundSpeed {
-                    u: within(
-                        "VBW",
-                        "longitudinal ground speed",
-                        f64::from(u),
-                        -90.0,
-                        90.0,
-                    )? * KNOT,
-                    v: -within("VBW", "transverse ground speed", f64::from(v), -90.0, 90.0)? * KNOT,
+                    u: within("VBW", "longitudinal ground speed", widen(u), -90.0, 90.0)? * KNOT,
+                    v: -within("VBW", "transverse ground speed", widen(v), -90.0, 90.0)? * KNOT,
                 }],
             )
         }
@@ -428,7 +433,7 @@ fn decode(frame: &NmeaFrame, formats: &Formats) -> Result<Option<Reading>, Rejec
             let s = Rot::parse(raw);
             f.status(1, "status", s.valid, &['A'])?;
             let rot = f.need(0, "rate of turn", s.rate_of_turn)?;
-            let rot = within("ROT", "rate of turn", f64::from(rot), -3600.0, 3600.0)?;
+            let rot = within("ROT", "rate of turn", widen(rot), -3600.0, 3600.0)?;
             reading(
                 "ROT",
                 Stamp::None,
@@ -453,8 +458,8 @@ fn decode(frame: &NmeaFrame, formats: &Formats) -> Result<Option<Reading>, Rejec
             f.at_least(6)?;
             let s = Pashr::parse(raw);
             let time = time_of_day("PASHR", &f.need(0, "UTC time", s.time.clone())?)?;
-            let roll = f64::from(f.need(3, "roll", s.roll)?);
-            let pitch = f64::from(f.need(4, "pitch", s.pitch)?);
+            let roll = widen(f.need(3, "roll", s.roll)?);
+            let pitch = widen(f.need(4, "pitch", s.pitch)?);
             let mut values = vec![
                 heading(&f, 1, s.heading)?,
                 Measured::Attitude {
@@ -471,7 +476,7 @@ fn decode(frame: &NmeaFrame, formats: &Formats) -> Result<Option<Reading>, Rejec
                 && let Some(h) = f.value(5, "heave", s.heave)?
             {
                 values.push(Measured::Heave {
-                    z: sense * within("PASHR", "heave", f64::from(h), -100.0, 100.0)?,
+                    z: sense * within("PASHR", "heave", widen(h), -100.0, 100.0)?,
                 });
             }
             reading("PASHR", Stamp::TimeOfDay(time), values)
@@ -539,4 +544,28 @@ fn decode(frame: &NmeaFrame, formats: &Formats) -> Result<Option<Reading>, Rejec
         }
         _ => None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_field_read_as_f32_is_widened_to_the_decimal_it_was_written_as() {
+        for text in ["19.438", "359.99", "0.001", "-12.345", "89.999"] {
+            let f: f32 = text.parse().unwrap();
+            assert_eq!(widen(f), text.parse::<f64>().unwrap(), "{text}");
+        }
+        let body = "VDVBW,,,V,19.438,-0.125,A";
+        let sum = body.bytes().fold(0u8, |a, b| a ^ b);
+        let line = format!("${body}*{sum:02X}");
+        let r = parse(&line, &Formats::default()).unwrap().unwrap();
+        assert_eq!(
+            r.values,
+            vec![Measured::BodyGroundSpeed {
+                u: 19.438 * KNOT,
+                v: 0.125 * KNOT
+            }]
+        );
+    }
 }
