@@ -154,7 +154,8 @@ pub trait ShipStateSink {
 
 /// Where [`replay_to`]'s ship states go.
 enum ShipsOut<'a> {
-    Ipc(ipc::Sender<ShipState>),
+    // Boxed: the sender is 1.5 kB, the sink a reference.
+    Ipc(Box<ipc::Sender<ShipState>>),
     Sink(&'a mut dyn ShipStateSink),
 }
 
@@ -176,7 +177,7 @@ pub fn replay_to(
     let record_stream = ipc::stream::<WaveRecord>(&node, &names.wave_record(), Direction::Input)?;
     let mut ships = match ships_to {
         Some(sink) => ShipsOut::Sink(sink),
-        None => ShipsOut::Ipc(ship_stream.sender()?),
+        None => ShipsOut::Ipc(Box::new(ship_stream.sender()?)),
     };
     let waves = wave_stream.sender()?;
     let records_out = record_stream.sender()?;

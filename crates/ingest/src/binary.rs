@@ -345,7 +345,7 @@ mod tests {
     #[test]
     fn seapath23_round_trips_to_its_resolution_and_refuses_a_flipped_bit() {
         let t = Seapath23 {
-            unix: 1_798_000_000.1234,
+            unix: 1_798_000_000.123_4,
             lat_deg: 43.123_456_7,
             lon_deg: -5.654_321,
             height: 12.34,

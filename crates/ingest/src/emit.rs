@@ -417,25 +417,6 @@ fn sentence(talker: &str, kind: &str, fields: &[String]) -> String {
         .unwrap_or_default()
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn dates_and_times_are_written_as_nmea_writes_them() {
-        // 2026-12-24 21:30:05.250 UTC
-        let ms =
-            (crate::sentence::days_from_civil(2026, 12, 24) * 86_400 + 21 * 3600 + 30 * 60 + 5)
-                * 1000
-                + 250;
-        assert_eq!(hhmmss(ms, 2), "213005.25");
-        assert_eq!(hhmmss(ms, 3), "213005.250");
-        assert_eq!(ddmmyy(ms), (24, 12, 2026));
-        assert_eq!(ddmm(43.5, 2, ['N', 'S']), ("4330.000000".into(), 'N'));
-        assert_eq!(ddmm(-5.25, 3, ['E', 'W']), ("00515.000000".into(), 'W'));
-    }
-}
-
 /// Half the resolution of what `suite` sends, per ship-state quantity (`x y z roll pitch yaw
 /// u v w p q r`, SI units and radians): how far an ingested state may be from the truth at
 /// the voyage's own times. `None`: derived by the ingest, not sent (a slope; no bound).
@@ -503,5 +484,24 @@ pub fn tolerance(suite: Suite, speed: f64) -> [Option<f64>; 12] {
                 deg(0.01 / 60.0), // ROT 0.01°/min
             ]
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dates_and_times_are_written_as_nmea_writes_them() {
+        // 2026-12-24 21:30:05.250 UTC
+        let ms =
+            (crate::sentence::days_from_civil(2026, 12, 24) * 86_400 + 21 * 3600 + 30 * 60 + 5)
+                * 1000
+                + 250;
+        assert_eq!(hhmmss(ms, 2), "213005.25");
+        assert_eq!(hhmmss(ms, 3), "213005.250");
+        assert_eq!(ddmmyy(ms), (24, 12, 2026));
+        assert_eq!(ddmm(43.5, 2, ['N', 'S']), ("4330.000000".into(), 'N'));
+        assert_eq!(ddmm(-5.25, 3, ['E', 'W']), ("00515.000000".into(), 'W'));
     }
 }

@@ -109,7 +109,11 @@ pub fn split(buf: &[u8], at_end: bool) -> (Vec<Result<Piece, Rejected>>, usize) 
     (out, i)
 }
 
-fn binary(rest: &[u8]) -> Option<(usize, fn(Range<usize>) -> Piece)> {
+/// A telegram's length and the piece its bytes make.
+type Telegram = (usize, fn(Range<usize>) -> Piece);
+
+/// The binary telegram `rest` starts with, if any.
+fn binary(rest: &[u8]) -> Option<Telegram> {
     if rest.starts_with(&SEAPATH23_HEADER) {
         Some((SEAPATH23_LEN, Piece::Seapath23))
     } else if rest.len() >= 2 && em3000_start(rest[0], rest[1]) {
