@@ -1444,8 +1444,14 @@ fn every_tick_runs_at_the_defaults_while_both_cores_are_saturated() {
     let rec = dir.path().join("rec");
     let p = prefix("saturated");
     let serve_log = dir.path().join("serve.log");
+    // The defaults' timing from the first tick: started at the configured work, not climbing
+    // to it from the floor (`[shed] cold_start`).
+    let config = dir.path().join("shipcast.toml");
+    std::fs::write(&config, "[shed]\ncold_start = false\n").unwrap();
     let args = [
         "serve",
+        "--config",
+        config.to_str().unwrap(),
         "--model",
         MODEL,
         "--prefix",

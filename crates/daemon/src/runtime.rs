@@ -356,7 +356,17 @@ fn run(
                 members: settings.members,
                 horizon: settings.horizon,
             };
-            Shedder::new(full, &config.shed, dt)
+            let s = Shedder::new(full, &config.shed, dt);
+            if !(config.shed.cold_start && s.levels().len() > 1) {
+                return s;
+            }
+            let s = s.cold();
+            tracing::info!(
+                "shedding work to keep the deadline: a live start runs at the least work ({} members, {} steps) and climbs to the most its ticks are measured to fit ([shed] cold_start)",
+                s.work().members,
+                s.work().horizon
+            );
+            s
         }),
         started: Instant::now(),
         last_housekeeping: Instant::now(),

@@ -41,6 +41,10 @@ pub struct ShedSection {
     pub restore_after_s: f64,
     /// Fewest members a rollout is shed to. Default 8.
     pub min_members: usize,
+    /// Start at the least work and climb to what is measured to fit ([`Shedder::cold`]).
+    /// Default true; false starts at the configured work, whose first tick may then outlast
+    /// the inputs' buffer on a slow computer.
+    pub cold_start: bool,
     /// Shortest horizon a rollout is shed to (s). Default 15.
     pub min_horizon_s: f64,
 }
@@ -54,6 +58,7 @@ impl Default for ShedSection {
             restore_after_s: 10.0,
             min_members: 8,
             min_horizon_s: 15.0,
+            cold_start: true,
         }
     }
 }
@@ -120,6 +125,17 @@ impl Shedder {
             arrivals: VecDeque::new(),
             calm: None,
         }
+    }
+
+    /// The same levels, starting at the floor: how a live daemon starts. A tick's cost is not
+    /// known until one has run, and one tick at full work can outlast the inputs' buffer
+    /// ([`shipcast_msg::SUBSCRIBER_BUFFER`] states): 64 members and 120 steps take 2.5 s a tick
+    /// on a 2-core EPYC (the test build), which at 4x real time is 20 ship states, and the
+    /// 17th is lost. From the floor the work climbs, as ever, to the most that has been
+    /// measured to stay calm for `restore_after_s`.
+    pub fn cold(mut self) -> Self {
+        self.level = self.levels.len() - 1;
+        self
     }
 
     /// The work the next tick may do.
@@ -270,6 +286,30 @@ mod tests {
             0.5,
         );
         assert_eq!(small.levels().len(), 1);
+    }
+
+    #[test]
+    fn a_cold_start_runs_at_the_floor_and_climbs_to_what_fits() {
+        // 0.5 ms per member and step: 64 x 120 would be 3.8 s a tick. At real time (a tick
+        // every 0.5 s) the floor, 8 x 30, needs 0.24 of the wall clock; 8 x 120 would need
+        // 0.96; 8 x 60, 0.48, is the most within four fifths of `busy` (0.56).
+        let mut s = shedder().cold();
+        assert_eq!(s.work(), s.floor());
+        assert!(s.shedding());
+        let cost = |w: Work| 5e-4 * (w.members * w.horizon) as f64;
+        let mut clock = (0.0, 0.0);
+        let changes = drive(&mut s, &mut clock, 1.0, 40, &cost);
+        assert_eq!(
+            s.work(),
+            Work {
+                members: 8,
+                horizon: 60
+            },
+            "{changes:?}"
+        );
+        // Never above what fits: the first change is the climb, after the calm.
+        assert_eq!(changes.len(), 1, "{changes:?}");
+        assert!(changes[0].demand <= 0.7);
     }
 
     /// Runs ticks whose compute is `cost(work)` against data arriving at `rate` times real

@@ -226,14 +226,7 @@ impl Seapath23 {
                 ),
             ));
         }
-        Ok(Reading {
-            format: F,
-            source: None,
-            line: None,
-            sent_unix: None,
-            stamp: Stamp::Unix(self.unix),
-            values,
-        })
+        Ok(Reading::new(F, Stamp::Unix(self.unix), values))
     }
 }
 
@@ -312,13 +305,10 @@ impl Em3000 {
                 ),
             ));
         }
-        Ok(Reading {
-            format: F,
-            source: None,
-            line: None,
-            sent_unix: None,
-            stamp: Stamp::None,
-            values: vec![
+        Ok(Reading::new(
+            F,
+            Stamp::None,
+            vec![
                 Measured::Attitude {
                     roll: within(F, "roll", self.roll_deg, -90.0, 90.0)?.to_radians(),
                     pitch: -within(F, "pitch", self.pitch_deg, -90.0, 90.0)?.to_radians(),
@@ -328,7 +318,7 @@ impl Em3000 {
                     deg: within(F, "heading", self.heading_deg, 0.0, 360.0)?,
                 },
             ],
-        })
+        ))
     }
 }
 

@@ -106,14 +106,7 @@ mod tests {
     use super::*;
 
     fn at(stamp: Stamp) -> Reading {
-        Reading {
-            format: "GGA",
-            source: None,
-            line: None,
-            sent_unix: None,
-            stamp,
-            values: vec![],
-        }
+        Reading::new("GGA", stamp, vec![])
     }
 
     #[test]

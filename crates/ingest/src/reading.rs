@@ -63,6 +63,21 @@ pub struct Reading {
     pub values: Vec<Measured>,
 }
 
+impl Reading {
+    /// A reading from no IEC 61162-450 datagram (its tag block's fields are filled in by
+    /// whoever has it).
+    pub fn new(format: &'static str, stamp: Stamp, values: Vec<Measured>) -> Self {
+        Self {
+            format,
+            source: None,
+            line: None,
+            sent_unix: None,
+            stamp,
+            values,
+        }
+    }
+}
+
 /// The kinds of bad input, each counted apart (the ingest's report and log).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Kind {

@@ -323,14 +323,7 @@ pub fn parse(line: &str, formats: &Formats) -> Result<Option<Reading>, Rejected>
 }
 
 fn reading(format: &'static str, stamp: Stamp, values: Vec<Measured>) -> Option<Reading> {
-    Some(Reading {
-        format,
-        source: None,
-        line: None,
-        sent_unix: None,
-        stamp,
-        values,
-    })
+    Some(Reading::new(format, stamp, values))
 }
 
 fn decode(frame: &NmeaFrame, formats: &Formats) -> Result<Option<Reading>, Rejected> {
