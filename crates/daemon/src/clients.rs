@@ -25,6 +25,18 @@ pub enum Speed {
     Max,
 }
 
+impl Speed {
+    /// How long after the start data `elapsed` seconds past the start is due (`None`: at
+    /// `Max`, whenever the daemon is ready). Saturating: a voyage far longer than any wait is
+    /// paced as "never".
+    fn due(self, elapsed: f64) -> Option<Duration> {
+        let Speed::Factor(f) = self else {
+            return None;
+        };
+        Some(Duration::try_from_secs_f64((elapsed / f).max(0.0)).unwrap_or(Duration::MAX))
+    }
+}
+
 /// Slowest and fastest replay factors (`--speed`): beyond them a wall-clock wait overflows
 /// (`1e-300`) or the pacing means nothing (use `max`).
 pub const SPEED_RANGE: (f64, f64) = (1e-3, 1e4);
@@ -245,10 +257,7 @@ pub fn replay_to(
     let (t0, mut wall0) = (first.t, Instant::now());
     summary.span = (t0, t0);
     for (i, s) in states.iter().enumerate() {
-        if let Speed::Factor(f) = options.speed {
-            // Saturating: a voyage far longer than any wait is paced as "never".
-            let due =
-                Duration::try_from_secs_f64(((s.t - t0) / f).max(0.0)).unwrap_or(Duration::MAX);
+        if let Some(due) = options.speed.due(s.t - t0) {
             let now = wall0.elapsed();
             if due > now && node.wait(due - now).is_err() {
                 summary.interrupted = true;
@@ -324,14 +333,12 @@ pub fn replay_to(
         match &mut ships {
             ShipsOut::Sink(sink) => {
                 let (speed, w0) = (options.speed, wall0);
-                let mut pace = |t: f64| match speed {
-                    Speed::Factor(f) => {
-                        let due = Duration::try_from_secs_f64(((t - t0) / f).max(0.0))
-                            .unwrap_or(Duration::MAX);
+                let mut pace = |t: f64| match speed.due(t - t0) {
+                    Some(due) => {
                         let now = w0.elapsed();
                         due <= now || node.wait(due - now).is_ok()
                     }
-                    Speed::Max => true,
+                    None => true,
                 };
                 if !sink.send(s, states.get(i + 1).copied(), &mut pace)? {
                     summary.interrupted = true;
