@@ -69,11 +69,47 @@ fn spawn_crew_serve(
     (serve, log, url)
 }
 
-/// Replays the voyage into the daemon at `speed` until the daemon has made its ticks and
-/// stopped (successfully).
+/// Replays the voyage into the daemon at `speed` (or at the daemon's pace, whichever is
+/// slower: `--flow-control`, so a lockstep daemon slower than `speed` loses no ship state and
+/// makes every tick it was asked for) until the daemon has made its ticks and stopped
+/// (successfully). Fails a minute after the replay has ended if the daemon is still running.
 fn sail(dir: &Path, p: &str, speed: &str, serve: &mut std::process::Child, log: &Path) {
-    let mut replay = spawn_replay(Path::new(VOYAGE), p, speed, None, &dir.join("r.log"));
-    let status = wait(serve, Duration::from_secs(1200), "serve", log);
+    let rlog = dir.join("r.log");
+    let mut replay = spawn_replay_with(
+        Path::new(VOYAGE),
+        p,
+        speed,
+        None,
+        &["--flow-control"],
+        &rlog,
+    );
+    let t0 = Instant::now();
+    let mut replay_ended: Option<Instant> = None;
+    let status = loop {
+        if let Some(s) = serve.try_wait().unwrap() {
+            break s;
+        }
+        if replay_ended.is_none() && replay.try_wait().unwrap().is_some() {
+            replay_ended = Some(Instant::now());
+        }
+        let stuck = replay_ended.is_some_and(|t| t.elapsed() > Duration::from_secs(60));
+        if stuck || t0.elapsed() > Duration::from_secs(1200) {
+            let _ = serve.kill();
+            let _ = serve.wait();
+            panic!(
+                "serve still running {:.0} s after the start ({}); serve's log:\n{}\nreplay's log:\n{}",
+                t0.elapsed().as_secs_f64(),
+                if stuck {
+                    "60 s after the replay ended"
+                } else {
+                    "the replay still running"
+                },
+                std::fs::read_to_string(log).unwrap_or_default(),
+                std::fs::read_to_string(&rlog).unwrap_or_default()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
     let _ = replay.kill();
     let _ = replay.wait();
     assert!(

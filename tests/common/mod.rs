@@ -49,11 +49,24 @@ pub fn spawn(args: &[&str], log: &Path) -> Child {
 
 /// Starts `shipcast replay` of `voyage` on prefix `p` at `speed`, from data time `from`.
 pub fn spawn_replay(voyage: &Path, p: &str, speed: &str, from: Option<f64>, log: &Path) -> Child {
+    spawn_replay_with(voyage, p, speed, from, &[], log)
+}
+
+/// [`spawn_replay`] with more of replay's flags (`extra`, e.g. `--flow-control`).
+pub fn spawn_replay_with(
+    voyage: &Path,
+    p: &str,
+    speed: &str,
+    from: Option<f64>,
+    extra: &[&str],
+    log: &Path,
+) -> Child {
     let mut args = vec!["replay".to_owned(), voyage.display().to_string()];
     args.extend(["--prefix", p, "--speed", speed].map(str::to_owned));
     if let Some(t) = from {
         args.extend(["--from".to_owned(), t.to_string()]);
     }
+    args.extend(extra.iter().map(|a| a.to_string()));
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     spawn(&args, log)
 }
