@@ -7,12 +7,12 @@
 # MODEL: a model directory; VOYAGES: a directory of voyages (.mcap); OUT: one folder per voyage
 # with the daemon's recording (rec/) and its log. Extra arguments go to `serve` (e.g.
 # --config FILE for [verification] settings or the radar). The binary is target/release/shipcast
-# (cargo build --release first).
+# (cargo build --release first), or $SHIPCAST_BIN.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 model=$1 voyages=$2 out=$3
 shift 3
-bin=target/release/shipcast
+bin=${SHIPCAST_BIN:-target/release/shipcast}
 py=python3
 [ -x .venv/bin/python3 ] && py=.venv/bin/python3  # the tests' environment has the mcap reader
 mkdir -p "$out"

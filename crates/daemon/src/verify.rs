@@ -26,6 +26,17 @@
 //!     ≥ 1): in the sea the calibration was fitted in, narrowing is left to each lead's own,
 //!     slower term, so that the long leads are not narrowed by what the short ones see.
 //!
+//!   - the narrowing side is not left to ACI alone, which narrows `(1 − α)/α` = 19 times
+//!     slower than it widens (a band widened for a change of sea stayed wide for ten minutes,
+//!     ±2σ holding up to 100 %). Each (DoF, lead) also keeps an exponentially forgotten
+//!     histogram (time constant `narrow_window_s`) of the *needed* scale of each verified
+//!     error, `|e| / 2σ₀` (σ₀ the σ the forecast had before the adaptive scale): its `target`
+//!     quantile is the least scale that would have held `target` of the recent truths (split
+//!     conformal over a sliding window). Where the scale is wider than that, each verified
+//!     truth pulls the lead's own term a share `narrow_rate` of the way down to it. Only down:
+//!     widening stays with ACI, which reacts to the first misses while the histogram still
+//!     remembers the calm.
+//!
 //!   Both are bounded (the scale within `[scale_min, scale_max]`). A forecast whose scale is
 //!   beyond `adapted_factor` (either way) at any DoF and lead carries `sigma_adapted`.
 //!
@@ -70,6 +81,14 @@ pub struct VerifySettings {
     pub adapt_rate_shared: f64,
     /// Share of the truth the published ±2σ should hold (the update's `1 − α`).
     pub target: f64,
+    /// Time constant (s of data time) of each lead's histogram of the needed scale, whose
+    /// `target` quantile the scale is narrowed to where it is wider; 0: no narrowing beyond
+    /// ACI's own.
+    pub narrow_window_s: f64,
+    /// Share of the way from the scale down to that quantile per verified truth (log scale).
+    pub narrow_rate: f64,
+    /// Verified truths (effective count in the histogram) before it may narrow the scale.
+    pub narrow_min_count: f64,
     /// Bounds of the adaptive scale. The upper one is wide (1000): the scale multiplies an
     /// offline σ that can be small (a surge nowcast's, 0.02 m/s in the trained sea) while a
     /// biased nowcast elsewhere is metres per second off (following seas at 10 kn, a model
@@ -140,6 +159,41 @@ impl Margins {
 /// shared term would go on widening for a minute after the short leads were covered again.
 const SHARED_LEADS_S: f64 = 10.0;
 
+/// Bins of a lead's histogram of the needed scale, equal in log scale over
+/// `[NEEDED_LO, NEEDED_HI]` (e^0.13 ≈ 14 % a bin; quantiles interpolate within a bin); a needed
+/// scale beyond either end counts in the end's bin.
+const NEEDED_BINS: usize = 80;
+const NEEDED_LO: f64 = -2.772_588_722_239_781; // ln(1/16)
+const NEEDED_HI: f64 = 7.624_618_986_159_398; // ln 2048
+
+/// The histogram bin of a needed scale whose log is `ln_a`.
+fn needed_bin(ln_a: f64) -> usize {
+    let x = (ln_a - NEEDED_LO) / (NEEDED_HI - NEEDED_LO) * NEEDED_BINS as f64;
+    if x.is_nan() {
+        return NEEDED_BINS - 1;
+    }
+    (x.max(0.0) as usize).min(NEEDED_BINS - 1)
+}
+
+/// The log of the `q` quantile of a histogram of needed scales (linear within a bin), or none
+/// while its total weight is under `min_weight`.
+fn needed_quantile(bins: &[f64], q: f64, min_weight: f64) -> Option<f64> {
+    let total: f64 = bins.iter().sum();
+    if !(total > 0.0 && total >= min_weight) {
+        return None;
+    }
+    let width = (NEEDED_HI - NEEDED_LO) / NEEDED_BINS as f64;
+    let want = q * total;
+    let mut below = 0.0;
+    for (b, &w) in bins.iter().enumerate() {
+        if below + w >= want && w > 0.0 {
+            return Some(NEEDED_LO + width * (b as f64 + (want - below) / w));
+        }
+        below += w;
+    }
+    Some(NEEDED_HI)
+}
+
 /// Which quantities are relative (their margin a share of the range's bound).
 const RELATIVE: [bool; QUANTITY_COUNT] = [false, false, true, true, false, true, true];
 
@@ -155,6 +209,9 @@ impl Default for VerifySettings {
             adapt_rate: 0.02,
             adapt_rate_shared: 0.05,
             target: 0.95,
+            narrow_window_s: 120.0,
+            narrow_rate: 0.05,
+            narrow_min_count: 60.0,
             scale_min: 0.25,
             scale_max: 1000.0,
             adapted_factor: 2.0,
@@ -186,6 +243,24 @@ impl VerifySettings {
         positive("verification.skill_window_s", self.skill_window_s)?;
         positive("verification.adapt_rate_shared", self.adapt_rate_shared)?;
         positive("verification.adapt_rate", self.adapt_rate)?;
+        if !(self.narrow_window_s.is_finite() && self.narrow_window_s >= 0.0) {
+            return Err((
+                "verification.narrow_window_s",
+                format!("{} is not a number ≥ 0 (0: off)", self.narrow_window_s),
+            ));
+        }
+        if !(self.narrow_rate.is_finite() && (0.0..=1.0).contains(&self.narrow_rate)) {
+            return Err((
+                "verification.narrow_rate",
+                format!("{} is not a share from 0 to 1", self.narrow_rate),
+            ));
+        }
+        if self.narrow_min_count.is_nan() || self.narrow_min_count < 0.0 {
+            return Err((
+                "verification.narrow_min_count",
+                format!("{} is negative", self.narrow_min_count),
+            ));
+        }
         positive("verification.scale_min", self.scale_min)?;
         positive("verification.adapted_factor", self.adapted_factor)?;
         if self.skill_min_count.is_nan() || self.skill_min_count < 0.0 {
@@ -312,6 +387,8 @@ struct Pending {
     live: bool,
     mean: Vec<f64>,
     std: Vec<f64>,
+    /// σ₀: the σ before the adaptive scale (the published one divided by the scale).
+    base: Vec<f64>,
 }
 
 /// The forecasts in flight: one slot per lead (a forecast per tick, kept `H` ticks), and the
@@ -331,7 +408,7 @@ struct SlotsRecord {
     live: Vec<InFlight>,
 }
 
-/// A live slot from its next lead on: mean and published σ, `[lead][dof]`.
+/// A live slot from its next lead on: mean, published σ and σ₀, `[lead][dof]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct InFlight {
     slot: usize,
@@ -340,6 +417,9 @@ struct InFlight {
     last: usize,
     mean: Vec<f64>,
     std: Vec<f64>,
+    /// Absent in keyframes from before the narrowing: σ₀ is then taken as the published σ.
+    #[serde(default)]
+    base: Vec<f64>,
 }
 
 impl From<&Slots> for SlotsRecord {
@@ -358,6 +438,7 @@ impl From<&Slots> for SlotsRecord {
                     last: p.last,
                     mean: p.mean[from..].to_vec(),
                     std: p.std[from..].to_vec(),
+                    base: p.base[from..].to_vec(),
                 }
             })
             .collect();
@@ -384,7 +465,8 @@ impl<'de> Deserialize<'de> for Slots {
         for f in r.live {
             let from = f.next * FORECAST_DOFS;
             let fits = |v: &Vec<f64>| from + v.len() == len;
-            if f.slot >= r.slots || !(fits(&f.mean) && fits(&f.std)) {
+            let base = if f.base.is_empty() { &f.std } else { &f.base };
+            if f.slot >= r.slots || !(fits(&f.mean) && fits(&f.std) && fits(base)) {
                 return Err(D::Error::custom(format!(
                     "verification: forecast in flight in slot {} does not fit {} slots",
                     f.slot, r.slots
@@ -397,6 +479,7 @@ impl<'de> Deserialize<'de> for Slots {
             p.live = true;
             p.mean[from..].copy_from_slice(&f.mean);
             p.std[from..].copy_from_slice(&f.std);
+            p.base[from..].copy_from_slice(base);
         }
         Ok(Self {
             pending,
@@ -421,6 +504,7 @@ impl Pending {
             live: false,
             mean: vec![0.0; len],
             std: vec![0.0; len],
+            base: vec![0.0; len],
         }
     }
 }
@@ -443,6 +527,10 @@ pub struct Verification {
     /// lead's own; the scale is `exp(log_shared + log_lead)`.
     pub log_shared: [f64; FORECAST_DOFS],
     pub log_lead: Vec<[f64; FORECAST_DOFS]>,
+    /// `[lead][dof][bin]`: each lead's forgotten histogram of the needed scale (the narrowing;
+    /// empty in keyframes from before it, sized at the next truth).
+    #[serde(default)]
+    needed: Vec<f64>,
     /// Leads scored since the start.
     pub scored: u64,
     /// The probe inputs' window of the envelope check.
@@ -472,8 +560,23 @@ impl PartialEq for Verification {
             && self.nowcast == o.nowcast
             && self.log_shared == o.log_shared
             && self.log_lead == o.log_lead
+            && self.needed == o.needed
             && self.scored == o.scored
             && self.probes == o.probes
+    }
+}
+
+/// The adaptive scale at `lead` for DoF `d` from its log terms (1 when there are none).
+fn scale_of(
+    log_shared: &[f64; FORECAST_DOFS],
+    log_lead: &[[f64; FORECAST_DOFS]],
+    s: &VerifySettings,
+    lead: usize,
+    d: usize,
+) -> f64 {
+    match log_lead.get(lead.min(log_lead.len().saturating_sub(1))) {
+        Some(l) => (log_shared[d] + l[d]).exp().clamp(s.scale_min, s.scale_max),
+        None => 1.0,
     }
 }
 
@@ -497,6 +600,7 @@ impl Verification {
             nowcast: [Cell::default(); FORECAST_DOFS],
             log_shared: [0.0; FORECAST_DOFS],
             log_lead: vec![[0.0; FORECAST_DOFS]; leads],
+            needed: vec![0.0; leads * FORECAST_DOFS * NEEDED_BINS],
             scored: 0,
             probes: ProbeWindow::new(envelope_window_s, dt),
             conditions: [f64::NAN; QUANTITY_COUNT],
@@ -519,8 +623,12 @@ impl Verification {
         }
     }
 
-    /// Sizes the forecasts in flight for the leads (once).
+    /// Sizes the forecasts in flight and the needed-scale histograms for the leads (once).
     fn ensure_slots(&mut self) {
+        let bins = self.leads * FORECAST_DOFS * NEEDED_BINS;
+        if self.needed.len() != bins {
+            self.needed = vec![0.0; bins];
+        }
         if self.in_flight.pending.len() != self.leads {
             let len = self.leads * FORECAST_DOFS;
             self.in_flight = Slots {
@@ -532,13 +640,7 @@ impl Verification {
 
     /// The adaptive σ scale at `lead` for DoF `d` (1 when not adapting), within the bounds.
     pub fn scale(&self, s: &VerifySettings, lead: usize, d: usize) -> f64 {
-        let lead = lead.min(self.leads.saturating_sub(1));
-        match self.log_lead.get(lead) {
-            Some(l) => (self.log_shared[d] + l[d])
-                .exp()
-                .clamp(s.scale_min, s.scale_max),
-            None => 1.0,
-        }
+        scale_of(&self.log_shared, &self.log_lead, s, lead, d)
     }
 
     /// Scores the forecasts in flight against the realised outputs `y` at data time `t` (a
@@ -559,6 +661,10 @@ impl Verification {
             }
             for c in &mut self.nowcast {
                 c.decay(short);
+            }
+            if s.narrow_window_s > 0.0 {
+                let f = (-gap / s.narrow_window_s).exp();
+                self.needed.iter_mut().for_each(|w| *w *= f);
             }
         }
         self.last_truth = Some(t);
@@ -605,6 +711,21 @@ impl Verification {
                     }
                     let l = &mut self.log_lead[h][d];
                     *l = (*l + s.adapt_rate * step).clamp(-bound, bound);
+                    if s.narrow_window_s > 0.0 {
+                        // The needed scale: what would just have covered this error.
+                        let needed = e / (2.0 * p.base[i]).max(f64::MIN_POSITIVE);
+                        let at = i * NEEDED_BINS;
+                        let bins = &mut self.needed[at..at + NEEDED_BINS];
+                        bins[needed_bin(needed.ln())] += 1.0;
+                        if let Some(q) = needed_quantile(bins, s.target, s.narrow_min_count) {
+                            // Never below the offline calibration: fitted over many voyages,
+                            // it knows the wave groups a few minutes of calm have not seen.
+                            let over = self.log_shared[d] + *l - q.max(0.0);
+                            if over > 0.0 {
+                                *l = (*l - s.narrow_rate * over).clamp(-bound, bound);
+                            }
+                        }
+                    }
                 }
             }
             if h as f64 * dt <= SHARED_LEADS_S + 1e-9 {
@@ -678,6 +799,20 @@ impl Verification {
         p.last = n / FORECAST_DOFS;
         p.mean[FORECAST_DOFS + n..].fill(0.0);
         p.std[FORECAST_DOFS + n..].fill(0.0);
+        // σ₀ as the published σ over the scale it was given (a σ the cap held lower then
+        // reads as needing more scale than it had: the narrowing errs wide).
+        for h in 0..=p.last {
+            for d in 0..FORECAST_DOFS {
+                let i = h * FORECAST_DOFS + d;
+                let scale = if s.adapt {
+                    scale_of(&self.log_shared, &self.log_lead, s, h, d)
+                } else {
+                    1.0
+                };
+                p.base[i] = p.std[i] / scale;
+            }
+        }
+        p.base[(p.last + 1) * FORECAST_DOFS..].fill(0.0);
     }
 
     /// The tick's envelope check: the probes' nowcast inputs `x` at `t`, the field, the ship's
@@ -837,6 +972,83 @@ mod tests {
         assert!(v.verdict(&s, &[0.0; FORECAST_DOFS]).sigma_adapted);
     }
 
+    /// Leads 0–`h` of every DoF, the truth N(0, 1) and σ₀ 1: the leads up to 10 s (those
+    /// that move the shared term) forecast with an extra error N(0, `rough`), the longer ones
+    /// as calibrated, for `n` ticks. The scale at lead `h` at the end and the share of its
+    /// truths inside ±2σ over the last `last` ticks.
+    fn long_lead_after(
+        s: &VerifySettings,
+        h: usize,
+        rough: f64,
+        n: usize,
+        last: usize,
+    ) -> (f64, f64) {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut v = Verification::new(h, 0.5, 60.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let unit = Normal::new(0.0, 1.0).unwrap();
+        let short = (SHARED_LEADS_S / 0.5) as usize;
+        let len = (h + 1) * FORECAST_DOFS;
+        let (mut inside, mut published) = (0, Vec::new());
+        for i in 0..n {
+            let t = i as f64 * 0.5;
+            let mean: Vec<f64> = (0..len)
+                .map(|k| {
+                    if k / FORECAST_DOFS <= short {
+                        rough * unit.sample(&mut rng)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let mut sd = vec![1.0; len];
+            let (now_sd, ahead_sd) = sd.split_at_mut(FORECAST_DOFS);
+            v.apply_scale(s, &[f64::MAX; FORECAST_DOFS], now_sd, ahead_sd);
+            let (now, ahead) = mean.split_at(FORECAST_DOFS);
+            v.keep(s, t, now, now_sd, ahead, ahead_sd);
+            published.push(sd[h * FORECAST_DOFS]);
+            let y: [f64; FORECAST_DOFS] = std::array::from_fn(|_| unit.sample(&mut rng));
+            // The lead-h forecast issued h ticks ago comes true now (its mean was 0).
+            if i >= n - last {
+                inside += usize::from(y[0].abs() <= 2.0 * published[i - h]);
+            }
+            v.observe(s, 0.5, t, &y);
+        }
+        (v.scale(s, h, 0), inside as f64 / last as f64)
+    }
+
+    /// What the recordings showed (SS6 from 160°, docs/verification.md): the short leads'
+    /// misses widen every lead at once (the shared term), and a long lead that needed none of
+    /// it narrows back only at ACI's α-sized steps, holding every truth for the rest of a
+    /// six-minute voyage. Its needed-scale histogram brings it back to its target within
+    /// three minutes; in a calm sea it costs no coverage.
+    #[test]
+    fn a_long_lead_widened_by_the_short_ones_narrows_back_to_its_target() {
+        let s = VerifySettings::default();
+        let aci = VerifySettings {
+            narrow_window_s: 0.0,
+            ..s.clone()
+        };
+        // Six minutes; the 30 s lead scored over the last three.
+        let (scale, share) = long_lead_after(&s, 60, 3.0, 720, 360);
+        let (aci_scale, aci_share) = long_lead_after(&aci, 60, 3.0, 720, 360);
+        assert!(
+            aci_scale > 1.25 && aci_share > 0.99,
+            "ACI alone: scale {aci_scale}, ±2σ {aci_share}"
+        );
+        assert!(
+            scale < 1.3 && (0.9..0.985).contains(&share),
+            "narrowed: scale {scale} (ACI alone {aci_scale}), ±2σ {share}"
+        );
+        // Calm throughout (20 min, the last 10 scored).
+        let (scale, share) = long_lead_after(&s, 60, 0.0, 2400, 1200);
+        assert!(
+            (0.75..1.3).contains(&scale) && (0.93..0.975).contains(&share),
+            "calm: scale {scale}, ±2σ {share}"
+        );
+    }
+
     #[test]
     fn bad_settings_name_the_key() {
         let s = VerifySettings {
@@ -847,5 +1059,10 @@ mod tests {
         let mut s = VerifySettings::default();
         s.margins.hs = -1.0;
         assert_eq!(s.check().unwrap_err().0, "verification.margins.hs");
+        let s = VerifySettings {
+            narrow_rate: 2.0,
+            ..VerifySettings::default()
+        };
+        assert_eq!(s.check().unwrap_err().0, "verification.narrow_rate");
     }
 }
