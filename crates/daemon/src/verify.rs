@@ -27,13 +27,15 @@
 //!     slower term, so that the long leads are not narrowed by what the short ones see.
 //!
 //!   - the narrowing side is not left to ACI alone, which narrows `(1 − α)/α` = 19 times
-//!     slower than it widens (a band widened for a change of sea stayed wide for ten minutes,
-//!     ±2σ holding up to 100 %). Each (DoF, lead) also keeps an exponentially forgotten
+//!     slower than it widens (a band widened for a change of sea stayed wide for the rest of
+//!     a six-minute voyage, ±2σ holding up to 100 % at the long leads). Each (DoF, lead) also keeps an exponentially forgotten
 //!     histogram (time constant `narrow_window_s`) of the *needed* scale of each verified
 //!     error, `|e| / 2σ₀` (σ₀ the σ the forecast had before the adaptive scale): its `target`
 //!     quantile is the least scale that would have held `target` of the recent truths (split
 //!     conformal over a sliding window). Where the scale is wider than that, each verified
-//!     truth pulls the lead's own term a share `narrow_rate` of the way down to it. Only down:
+//!     truth pulls the lead's own term a share `narrow_rate` of the way down to it, never
+//!     below the offline scale (below it, two minutes of calm between wave groups read as a
+//!     band twice too wide: ±2σ fell to 70 % at +60 s in the trained sea). Only down:
 //!     widening stays with ACI, which reacts to the first misses while the histogram still
 //!     remembers the calm.
 //!
@@ -82,8 +84,8 @@ pub struct VerifySettings {
     /// Share of the truth the published ±2σ should hold (the update's `1 − α`).
     pub target: f64,
     /// Time constant (s of data time) of each lead's histogram of the needed scale, whose
-    /// `target` quantile the scale is narrowed to where it is wider; 0: no narrowing beyond
-    /// ACI's own.
+    /// `target` quantile (but not below the offline scale) the scale is narrowed to where it
+    /// is wider; 0: no narrowing beyond ACI's own.
     pub narrow_window_s: f64,
     /// Share of the way from the scale down to that quantile per verified truth (log scale).
     pub narrow_rate: f64,
