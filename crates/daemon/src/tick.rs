@@ -23,212 +23,25 @@
 //! nowcasts bit for bit.
 
 use std::collections::VecDeque;
-use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
 use super::verify;
 pub use super::verify::{Verification, VerifySettings};
 use shipcast_core::features::{self, Outputs};
-use shipcast_core::frame::{self, FrameMode, Motion, MotionProfile, Pose};
+use shipcast_core::frame::{self, FrameMode, Motion, Pose};
 use shipcast_core::model::ModelError;
-use shipcast_core::model::dir::{self, META_FILE, ModelFiles, ModelMeta, WEIGHTS_FILE};
-use shipcast_core::model::ensemble::{
-    self, EnsembleState, Mode, Prediction, Prepared, RolloutMasks,
-};
+use shipcast_core::model::ensemble::{self, EnsembleState, Prediction};
 use shipcast_core::probes;
 use shipcast_core::waves;
-use shipcast_msg::{
-    FORECAST_DOFS, FORECAST_VERSION, Forecast, MAX_HORIZON, OUTPUTS_COURSE_KEEPING,
-    OUTPUTS_TURNING, quality,
-};
+use shipcast_msg::{FORECAST_DOFS, FORECAST_VERSION, Forecast, MAX_HORIZON, quality};
 
-/// A model loaded for ticking: its metadata, its weights laid out for stepping, its identity.
-#[derive(Debug, Clone)]
-pub struct Model {
-    pub meta: ModelMeta,
-    pub prepared: Prepared,
-    /// First 16 bytes of SHA-256 over `model.json` then `weights.safetensors`.
-    pub id: [u8; 16],
-    /// The estimated frame's mean motion against time (windows of [`MOTION_WINDOW_S`]).
-    pub profile: MotionProfile,
-    /// What each output is predicted about ([`ModelMeta::label_offsets`]).
-    pub offsets: features::LabelOffsets,
-}
-
-/// The window (s of data time) over which the live ship's mean motion is measured: long enough
-/// to average several wave encounters out of the surge, sway and yaw, short against a turn's
-/// build-up, and shorter than the default warm-up (90 s), so that after the warm-up no
-/// forecast depends on when the daemon started.
-pub const MOTION_WINDOW_S: f64 = frame::LIVE_MOTION_WINDOW_S;
-
-impl Model {
-    /// Loads and validates a model directory.
-    pub fn load(path: &Path) -> Result<Self, ModelError> {
-        let files = dir::load(path)?;
-        let mut h = Sha256::new();
-        for f in [META_FILE, WEIGHTS_FILE] {
-            let bytes = std::fs::read(path.join(f)).map_err(|e| ModelError::Dir {
-                dir: path.display().to_string(),
-                msg: format!("{f}: {e}"),
-            })?;
-            h.update(&bytes);
-        }
-        let mut id = [0u8; 16];
-        id.copy_from_slice(&h.finalize()[..16]);
-        Ok(Self::from_files(&files, id))
-    }
-
-    /// A model from files in memory with the given identity.
-    pub fn from_files(files: &ModelFiles, id: [u8; 16]) -> Self {
-        Self {
-            meta: files.meta.clone(),
-            prepared: Prepared::new(&files.weights),
-            id,
-            profile: MotionProfile::of(&files.meta.estimated_frame, MOTION_WINDOW_S),
-            offsets: files.meta.label_offsets(),
-        }
-    }
-
-    /// The model's sample period (s): one tick.
-    pub fn dt(&self) -> f64 {
-        self.meta.estimated_frame.dt
-    }
-
-    /// [`OUTPUTS_COURSE_KEEPING`] or [`OUTPUTS_TURNING`].
-    pub fn outputs_code(&self) -> u32 {
-        match self.meta.outputs {
-            Outputs::CourseKeeping => OUTPUTS_COURSE_KEEPING,
-            Outputs::Turning => OUTPUTS_TURNING,
-        }
-    }
-
-    /// Identity as 32 hex digits.
-    pub fn id_hex(&self) -> String {
-        self.id.iter().map(|b| format!("{b:02x}")).collect()
-    }
-}
-
-/// Which path the probes follow over the horizon (`[ensemble] frame`) for a model that runs
-/// anchored (the estimated-frame models follow the paper's mean track whatever this says).
-/// `TickSettings` serialised before the closed loop existed ran the mean-motion frame (the
-/// serde default); the daemon's configured default is `[ensemble] frame = "closed_loop"`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum HorizonFrame {
-    /// The live ship's mean motion moved on ([`frame::mean_motion_path`]): one path for all
-    /// members, computed before the rollout.
-    #[default]
-    MeanMotion,
-    /// Each member along its own predicted track: step `h + 1`'s probes where the member's
-    /// step-`h` surge, sway and yaw (or yaw rate) take the ship from the live pose
-    /// ([`closed_loop`]); the members' spread then carries the track's uncertainty.
-    ClosedLoop,
-    /// One predicted track from the ensemble mean's outputs, shared by the members.
-    ClosedLoopMean,
-}
-
-impl HorizonFrame {
-    /// The name in configs, reports and the calibration block.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            HorizonFrame::MeanMotion => "mean_motion",
-            HorizonFrame::ClosedLoop => "closed_loop",
-            HorizonFrame::ClosedLoopMean => "closed_loop_mean",
-        }
-    }
-
-    /// Every frame, in the order of the docs.
-    pub const ALL: [HorizonFrame; 3] = [
-        HorizonFrame::MeanMotion,
-        HorizonFrame::ClosedLoop,
-        HorizonFrame::ClosedLoopMean,
-    ];
-
-    /// The frame named `name` ([`HorizonFrame::as_str`]); the error lists the names.
-    pub fn parse(name: &str) -> Result<Self, String> {
-        Self::ALL
-            .into_iter()
-            .find(|f| f.as_str() == name)
-            .ok_or_else(|| {
-                let names: Vec<&str> = Self::ALL.iter().map(|f| f.as_str()).collect();
-                format!("{name:?} is not one of {}", names.join(", "))
-            })
-    }
-
-    /// The frame a calibration block was fitted for (`calibration.frame`; blocks written
-    /// before the closed loop existed say nothing and were fitted on the mean-motion frame).
-    pub fn of_calibration(c: &shipcast_core::model::dir::Calibration) -> Option<Self> {
-        if c.frame.is_empty() {
-            return Some(HorizonFrame::MeanMotion);
-        }
-        Self::parse(&c.frame).ok()
-    }
-}
-
-/// What a tick computes: ensemble, horizon, flags' thresholds.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TickSettings {
-    /// Ensemble members N.
-    pub members: usize,
-    /// Horizon steps H (of the model's dt).
-    pub horizon: usize,
-    /// Seed of the members' dropout masks.
-    pub seed: u64,
-    /// MC dropout (true) or the deterministic network (false, every member equal).
-    pub monte_carlo: bool,
-    /// Ticks after a (re)start flagged as warming up.
-    pub warmup_ticks: u64,
-    /// A ship state older than this (s of data time) makes the forecast stale.
-    pub ship_state_max_age: f64,
-    /// A wave field in effect for longer than this (s) makes it stale; 0 = never (a
-    /// phase-resolved field stays valid as it propagates).
-    pub wave_field_max_age: f64,
-    /// The horizon frame (`[ensemble] frame`).
-    #[serde(default)]
-    pub frame: HorizonFrame,
-    /// The members' dropout masks over the horizon (`[ensemble] rollout_masks`).
-    #[serde(default)]
-    pub rollout_masks: RolloutMasks,
-    /// Live verification, adaptive σ and the envelope check (`[verification]`; settings
-    /// serialised before it existed read as off).
-    #[serde(default = "VerifySettings::off")]
-    pub verification: VerifySettings,
-}
-
-impl TickSettings {
-    /// Checks the settings against the model: the error names the key.
-    pub fn check(&self, model: &Model) -> Result<(), (&'static str, String)> {
-        if self.members == 0 || self.members > 4096 {
-            return Err(("members", format!("{} is not in 1..=4096", self.members)));
-        }
-        if self.horizon > MAX_HORIZON {
-            return Err((
-                "horizon",
-                format!("{} steps exceed the maximum of {MAX_HORIZON}", self.horizon),
-            ));
-        }
-        if model.meta.spec.outputs != FORECAST_DOFS {
-            return Err((
-                "model",
-                format!(
-                    "the model has {} outputs, a forecast carries {FORECAST_DOFS}",
-                    model.meta.spec.outputs
-                ),
-            ));
-        }
-        Ok(())
-    }
-
-    fn mode(&self) -> Mode {
-        if self.monte_carlo {
-            Mode::MonteCarlo
-        } else {
-            Mode::Deterministic
-        }
-    }
-}
+mod calibration;
+mod model;
+mod settings;
+pub use calibration::{calibrate, masks_of_calibration, sigma_calibrated, standing_flags};
+pub use model::{MOTION_WINDOW_S, Model};
+pub use settings::{HorizonFrame, TickSettings};
 
 /// An accepted ship state as the tick uses it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -623,19 +436,6 @@ impl Manoeuvre {
     }
 }
 
-/// Applies the model's σ calibration, if it has one, to `std` (`[step][dof]`, physical units)
-/// whose first step is lead `first_lead` (0: the nowcast, 1: the first step ahead).
-pub fn calibrate(model: &Model, first_lead: usize, std: &mut [f64]) {
-    let Some(c) = &model.meta.calibration else {
-        return;
-    };
-    for (i, row) in std.chunks_mut(FORECAST_DOFS).enumerate() {
-        for (d, v) in row.iter_mut().enumerate() {
-            *v *= c.scale(d, first_lead + i);
-        }
-    }
-}
-
 /// The forecast ahead (mean and published σ `[step][dof]`, steps `1..=H` with `H =
 /// path.len() − 1`) that the state left by [`step`] at data time `t` gives along another frame
 /// `path` (`path[0]`, the nowcast's frame, is not used): what the evaluation compares the
@@ -664,53 +464,6 @@ pub fn ahead_on_path(
     let (mean, mut std) = ensemble::to_physical(&ahead, &model.meta.scaler_y, &offsets)?;
     calibrate(model, 1, &mut std);
     Ok((mean, std))
-}
-
-/// Whether the published σ of `model` is calibrated for the tick's `settings`: the model has
-/// a calibration block fitted for the same horizon frame and rollout masks. A block fitted
-/// for others is still applied (nearer than the raw MC-dropout σ) but the forecast says it is
-/// uncalibrated.
-pub fn sigma_calibrated(model: &Model, settings: &TickSettings) -> bool {
-    model.meta.calibration.as_ref().is_some_and(|c| {
-        HorizonFrame::of_calibration(c) == Some(settings.frame)
-            && masks_of_calibration(c) == Some(settings.rollout_masks)
-    })
-}
-
-/// Why every forecast of `model` under `settings` will carry a flag, whatever the inputs: the
-/// flag's bit and the reason in words, with what to do (logged once at start). Today only
-/// [`quality::UNCALIBRATED_SIGMA`]: no calibration block, or one fitted for another horizon
-/// frame or rollout masks.
-pub fn standing_flags(model: &Model, settings: &TickSettings) -> Vec<(u32, String)> {
-    if sigma_calibrated(model, settings) {
-        return Vec::new();
-    }
-    let why = match &model.meta.calibration {
-        None => "the model has no σ calibration (model.json `calibration`), so the published σ \
-                 is the raw MC-dropout spread, which under-covers the truth ahead of the nowcast; \
-                 `shipcast calibrate --model DIR --voyages VOYAGES` fits one on voyages it was \
-                 not trained on"
-            .to_owned(),
-        Some(c) => format!(
-            "the model's σ calibration was fitted with horizon frame {} and rollout masks {}, \
-             the daemon runs {} and {}: it is applied, but was not fitted for these; run \
-             `shipcast calibrate` with them, or set [ensemble] to the calibration's",
-            HorizonFrame::of_calibration(c).map_or("(unknown)", HorizonFrame::as_str),
-            masks_of_calibration(c).map_or("(unknown)", RolloutMasks::as_str),
-            settings.frame.as_str(),
-            settings.rollout_masks.as_str()
-        ),
-    };
-    vec![(quality::UNCALIBRATED_SIGMA, why)]
-}
-
-/// The rollout masks a calibration block was fitted with (`calibration.masks`; blocks written
-/// before the choice existed say nothing and were fitted with masks per step).
-pub fn masks_of_calibration(c: &shipcast_core::model::dir::Calibration) -> Option<RolloutMasks> {
-    if c.masks.is_empty() {
-        return Some(RolloutMasks::PerStep);
-    }
-    RolloutMasks::parse(&c.masks).ok()
 }
 
 /// The members' physical trajectories from their standardised nowcast (`[members × o]`) and

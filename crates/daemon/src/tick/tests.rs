@@ -1,6 +1,7 @@
 //! The tick's tests: the prediction zone's steps and flag, the members' trajectories.
 
 use super::*;
+use shipcast_core::model::ensemble::RolloutMasks;
 use shipcast_core::waves::reconstruct::{PredictionZone, SensorTrack};
 
 /// A fixed sensor at the origin, waves travelling along +x, group velocities 5–10 m/s,
