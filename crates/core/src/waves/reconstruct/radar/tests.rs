@@ -8,7 +8,7 @@ use std::time::Instant;
 use super::fixtures::{SPEED, moving_zone};
 use super::*;
 use crate::waves::radar::{RadarConfig, straight_track, sweep};
-use crate::waves::{SeaConfig, Spectrum, realise, travel_direction};
+use crate::waves::{Depth, SeaConfig, Spectrum, realise, travel_direction};
 
 fn sea(seed: u64) -> WaveField {
     let cfg = SeaConfig::new(Spectrum::Bretschneider { hs: 7.5, tp: 15.0 }, 135.0);
