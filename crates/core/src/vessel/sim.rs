@@ -750,55 +750,6 @@ fn solve_equilibrium(model: &ForceModel, mass: f64, gmt: f64) -> Result<Equilibr
     })
 }
 
-/// Turning-circle figures from a run with the rudder put over at t = 0.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TurningCircle {
-    /// Advance (m): distance along the approach course at 90° change of heading.
-    pub advance: f64,
-    /// Transfer (m) at 90°.
-    pub transfer: f64,
-    /// Tactical diameter (m): lateral distance at 180° change of heading.
-    pub tactical_diameter: f64,
-    /// Speed at 180° (m/s).
-    pub speed_at_180: f64,
-}
-
-impl TurningCircle {
-    /// Measures the figures; `None` if the heading never changes by 180°.
-    pub fn measure(samples: &[Sample]) -> Option<Self> {
-        let first = samples.first()?;
-        let psi0 = first.yaw;
-        let (c, s) = (psi0.cos(), psi0.sin());
-        let along = |p: &Sample| (p.x - first.x) * c + (p.y - first.y) * s;
-        let across = |p: &Sample| -(p.x - first.x) * s + (p.y - first.y) * c;
-        let at = |angle: f64| -> Option<(f64, f64, f64)> {
-            for w in samples.windows(2) {
-                let (a, b) = ((w[0].yaw - psi0).abs(), (w[1].yaw - psi0).abs());
-                if a < angle && b >= angle {
-                    let f = (angle - a) / (b - a);
-                    let lerp = |x0: f64, x1: f64| x0 + f * (x1 - x0);
-                    let sp0 = w[0].u.hypot(w[0].v);
-                    let sp1 = w[1].u.hypot(w[1].v);
-                    return Some((
-                        lerp(along(&w[0]), along(&w[1])),
-                        lerp(across(&w[0]), across(&w[1])),
-                        lerp(sp0, sp1),
-                    ));
-                }
-            }
-            None
-        };
-        let (adv, tr, _) = at(std::f64::consts::FRAC_PI_2)?;
-        let (_, td, sp) = at(std::f64::consts::PI)?;
-        Some(Self {
-            advance: adv,
-            transfer: tr.abs(),
-            tactical_diameter: td.abs(),
-            speed_at_180: sp,
-        })
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
