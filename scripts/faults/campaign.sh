@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The fault campaign of issue 14, long version (out of CI; CI runs the short version of every
 # item through `cargo test`). Each item runs real processes or the real reader through the
-# tests in tests/reliability.rs, tests/faults.rs, tests/serve.rs, tests/demo.rs and the gate's
+# tests in tests/reliability/, tests/faults.rs, tests/serve.rs, tests/demo.rs and the gate's
 # property tests with a larger budget, writes one result row to scripts/faults/results/ITEM.tsv
 # (what ran, count, pass/fail, the figure the test printed, wall seconds, date, command), and
 # then regenerates docs/reliability.md from scripts/faults/reliability.head.md and every row.

@@ -435,7 +435,7 @@ pub fn go_no_go(o: &Operability) -> String {
 ///
 /// Each DoF holds one point per lead (`points[i]` is at `lead_s[i]`), and a series with no
 /// value at a lead is absent from that point, never `null`: the Foxglove-family viewers parse
-/// no `["number", "null"]` type (`tests/schemas.rs`), and their Plot panel skips an absent value
+/// no `["number", "null"]` type (`tests/schemas/`), and their Plot panel skips an absent value
 /// while keeping the points aligned with the lead axis (`points[:].mean`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -17,7 +17,7 @@
 //! daemon resumes warm: no warm-up flag (the tick count goes on), the forecast numbering goes
 //! on, and the dropout masks are the ones the uninterrupted daemon would have drawn. A lockstep
 //! replay resumed from the tick after the keyframe's therefore gives forecasts equal, bit for
-//! bit, to an uninterrupted run's (`tests/reliability.rs`); in live mode the ticks between the
+//! bit, to an uninterrupted run's (`tests/reliability/`); in live mode the ticks between the
 //! keyframe and the restart are not stepped (their inputs are gone), so the state is that many
 //! ticks old.
 //!

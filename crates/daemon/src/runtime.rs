@@ -86,7 +86,7 @@ const MAX_TICKS_PER_WAKE: u32 = 40;
 
 /// `SHIPCAST_FAULT_TICKS`: a comma-separated list of tick numbers (1 = the first tick) that
 /// fail as if the model had returned an error. A test hook for the failed-tick path
-/// (`tests/reliability.rs`); unset in production.
+/// (`tests/reliability/`); unset in production.
 pub const FAULT_TICKS_ENV: &str = "SHIPCAST_FAULT_TICKS";
 
 fn fault_ticks() -> Vec<u64> {
@@ -96,7 +96,7 @@ fn fault_ticks() -> Vec<u64> {
 }
 
 /// `SHIPCAST_FAULT_STALL=TICK:SECONDS`: tick number TICK (1 = the first) takes SECONDS longer,
-/// as a tick starved of the CPU would. A test hook for catching up (`tests/reliability.rs`);
+/// as a tick starved of the CPU would. A test hook for catching up (`tests/reliability/`);
 /// unset in production.
 pub const FAULT_STALL_ENV: &str = "SHIPCAST_FAULT_STALL";
 

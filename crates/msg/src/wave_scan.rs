@@ -304,7 +304,7 @@ pub struct ScanRayJson {
     /// Per range cell, near to far: the return; 0 where shadowed.
     pub values: Vec<f32>,
     /// The shadowed cells' indices, ascending (JSON has no NaN, and the viewers refuse a
-    /// `["number", "null"]` array, `tests/schemas.rs`).
+    /// `["number", "null"]` array, `tests/schemas/`).
     pub shadowed: Vec<u32>,
 }
 
