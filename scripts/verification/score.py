@@ -148,6 +148,7 @@ def score_set(dirs, start, change_at, before_from):
                               if (name, round(s / dt)) in acc},
             "within_2sigma_min": min(cov) if cov else float("nan"),
             "within_2sigma_max": max(cov) if cov else float("nan"),
+            "within_2sigma_by_lead": cov,
         }
     return out
 
