@@ -685,6 +685,38 @@ pub fn step_with_members(
         verify::Verdict::default()
     };
 
+    let mut q = quality_bits(&verdict, model, settings, state, inputs, shed);
+    let valid = steps_in_zone(inputs.field.zone.as_ref(), layout, &tracks, &times);
+    if valid < h {
+        q |= quality::OUTSIDE_PREDICTION_ZONE;
+    }
+    let seq = state.issued - 1;
+    let warmup_remaining = settings.warmup_ticks.saturating_sub(state.ticks) as u32;
+    let published = Published {
+        q,
+        seq,
+        t,
+        h,
+        rolled,
+        valid,
+        warmup_remaining,
+    };
+    write_forecast(out, model, &published, (&now_mean, &now_std), (&mean, &std));
+    Ok(())
+}
+
+/// The quality bits of a forecast at `inputs.t` (but `outside_prediction_zone`, which needs its
+/// valid steps): the verification's verdict, the calibration, the warm-up, the inputs' age and
+/// state, and whether the work was shed.
+fn quality_bits(
+    verdict: &verify::Verdict,
+    model: &Model,
+    settings: &TickSettings,
+    state: &TickState,
+    inputs: &TickInputs<'_>,
+    shed: bool,
+) -> u32 {
+    let t = inputs.t;
     let mut q = 0;
     if verdict.outside_envelope {
         q |= quality::OUTSIDE_ENVELOPE;
@@ -713,35 +745,65 @@ pub fn step_with_members(
     if shed {
         q |= quality::LOAD_SHED;
     }
-    // Every member's probes inside the zone (the closed loop: along every track).
-    let valid = match &inputs.field.zone {
+    q
+}
+
+/// The steps of the horizon (of `times`) at which every track's probes (`layout` along each of
+/// `tracks`; the closed loop has one per member) are inside the field's prediction `zone`; a
+/// field without a zone is valid along the whole horizon. 0 without tracks.
+fn steps_in_zone(
+    zone: Option<&waves::Zone>,
+    layout: &probes::ProbeLayout,
+    tracks: &[Vec<Pose>],
+    times: &[f64],
+) -> usize {
+    let valid = match zone {
         None => tracks
             .iter()
-            .map(|p| valid_steps(None, layout, p, &times))
+            .map(|p| valid_steps(None, layout, p, times))
             .min()
             .unwrap_or(0),
         Some(zone) => {
             let mut check = zone.checker();
             tracks.iter().fold(usize::MAX, |limit, p| {
-                valid_steps_upto(&mut check, layout, p, &times, limit)
+                valid_steps_upto(&mut check, layout, p, times, limit)
             })
         }
     };
-    let valid = if tracks.is_empty() { 0 } else { valid };
-    if valid < h {
-        q |= quality::OUTSIDE_PREDICTION_ZONE;
-    }
+    if tracks.is_empty() { 0 } else { valid }
+}
+
+/// What a forecast says of itself beside its numbers.
+struct Published {
+    q: u32,
+    seq: u64,
+    t: f64,
+    h: usize,
+    rolled: usize,
+    valid: usize,
+    warmup_remaining: u32,
+}
+
+/// Writes the forecast `out`: its header from `p` and `model`, the nowcast's and the horizon's
+/// mean and σ (`[step][dof]`; the steps beyond `p.h` zero).
+fn write_forecast(
+    out: &mut Forecast,
+    model: &Model,
+    p: &Published,
+    (now_mean, now_std): (&[f64], &[f64]),
+    (mean, std): (&[f64], &[f64]),
+) {
     *out = Forecast {
         version: FORECAST_VERSION,
-        quality: q,
-        seq: state.issued - 1,
-        t,
+        quality: p.q,
+        seq: p.seq,
+        t: p.t,
         dt: model.dt(),
-        horizon: h as u32,
-        members: rolled as u32,
+        horizon: p.h as u32,
+        members: p.rolled as u32,
         outputs: model.outputs_code(),
-        warmup_remaining: settings.warmup_ticks.saturating_sub(state.ticks) as u32,
-        valid_steps: valid as u32,
+        warmup_remaining: p.warmup_remaining,
+        valid_steps: p.valid as u32,
         reserved: 0,
         model_id: model.id,
         ..*out
@@ -750,7 +812,7 @@ pub fn step_with_members(
         out.nowcast_mean[d] = now_mean[d];
         out.nowcast_std[d] = now_std[d];
         for s in 0..MAX_HORIZON {
-            let (m, sd) = if s < h {
+            let (m, sd) = if s < p.h {
                 (mean[s * FORECAST_DOFS + d], std[s * FORECAST_DOFS + d])
             } else {
                 (0.0, 0.0)
@@ -759,7 +821,6 @@ pub fn step_with_members(
             out.std[d][s] = sd;
         }
     }
-    Ok(())
 }
 
 pub mod closed_loop;
