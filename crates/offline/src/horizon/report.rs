@@ -1,6 +1,7 @@
 //! What `evaluate --horizon` writes: `horizon.json` in the shape, the Markdown table
 //! and the SVG figures (skill against lead with the baselines; coverage against lead).
 
+use shipcast_core::plot::{Chart, Series, XAxis, charts};
 use std::path::Path;
 
 use super::*;
@@ -202,7 +203,6 @@ pub fn markdown(r: &HorizonReport) -> String {
 pub fn write(r: &HorizonReport, out: &Path) -> anyhow::Result<()> {
     use anyhow::Context;
 
-    use shipcast_core::plot::{Chart, Series, XAxis, charts};
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let json = to_json(r);
     let p = out.join("horizon.json");
@@ -211,14 +211,25 @@ pub fn write(r: &HorizonReport, out: &Path) -> anyhow::Result<()> {
     let md = markdown(r);
     let p = out.join("horizon.md");
     std::fs::write(&p, &md).with_context(|| format!("writing {}", p.display()))?;
+    let p = out.join("skill.svg");
+    std::fs::write(&p, skill_svg(r)).with_context(|| format!("writing {}", p.display()))?;
+    let p = out.join("coverage.svg");
+    std::fs::write(&p, coverage_svg(r)).with_context(|| format!("writing {}", p.display()))?;
+    Ok(())
+}
+
+/// One DoF's score `f` against lead from `s`; a skill below −1 is not drawn (it would squash
+/// the rest of the chart).
+fn column(s: &Scores, d: usize, f: fn(&Acc) -> f64) -> Vec<f64> {
+    s[d].iter()
+        .map(f)
+        .map(|v| if v < -1.0 { f64::NAN } else { v })
+        .collect()
+}
+
+/// `skill.svg`: skill against lead per DoF, the daemon's beside the baselines the report holds.
+fn skill_svg(r: &HorizonReport) -> String {
     let leads = r.leads_s();
-    let col = |s: &Scores, d: usize, f: fn(&Acc) -> f64| -> Vec<f64> {
-        s[d].iter()
-            .map(f)
-            // Skill below −1 is not drawn: it would squash the rest of the chart.
-            .map(|v| if v < -1.0 { f64::NAN } else { v })
-            .collect()
-    };
     let daemon = format!("daemon ({} frame)", r.frame.replace('_', "-"));
     let mut sources: Vec<(&str, &Scores, &str)> = vec![
         (&daemon, &r.main, "#1f77b4"),
@@ -237,7 +248,7 @@ pub fn write(r: &HorizonReport, out: &Path) -> anyhow::Result<()> {
         .map(|d| {
             sources
                 .iter()
-                .map(|(_, s, _)| col(s, d, Acc::skill))
+                .map(|(_, s, _)| column(s, d, Acc::skill))
                 .collect()
         })
         .collect();
@@ -266,18 +277,23 @@ pub fn write(r: &HorizonReport, out: &Path) -> anyhow::Result<()> {
         "Forecast skill vs lead, {} voyages, {} forecasts, N = {}, warm-up {:.0} s excluded; skill < −1 not drawn",
         r.voyages, r.forecasts, r.members, r.warmup_s
     );
-    let p = out.join("skill.svg");
-    std::fs::write(&p, charts(&title, XAxis::Shared, &list))
-        .with_context(|| format!("writing {}", p.display()))?;
+    charts(&title, XAxis::Shared, &list)
+}
+
+/// `coverage.svg`: the share inside ±1σ and ±2σ against lead per DoF, published and raw, with
+/// the nominal shares.
+fn coverage_svg(r: &HorizonReport) -> String {
+    let leads = r.leads_s();
+    let notes: Vec<String> = r.dof_names.clone();
     let nominal1 = vec![0.6827; leads.len()];
     let nominal2 = vec![0.9545; leads.len()];
     let cov: Vec<[Vec<f64>; 4]> = (0..FORECAST_DOFS)
         .map(|d| {
             [
-                col(&r.main, d, Acc::within_2sigma),
-                col(&r.main, d, Acc::within_1sigma),
-                col(&r.raw, d, Acc::within_2sigma),
-                col(&r.raw, d, Acc::within_1sigma),
+                column(&r.main, d, Acc::within_2sigma),
+                column(&r.main, d, Acc::within_1sigma),
+                column(&r.raw, d, Acc::within_2sigma),
+                column(&r.raw, d, Acc::within_1sigma),
             ]
         })
         .collect();
@@ -345,8 +361,5 @@ pub fn write(r: &HorizonReport, out: &Path) -> anyhow::Result<()> {
         "Reliability: share of the truth inside the forecast's ±1σ and ±2σ vs lead, {} forecasts",
         r.forecasts
     );
-    let p = out.join("coverage.svg");
-    std::fs::write(&p, charts(&title, XAxis::Shared, &list))
-        .with_context(|| format!("writing {}", p.display()))?;
-    Ok(())
+    charts(&title, XAxis::Shared, &list)
 }
