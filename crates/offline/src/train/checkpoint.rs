@@ -131,11 +131,13 @@ pub(crate) fn read_checkpoint(
     same.epochs = meta.config.epochs;
     same.patience = meta.config.patience;
     same.checkpoint_every = meta.config.checkpoint_every;
+    same.time_limit_s = meta.config.time_limit_s;
+    same.anneal_fraction = meta.config.anneal_fraction;
     if same != meta.config {
         return Err(ck_err(
             &jpath,
             format!(
-                "written with config {:?}; only epochs, patience and checkpoint_every may change on resume",
+                "written with config {:?}; only epochs, patience, checkpoint_every, time_limit_s and anneal_fraction may change on resume",
                 meta.config
             ),
         ));

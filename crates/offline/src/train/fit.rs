@@ -290,6 +290,29 @@ fn prepare(train: &Dataset, val: &Dataset, cfg: &TrainConfig) -> Result<Spec, Fi
     Ok(spec)
 }
 
+/// Whether the next epoch, expected to take as long as the last one (`last_epoch_s`), would
+/// end past [`TrainConfig::time_limit_s`] after `seconds` of training (never before the first
+/// epoch).
+fn out_of_time(seconds: f64, last_epoch_s: Option<f64>, cfg: &TrainConfig) -> bool {
+    match (cfg.time_limit_s, last_epoch_s) {
+        (Some(limit), Some(last)) => seconds + last > limit,
+        _ => false,
+    }
+}
+
+/// Under a time limit with an anneal fraction f, after `seconds` of training: the learning
+/// rate of a linear decay from `learning_rate` to `min_learning_rate` over the last f of the
+/// time, once it has begun.
+fn annealed(seconds: f64, cfg: &TrainConfig) -> Option<f64> {
+    let (limit, f) = (cfg.time_limit_s?, cfg.anneal_fraction?);
+    if f <= 0.0 {
+        return None;
+    }
+    // 1 where the decay begins, 0 at the limit.
+    let left = (limit - seconds) / (f * limit);
+    (left < 1.0).then(|| (cfg.learning_rate * left.max(0.0)).max(cfg.min_learning_rate))
+}
+
 fn run_loop(
     net: Hybrid,
     mut st: LoopState,
@@ -300,7 +323,20 @@ fn run_loop(
     on_epoch: &mut dyn FnMut(EpochReport),
 ) -> Result<Fitted, FitError> {
     let mut stopped_early = cfg.patience > 0 && st.since_best >= cfg.patience;
+    let mut stopped_by_time = false;
     while st.epoch < cfg.epochs && !stopped_early {
+        if out_of_time(st.seconds, st.history.last().map(|e| e.seconds), cfg) {
+            stopped_by_time = true;
+            if let Some(dir) = checkpoint_dir {
+                write_checkpoint(dir, &net, &st, cfg)?;
+            }
+            break;
+        }
+        if let Some(lr) = annealed(st.seconds, cfg)
+            && lr < st.adam.cfg.lr
+        {
+            st.adam.cfg.lr = lr;
+        }
         let t0 = Instant::now();
         let learning_rate = st.adam.cfg.lr;
         let train_loss = run_epoch(&net, &mut st, train, cfg)?;
@@ -349,6 +385,7 @@ fn run_loop(
         best_loss: st.best_loss,
         epochs_run: st.epoch,
         stopped_early,
+        stopped_by_time,
         history: st.history,
         seconds: st.seconds,
     })
@@ -447,6 +484,48 @@ mod tests {
             checkpoint_every: 1,
             ..TrainConfig::default()
         }
+    }
+
+    #[test]
+    fn a_time_limit_stops_before_the_epoch_that_would_pass_it_and_anneals_before() {
+        let mut c = cfg(100);
+        assert!(!out_of_time(1e9, Some(10.0), &c), "no limit, never");
+        c.time_limit_s = Some(100.0);
+        assert!(!out_of_time(0.0, None, &c), "the first epoch always runs");
+        assert!(!out_of_time(89.0, Some(10.0), &c));
+        assert!(out_of_time(91.0, Some(10.0), &c));
+        assert_eq!(annealed(85.0, &c), None, "no anneal fraction, no anneal");
+        c.anneal_fraction = Some(0.2);
+        c.learning_rate = 1e-3;
+        c.min_learning_rate = 1e-5;
+        assert_eq!(annealed(79.0, &c), None, "before the last fifth");
+        let half = annealed(90.0, &c).unwrap();
+        assert!((half - 0.5e-3).abs() < 1e-12, "{half}");
+        assert_eq!(annealed(100.0, &c), Some(1e-5), "down to the floor");
+        assert_eq!(annealed(130.0, &c), Some(1e-5));
+        c.anneal_fraction = Some(1.0);
+        assert!(c.validate().is_err(), "anneal_fraction 1 is refused");
+        c.anneal_fraction = Some(0.2);
+        c.time_limit_s = Some(0.0);
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("time_limit_s"), "{e}");
+    }
+
+    #[test]
+    fn a_training_stopped_by_its_time_limit_says_so_and_resumes_to_the_same_weights() {
+        let (train, val) = (tiny(6, 12), tiny(2, 12));
+        let mut c = cfg(50);
+        // Every epoch takes more than a nanosecond: the limit stops it after the first.
+        c.time_limit_s = Some(1e-9);
+        let dir = tempfile::tempdir().unwrap();
+        let f = fit(&train, &val, &c, Some(dir.path()), &mut |_| {}).unwrap();
+        assert!(f.stopped_by_time && !f.stopped_early, "{:?}", f.epochs_run);
+        assert_eq!(f.epochs_run, 1);
+        // The limit may change on resume: lifted, it runs on to `epochs`.
+        c.time_limit_s = None;
+        let r = resume(&train, &val, &c, dir.path(), &mut |_| {}).unwrap();
+        assert_eq!(r.epochs_run, 50);
+        assert!(!r.stopped_by_time);
     }
 
     #[test]

@@ -82,6 +82,18 @@ pub struct TrainConfig {
     /// recipe from before it trains exactly as it did).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clip_grad_norm: Option<f64>,
+    /// Stop before an epoch that would end past this many seconds of training (the epochs'
+    /// wall time, summed over resumes; the next epoch is expected to take as long as the
+    /// last); > 0. Default none: `epochs` alone bounds it. `shipcast fit` sets it from its
+    /// time budget.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_limit_s: Option<f64>,
+    /// With `time_limit_s`: over this last fraction of the time the learning rate decays
+    /// linearly to `min_learning_rate` (never above the plateau schedule's), in [0, 1). A run
+    /// stopped by its time limit then ends annealed instead of at its full rate. Default none
+    /// (`shipcast fit` sets 0.2 when the recipe does not say).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub anneal_fraction: Option<f64>,
 }
 
 /// The label index of an output name of either kind (`yaw` and `yaw_rate` are both the last).
@@ -158,6 +170,8 @@ impl Default for TrainConfig {
             lr_factor: d_lr_factor(),
             min_learning_rate: d_min_lr(),
             clip_grad_norm: None,
+            time_limit_s: None,
+            anneal_fraction: None,
         }
     }
 }
@@ -204,6 +218,16 @@ impl TrainConfig {
             && !(c.is_finite() && c > 0.0)
         {
             return bad(format!("clip_grad_norm = {c}, expected finite and > 0"));
+        }
+        if let Some(t) = self.time_limit_s
+            && !(t.is_finite() && t > 0.0)
+        {
+            return bad(format!("time_limit_s = {t}, expected finite and > 0"));
+        }
+        if let Some(f) = self.anneal_fraction
+            && !(0.0..1.0).contains(&f)
+        {
+            return bad(format!("anneal_fraction = {f}, expected in [0, 1)"));
         }
         if self.batch_size == 0 || self.batch_size > 65536 {
             return bad(format!(
@@ -279,6 +303,9 @@ pub struct Fitted {
     pub best_loss: f64,
     pub epochs_run: usize,
     pub stopped_early: bool,
+    /// Stopped by [`TrainConfig::time_limit_s`] before `epochs` (and before patience ran out).
+    #[doc(alias = "time_limit_s")]
+    pub stopped_by_time: bool,
     pub history: Vec<EpochReport>,
     /// Wall seconds of all epochs, including those before a resume.
     pub seconds: f64,
@@ -310,7 +337,7 @@ pub fn still_falling(
     let (before, late) = (best(&history[..start]), best(&history[start..]));
     (best_epoch > start && late < 0.99 * before).then(|| {
         format!(
-            "training ended on its epoch budget ({run} epochs) while the validation loss was still \
+            "training ended on its epoch or time budget ({run} epochs) while the validation loss was still \
              falling ({before:.4} at best before epoch {}, {late:.4} at epoch {best_epoch}): more \
              epochs would likely give a better model (`shipcast train --resume` with a larger \
              `epochs`)",
