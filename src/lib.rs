@@ -12,7 +12,7 @@
 //! | 1 | `shipcast-ingest`: the ship's sensors (NMEA 0183, telegrams) to ship states | [`ingest`] |
 //! | 2 | `shipcast-voyage`: the MCAP voyage format | [`voyage`] |
 //! | 3 | `shipcast-daemon`: the real-time service | [`daemon`] |
-//! | 4 | `shipcast-offline`: training, evaluation, the study, the horizon evaluation, benches | [`train`], [`eval`], [`workflow`], [`study`], [`horizon`], [`bench`] |
+//! | 4 | `shipcast-offline`: training, evaluation, the study, the horizon evaluation, benches | [`train`], [`eval`], [`workflow`], [`study`], [`horizon`], [`bench`], [`fit`] |
 //! | 5 | `shipcast` (this package): the command line | [`cli`] |
 //!
 //! The design and the method are in `docs/` (`docs/design.md`, `docs/method.md`).
@@ -25,5 +25,5 @@ pub use shipcast_core::{
 pub use shipcast_daemon as daemon;
 pub use shipcast_ingest as ingest;
 pub use shipcast_msg as msg;
-pub use shipcast_offline::{bench, eval, horizon, study, train, workflow};
+pub use shipcast_offline::{bench, eval, fit, horizon, study, train, workflow};
 pub use shipcast_voyage as voyage;

@@ -244,7 +244,7 @@ fn a_calibration_fitted_from_the_radar_is_kept_for_the_radar() {
     let source = CalibrationSource::Radar(feed_config());
     let block = calibrate_dir(
         &model_dir,
-        &voyages,
+        &[&voyages],
         &cfg,
         CalibrationMethod::ConformalQ95,
         &source,
@@ -283,7 +283,7 @@ fn a_calibration_fitted_from_the_radar_is_kept_for_the_radar() {
     shipcast::voyage::write_voyage(&plain.join("plain.mcap"), &sc, 6, 0, &run).unwrap();
     let e = calibrate_dir(
         &model_dir,
-        &plain,
+        &[&plain],
         &cfg,
         CalibrationMethod::ConformalQ95,
         &source,

@@ -224,7 +224,7 @@ pub struct EnvelopeArgs {
 }
 
 pub fn envelope(a: EnvelopeArgs) -> Result<()> {
-    let e = crate::workflow::envelope_dir(&a.model, &a.voyages)?;
+    let e = crate::workflow::envelope_dir(&a.model, &[&a.voyages])?;
     println!(
         "envelope of {} from {} voyages ({} windows of {} s):",
         a.model.display(),
@@ -270,7 +270,7 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         "source": a.source,
         "config": a.config.as_ref().map(|p| p.display().to_string()),
     });
-    let c = calibrate_dir(&a.model, &a.voyages, &cfg, method, &source, info)?;
+    let c = calibrate_dir(&a.model, &[&a.voyages], &cfg, method, &source, info)?;
     println!(
         "calibrated {} ({}, field: {}) on {} voyages, {} forecasts, N = {}, in {:.0} s",
         a.model.display(),
@@ -293,33 +293,6 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     Ok(())
 }
 
-fn epoch_bar(epochs: usize, what: &str) -> ProgressBar {
-    let pb = ProgressBar::new(epochs as u64);
-    pb.set_style(
-        ProgressStyle::with_template(&format!(
-            "{what} [{{elapsed_precise}}] {{wide_bar}} epoch {{pos}}/{{len}} {{msg}} (eta {{eta}})"
-        ))
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    pb
-}
-
-fn show_epoch(pb: &ProgressBar, e: &crate::train::fit::EpochReport) {
-    pb.set_position(e.epoch as u64);
-    pb.set_message(format!(
-        "loss {:.4} val {} lr {:.1e}",
-        e.train_loss,
-        e.val_loss.map_or("-".into(), |v| format!("{v:.4}")),
-        e.learning_rate
-    ));
-    // Off a terminal the bar is hidden: each epoch is a log line instead.
-    if pb.is_hidden() {
-        tracing::info!(epoch = e.epoch, loss = e.train_loss, val = ?e.val_loss, lr = e.learning_rate, "epoch");
-    } else {
-        tracing::debug!(epoch = e.epoch, loss = e.train_loss, val = ?e.val_loss, "epoch");
-    }
-}
-
 /// `train --from MODEL`: the onboard update.
 fn fine_tune(a: &TrainArgs, from: &Path) -> Result<()> {
     use crate::train::finetune::fine_tune;
@@ -334,8 +307,10 @@ fn fine_tune(a: &TrainArgs, from: &Path) -> Result<()> {
         seed: f.seed,
         ..FineTuneConfig::default()
     };
-    let pb = epoch_bar(cfg.epochs, "fine-tune");
-    let out = fine_tune(&model, &voyages, &cfg, &mut |e| show_epoch(&pb, &e))?;
+    let pb = super::epoch_bar(cfg.epochs, "fine-tune");
+    let out = fine_tune(&model, &voyages, &cfg, &mut |e| {
+        super::show_epoch(&pb, &e, cfg.epochs)
+    })?;
     pb.finish_and_clear();
     let names = &model.meta.dof_names;
     let row = |s: &crate::train::finetune::Score| {
@@ -387,7 +362,7 @@ pub fn train(a: TrainArgs) -> Result<()> {
     let file = TrainFile::load(config)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let ckpt = out.join("checkpoint");
-    let pb = epoch_bar(file.train.epochs, "train");
+    let pb = super::epoch_bar(file.train.epochs, "train");
     let command: Vec<String> = std::env::args().collect();
     let (files, fitted, split) = train_model(
         &a.voyages,
@@ -395,7 +370,7 @@ pub fn train(a: TrainArgs) -> Result<()> {
         Some(&ckpt),
         a.resume,
         &command.join(" "),
-        &mut |e| show_epoch(&pb, &e),
+        &mut |e| super::show_epoch(&pb, &e, file.train.epochs),
     )?;
     pb.finish_and_clear();
     crate::model::dir::save(out, &files)?;
@@ -410,6 +385,8 @@ pub fn train(a: TrainArgs) -> Result<()> {
         fitted.best_loss,
         if fitted.stopped_early {
             ", stopped early"
+        } else if fitted.stopped_by_time {
+            ", stopped at its time limit"
         } else {
             ""
         },

@@ -1,7 +1,7 @@
 //! The `shipcast` command line: argument parsing and each subcommand's I/O (files, progress
 //! bars, printing). No physics here: each subcommand parses its arguments, calls one library
 //! function and prints what it returns. One file per command family: [`sim`] (simulate,
-//! inspect, hull, validate), [`learn`] (train, evaluate, study), [`live`] (serve, replay,
+//! inspect, hull, validate), [`learn`] (train, evaluate, study), [`fit`] (the pipeline), [`live`] (serve, replay,
 //! watch), [`demo`], [`reconstruct`] (reconstruct-check); the benchmarks dispatch to each.
 
 use std::path::{Path, PathBuf};
@@ -14,6 +14,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::vessel::scenario::Scenario;
 
 mod demo;
+mod fit;
 mod learn;
 mod live;
 mod reconstruct;
@@ -96,6 +97,21 @@ pub enum Command {
     ///   shipcast validate --sea --out docs/simulator/sea
     #[command(verbatim_doc_comment)]
     Validate(sim::ValidateArgs),
+    /// Make your own model in one command: simulate the voyages of a scenario (or split
+    /// recorded ones), train with the bundled models' recipe within the time given, record the
+    /// training envelope, calibrate σ on voyages of their own, evaluate on held-out voyages
+    /// (the paper's L2 against the linear FIR baseline; skill and ±2σ by lead through the
+    /// daemon's own tick) and write the model's card (OUT/card.md). Rerun with the same --out
+    /// after a kill or a change: finished, current stages are skipped and training resumes
+    /// from its checkpoint. The model is OUT/model: `shipcast serve --model OUT/model`.
+    ///
+    /// Examples:
+    ///   shipcast fit --out models/mine                        # 15 minutes, course keeping
+    ///   shipcast fit --builtin turning-circle --skip-diverged --out models/turn
+    ///   shipcast fit --minutes 90 --out models/ck-full        # the bundled model's sizes
+    ///   shipcast fit --voyages recordings/ --out models/own   # the ship's own recordings
+    #[command(verbatim_doc_comment)]
+    Fit(fit::FitArgs),
     /// Train an LSTM on voyages (split, estimated frame, probes, scalers, Adam; progress bar).
     ///
     /// Example:
@@ -403,6 +419,7 @@ fn run(cli: Cli) -> Result<()> {
             ticks,
             warmup_voyages,
         }) => live::bench_tick(&members, &horizons, ticks, &warmup_voyages),
+        Command::Fit(a) => fit::fit(a),
         Command::Train(a) => learn::train(a),
         Command::Evaluate(a) => learn::evaluate(a),
         Command::Calibrate(a) => learn::calibrate(a),
@@ -434,4 +451,39 @@ fn progress(len: u64, what: &str) -> ProgressBar {
     );
     pb.set_message(what.to_owned());
     pb
+}
+
+/// A training's progress bar (`what`: train, fine-tune), hidden off a terminal.
+fn epoch_bar(epochs: usize, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(epochs as u64);
+    pb.set_style(
+        ProgressStyle::with_template(&format!(
+            "{what} [{{elapsed_precise}}] {{wide_bar}} epoch {{pos}}/{{len}} {{msg}} (eta {{eta}})"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    pb
+}
+
+/// One epoch on the bar of [`epoch_bar`], `expected` epochs in all; off a terminal (a service,
+/// CI, nohup) a log line instead: loss, validation loss, learning rate, seconds, eta.
+fn show_epoch(pb: &ProgressBar, e: &crate::train::fit::EpochReport, expected: usize) {
+    pb.set_length(expected as u64);
+    pb.set_position(e.epoch as u64);
+    let val = e.val_loss.map_or("-".into(), |v| format!("{v:.4}"));
+    pb.set_message(format!(
+        "loss {:.4} val {val} lr {:.1e}",
+        e.train_loss, e.learning_rate
+    ));
+    if pb.is_hidden() {
+        let eta = expected.saturating_sub(e.epoch) as f64 * e.seconds;
+        tracing::info!(
+            "epoch {}/{expected}: loss {:.4}, validation {val}, lr {:.1e}, {:.1} s, eta {:.0} s",
+            e.epoch,
+            e.train_loss,
+            e.learning_rate,
+            e.seconds,
+            eta
+        );
+    }
 }

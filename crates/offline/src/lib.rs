@@ -14,9 +14,11 @@
 //! | 1 | [`horizon`] | the forecast's skill and calibration by lead time over voyages (`evaluate --horizon`, `calibrate`, by condition, from a reconstruction or a radar), operability over the horizon |
 //! | 2 | [`study`] | the paper's convergence study |
 //! | 2 | [`bench`] | the tick's compute and the reconstruction's and radar's updates, measured |
+//! | 3 | [`fit`] | one command from a scenario or recorded voyages to a calibrated, evaluated model and its card |
 
 pub mod bench;
 pub mod eval;
+pub mod fit;
 pub mod horizon;
 pub mod study;
 pub mod train;

@@ -330,6 +330,7 @@ pub fn train_on(
             "best_epoch": fitted.best_epoch,
             "best_validation_loss": fitted.best_loss,
             "stopped_early": fitted.stopped_early,
+            "stopped_by_time": fitted.stopped_by_time,
             "seconds": fitted.seconds,
             "config": file,
             "history": fitted.history.iter().map(|e| serde_json::json!({
@@ -401,20 +402,24 @@ pub fn measure_envelope(
 
 /// `shipcast envelope`: measures the envelope of the model in `model_dir` on `voyages` and
 /// writes it into its `model.json` (only that file is rewritten). Returns the block.
-pub fn envelope_dir(
+pub fn envelope_dir<P: AsRef<Path>>(
     model_dir: &Path,
-    voyages: &Path,
+    voyages: &[P],
 ) -> anyhow::Result<shipcast_core::model::envelope::Envelope> {
     use anyhow::Context;
     let files = shipcast_core::model::dir::load(model_dir)?;
-    let data = crate::train::dataset::load_voyages(&[voyages])?;
-    let hash = crate::train::dataset::voyages_hash(&[voyages])?;
+    let data = crate::train::dataset::load_voyages(voyages)?;
+    let hash = crate::train::dataset::voyages_hash(voyages)?;
     let mut e = measure_envelope(&files.meta, &data)
         .map_err(|e| anyhow::anyhow!(e))?
         .with_context(|| {
+            let names: Vec<String> = voyages
+                .iter()
+                .map(|p| p.as_ref().display().to_string())
+                .collect();
             format!(
                 "{}: no voyage is long enough to fill the envelope's windows",
-                voyages.display()
+                names.join(", ")
             )
         })?;
     e.voyages_hash = hash;

@@ -68,12 +68,13 @@ impl CalibrationSource {
 }
 
 /// `shipcast calibrate`: fits the σ calibration of the model in `model_dir` on the
-/// calibration voyages in `voyages` with `method`, the field from `source`, and writes it into
-/// its `model.json` (`calibration`, or `calibration_by_source.<source>`; only that file is
-/// rewritten, the weights stay byte for byte). Returns the block.
-pub fn calibrate_dir(
+/// calibration voyages in `voyages` (directories of `.mcap` or files) with `method`, the field
+/// from `source`, and writes it into its `model.json` (`calibration`, or
+/// `calibration_by_source.<source>`; only that file is rewritten, the weights stay byte for
+/// byte). Returns the block.
+pub fn calibrate_dir<P: AsRef<Path>>(
     model_dir: &Path,
-    voyages: &Path,
+    voyages: &[P],
     cfg: &RunConfig,
     method: CalibrationMethod,
     source: &CalibrationSource,
@@ -81,8 +82,8 @@ pub fn calibrate_dir(
 ) -> anyhow::Result<shipcast_core::model::dir::Calibration> {
     let files = shipcast_core::model::dir::load(model_dir)?;
     let model = Model::from_files(&files, [0; 16]);
-    let data = crate::train::dataset::load_voyages(&[voyages])?;
-    let hash = crate::train::dataset::voyages_hash(&[voyages])?;
+    let data = crate::train::dataset::load_voyages(voyages)?;
+    let hash = crate::train::dataset::voyages_hash(voyages)?;
     if hash == files.meta.training_voyages_hash {
         anyhow::bail!(
             "the calibration voyages are the model's training voyages: calibrate on voyages kept apart"
