@@ -193,6 +193,15 @@ fn markdown(c: &Card, meta: &shipcast_core::model::dir::ModelMeta) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Model card: {}\n", c.model);
     let _ = writeln!(s, "Made by `{}` ({} UTC).\n", c.command, c.made);
+    trained_on(&mut s, c, meta);
+    results(&mut s, c);
+    verdict(&mut s, c);
+    s
+}
+
+/// The card's "Trained on": the voyages, the recipe, how training ended.
+fn trained_on(s: &mut String, c: &Card, meta: &shipcast_core::model::dir::ModelMeta) {
+    use std::fmt::Write;
     let _ = writeln!(s, "## Trained on\n");
     let v = &c.voyages;
     let src = &v["source"];
@@ -249,6 +258,11 @@ fn markdown(c: &Card, meta: &shipcast_core::model::dir::ModelMeta) -> String {
     if let Some(w) = t["still_falling"].as_str() {
         let _ = writeln!(s, "- **Warning**: {w}");
     }
+}
+
+/// The envelope and the figures: L2 against the FIR, the forecast by lead.
+fn results(s: &mut String, c: &Card) {
+    use std::fmt::Write;
     if let Some(e) = &c.envelope {
         let _ = writeln!(
             s,
@@ -311,6 +325,11 @@ fn markdown(c: &Card, meta: &shipcast_core::model::dir::ModelMeta) -> String {
             d.within_2sigma_most.1
         );
     }
+}
+
+/// The verdict against the targets and each stage's time.
+fn verdict(s: &mut String, c: &Card) {
+    use std::fmt::Write;
     let worst = c.dofs.iter().max_by(|a, b| a.ratio().total_cmp(&b.ratio()));
     let _ = writeln!(s, "\n## Verdict\n");
     let _ = writeln!(
@@ -339,5 +358,4 @@ fn markdown(c: &Card, meta: &shipcast_core::model::dir::ModelMeta) -> String {
         s,
         "\nThe reports: `evaluation/` (the paper's metrics, `loss.svg`), `evaluation/horizon/` (skill and ±2σ by lead).",
     );
-    s
 }

@@ -51,7 +51,7 @@ pub const ANNEAL_FRACTION: f64 = 0.2;
 pub const SCORE_EVERY: usize = 6;
 
 /// The stages after training are given this much more than the tick's measured cost says.
-const SPARE: f64 = 1.15;
+const SPARE: f64 = 1.3;
 /// And this share of the budget is never planned for (the envelope, saving, the card, and a
 /// computer that slows down).
 const BUDGET_MARGIN: f64 = 0.03;
@@ -570,14 +570,21 @@ fn measure_reserve(
     cfg.baselines = false;
     cfg.verification = false;
     let opts = cfg.options(&model, true);
+    // A cold first voyage took 27 % longer than the ones after it (13.2 against 10.3–10.9 s,
+    // 17.2 against 13–14 s): the voyage once with one forecast scored warms the tick up.
+    let warm = crate::horizon::HorizonOptions {
+        score_every: usize::MAX,
+        ..opts.clone()
+    };
+    crate::horizon::run(&model, &first, &warm)?;
     let t = Instant::now();
     crate::horizon::run(&model, &first, &opts)?;
     let tick_voyage_s = t.elapsed().as_secs_f64();
     // The calibration and the horizon evaluation tick every voyage once; the paper's metrics
     // (open loop over the whole voyage, 32 members, and the FIR's fit) cost about a tenth of
-    // that per evaluation voyage. On this project's 2-core virtual machine the speed drifts:
-    // measured this first voyage at 13.2 s and the ones after it at 10.3–10.9 s in one fit,
-    // 11.6 s and then 12.5–15 s in another; hence 15 % to spare.
+    // that per evaluation voyage. On this project's 2-core virtual machine the speed also
+    // drifts within a fit: measured warm at 10.7 s, the calibration's and evaluation's
+    // voyages then took 13.7–15 s (and 11.6 s cold, then 12.5–15 s, in another): 30 % to spare.
     let voyages = (sets.calibration.files.len() + sets.evaluation.files.len()) as f64;
     let after_training_s =
         SPARE * tick_voyage_s * (voyages + 0.1 * sets.evaluation.files.len() as f64);
