@@ -39,13 +39,9 @@ pub struct Ledger {
     path: PathBuf,
 }
 
-/// The key of `v`: SHA-256 (hex) of its JSON text.
+/// The key of `v`: SHA-256 (hex) of its JSON text (the study's cache key).
 pub fn key(v: &serde_json::Value) -> String {
-    use sha2::{Digest, Sha256};
-    Sha256::digest(v.to_string().as_bytes())
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    crate::study::sha(v)
 }
 
 impl Ledger {

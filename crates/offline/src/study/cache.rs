@@ -3,7 +3,8 @@
 
 use super::*;
 
-pub(super) fn sha(v: &serde_json::Value) -> String {
+/// SHA-256 (hex) of `v`'s JSON text: the key of a cached model, and of a fit's stage.
+pub(crate) fn sha(v: &serde_json::Value) -> String {
     Sha256::digest(v.to_string().as_bytes())
         .iter()
         .map(|b| format!("{b:02x}"))

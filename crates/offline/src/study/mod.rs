@@ -36,6 +36,7 @@ mod stats;
 mod view;
 
 pub use cache::ensure_voyages;
+pub(crate) use cache::sha;
 pub use plan::*;
 pub use run::*;
 pub use stats::spearman;
