@@ -84,9 +84,10 @@ pub(crate) fn write_checkpoint(
         history: st.history.clone(),
         seconds: st.seconds,
     };
-    // Write both under temporary names, then rename: a crash never leaves a torn checkpoint
-    // (at worst the tensors of the new one beside the metadata of the old, which the epoch
-    // stored in both detects).
+    // Write both under temporary names, then rename: a kill at any point leaves the old
+    // checkpoint, the new one, or — between the renames — the new tensors beside the old
+    // metadata with the new metadata complete under its temporary name, which the epoch stored
+    // in both detects and `read_checkpoint` completes.
     let tpath = dir.join(CHECKPOINT_TENSORS);
     let jpath = dir.join(CHECKPOINT_JSON);
     let ttmp = dir.join(format!("{CHECKPOINT_TENSORS}.tmp"));
@@ -102,6 +103,12 @@ pub(crate) fn write_checkpoint(
     Ok(())
 }
 
+/// A checkpoint's metadata file.
+fn read_meta(path: &Path) -> Result<CheckpointMeta, FitError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ck_err(path, e.to_string()))?;
+    serde_json::from_str(&text).map_err(|e| ck_err(path, e.to_string()))
+}
+
 pub(crate) fn read_checkpoint(
     dir: &Path,
     spec: &Spec,
@@ -109,9 +116,34 @@ pub(crate) fn read_checkpoint(
 ) -> Result<(Hybrid, LoopState), FitError> {
     let jpath: PathBuf = dir.join(CHECKPOINT_JSON);
     let tpath: PathBuf = dir.join(CHECKPOINT_TENSORS);
-    let text = std::fs::read_to_string(&jpath).map_err(|e| ck_err(&jpath, e.to_string()))?;
-    let meta: CheckpointMeta =
-        serde_json::from_str(&text).map_err(|e| ck_err(&jpath, e.to_string()))?;
+    let mut meta = read_meta(&jpath)?;
+    let mut all = read_safetensors(&tpath).map_err(|e| ck_err(&tpath, e.to_string()))?;
+    let epoch_t = all.remove("epoch").and_then(|(_, d)| d.first().copied());
+    if epoch_t != Some(meta.epoch as f32) {
+        // Killed between `write_checkpoint`'s two renames: its new metadata is complete under
+        // the temporary name (written before either rename). Finish the write.
+        let jtmp = dir.join(format!("{CHECKPOINT_JSON}.tmp"));
+        match read_meta(&jtmp) {
+            Ok(new) if epoch_t == Some(new.epoch as f32) => {
+                std::fs::rename(&jtmp, &jpath).map_err(|e| ck_err(&jpath, e.to_string()))?;
+                tracing::info!(
+                    "{}: the checkpoint of epoch {} was cut off before its metadata was in place; completed",
+                    dir.display(),
+                    new.epoch
+                );
+                meta = new;
+            }
+            _ => {
+                return Err(ck_err(
+                    &tpath,
+                    format!(
+                        "holds epoch {epoch_t:?}, {CHECKPOINT_JSON} epoch {} (torn checkpoint)",
+                        meta.epoch
+                    ),
+                ));
+            }
+        }
+    }
     if meta.format_version != 1 {
         return Err(ck_err(
             &jpath,
@@ -139,17 +171,6 @@ pub(crate) fn read_checkpoint(
             format!(
                 "written with config {:?}; only epochs, patience, checkpoint_every, time_limit_s and anneal_fraction may change on resume",
                 meta.config
-            ),
-        ));
-    }
-    let mut all = read_safetensors(&tpath).map_err(|e| ck_err(&tpath, e.to_string()))?;
-    let epoch_t = all.remove("epoch").and_then(|(_, d)| d.first().copied());
-    if epoch_t != Some(meta.epoch as f32) {
-        return Err(ck_err(
-            &tpath,
-            format!(
-                "holds epoch {epoch_t:?}, {CHECKPOINT_JSON} epoch {} (torn checkpoint)",
-                meta.epoch
             ),
         ));
     }

@@ -574,6 +574,32 @@ mod tests {
     }
 
     #[test]
+    fn a_kill_between_the_checkpoints_two_renames_resumes_as_if_it_had_not_happened() {
+        let ds = tiny(8, 24);
+        let (tr, va) = split_validation(&ds, 0.25, 1).unwrap();
+        let straight = fit(&tr, &va, &cfg(4), None, &mut |_| {}).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let (json, tmp) = (
+            dir.path().join(CHECKPOINT_JSON),
+            dir.path().join(format!("{CHECKPOINT_JSON}.tmp")),
+        );
+        fit(&tr, &va, &cfg(1), Some(dir.path()), &mut |_| {}).unwrap();
+        let old = std::fs::read(&json).unwrap();
+        resume(&tr, &va, &cfg(2), dir.path(), &mut |_| {}).unwrap();
+        // The state a kill after the tensors' rename leaves: epoch 2's tensors, epoch 1's
+        // metadata in place and epoch 2's under the temporary name.
+        std::fs::rename(&json, &tmp).unwrap();
+        std::fs::write(&json, &old).unwrap();
+        let resumed = resume(&tr, &va, &cfg(4), dir.path(), &mut |_| {}).unwrap();
+        assert_eq!(resumed.weights, straight.weights);
+        assert!(!tmp.exists());
+        // Metadata that does not go with the tensors and no completed write to finish: refused.
+        std::fs::write(&json, &old).unwrap();
+        let e = resume(&tr, &va, &cfg(5), dir.path(), &mut |_| {}).unwrap_err();
+        assert!(e.to_string().contains("torn checkpoint"), "{e}");
+    }
+
+    #[test]
     fn best_weights_have_the_reported_validation_loss() {
         let ds = tiny(8, 24);
         let (tr, va) = split_validation(&ds, 0.25, 1).unwrap();
