@@ -7,7 +7,7 @@ tick (every 0.5 s of data time) on the iceoryx2 services ``<prefix>forecast``,
 them exactly as the daemon does (same payload type names, sizes and alignments, same service
 settings; iceoryx2 refuses a service opened with others) and hands every sample to Python as a
 copy of the C payload, or as a dict shaped like the recordings' ``/forecast`` JSON
-(``schemas/forecast.schema.json``).
+(``crates/msg/schemas/forecast.schema.json``).
 
 It is written to be read: an autonomy stack can import ``ShipcastClient`` (or copy this file)
 and take what it needs. The C layout is ``docs/payloads.md``; the Rust types are
@@ -392,7 +392,7 @@ def layout() -> dict:
 
 
 def forecast_to_dict(f: Forecast) -> dict:
-    """The forecast as the recordings' ``/forecast`` JSON (``schemas/forecast.schema.json``):
+    """The forecast as the recordings' ``/forecast`` JSON (``crates/msg/schemas/forecast.schema.json``):
     quality flags by name, model id in hex, per DoF the nowcast and the mean / std trimmed
     to ``horizon`` steps."""
     h = min(int(f.horizon), MAX_HORIZON)
@@ -424,7 +424,7 @@ def forecast_to_dict(f: Forecast) -> dict:
 
 
 def wave_scan_to_dict(w: WaveScan) -> dict:
-    """The scan as the recordings' ``/wave_scan`` JSON (``schemas/wave_scan.schema.json``):
+    """The scan as the recordings' ``/wave_scan`` JSON (``crates/msg/schemas/wave_scan.schema.json``):
     per ray its values (0 where shadowed) and the shadowed cells' indices."""
     rays = min(int(w.ray_count), MAX_SCAN_RAYS)
     cells = min(int(w.cell_count), MAX_SCAN_VALUES // max(rays, 1))
@@ -519,7 +519,7 @@ def _slot_to_dict(s: OperationSlot, samples: int) -> dict:
 
 def operability_to_dict(o: Operability) -> dict:
     """The answers as the recordings' ``/operability`` JSON
-    (``schemas/operability.schema.json``): names decoded, series trimmed to their counts,
+    (``crates/msg/schemas/operability.schema.json``): names decoded, series trimmed to their counts,
     ``next_window`` absent when there is none."""
     samples = min(int(o.samples), MAX_SAMPLES)
     return {
@@ -543,7 +543,7 @@ def _age(v: float) -> Optional[float]:
 
 
 def status_to_dict(s: Status) -> dict:
-    """The status as the recordings' ``/status`` JSON (``schemas/status.schema.json``)."""
+    """The status as the recordings' ``/status`` JSON (``crates/msg/schemas/status.schema.json``)."""
     return {
         "version": s.version,
         "seq": s.seq,

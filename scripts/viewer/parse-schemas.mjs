@@ -2,7 +2,7 @@
 // with the esbuild of its node_modules) on JSON Schema files, and prints per file "ok" with
 // the datatypes' field count, or the error the viewer would show for the channel.
 //
-//   node scripts/viewer/parse-schemas.mjs LICHTBLICK_DIR schemas/*.json
+//   node scripts/viewer/parse-schemas.mjs LICHTBLICK_DIR crates/msg/schemas/*.json crates/daemon/schemas/*.json
 import { execFileSync } from "node:child_process";
 import { mkdtempSync, readFileSync } from "node:fs";
 import { createRequire } from "node:module";

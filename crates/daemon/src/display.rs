@@ -476,7 +476,7 @@ pub struct BandPointJson {
 }
 
 /// JSON Schema of [`BandJson`].
-pub const BAND_SCHEMA: &str = include_str!("../../../schemas/forecast_band.schema.json");
+pub const BAND_SCHEMA: &str = include_str!("../schemas/forecast_band.schema.json");
 /// Its schema name.
 pub const BAND_SCHEMA_NAME: &str = "shipcast.ForecastBand.v2";
 /// Its topic.

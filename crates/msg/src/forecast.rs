@@ -23,7 +23,7 @@ pub const FORECAST_DOFS: usize = 6;
 /// Most horizon steps a forecast holds (payload array length).
 pub const MAX_HORIZON: usize = 256;
 /// JSON Schema of the `/forecast` channel ([`ForecastJson`]).
-pub const FORECAST_SCHEMA: &str = include_str!("../../../schemas/forecast.schema.json");
+pub const FORECAST_SCHEMA: &str = include_str!("../schemas/forecast.schema.json");
 /// Schema name of [`FORECAST_SCHEMA`].
 pub const FORECAST_SCHEMA_NAME: &str = "shipcast.Forecast.v1";
 /// Bits of [`Forecast::quality`]. Zero means a good forecast.

@@ -36,7 +36,7 @@ pub const NAME_BYTES: usize = 32;
 /// The quantities of a point's forecast motion: the first four of [`QUANTITIES`].
 pub const POINT_QUANTITIES: usize = 4;
 /// JSON Schema of the `/operability` channel ([`OperabilityJson`]).
-pub const OPERABILITY_SCHEMA: &str = include_str!("../../../schemas/operability.schema.json");
+pub const OPERABILITY_SCHEMA: &str = include_str!("../schemas/operability.schema.json");
 /// Schema name of [`OPERABILITY_SCHEMA`].
 pub const OPERABILITY_SCHEMA_NAME: &str = "shipcast.Operability.v1";
 

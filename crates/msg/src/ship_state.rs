@@ -12,7 +12,7 @@ use super::check::{
 /// Version of the ship-state message this build reads and writes.
 pub const SHIP_STATE_VERSION: u32 = 1;
 /// JSON Schema (draft 2020-12) of the `/ship_state` channel's messages ([`ShipStateJson`]).
-pub const SHIP_STATE_SCHEMA: &str = include_str!("../../../schemas/ship_state.schema.json");
+pub const SHIP_STATE_SCHEMA: &str = include_str!("../schemas/ship_state.schema.json");
 /// Schema name of [`SHIP_STATE_SCHEMA`] (MCAP schema record name and the payload's type name
 /// with `.` for `::`).
 pub const SHIP_STATE_SCHEMA_NAME: &str = "shipcast.ShipState.v1";

@@ -18,7 +18,7 @@ use super::{ConversionError, ValidationError};
 /// Version of the status message this build writes.
 pub const STATUS_VERSION: u32 = 6;
 /// JSON Schema of the `/status` channel ([`StatusJson`]).
-pub const STATUS_SCHEMA: &str = include_str!("../../../schemas/status.schema.json");
+pub const STATUS_SCHEMA: &str = include_str!("../schemas/status.schema.json");
 /// Schema name of [`STATUS_SCHEMA`].
 pub const STATUS_SCHEMA_NAME: &str = "shipcast.Status.v6";
 /// Leads per verification series in a [`Status`]: the nowcast and every horizon step.

@@ -45,7 +45,7 @@ pub const WAVE_FIELD_VERSION: u32 = 1;
 /// Most components a wave-field message holds (payload array length; JSON `maxItems`).
 pub const MAX_WAVE_COMPONENTS: usize = 512;
 /// JSON Schema (draft 2020-12) of the `/wave_field` channel's messages ([`WaveFieldJson`]).
-pub const WAVE_FIELD_SCHEMA: &str = include_str!("../../../schemas/wave_field.schema.json");
+pub const WAVE_FIELD_SCHEMA: &str = include_str!("../schemas/wave_field.schema.json");
 /// Schema name of [`WAVE_FIELD_SCHEMA`].
 pub const WAVE_FIELD_SCHEMA_NAME: &str = "shipcast.WaveField.v1";
 

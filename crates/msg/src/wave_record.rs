@@ -25,7 +25,7 @@ pub const WAVE_RECORD_VERSION: u32 = 1;
 /// up to 128 Hz.
 pub const MAX_WAVE_SAMPLES: usize = 64;
 /// JSON Schema (draft 2020-12) of the `/wave_record` channel's messages ([`WaveRecordJson`]).
-pub const WAVE_RECORD_SCHEMA: &str = include_str!("../../../schemas/wave_record.schema.json");
+pub const WAVE_RECORD_SCHEMA: &str = include_str!("../schemas/wave_record.schema.json");
 /// Schema name of [`WAVE_RECORD_SCHEMA`].
 pub const WAVE_RECORD_SCHEMA_NAME: &str = "shipcast.WaveRecord.v1";
 

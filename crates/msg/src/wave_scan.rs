@@ -49,7 +49,7 @@ pub const SCAN_KIND_ELEVATION: u32 = 0;
 /// `WaveScan::kind` of a tilt-modulated radar (values `max(0, n·u)`, dimensionless).
 pub const SCAN_KIND_TILT: u32 = 1;
 /// JSON Schema (draft 2020-12) of the `/wave_scan` channel's messages ([`WaveScanJson`]).
-pub const WAVE_SCAN_SCHEMA: &str = include_str!("../../../schemas/wave_scan.schema.json");
+pub const WAVE_SCAN_SCHEMA: &str = include_str!("../schemas/wave_scan.schema.json");
 /// Schema name of [`WAVE_SCAN_SCHEMA`].
 pub const WAVE_SCAN_SCHEMA_NAME: &str = "shipcast.WaveScan.v1";
 
