@@ -17,54 +17,45 @@
 //! then parks; posting unparks it. Panics in `b` are carried back to the caller. With one
 //! rayon thread (`RAYON_NUM_THREADS=1`) or one CPU there is no helper and `join` is serial.
 //! Which task computes what is the caller's choice, so results never depend on who ran `b`.
+//!
+//! The protocol's steps are [`protocol`]'s, over the primitives of `sync`: std's here, loom's in
+//! `crates/core/tests/pair_loom.rs`, which explores every interleaving of a caller's and the
+//! helper's steps (each half run exactly once, its result seen, no wake-up lost).
 
-use std::any::Any;
-use std::cell::UnsafeCell;
 use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
-use std::ptr::null_mut;
 use std::sync::OnceLock;
-use std::sync::atomic::{AtomicBool, AtomicPtr, Ordering::*};
-use std::thread::Thread;
 use std::time::{Duration, Instant};
+
+mod protocol;
+
+use protocol::{Helper, Job, Task, call};
+use sync::spin_loop;
+
+/// The primitives the protocol is made of (loom's in its model test).
+mod sync {
+    pub(super) use std::{
+        hint::spin_loop,
+        sync::atomic::{AtomicBool, AtomicPtr, fence},
+        thread::{Thread, park, yield_now},
+    };
+
+    /// std's `UnsafeCell` with loom's interface.
+    pub(super) struct UnsafeCell<T>(std::cell::UnsafeCell<T>);
+
+    impl<T> UnsafeCell<T> {
+        pub(super) fn new(v: T) -> Self {
+            Self(std::cell::UnsafeCell::new(v))
+        }
+
+        pub(super) fn with_mut<R>(&self, f: impl FnOnce(*mut T) -> R) -> R {
+            f(self.0.get())
+        }
+    }
+}
 
 /// How long the helper spins for the next job before it parks: longer than the gaps between
 /// a rollout's layer steps (µs), far shorter than the gap between ticks (0.5 s).
 const SPIN: Duration = Duration::from_micros(300);
-
-/// A posted task: `call(data)` runs it; `done` is set when the helper has finished it.
-struct Job {
-    call: unsafe fn(*const ()),
-    data: *const (),
-    done: AtomicBool,
-    panic: UnsafeCell<Option<Box<dyn Any + Send>>>,
-}
-
-/// `b` and its result, on the caller's stack.
-struct Task<B, R> {
-    f: UnsafeCell<Option<B>>,
-    out: UnsafeCell<Option<R>>,
-}
-
-/// Runs the [`Task`] at `data` once.
-///
-/// # Safety
-/// `data` points to a live `Task<B, R>` whose closure has not been taken, and no other thread
-/// touches it meanwhile.
-unsafe fn call<B: FnOnce() -> R, R>(data: *const ()) {
-    // SAFETY: as the function's contract.
-    unsafe {
-        let t = &*(data as *const Task<B, R>);
-        let f = (*t.f.get()).take().expect("a task runs once");
-        *t.out.get() = Some(f());
-    }
-}
-
-struct Helper {
-    slot: AtomicPtr<Job>,
-    busy: AtomicBool,
-    parked: AtomicBool,
-    thread: OnceLock<Thread>,
-}
 
 fn helper() -> Option<&'static Helper> {
     static HELPER: OnceLock<Option<&'static Helper>> = OnceLock::new();
@@ -76,12 +67,7 @@ fn helper() -> Option<&'static Helper> {
         if cpus < 2 {
             return None;
         }
-        let h: &'static Helper = Box::leak(Box::new(Helper {
-            slot: AtomicPtr::new(null_mut()),
-            busy: AtomicBool::new(false),
-            parked: AtomicBool::new(false),
-            thread: OnceLock::new(),
-        }));
+        let h: &'static Helper = Box::leak(Box::new(Helper::new()));
         let spawned = std::thread::Builder::new()
             .name("shipcast-pair".into())
             .spawn(move || serve(h));
@@ -100,36 +86,20 @@ fn serve(h: &'static Helper) {
     let mut idle = Instant::now();
     let mut spins = 0u32;
     loop {
-        let p = h.slot.load(Acquire);
-        if !p.is_null()
-            && h.slot
-                .compare_exchange(p, null_mut(), AcqRel, Acquire)
-                .is_ok()
-        {
-            // SAFETY: the job stays alive until `done` is set (its caller waits for it).
-            let job = unsafe { &*p };
-            // SAFETY: the caller posted a live task and no longer touches it (it lost the
-            // race to take it back).
-            let r = catch_unwind(AssertUnwindSafe(|| unsafe { (job.call)(job.data) }));
-            if let Err(e) = r {
-                // SAFETY: only this thread writes `panic`, before `done`.
-                unsafe { *job.panic.get() = Some(e) };
-            }
-            job.done.store(true, Release); // the job may be gone after this store
+        if let Some(p) = h.take() {
+            // SAFETY: the job stays alive until `done` is set (its caller waits for it), and
+            // this thread took it (the caller lost the race to take it back).
+            unsafe { (*p).run() };
             idle = Instant::now();
             spins = 0;
             continue;
         }
         spins = spins.wrapping_add(1);
         if spins.is_multiple_of(256) && idle.elapsed() > SPIN {
-            h.parked.store(true, SeqCst);
-            if h.slot.load(SeqCst).is_null() {
-                std::thread::park();
-            }
-            h.parked.store(false, SeqCst);
+            h.park_unless_posted();
             idle = Instant::now();
         }
-        std::hint::spin_loop();
+        spin_loop();
     }
 }
 
@@ -145,58 +115,27 @@ where
     let Some(h) = helper() else {
         return inline(a, b);
     };
-    if h.busy
-        .compare_exchange(false, true, Acquire, Relaxed)
-        .is_err()
-    {
+    if !h.claim() {
         return inline(a, b);
     }
-    let task = Task {
-        f: UnsafeCell::new(Some(b)),
-        out: UnsafeCell::new(None),
-    };
-    let job = Job {
-        call: call::<B, RB>,
-        data: &task as *const Task<B, RB> as *const (),
-        done: AtomicBool::new(false),
-        panic: UnsafeCell::new(None),
-    };
+    let task = Task::new(b);
+    let job = Job::of(&task);
     let jp = &job as *const Job as *mut Job;
-    h.slot.store(jp, SeqCst);
-    if h.parked.swap(false, SeqCst)
-        && let Some(t) = h.thread.get()
-    {
-        t.unpark();
-    }
+    h.post(jp);
     let ra = catch_unwind(AssertUnwindSafe(a));
-    let rb_panic = if h
-        .slot
-        .compare_exchange(jp, null_mut(), AcqRel, Acquire)
-        .is_ok()
-    {
+    let rb_panic = if h.take_back(jp) {
         // Not started: run it here.
         // SAFETY: the task is live and, taken back, no other thread can reach it.
         catch_unwind(AssertUnwindSafe(|| unsafe { call::<B, RB>(job.data) })).err()
     } else {
-        let mut spins = 0u32;
-        while !job.done.load(Acquire) {
-            spins = spins.wrapping_add(1);
-            if spins.is_multiple_of(1024) {
-                std::thread::yield_now();
-            } else {
-                std::hint::spin_loop();
-            }
-        }
-        // SAFETY: `done` (Acquire) orders the helper's write of `panic` before this read.
-        unsafe { (*job.panic.get()).take() }
+        job.wait()
     };
-    h.busy.store(false, Release);
+    h.release();
     let ra = ra.unwrap_or_else(|e| resume_unwind(e));
     if let Some(e) = rb_panic {
         resume_unwind(e);
     }
-    let rb = task.out.into_inner().expect("the task ran");
-    (ra, rb)
+    (ra, task.result())
 }
 
 /// [`join`] without the helper: `a`, then `b` even when `a` panicked; the first panic resumed.
@@ -216,6 +155,7 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::atomic::{AtomicBool, Ordering::*};
 
     #[test]
     fn both_halves_run_once_and_return_their_results() {
