@@ -10,11 +10,7 @@ use shipcast::msg::ShipStateJson;
 use shipcast::vessel::scenario::Scenario;
 
 fn states(run: &shipcast::vessel::sim::Run) -> Vec<ShipStateJson> {
-    run.samples
-        .iter()
-        .enumerate()
-        .map(|(i, s)| shipcast::voyage::ship_state_json(s, i as u64))
-        .collect()
+    shipcast::voyage::ship_states_json(run)
 }
 
 /// Mean squared error summed over the leads, per DoF.

@@ -13,11 +13,10 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use shipcast::daemon::config::{ReconstructionSection, ReconstructionSource};
-use shipcast::daemon::ipc::{self, Direction, Names};
 use shipcast::daemon::radar_feed::{RadarFeed, RadarFeedConfig, radar_job};
 use shipcast::daemon::tick::{self, Model, ShipSample};
 use shipcast::frame::Pose;
-use shipcast::msg::{self, ScanRay, ShipState, WaveScan, WaveScanJson};
+use shipcast::msg::{self, ScanRay, WaveScan, WaveScanJson};
 use shipcast::vessel::scenario::Scenario;
 use shipcast::voyage::Voyage;
 use shipcast::waves::radar::RadarConfig;
@@ -298,26 +297,7 @@ fn a_calibration_fitted_from_the_radar_is_kept_for_the_radar() {
 fn bad_wave_scans_are_rejected_and_counted() {
     let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
-    let rec = dir.path().join("rec");
-    let p = prefix("badscan");
-    let ticks = 8;
-    let serve_log = dir.path().join("serve.log");
-    let mut serve = spawn_serve(&p, "lockstep", 2, 2, Some(ticks as u64), &rec, &serve_log);
-    wait_listening(&serve_log);
-    let node = ipc::node("shipcast-test-radar").unwrap();
-    let names = Names::new(&p);
-    let ships_stream =
-        ipc::stream::<ShipState>(&node, &names.ship_state(), Direction::Input).unwrap();
-    let scans_stream =
-        ipc::stream::<WaveScan>(&node, &names.wave_scan(), Direction::Input).unwrap();
-    let t0 = Instant::now();
-    while ships_stream.subscribers() == 0 || scans_stream.subscribers() == 0 {
-        assert!(t0.elapsed() < Duration::from_secs(60), "never subscribed");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let ships = ships_stream.sender().unwrap();
-    let scans = scans_stream.sender().unwrap();
-    let pace = || std::thread::sleep(Duration::from_millis(25));
+    let fed = Fed::<WaveScan>::start(dir.path(), "badscan", 8, |n| n.wave_scan());
     let scan = |seq: u64, t: f64| WaveScanJson {
         version: msg::WAVE_SCAN_VERSION,
         seq,
@@ -343,7 +323,7 @@ fn bad_wave_scans_are_rejected_and_counted() {
             .collect(),
     };
     let send = |m: &WaveScanJson, f: &dyn Fn(&mut WaveScan)| {
-        scans
+        fed.other
             .send_with(|p| {
                 p.fill_from(m).unwrap();
                 f(p);
@@ -351,15 +331,7 @@ fn bad_wave_scans_are_rejected_and_counted() {
             })
             .unwrap();
     };
-    ships
-        .send(&ShipState {
-            seq: 0,
-            t: 0.0,
-            validity: msg::validity::ALL,
-            ..ShipState::default()
-        })
-        .unwrap();
-    pace();
+    fed.ship(0);
     send(&scan(0, 0.5), &|_| {});
     pace();
     send(&scan(0, 0.5), &|_| {}); // seq repeated
@@ -377,21 +349,8 @@ fn bad_wave_scans_are_rejected_and_counted() {
     pace();
     send(&scan(4, 500.0), &|_| {}); // far ahead of the ship state
     pace();
-    for i in 1..ticks as u64 + 2 {
-        ships
-            .send(&ShipState {
-                seq: i,
-                t: i as f64 * 0.5,
-                validity: msg::validity::ALL,
-                ..ShipState::default()
-            })
-            .unwrap();
-        pace();
-    }
-    let status = wait(&mut serve, Duration::from_secs(60), "serve", &serve_log);
-    let log = std::fs::read_to_string(&serve_log).unwrap();
-    assert!(status.success(), "serve failed: {log}");
-    let v = Voyage::read(&recordings(&rec)[0]).unwrap();
+    let ticks = fed.ticks;
+    let (v, log) = fed.finish();
     assert_eq!(v.wave_scans.len(), 1, "only the good scan is recorded");
     assert_eq!(v.wave_scans[0], scan(0, 0.5));
     assert_eq!(v.statuses.len(), ticks);

@@ -6,14 +6,13 @@
 //! rejected and counted. Processes one at a time ([`SERIAL`]), each test its own prefix.
 
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use shipcast::daemon::config::ReconstructionSection;
-use shipcast::daemon::ipc::{self, Direction, Names};
 use shipcast::daemon::reconstructor::{Feed, reconstruct_job};
 use shipcast::daemon::tick::{self, Model, ShipSample};
 use shipcast::frame::Pose;
-use shipcast::msg::{self, ShipState, WaveRecord, WaveSample};
+use shipcast::msg::{WaveRecord, WaveSample};
 use shipcast::vessel::scenario::Scenario;
 use shipcast::voyage::Voyage;
 
@@ -178,26 +177,7 @@ fn a_voyage_with_only_ship_states_and_wave_records_is_forecast_from_the_reconstr
 fn bad_wave_records_are_rejected_and_counted() {
     let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
-    let rec = dir.path().join("rec");
-    let p = prefix("badrec");
-    let ticks = 8;
-    let serve_log = dir.path().join("serve.log");
-    let mut serve = spawn_serve(&p, "lockstep", 2, 2, Some(ticks as u64), &rec, &serve_log);
-    wait_listening(&serve_log);
-    let node = ipc::node("shipcast-test-sensor").unwrap();
-    let names = Names::new(&p);
-    let ships_stream =
-        ipc::stream::<ShipState>(&node, &names.ship_state(), Direction::Input).unwrap();
-    let records_stream =
-        ipc::stream::<WaveRecord>(&node, &names.wave_record(), Direction::Input).unwrap();
-    let t0 = Instant::now();
-    while ships_stream.subscribers() == 0 || records_stream.subscribers() == 0 {
-        assert!(t0.elapsed() < Duration::from_secs(60), "never subscribed");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let ships = ships_stream.sender().unwrap();
-    let records = records_stream.sender().unwrap();
-    let pace = || std::thread::sleep(Duration::from_millis(25));
+    let fed = Fed::<WaveRecord>::start(dir.path(), "badrec", 8, |n| n.wave_record());
     let record = |seq: u64, t: f64| {
         let mut r = WaveRecord {
             seq,
@@ -213,15 +193,7 @@ fn bad_wave_records_are_rejected_and_counted() {
         };
         r
     };
-    ships
-        .send(&ShipState {
-            seq: 0,
-            t: 0.0,
-            validity: msg::validity::ALL,
-            ..ShipState::default()
-        })
-        .unwrap();
-    pace();
+    fed.ship(0);
     let mut nan = record(1, 0.0);
     nan.samples[0].eta = f64::NAN;
     let bad = [
@@ -239,27 +211,11 @@ fn bad_wave_records_are_rejected_and_counted() {
         record(4, 500.0), // far ahead of the ship state
     ];
     for r in &bad {
-        records.send(r).unwrap();
+        fed.other.send(r).unwrap();
         pace();
     }
-    for i in 1..ticks as u64 + 2 {
-        ships
-            .send(&ShipState {
-                seq: i,
-                t: i as f64 * 0.5,
-                validity: msg::validity::ALL,
-                ..ShipState::default()
-            })
-            .unwrap();
-        pace();
-    }
-    let status = wait(&mut serve, Duration::from_secs(60), "serve", &serve_log);
-    assert!(
-        status.success(),
-        "serve failed: {}",
-        std::fs::read_to_string(&serve_log).unwrap()
-    );
-    let v = Voyage::read(&recordings(&rec)[0]).unwrap();
+    let ticks = fed.ticks;
+    let (v, log) = fed.finish();
     let last = v.statuses.last().unwrap();
     let n = |k: &str| last.wave_record_rejected[k];
     assert_eq!(last.wave_record_accepted, 1);
@@ -273,6 +229,5 @@ fn bad_wave_records_are_rejected_and_counted() {
     assert_eq!(v.wave_records.len(), 1);
     assert!(v.forecasts.is_empty());
     assert_eq!(v.statuses.len(), ticks);
-    let log = std::fs::read_to_string(&serve_log).unwrap();
     assert!(log.contains("wave_record rejected (not_finite)"), "{log}");
 }

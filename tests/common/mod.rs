@@ -465,3 +465,81 @@ pub fn edited(path: &str, edits: &[(&str, &str)]) -> String {
     }
     text
 }
+
+/// A lockstep `serve` (N 2, H 2, the bundled model) of `ticks` ticks recording into
+/// `dir/rec`, fed by the test itself: a publisher of ship states and one of `T` on the input
+/// `topic` (e.g. the wave records), once the daemon has subscribed to both.
+pub struct Fed<T: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static> {
+    pub serve: Child,
+    pub log: PathBuf,
+    pub rec: PathBuf,
+    pub ticks: usize,
+    pub ships: shipcast::daemon::ipc::Sender<shipcast::msg::ShipState>,
+    pub other: shipcast::daemon::ipc::Sender<T>,
+    _node: iceoryx2::node::Node<shipcast::daemon::ipc::Svc>,
+}
+
+impl<T: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static> Fed<T> {
+    pub fn start(
+        dir: &Path,
+        test: &str,
+        ticks: usize,
+        topic: impl Fn(&shipcast::daemon::ipc::Names) -> String,
+    ) -> Self {
+        use shipcast::daemon::ipc::{self, Direction, Names};
+        let rec = dir.join("rec");
+        let log = dir.join("serve.log");
+        let p = prefix(test);
+        let serve = spawn_serve(&p, "lockstep", 2, 2, Some(ticks as u64), &rec, &log);
+        wait_listening(&log);
+        let node = ipc::node(&format!("shipcast-test-{test}")).unwrap();
+        let names = Names::new(&p);
+        let ships = ipc::stream(&node, &names.ship_state(), Direction::Input).unwrap();
+        let other = ipc::stream::<T>(&node, &topic(&names), Direction::Input).unwrap();
+        wait_for(
+            || ships.subscribers() > 0 && other.subscribers() > 0,
+            "the daemon subscribing to its inputs",
+        );
+        Self {
+            serve,
+            log,
+            rec,
+            ticks,
+            ships: ships.sender().unwrap(),
+            other: other.sender().unwrap(),
+            _node: node,
+        }
+    }
+
+    /// Sends a still ship state `seq` at data time `seq · 0.5 s`, then waits a little (the
+    /// daemon takes its inputs in the order they arrive).
+    pub fn ship(&self, seq: u64) {
+        self.ships
+            .send(&shipcast::msg::ShipState {
+                seq,
+                t: seq as f64 * 0.5,
+                validity: shipcast::msg::validity::ALL,
+                ..shipcast::msg::ShipState::default()
+            })
+            .unwrap();
+        pace();
+    }
+
+    /// Sends the ship states from `seq` 1 on until the daemon has ticked its `ticks`, waits for
+    /// it to exit (successfully, or the test fails with its log) and reads its recording and
+    /// its log.
+    pub fn finish(mut self) -> (Voyage, String) {
+        for i in 1..self.ticks as u64 + 2 {
+            self.ship(i);
+        }
+        let status = wait(&mut self.serve, Duration::from_secs(60), "serve", &self.log);
+        let log = std::fs::read_to_string(&self.log).unwrap();
+        assert!(status.success(), "serve failed: {log}");
+        (Voyage::read(&recordings(&self.rec)[0]).unwrap(), log)
+    }
+}
+
+/// The pause between two messages a test publishes itself.
+pub fn pace() {
+    std::thread::sleep(Duration::from_millis(25));
+}

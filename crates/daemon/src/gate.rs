@@ -390,15 +390,7 @@ impl Gate {
         publisher: u128,
         now: Option<f64>,
     ) -> Result<Accepted, Rejection> {
-        if m.version != SHIP_STATE_VERSION {
-            return Err(reject(
-                Reject::UnknownVersion,
-                format!(
-                    "version {} (this build reads {SHIP_STATE_VERSION})",
-                    m.version
-                ),
-            ));
-        }
+        known_version(m.version, SHIP_STATE_VERSION)?;
         ShipStateJson::from(m)
             .validate()
             .map_err(|e| reject(Reject::of(&e), e.to_string()))?;
@@ -511,20 +503,41 @@ impl Gate {
         counted.and(r)
     }
 
+    /// The checks the wave inputs share after their own: the message `valid`, its sequence,
+    /// its time `t` (`what`: "scan at") not further ahead of the latest ship state than the
+    /// largest time jump; then its sequence noted.
+    fn wave_checks(
+        &mut self,
+        stream: Stream,
+        publisher: u128,
+        seq: u64,
+        t: f64,
+        what: &str,
+        valid: Result<(), ValidationError>,
+    ) -> Result<(), Rejection> {
+        valid.map_err(|e| reject(Reject::of(&e), e.to_string()))?;
+        self.check_seq(stream, publisher, seq)?;
+        if let Some(last) = self.latest_ship_t()
+            && t > last + self.max_time_jump
+        {
+            return Err(reject(
+                Reject::TimeOutlier,
+                format!(
+                    "{what} t = {t} s, more than {} s after the latest ship state (t = {last} s)",
+                    self.max_time_jump
+                ),
+            ));
+        }
+        self.note_seq(stream, publisher, seq);
+        Ok(())
+    }
+
     fn wave_field_inner(
         &mut self,
         m: &WaveField,
         publisher: u128,
     ) -> Result<waves::WaveField, Rejection> {
-        if m.version != WAVE_FIELD_VERSION {
-            return Err(reject(
-                Reject::UnknownVersion,
-                format!(
-                    "version {} (this build reads {WAVE_FIELD_VERSION})",
-                    m.version
-                ),
-            ));
-        }
+        known_version(m.version, WAVE_FIELD_VERSION)?;
         if m.count as usize > MAX_WAVE_COMPONENTS {
             return Err(reject(
                 Reject::TooManyComponents,
@@ -534,21 +547,15 @@ impl Gate {
         if m.count == 0 {
             return Err(reject(Reject::NoComponents, "no components"));
         }
-        m.validate()
-            .map_err(|e| reject(Reject::of(&e), e.to_string()))?;
-        self.check_seq(Stream::WaveField, publisher, m.seq)?;
-        if let Some(last) = self.latest_ship_t()
-            && m.t > last + self.max_time_jump
-        {
-            return Err(reject(
-                Reject::TimeOutlier,
-                format!(
-                    "in effect from t = {} s, more than {} s after the latest ship state (t = {last} s)",
-                    m.t, self.max_time_jump
-                ),
-            ));
-        }
-        self.note_seq(Stream::WaveField, publisher, m.seq);
+        let valid = m.validate();
+        self.wave_checks(
+            Stream::WaveField,
+            publisher,
+            m.seq,
+            m.t,
+            "in effect from",
+            valid,
+        )?;
         Ok(waves::WaveField::from(&WaveFieldJson::from(m)))
     }
 
@@ -572,36 +579,15 @@ impl Gate {
         m: &WaveRecord,
         publisher: u128,
     ) -> Result<WaveRecordJson, Rejection> {
-        if m.version != WAVE_RECORD_VERSION {
-            return Err(reject(
-                Reject::UnknownVersion,
-                format!(
-                    "version {} (this build reads {WAVE_RECORD_VERSION})",
-                    m.version
-                ),
-            ));
-        }
+        known_version(m.version, WAVE_RECORD_VERSION)?;
         if m.count as usize > MAX_WAVE_SAMPLES {
             return Err(reject(
                 Reject::TooManyComponents,
                 format!("count {} exceeds {MAX_WAVE_SAMPLES} samples", m.count),
             ));
         }
-        m.validate()
-            .map_err(|e| reject(Reject::of(&e), e.to_string()))?;
-        self.check_seq(Stream::WaveRecord, publisher, m.seq)?;
-        if let Some(last) = self.latest_ship_t()
-            && m.t > last + self.max_time_jump
-        {
-            return Err(reject(
-                Reject::TimeOutlier,
-                format!(
-                    "batch at t = {} s, more than {} s after the latest ship state (t = {last} s)",
-                    m.t, self.max_time_jump
-                ),
-            ));
-        }
-        self.note_seq(Stream::WaveRecord, publisher, m.seq);
+        let valid = m.validate();
+        self.wave_checks(Stream::WaveRecord, publisher, m.seq, m.t, "batch at", valid)?;
         Ok(WaveRecordJson::from(m))
     }
 
@@ -621,32 +607,22 @@ impl Gate {
         m: &WaveScan,
         publisher: u128,
     ) -> Result<WaveScanJson, Rejection> {
-        if m.version != WAVE_SCAN_VERSION {
-            return Err(reject(
-                Reject::UnknownVersion,
-                format!(
-                    "version {} (this build reads {WAVE_SCAN_VERSION})",
-                    m.version
-                ),
-            ));
-        }
-        m.validate()
-            .map_err(|e| reject(Reject::of(&e), e.to_string()))?;
-        self.check_seq(Stream::WaveScan, publisher, m.seq)?;
-        if let Some(last) = self.latest_ship_t()
-            && m.t > last + self.max_time_jump
-        {
-            return Err(reject(
-                Reject::TimeOutlier,
-                format!(
-                    "scan at t = {} s, more than {} s after the latest ship state (t = {last} s)",
-                    m.t, self.max_time_jump
-                ),
-            ));
-        }
-        self.note_seq(Stream::WaveScan, publisher, m.seq);
+        known_version(m.version, WAVE_SCAN_VERSION)?;
+        let valid = m.validate();
+        self.wave_checks(Stream::WaveScan, publisher, m.seq, m.t, "scan at", valid)?;
         Ok(WaveScanJson::from(m))
     }
+}
+
+/// Fails unless a message's version is the one this build reads.
+fn known_version(found: u32, reads: u32) -> Result<(), Rejection> {
+    if found == reads {
+        return Ok(());
+    }
+    Err(reject(
+        Reject::UnknownVersion,
+        format!("version {found} (this build reads {reads})"),
+    ))
 }
 
 #[cfg(test)]

@@ -64,6 +64,16 @@ pub const MAX_POSITION: f64 = 1e8;
 /// degrees sent as radians is caught).
 pub const MAX_DIRECTION: f64 = std::f64::consts::TAU;
 
+impl ValidationError {
+    /// Fails unless a message's version `found` is the one this build reads.
+    pub fn check_version(found: u32, supported: u32) -> Result<(), Self> {
+        if found == supported {
+            return Ok(());
+        }
+        Err(Self::UnknownVersion { found, supported })
+    }
+}
+
 /// Why a JSON twin does not convert to its payload.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConversionError {
@@ -88,6 +98,20 @@ pub enum ConversionError {
         count: usize,
         max: usize,
     },
+}
+
+impl ConversionError {
+    /// Fails unless a twin's version `found` is the one this build knows for `message`.
+    pub fn check_version(message: &'static str, found: u32, supported: u32) -> Result<(), Self> {
+        if found == supported {
+            return Ok(());
+        }
+        Err(Self::UnknownVersion {
+            message,
+            found,
+            supported,
+        })
+    }
 }
 
 /// A field's name for an error message: a `&str`, or a closure that builds it only on error.

@@ -353,12 +353,7 @@ impl From<&Forecast> for ForecastJson {
 impl ForecastJson {
     /// Checks the shape (six DoFs, `horizon` values each) and that every number is finite.
     pub fn validate(&self) -> Result<(), ValidationError> {
-        if self.version != FORECAST_VERSION {
-            return Err(ValidationError::UnknownVersion {
-                found: self.version,
-                supported: FORECAST_VERSION,
-            });
-        }
+        ValidationError::check_version(self.version, FORECAST_VERSION)?;
         let bad = |field: String, value: f64| ValidationError::NotFinite { field, value };
         for (name, v) in [("t", self.t), ("dt", self.dt)] {
             if !v.is_finite() {

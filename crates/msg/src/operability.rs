@@ -520,12 +520,7 @@ impl OperabilityJson {
     /// probability and the next window lies in the horizon. The error names the field
     /// ("operations[crane_lift].limits[1].exceed[3] = 1.5 …").
     pub fn validate(&self) -> Result<(), ValidationError> {
-        if self.version != OPERABILITY_VERSION {
-            return Err(ValidationError::UnknownVersion {
-                found: self.version,
-                supported: OPERABILITY_VERSION,
-            });
-        }
+        ValidationError::check_version(self.version, OPERABILITY_VERSION)?;
         check_time(self.t)?;
         positive("dt", self.dt)?;
         let samples = self.samples as usize;
@@ -555,13 +550,7 @@ impl TryFrom<&OperabilityJson> for Operability {
     type Error = ConversionError;
 
     fn try_from(j: &OperabilityJson) -> Result<Self, ConversionError> {
-        if j.version != OPERABILITY_VERSION {
-            return Err(ConversionError::UnknownVersion {
-                message: "operability",
-                found: j.version,
-                supported: OPERABILITY_VERSION,
-            });
-        }
+        ConversionError::check_version("operability", j.version, OPERABILITY_VERSION)?;
         let cap = |what: String, count: usize, max: usize| {
             if count > max {
                 Err(ConversionError::Capacity {

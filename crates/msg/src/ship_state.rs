@@ -218,12 +218,7 @@ impl ShipStateJson {
     /// Checks the version, that every number is finite and that `t` is not negative.
     /// The error names the field: "roll is NaN".
     pub fn validate(&self) -> Result<(), ValidationError> {
-        if self.version != SHIP_STATE_VERSION {
-            return Err(ValidationError::UnknownVersion {
-                found: self.version,
-                supported: SHIP_STATE_VERSION,
-            });
-        }
+        ValidationError::check_version(self.version, SHIP_STATE_VERSION)?;
         check_time(self.t)?;
         let dofs = self.dofs();
         for (name, value) in SHIP_STATE_DOFS.into_iter().zip(dofs) {
@@ -237,11 +232,14 @@ impl ShipStateJson {
     }
 }
 
-impl From<&ShipState> for ShipStateJson {
-    fn from(s: &ShipState) -> Self {
-        Self {
-            version: s.version,
-            seq: s.seq,
+/// A ship-state struct `$ty` (the payload, its JSON twin) from any value `$s` with the fields
+/// `t` and [`SHIP_STATE_DOFS`] by those names (the other twin, a simulator sample), the rest
+/// (`version`, `seq`, `validity`) given.
+#[macro_export]
+macro_rules! ship_state_from {
+    ($ty:ident, $s:expr, $($field:ident: $value:expr),* $(,)?) => {{
+        let s = $s;
+        $ty {
             t: s.t,
             x: s.x,
             y: s.y,
@@ -256,8 +254,20 @@ impl From<&ShipState> for ShipStateJson {
             q: s.q,
             r: s.r,
             rudder: s.rudder,
-            validity: s.validity,
+            $($field: $value),*
         }
+    }};
+}
+
+impl From<&ShipState> for ShipStateJson {
+    fn from(s: &ShipState) -> Self {
+        crate::ship_state_from!(
+            ShipStateJson,
+            s,
+            version: s.version,
+            seq: s.seq,
+            validity: s.validity
+        )
     }
 }
 
@@ -273,31 +283,13 @@ impl TryFrom<&ShipStateJson> for ShipState {
     /// Fails on an unknown version; values are copied as they are (see
     /// [`ShipStateJson::validate`]).
     fn try_from(s: &ShipStateJson) -> Result<Self, ConversionError> {
-        if s.version != SHIP_STATE_VERSION {
-            return Err(ConversionError::UnknownVersion {
-                message: "ship_state",
-                found: s.version,
-                supported: SHIP_STATE_VERSION,
-            });
-        }
-        Ok(Self {
+        ConversionError::check_version("ship_state", s.version, SHIP_STATE_VERSION)?;
+        Ok(crate::ship_state_from!(
+            ShipState,
+            s,
             version: s.version,
-            validity: s.validity,
             seq: s.seq,
-            t: s.t,
-            x: s.x,
-            y: s.y,
-            z: s.z,
-            roll: s.roll,
-            pitch: s.pitch,
-            yaw: s.yaw,
-            u: s.u,
-            v: s.v,
-            w: s.w,
-            p: s.p,
-            q: s.q,
-            r: s.r,
-            rudder: s.rudder,
-        })
+            validity: s.validity
+        ))
     }
 }

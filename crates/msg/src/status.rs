@@ -583,12 +583,7 @@ impl From<&Status> for StatusJson {
 impl StatusJson {
     /// Checks the version and that the times are finite.
     pub fn validate(&self) -> Result<(), ValidationError> {
-        if self.version != STATUS_VERSION {
-            return Err(ValidationError::UnknownVersion {
-                found: self.version,
-                supported: STATUS_VERSION,
-            });
-        }
+        ValidationError::check_version(self.version, STATUS_VERSION)?;
         for (field, v) in [
             ("t", self.t),
             ("tick_compute", self.tick_compute),
@@ -610,13 +605,7 @@ impl TryFrom<&StatusJson> for Status {
     type Error = ConversionError;
 
     fn try_from(j: &StatusJson) -> Result<Self, ConversionError> {
-        if j.version != STATUS_VERSION {
-            return Err(ConversionError::UnknownVersion {
-                message: "status",
-                found: j.version,
-                supported: STATUS_VERSION,
-            });
-        }
+        ConversionError::check_version("status", j.version, STATUS_VERSION)?;
         let mut out = Self {
             version: j.version,
             quality: quality::from_known_names(&j.quality),

@@ -169,13 +169,7 @@ impl WaveField {
     /// 20 KiB copy on the stack). Fails, leaving `self` unchanged, on an unknown version or too
     /// many components.
     pub fn fill_from(&mut self, json: &WaveFieldJson) -> Result<(), ConversionError> {
-        if json.version != WAVE_FIELD_VERSION {
-            return Err(ConversionError::UnknownVersion {
-                message: "wave_field",
-                found: json.version,
-                supported: WAVE_FIELD_VERSION,
-            });
-        }
+        ConversionError::check_version("wave_field", json.version, WAVE_FIELD_VERSION)?;
         if json.components.len() > MAX_WAVE_COMPONENTS {
             return Err(ConversionError::TooManyComponents {
                 count: json.components.len(),
@@ -280,12 +274,7 @@ impl WaveFieldJson {
     /// frequencies, wavenumbers, the depth and the display `hs`, `tp` positive, `t` not
     /// negative. The error names the field: "components[3].omega = -1 is not positive".
     pub fn validate(&self) -> Result<(), ValidationError> {
-        if self.version != WAVE_FIELD_VERSION {
-            return Err(ValidationError::UnknownVersion {
-                found: self.version,
-                supported: WAVE_FIELD_VERSION,
-            });
-        }
+        ValidationError::check_version(self.version, WAVE_FIELD_VERSION)?;
         check_time(self.t)?;
         if let DepthJson::Finite { h } = self.depth {
             positive("depth.h", h)?;

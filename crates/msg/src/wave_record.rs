@@ -147,12 +147,7 @@ impl WaveRecordJson {
     /// negative, strictly ascending and not after `t`. The error names the field:
     /// "samples[3].eta is NaN".
     pub fn validate(&self) -> Result<(), ValidationError> {
-        if self.version != WAVE_RECORD_VERSION {
-            return Err(ValidationError::UnknownVersion {
-                found: self.version,
-                supported: WAVE_RECORD_VERSION,
-            });
-        }
+        ValidationError::check_version(self.version, WAVE_RECORD_VERSION)?;
         check_time(self.t)?;
         if self.samples.len() > MAX_WAVE_SAMPLES {
             return Err(ValidationError::TooManySamples {
@@ -211,13 +206,7 @@ impl TryFrom<&WaveRecordJson> for WaveRecord {
 
     /// Fails on an unknown version or more than [`MAX_WAVE_SAMPLES`] samples.
     fn try_from(json: &WaveRecordJson) -> Result<Self, ConversionError> {
-        if json.version != WAVE_RECORD_VERSION {
-            return Err(ConversionError::UnknownVersion {
-                message: "wave_record",
-                found: json.version,
-                supported: WAVE_RECORD_VERSION,
-            });
-        }
+        ConversionError::check_version("wave_record", json.version, WAVE_RECORD_VERSION)?;
         if json.samples.len() > MAX_WAVE_SAMPLES {
             return Err(ConversionError::TooManySamples {
                 count: json.samples.len(),

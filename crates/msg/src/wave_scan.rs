@@ -148,12 +148,7 @@ impl WaveScan {
     /// Checks a received payload: the counts and kind, then everything
     /// [`WaveScanJson::validate`] does.
     pub fn validate(&self) -> Result<(), ValidationError> {
-        if self.version != WAVE_SCAN_VERSION {
-            return Err(ValidationError::UnknownVersion {
-                found: self.version,
-                supported: WAVE_SCAN_VERSION,
-            });
-        }
+        ValidationError::check_version(self.version, WAVE_SCAN_VERSION)?;
         check_counts(self.ray_count as usize, self.cell_count as usize)?;
         if kind_of(self.kind).is_none() {
             return Err(ValidationError::Shape {
@@ -170,13 +165,7 @@ impl WaveScan {
     /// Writes `json` into this (loaned) payload in place. Fails on an unknown version or more
     /// rays or values than the payload holds.
     pub fn fill_from(&mut self, json: &WaveScanJson) -> Result<(), ConversionError> {
-        if json.version != WAVE_SCAN_VERSION {
-            return Err(ConversionError::UnknownVersion {
-                message: "wave_scan",
-                found: json.version,
-                supported: WAVE_SCAN_VERSION,
-            });
-        }
+        ConversionError::check_version("wave_scan", json.version, WAVE_SCAN_VERSION)?;
         let (rays, cells) = (json.rays.len(), json.cells as usize);
         let capacity = |what: &str, count, max| ConversionError::Capacity {
             message: "wave_scan",
@@ -389,12 +378,7 @@ impl WaveScanJson {
     /// after `t` and at most [`MAX_SCAN_SPAN_S`] before it, every ray with `cells` values and
     /// the rays within the rotation. The error names the field: "rays[3].values[17] is inf".
     pub fn validate(&self) -> Result<(), ValidationError> {
-        if self.version != WAVE_SCAN_VERSION {
-            return Err(ValidationError::UnknownVersion {
-                found: self.version,
-                supported: WAVE_SCAN_VERSION,
-            });
-        }
+        ValidationError::check_version(self.version, WAVE_SCAN_VERSION)?;
         check_time(self.t)?;
         let cells = self.cells as usize;
         check_counts(self.rays.len(), cells)?;

@@ -31,7 +31,7 @@ mod writer;
 pub use metadata::*;
 pub use reader::*;
 pub use recover::*;
-pub use simulated::{radar_sweeps, ship_state_json, write_voyage};
+pub use simulated::{radar_sweeps, ship_state_json, ship_states_json, write_voyage};
 pub use writer::*;
 
 /// Topic of the ship-state channel.

@@ -541,55 +541,15 @@ impl Reader {
             })
         };
         let (seq, t) = match spec.topic {
-            SHIP_STATE_TOPIC => {
-                let s: ShipStateJson = parse_json(spec, data).map_err(fail)?;
-                s.validate().map_err(|e| fail(e.into()))?;
-                self.ship_states.push(s);
-                (s.seq, s.t)
-            }
-            WAVE_FIELD_TOPIC => {
-                let w: WaveFieldJson = parse_json(spec, data).map_err(fail)?;
-                w.validate().map_err(|e| fail(e.into()))?;
-                let key = (w.seq, w.t);
-                self.wave_fields.push(w);
-                key
-            }
-            FORECAST_TOPIC => {
-                let f: ForecastJson = parse_json(spec, data).map_err(fail)?;
-                f.validate().map_err(|e| fail(e.into()))?;
-                let key = (f.seq, f.t);
-                self.forecasts.push(f);
-                key
-            }
-            OPERABILITY_TOPIC => {
-                let o: OperabilityJson = parse_json(spec, data).map_err(fail)?;
-                o.validate().map_err(|e| fail(e.into()))?;
-                let key = (o.seq, o.t);
-                self.operabilities.push(o);
-                key
-            }
-            WAVE_RECORD_TOPIC => {
-                let w: WaveRecordJson = parse_json(spec, data).map_err(fail)?;
-                w.validate().map_err(|e| fail(e.into()))?;
-                let key = (w.seq, w.t);
-                self.wave_records.push(w);
-                key
-            }
-            WAVE_SCAN_TOPIC => {
-                let w: WaveScanJson = parse_json(spec, data).map_err(fail)?;
-                w.validate().map_err(|e| fail(e.into()))?;
-                let key = (w.seq, w.t);
-                self.wave_scans.push(w);
-                key
-            }
-            _ => {
-                let s: StatusJson = parse_json(spec, data).map_err(fail)?;
-                s.validate().map_err(|e| fail(e.into()))?;
-                let key = (s.seq, s.t);
-                self.statuses.push(s);
-                key
-            }
-        };
+            SHIP_STATE_TOPIC => take(spec, data, &mut self.ship_states),
+            WAVE_FIELD_TOPIC => take(spec, data, &mut self.wave_fields),
+            FORECAST_TOPIC => take(spec, data, &mut self.forecasts),
+            OPERABILITY_TOPIC => take(spec, data, &mut self.operabilities),
+            WAVE_RECORD_TOPIC => take(spec, data, &mut self.wave_records),
+            WAVE_SCAN_TOPIC => take(spec, data, &mut self.wave_scans),
+            _ => take(spec, data, &mut self.statuses),
+        }
+        .map_err(fail)?;
         if let Some((prev_seq, prev_t)) = channel.last {
             if seq <= prev_seq {
                 return Err(fail(MessageProblem::SeqNotIncreasing {
@@ -678,6 +638,49 @@ pub(super) enum Damage {
     Content(ReadErrorKind),
     /// The container is inconsistent (recoverable).
     Corrupt(String),
+}
+
+/// A channel's JSON message as the reader takes it: checked, and stamped with its sequence
+/// number and data time.
+trait Message: DeserializeOwned {
+    fn check(&self) -> Result<(), ValidationError>;
+    fn key(&self) -> (u64, f64);
+}
+
+macro_rules! message {
+    ($($t:ty),*) => {$(
+        impl Message for $t {
+            fn check(&self) -> Result<(), ValidationError> {
+                self.validate()
+            }
+            fn key(&self) -> (u64, f64) {
+                (self.seq, self.t)
+            }
+        }
+    )*};
+}
+
+message!(
+    ShipStateJson,
+    WaveFieldJson,
+    ForecastJson,
+    OperabilityJson,
+    WaveRecordJson,
+    WaveScanJson,
+    StatusJson
+);
+
+/// Parses and checks one message of `spec`'s channel into `into`: its `(seq, t)`.
+fn take<T: Message>(
+    spec: &ChannelSpec,
+    data: &[u8],
+    into: &mut Vec<T>,
+) -> Result<(u64, f64), MessageProblem> {
+    let m: T = parse_json(spec, data)?;
+    m.check()?;
+    let key = m.key();
+    into.push(m);
+    Ok(key)
 }
 
 pub(super) fn parse_json<T: DeserializeOwned>(

@@ -16,25 +16,19 @@ use super::{ScenarioRecord, VoyageMetadata, VoyageWriter, WAVE_RECORD_PERIOD};
 
 /// The ship state message of a simulator sample.
 pub fn ship_state_json(s: &Sample, seq: u64) -> ShipStateJson {
-    ShipStateJson {
+    shipcast_msg::ship_state_from!(
+        ShipStateJson,
+        s,
         version: shipcast_msg::SHIP_STATE_VERSION,
-        seq,
-        t: s.t,
-        x: s.x,
-        y: s.y,
-        z: s.z,
-        roll: s.roll,
-        pitch: s.pitch,
-        yaw: s.yaw,
-        u: s.u,
-        v: s.v,
-        w: s.w,
-        p: s.p,
-        q: s.q,
-        r: s.r,
-        rudder: s.rudder,
-        validity: shipcast_msg::validity::ALL,
-    }
+        seq: seq,
+        validity: shipcast_msg::validity::ALL
+    )
+}
+
+/// The ship state messages of a simulated run, numbered from 0.
+pub fn ship_states_json(run: &Run) -> Vec<ShipStateJson> {
+    let each = run.samples.iter().enumerate();
+    each.map(|(i, s)| ship_state_json(s, i as u64)).collect()
 }
 
 /// Writes one simulated run as a voyage.

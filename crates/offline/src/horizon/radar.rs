@@ -270,12 +270,7 @@ pub fn report(
         .collect();
     for seed in 100..100 + voyages {
         let run = sc.run(seed, 0)?;
-        let states: Vec<ShipStateJson> = run
-            .samples
-            .iter()
-            .enumerate()
-            .map(|(i, s)| shipcast_voyage::ship_state_json(s, i as u64))
-            .collect();
+        let states = shipcast_voyage::ship_states_json(&run);
         let started = std::time::Instant::now();
         let sweeps = sweeps_along(&run.field, radar, &states)?;
         tracing::info!(

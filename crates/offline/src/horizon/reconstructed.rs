@@ -197,12 +197,7 @@ pub fn report(
         .collect();
     for seed in 100..100 + voyages {
         let run = sc.run(seed, 0)?;
-        let states: Vec<ShipStateJson> = run
-            .samples
-            .iter()
-            .enumerate()
-            .map(|(i, s)| shipcast_voyage::ship_state_json(s, i as u64))
-            .collect();
+        let states = shipcast_voyage::ship_states_json(&run);
         let samples: Vec<WaveSampleJson> = sc
             .sensor_samples(seed, 0, &run)
             .context("the scenario has no [sensor]")?
