@@ -240,6 +240,53 @@ probability = 0.9
 limits = [ { quantity = "roll", measure = "amplitude", value = 18.0, source = "tests/crew.rs: a limit the voyage crosses" } ]
 "#;
 
+/// The page's lights (the driver's log: forecast seq, then `name=light` pairs) are the
+/// daemon's recorded answers, no-go exactly where it said no go; the helicopter landing's
+/// light changes at least twice and is neither always go nor always no-go.
+fn lights_are_the_answers(report: &serde_json::Value, v: &Voyage) {
+    let go: BTreeMap<u64, BTreeMap<String, bool>> = v
+        .operabilities
+        .iter()
+        .map(|o| {
+            let ops = o.operations.iter().map(|op| (op.name.clone(), op.go_now));
+            (o.seq, ops.collect())
+        })
+        .collect();
+    let mut lights = Vec::new();
+    for entry in report["log"].as_array().unwrap() {
+        let Some(fseq) = entry[1].as_u64() else {
+            continue;
+        };
+        for pair in entry[2]
+            .as_str()
+            .unwrap()
+            .split(',')
+            .filter(|s| !s.is_empty())
+        {
+            let (name, light) = pair.split_once('=').unwrap();
+            let recorded = go[&fseq][name];
+            assert_eq!(
+                light == "no_go",
+                !recorded,
+                "forecast {fseq} {name}: the page shows {light}, the daemon answered go_now {recorded}"
+            );
+            if name == "helicopter_landing" {
+                lights.push(light.to_owned());
+            }
+        }
+    }
+    let changes = lights.windows(2).filter(|w| w[0] != w[1]).count();
+    let nogo = lights.iter().filter(|l| *l == "no_go").count();
+    eprintln!(
+        "helicopter landing: {} ticks, {nogo} no-go, {changes} changes of light",
+        lights.len()
+    );
+    assert!(
+        nogo > 0 && nogo < lights.len() && changes >= 2,
+        "{lights:?}"
+    );
+}
+
 #[test]
 #[ignore = "needs Debian's chromium and scripts/crew's node modules: scripts/test runs it when both are there"]
 fn the_crew_page_in_a_real_browser_follows_the_daemon_and_its_lights_follow_the_answers() {
@@ -306,47 +353,7 @@ fn the_crew_page_in_a_real_browser_follows_the_daemon_and_its_lights_follow_the_
     // The lights are the recorded answers: no-go exactly where the daemon said no go.
     let rec = recordings(&dir.path().join("rec"));
     let v = Voyage::read(&rec[0]).unwrap();
-    let go: BTreeMap<u64, BTreeMap<String, bool>> = v
-        .operabilities
-        .iter()
-        .map(|o| {
-            let ops = o.operations.iter().map(|op| (op.name.clone(), op.go_now));
-            (o.seq, ops.collect())
-        })
-        .collect();
-    let mut lights = Vec::new();
-    for entry in report["log"].as_array().unwrap() {
-        let Some(fseq) = entry[1].as_u64() else {
-            continue;
-        };
-        for pair in entry[2]
-            .as_str()
-            .unwrap()
-            .split(',')
-            .filter(|s| !s.is_empty())
-        {
-            let (name, light) = pair.split_once('=').unwrap();
-            let recorded = go[&fseq][name];
-            assert_eq!(
-                light == "no_go",
-                !recorded,
-                "forecast {fseq} {name}: the page shows {light}, the daemon answered go_now {recorded}"
-            );
-            if name == "helicopter_landing" {
-                lights.push(light.to_owned());
-            }
-        }
-    }
-    let changes = lights.windows(2).filter(|w| w[0] != w[1]).count();
-    let nogo = lights.iter().filter(|l| *l == "no_go").count();
-    eprintln!(
-        "helicopter landing: {} ticks, {nogo} no-go, {changes} changes of light",
-        lights.len()
-    );
-    assert!(
-        nogo > 0 && nogo < lights.len() && changes >= 2,
-        "{lights:?}"
-    );
+    lights_are_the_answers(&report, &v);
 
     // Every flag the daemon can set has its words on the page.
     let legend: Vec<(String, String)> = report["legend"]

@@ -81,6 +81,37 @@ fn next_op(ws: &mut Ws, op: &str) -> Value {
     }
 }
 
+/// Checks the live view's advertisement: every channel of a recording, with its JSON Schema,
+/// as a recording has it, plus the derived band channel. The channels' ids by topic, and the
+/// band's.
+fn advertised(adv: &Value) -> (std::collections::BTreeMap<&'static str, u64>, u64) {
+    let channels = adv["channels"].as_array().unwrap();
+    let expected: Vec<_> = voyage::CHANNELS
+        .iter()
+        .chain(voyage::OPTIONAL_CHANNELS.iter())
+        .collect();
+    // … plus the live view's derived band channel.
+    assert_eq!(channels.len(), expected.len() + 1, "{adv:#}");
+    let band = channels
+        .iter()
+        .find(|c| c["topic"] == display::BAND_TOPIC)
+        .unwrap_or_else(|| panic!("no band channel: {adv:#}"));
+    assert_eq!(band["schema"], display::BAND_SCHEMA);
+    let mut ids = std::collections::BTreeMap::new();
+    for spec in expected {
+        let c = channels
+            .iter()
+            .find(|c| c["topic"] == spec.topic)
+            .unwrap_or_else(|| panic!("{} not advertised: {adv:#}", spec.topic));
+        assert_eq!(c["encoding"], "json");
+        assert_eq!(c["schemaName"], spec.schema_name);
+        assert_eq!(c["schemaEncoding"], "jsonschema");
+        assert_eq!(c["schema"], spec.schema, "{}", spec.topic);
+        ids.insert(spec.topic, c["id"].as_u64().unwrap());
+    }
+    (ids, band["id"].as_u64().unwrap())
+}
+
 #[test]
 fn the_live_view_advertises_the_recording_channels_and_streams_forecasts() {
     let _serial = serial();
@@ -130,36 +161,12 @@ fn the_live_view_advertises_the_recording_channels_and_streams_forecasts() {
             .is_some_and(|c| c.contains(&json!("time"))),
         "{info}"
     );
-    // Every channel of a recording, with its JSON Schema, as a recording has it.
     let adv = next_op(&mut ws, "advertise");
-    let channels = adv["channels"].as_array().unwrap();
-    let expected: Vec<_> = voyage::CHANNELS
-        .iter()
-        .chain(voyage::OPTIONAL_CHANNELS.iter())
-        .collect();
-    // … plus the live view's derived band channel.
-    assert_eq!(channels.len(), expected.len() + 1, "{adv:#}");
-    let band = channels
-        .iter()
-        .find(|c| c["topic"] == display::BAND_TOPIC)
-        .unwrap_or_else(|| panic!("no band channel: {adv:#}"));
-    assert_eq!(band["schema"], display::BAND_SCHEMA);
-    let mut ids = std::collections::BTreeMap::new();
-    for spec in expected {
-        let c = channels
-            .iter()
-            .find(|c| c["topic"] == spec.topic)
-            .unwrap_or_else(|| panic!("{} not advertised: {adv:#}", spec.topic));
-        assert_eq!(c["encoding"], "json");
-        assert_eq!(c["schemaName"], spec.schema_name);
-        assert_eq!(c["schemaEncoding"], "jsonschema");
-        assert_eq!(c["schema"], spec.schema, "{}", spec.topic);
-        ids.insert(spec.topic, c["id"].as_u64().unwrap());
-    }
+    let (ids, band_id) = advertised(&adv);
     let subs = json!({"op": "subscribe", "subscriptions": [
         {"id": 1, "channelId": ids["/forecast"]},
         {"id": 2, "channelId": ids["/ship_state"]},
-        {"id": 3, "channelId": band["id"]},
+        {"id": 3, "channelId": band_id},
     ]});
     ws.send(Message::text(subs.to_string())).unwrap();
 

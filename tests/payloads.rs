@@ -45,6 +45,11 @@ fn table(type_name: &str, size: usize, align: usize, fields: &[Field]) -> String
     s
 }
 
+/// [`table`] of the payload type `T`.
+fn table_of<T>(type_name: &str, fields: &[Field]) -> String {
+    table(type_name, size_of::<T>(), align_of::<T>(), fields)
+}
+
 fn tables() -> String {
     let d = 8;
     let ship = fields!(ShipState;
@@ -132,72 +137,17 @@ fn tables() -> String {
         operations: "uint32_t", 4; reserved: "uint32_t", 4; model_id: "uint8_t[16]", 16;
         slots: "OperationSlot[6]", MAX_OPERATIONS * size_of::<OperationSlot>());
     [
-        table(
-            "shipcast::ShipState.v1",
-            size_of::<ShipState>(),
-            align_of::<ShipState>(),
-            &ship,
-        ),
-        table(
-            "shipcast::WaveComponent.v1",
-            size_of::<WaveComponent>(),
-            align_of::<WaveComponent>(),
-            &comp,
-        ),
-        table(
-            "shipcast::WaveField.v1",
-            size_of::<WaveField>(),
-            align_of::<WaveField>(),
-            &wave,
-        ),
-        table(
-            "shipcast::Forecast.v1",
-            size_of::<Forecast>(),
-            align_of::<Forecast>(),
-            &fc,
-        ),
-        table(
-            "shipcast::Status.v6",
-            size_of::<Status>(),
-            align_of::<Status>(),
-            &st,
-        ),
-        table(
-            "shipcast::OperationSlot",
-            size_of::<OperationSlot>(),
-            align_of::<OperationSlot>(),
-            &slot,
-        ),
-        table(
-            "shipcast::Operability.v1",
-            size_of::<Operability>(),
-            align_of::<Operability>(),
-            &op,
-        ),
-        table(
-            "shipcast::WaveSample.v1",
-            size_of::<WaveSample>(),
-            align_of::<WaveSample>(),
-            &sample,
-        ),
-        table(
-            "shipcast::WaveRecord.v1",
-            size_of::<WaveRecord>(),
-            align_of::<WaveRecord>(),
-            &record,
-        ),
-        table(
-            "shipcast::ScanRay.v1",
-            size_of::<ScanRay>(),
-            align_of::<ScanRay>(),
-            &ray,
-        ),
-        table(
-            "shipcast::WaveScan.v1",
-            size_of::<WaveScan>(),
-            align_of::<WaveScan>(),
-            &scan,
-        ),
+        table_of::<ShipState>("shipcast::ShipState.v1", &ship),
+        table_of::<WaveComponent>("shipcast::WaveComponent.v1", &comp),
+        table_of::<WaveField>("shipcast::WaveField.v1", &wave),
+        table_of::<Forecast>("shipcast::Forecast.v1", &fc),
+        table_of::<Status>("shipcast::Status.v6", &st),
+        table_of::<OperationSlot>("shipcast::OperationSlot", &slot),
+        table_of::<Operability>("shipcast::Operability.v1", &op),
+        table_of::<WaveSample>("shipcast::WaveSample.v1", &sample),
+        table_of::<WaveRecord>("shipcast::WaveRecord.v1", &record),
+        table_of::<ScanRay>("shipcast::ScanRay.v1", &ray),
+        table_of::<WaveScan>("shipcast::WaveScan.v1", &scan),
     ]
     .join("\n")
 }

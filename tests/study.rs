@@ -132,7 +132,13 @@ fn a_tiny_study_completes_resumes_and_reports() {
     assert!(log2.lines.iter().any(|l| l.contains("0 simulated")));
     assert_eq!(second.entries, first.entries);
 
-    // The report.
+    the_report_is_there(&out);
+}
+
+/// The study's report: the claims' table, `study.json` with every model and claim, every
+/// figure an SVG without a NaN (time histories only at the largest detail size), and the data
+/// kept out of git.
+fn the_report_is_there(out: &Path) {
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("| claim (PAPER.md) | verdict | numbers | rule |"));
     for claim in [

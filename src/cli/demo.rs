@@ -314,29 +314,10 @@ fn watch_while_the_ship_sails(
     crew: Option<&str>,
 ) -> Result<Seen> {
     let node = ipc::node("shipcast-demo")?;
-    let names = Names::new(&a.prefix);
     let forecasts: Receiver<Forecast> =
-        ipc::stream(&node, &names.forecast(), Direction::Output)?.receiver()?;
-    let states: Receiver<ShipState> =
-        ipc::stream(&node, &names.ship_state(), Direction::Input)?.receiver()?;
-    let answers: Receiver<Operability> =
-        ipc::stream(&node, &names.operability(), Direction::Output)?.receiver()?;
-    let statuses: Receiver<crate::msg::Status> =
-        ipc::stream(&node, &names.status(), Direction::Output)?.receiver()?;
-    let mut ship_args: Vec<String> = vec![
-        "replay".into(),
-        voyage.display().to_string(),
-        "--prefix".into(),
-        a.prefix.clone(),
-        "--speed".into(),
-        a.speed.to_string(),
-    ];
-    if a.speed != 1.0 {
-        // The lockstep daemon may tick slower than the factor asks (a closed-loop tick takes
-        // tens of ms): the ship waits for it rather than overflowing its input buffer.
-        ship_args.push("--flow-control".into());
-    }
-    let mut ship = Proc::spawn("ship (replay)", &ship_args, dir.join("ship.log"))?;
+        ipc::stream(&node, &Names::new(&a.prefix).forecast(), Direction::Output)?.receiver()?;
+    let mut view = View::open(&node, &a.prefix)?;
+    let mut ship = spawn_ship(a, voyage, dir)?;
 
     let waitset = WaitSetBuilder::new()
         .create::<ipc::Svc>()
@@ -349,30 +330,13 @@ fn watch_while_the_ship_sails(
         .map_err(|e| anyhow::anyhow!("iceoryx2: attaching the interval: {e:?}"))?;
 
     let redraw = !a.plain && std::io::stdout().is_terminal();
-    let header = format!(
-        "shipcast demo: {} ({}) → serve → this view{}. Ctrl-C stops.",
-        voyage.file_name().unwrap_or_default().to_string_lossy(),
-        if a.speed == 1.0 {
-            "real time".to_owned()
-        } else {
-            format!("{}× real time", a.speed)
-        },
-        crew.map(|u| format!(" and the crew's page {u}"))
-            .unwrap_or_default()
-    );
-    let mut skill = Skill::new(300.0);
-    let mut past: VecDeque<ShipState> = VecDeque::new();
-    let mut latest: Option<Box<Forecast>> = None;
-    let mut go: Option<Box<Operability>> = None;
-    let mut status: Option<Box<crate::msg::Status>> = None;
+    let header = header(a, voyage, crew);
     let mut seen = Seen {
         forecasts: 0,
         interrupted: false,
         sailed: (0.0, Duration::ZERO),
     };
     let sailing = Instant::now();
-    let (mut next_line, mut next_skill) = (0.0, 60.0);
-    let end = a.duration;
     let mut last_forecast = Instant::now();
     let mut failure: Option<anyhow::Error> = None;
     let mut out = std::io::stdout().lock();
@@ -381,87 +345,23 @@ fn watch_while_the_ship_sails(
             seen.interrupted = true;
             return CallbackProgression::Stop;
         }
-        let step = states
-            .drain(|s, _| {
-                skill.add_state(s);
-                past.push_back(*s);
-                while past.front().is_some_and(|p| p.t < s.t - 30.0) {
-                    past.pop_front();
-                }
-            })
-            .and_then(|_| {
-                forecasts.drain(|f, _| {
-                    skill.add_forecast(f);
-                    seen.forecasts += 1;
-                    seen.sailed = (f.t, sailing.elapsed());
-                    let mut b = latest.take().unwrap_or_default();
-                    *b = *f;
-                    latest = Some(b);
-                })
-            })
-            .and_then(|n| {
-                answers.drain(|o, _| {
-                    let mut b = go.take().unwrap_or_default();
-                    *b = *o;
-                    go = Some(b);
-                })?;
-                statuses.drain(|st, _| {
-                    let mut b = status.take().unwrap_or_default();
-                    *b = *st;
-                    status = Some(b);
-                })?;
-                Ok(n)
-            });
-        match &step {
+        match view.drain(&forecasts, &mut seen, sailing) {
             Err(e) => {
-                failure = Some(anyhow::anyhow!("{e}"));
+                failure = Some(e);
                 return CallbackProgression::Stop;
             }
             Ok(0) => {}
             Ok(_) => {
-                if let Some(f) = &latest {
-                    // The go/no-go lines of the answers to this forecast or the one before (the
-                    // answers are published just after their forecast).
-                    let ops = go
-                        .as_ref()
-                        .filter(|o| f.seq.saturating_sub(o.seq) <= 1)
-                        .map(|o| display::go_no_go(o))
-                        .unwrap_or_default();
-                    let verdict = status
-                        .as_ref()
-                        .map(|s| display::verification_line(s, f.dt))
-                        .unwrap_or_default();
-                    let text = if redraw {
-                        let footer = format!(
-                            "\n the daemon's own check:\n{verdict}\n go / no-go:\n{ops}\n logs and the voyage: {}",
-                            dir.display()
-                        );
-                        format!(
-                            "\x1b[H\x1b[2J{}",
-                            display::render(f, &past, &skill, &header, &footer)
-                        )
-                    } else if f.t >= next_line {
-                        next_line = f.t + 10.0;
-                        let mut line = format!("{}\n{ops}", super::live::forecast_line(f));
-                        if f.t >= next_skill {
-                            next_skill = f.t + 60.0;
-                            line.push_str(&format!("{}\n", display::skill_line(&skill)));
-                            line.push_str(&verdict);
-                        }
-                        line
-                    } else {
-                        String::new()
-                    };
-                    let _ = out.write_all(text.as_bytes());
-                    let _ = out.flush();
-                }
+                last_forecast = Instant::now();
+                let _ = out.write_all(view.text(redraw, &header, dir).as_bytes());
+                let _ = out.flush();
             }
         }
-        if step.as_ref().is_ok_and(|n| *n > 0) {
-            last_forecast = Instant::now();
-        }
         // The voyage over (the ship exited and the daemon has caught up), or a child failed.
-        let caught_up = latest.as_ref().is_some_and(|f| f.t >= end - 1e-6)
+        let caught_up = view
+            .latest
+            .as_ref()
+            .is_some_and(|f| f.t >= a.duration - 1e-6)
             || last_forecast.elapsed() > Duration::from_secs(3);
         match ship.check().and_then(|s| Ok((s, serve.check()?))) {
             Ok((Some(_), None)) if !caught_up => CallbackProgression::Continue,
@@ -492,4 +392,155 @@ fn watch_while_the_ship_sails(
     result.map_err(|e| anyhow::anyhow!("iceoryx2: waiting: {e:?}"))?;
     ship_stopped?;
     Ok(seen)
+}
+
+/// The simulated ship: `shipcast replay` of the voyage at the demo's pace.
+fn spawn_ship(a: &DemoArgs, voyage: &Path, dir: &Path) -> Result<Proc> {
+    let mut ship_args: Vec<String> = vec![
+        "replay".into(),
+        voyage.display().to_string(),
+        "--prefix".into(),
+        a.prefix.clone(),
+        "--speed".into(),
+        a.speed.to_string(),
+    ];
+    if a.speed != 1.0 {
+        // The lockstep daemon may tick slower than the factor asks (a closed-loop tick takes
+        // tens of ms): the ship waits for it rather than overflowing its input buffer.
+        ship_args.push("--flow-control".into());
+    }
+    Proc::spawn("ship (replay)", &ship_args, dir.join("ship.log"))
+}
+
+/// The view's first line: what sails, at what pace, and where the crew's page is.
+fn header(a: &DemoArgs, voyage: &Path, crew: Option<&str>) -> String {
+    format!(
+        "shipcast demo: {} ({}) → serve → this view{}. Ctrl-C stops.",
+        voyage.file_name().unwrap_or_default().to_string_lossy(),
+        if a.speed == 1.0 {
+            "real time".to_owned()
+        } else {
+            format!("{}× real time", a.speed)
+        },
+        crew.map(|u| format!(" and the crew's page {u}"))
+            .unwrap_or_default()
+    )
+}
+
+/// The streams the view reads beside the forecasts, and what it keeps of them all.
+struct View {
+    states: Receiver<ShipState>,
+    answers: Receiver<Operability>,
+    statuses: Receiver<crate::msg::Status>,
+    skill: Skill,
+    /// The ship states of the last 30 s.
+    past: VecDeque<ShipState>,
+    latest: Option<Box<Forecast>>,
+    go: Option<Box<Operability>>,
+    status: Option<Box<crate::msg::Status>>,
+    /// Data times (s) of the next line and the next skill line when not redrawing.
+    next_line: f64,
+    next_skill: f64,
+}
+
+impl View {
+    fn open(node: &iceoryx2::node::Node<ipc::Svc>, prefix: &str) -> Result<Self> {
+        let names = Names::new(prefix);
+        Ok(Self {
+            states: ipc::stream(node, &names.ship_state(), Direction::Input)?.receiver()?,
+            answers: ipc::stream(node, &names.operability(), Direction::Output)?.receiver()?,
+            statuses: ipc::stream(node, &names.status(), Direction::Output)?.receiver()?,
+            skill: Skill::new(300.0),
+            past: VecDeque::new(),
+            latest: None,
+            go: None,
+            status: None,
+            next_line: 0.0,
+            next_skill: 60.0,
+        })
+    }
+
+    /// Takes what arrived on every stream; the number of forecasts among it.
+    fn drain(
+        &mut self,
+        forecasts: &Receiver<Forecast>,
+        seen: &mut Seen,
+        sailing: Instant,
+    ) -> Result<usize> {
+        let (skill, past) = (&mut self.skill, &mut self.past);
+        self.states.drain(|s, _| {
+            skill.add_state(s);
+            past.push_back(*s);
+            while past.front().is_some_and(|p| p.t < s.t - 30.0) {
+                past.pop_front();
+            }
+        })?;
+        let latest = &mut self.latest;
+        let n = forecasts.drain(|f, _| {
+            skill.add_forecast(f);
+            seen.forecasts += 1;
+            seen.sailed = (f.t, sailing.elapsed());
+            let mut b = latest.take().unwrap_or_default();
+            *b = *f;
+            *latest = Some(b);
+        })?;
+        keep_latest(&self.answers, &mut self.go)?;
+        keep_latest(&self.statuses, &mut self.status)?;
+        Ok(n)
+    }
+
+    /// What to show of the latest forecast: the whole screen when redrawing, else a line every
+    /// 10 s of data time and the skill every 60 s.
+    fn text(&mut self, redraw: bool, header: &str, dir: &Path) -> String {
+        let Some(f) = &self.latest else {
+            return String::new();
+        };
+        // The go/no-go lines of the answers to this forecast or the one before (the answers are
+        // published just after their forecast).
+        let ops = self
+            .go
+            .as_ref()
+            .filter(|o| f.seq.saturating_sub(o.seq) <= 1)
+            .map(|o| display::go_no_go(o))
+            .unwrap_or_default();
+        let verdict = self
+            .status
+            .as_ref()
+            .map(|s| display::verification_line(s, f.dt))
+            .unwrap_or_default();
+        if redraw {
+            let footer = format!(
+                "\n the daemon's own check:\n{verdict}\n go / no-go:\n{ops}\n logs and the voyage: {}",
+                dir.display()
+            );
+            format!(
+                "\x1b[H\x1b[2J{}",
+                display::render(f, &self.past, &self.skill, header, &footer)
+            )
+        } else if f.t >= self.next_line {
+            self.next_line = f.t + 10.0;
+            let mut line = format!("{}\n{ops}", super::live::forecast_line(f));
+            if f.t >= self.next_skill {
+                self.next_skill = f.t + 60.0;
+                line.push_str(&format!("{}\n", display::skill_line(&self.skill)));
+                line.push_str(&verdict);
+            }
+            line
+        } else {
+            String::new()
+        }
+    }
+}
+
+/// The latest message of a stream into `slot` (its box reused).
+fn keep_latest<T: Copy + Default + std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>(
+    rx: &Receiver<T>,
+    slot: &mut Option<Box<T>>,
+) -> Result<()> {
+    rx.drain(|m, _| {
+        let mut b = slot.take().unwrap_or_default();
+        *b = *m;
+        *slot = Some(b);
+    })?;
+    Ok(())
 }

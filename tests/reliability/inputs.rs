@@ -166,10 +166,9 @@ fn a_ship_state_without_a_valid_pose_is_not_used_as_the_pose() {
 /// ahead, one after each genuine state. None is taken: every forecast equals the clean run's
 /// bit for bit, the one after each injection is flagged `degraded` (and no other), each is
 /// counted by reason, the first of each kind is in the log, the recording's data times
-/// strictly increase in one file. Then a GNSS reset that persists: followed as a new time
-/// line, nothing published from it marked good.
+/// strictly increase in one file.
 #[test]
-fn implausible_jumps_are_never_taken_and_a_persisting_one_starts_a_new_time_line() {
+fn implausible_jumps_are_never_taken() {
     let _serial = serial();
     let per_kind = env_count("SHIPCAST_JUMPS", 8);
     let n = 3 * per_kind as u64 + 4;
@@ -273,8 +272,13 @@ fn implausible_jumps_are_never_taken_and_a_persisting_one_starts_a_new_time_line
         injected.len(),
         hit.forecasts.len()
     );
+}
 
-    // A GNSS reset from state 8 on: 12 km off, the track otherwise the same.
+/// A GNSS reset that persists (12 km off from state 8 on, the track otherwise the same):
+/// followed as a new time line in a new file, nothing published across it marked good.
+#[test]
+fn a_persisting_jump_starts_a_new_time_line_and_nothing_across_it_is_marked_good() {
+    let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("rec");
     let p = prefix("reset");

@@ -135,7 +135,7 @@ fn operability() -> msg::OperabilityJson {
 }
 
 #[test]
-fn real_messages_of_every_channel_are_valid_and_bad_ones_are_not() {
+fn real_forecast_messages_are_valid_and_bad_ones_are_not() {
     // Forecast: both output sets, every quality flag (the schema's enum is the flags' names).
     for outputs in [msg::OUTPUTS_COURSE_KEEPING, msg::OUTPUTS_TURNING] {
         let f = forecast(outputs);
@@ -152,7 +152,10 @@ fn real_messages_of_every_channel_are_valid_and_bad_ones_are_not() {
     bad["model_id"] = json!("ABC");
     let e = errors_of(msg::FORECAST_SCHEMA, &bad);
     assert_eq!(e.len(), 5, "{e:#?}");
+}
 
+#[test]
+fn real_status_messages_are_valid_and_bad_ones_are_not() {
     // Status: unknown ages are absent (not null), known ones a number; still every counter.
     let unknown = msg::StatusJson::from(&msg::Status::default());
     let v = serde_json::to_value(&unknown).unwrap();
@@ -183,7 +186,10 @@ fn real_messages_of_every_channel_are_valid_and_bad_ones_are_not() {
     bad["wave_record_rejected"]["made_up"] = json!(1);
     bad.as_object_mut().unwrap().remove("ticks");
     assert_eq!(errors_of(msg::STATUS_SCHEMA, &bad).len(), 4);
+}
 
+#[test]
+fn real_wave_field_messages_are_valid_and_bad_ones_are_not() {
     // Wave field: deep or finite depth; h exactly when finite, within its bounds.
     let mut w = msg::WaveFieldJson::from(&msg::WaveField::default());
     w.components.push(msg::WaveComponentJson {
@@ -223,7 +229,10 @@ fn real_messages_of_every_channel_are_valid_and_bad_ones_are_not() {
             );
         }
     }
+}
 
+#[test]
+fn real_operability_messages_are_valid_and_bad_ones_are_not() {
     // Operability: real answers (with and without a next window) are valid and have no null;
     // a probability above 1, an unknown quantity, a missing series and a null are not.
     let o = operability();
@@ -248,7 +257,10 @@ fn real_messages_of_every_channel_are_valid_and_bad_ones_are_not() {
         "{:#?}",
         errors_of(msg::OPERABILITY_SCHEMA, &bad)
     );
+}
 
+#[test]
+fn real_wave_scan_messages_are_valid_and_bad_ones_are_not() {
     // Wave scan: a real sweep's messages (shadowed cells listed, not null) are valid; a
     // NaN-free JSON cannot carry a shadowed null, and bounds hold.
     let field = shipcast::waves::realise(
@@ -295,7 +307,10 @@ fn real_messages_of_every_channel_are_valid_and_bad_ones_are_not() {
         "{:#?}",
         errors_of(msg::WAVE_SCAN_SCHEMA, &bad)
     );
+}
 
+#[test]
+fn real_band_messages_are_valid_and_bad_ones_are_not() {
     // Band: a real one (30 s of past, the forecast ahead) is valid and has no null.
     let f = forecast(0);
     let past: std::collections::VecDeque<(f64, [f64; 3])> = (0..60)

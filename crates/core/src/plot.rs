@@ -29,6 +29,8 @@ const W: f64 = 900.0;
 const PANEL_H: f64 = 150.0;
 const LEFT: f64 = 80.0;
 const RIGHT: f64 = 20.0;
+/// The plot's width inside the margins.
+const PW: f64 = W - LEFT - RIGHT;
 const TOP: f64 = 40.0;
 const GAP: f64 = 30.0;
 
@@ -241,18 +243,47 @@ fn x_range_tight<'a>(series: impl Iterator<Item = &'a f64>, scale: YScale) -> (f
 
 /// Draws one set of axes with its bands and lines.
 fn axes(svg: &mut String, f: &Frame, series: &[Series], bands: &[Band]) {
-    let (y0, h, xr, yr) = (f.y0, f.h, f.xr, f.yr);
-    let pw = W - LEFT - RIGHT;
-    let sx = |x: f64| LEFT + (to_plot(x, f.xscale) - xr.0) / (xr.1 - xr.0) * pw;
-    // Tick positions are in plotted units already.
-    let sxp = |x: f64| LEFT + (x - xr.0) / (xr.1 - xr.0) * pw;
-    let sy = |y: f64| y0 + h - (y - yr.0) / (yr.1 - yr.0) * h;
+    frame_and_labels(svg, f);
+    for b in bands {
+        band(svg, f, b);
+    }
+    for s in series {
+        line(svg, f, s);
+    }
+    if series.len() > 1
+        || series.iter().any(|s| !s.label.is_empty())
+        || bands.iter().any(|b| !b.label.is_empty())
+    {
+        legend(svg, f, series, bands);
+    }
+}
+
+impl Frame<'_> {
+    /// The pixel of a data x.
+    fn px(&self, x: f64) -> f64 {
+        self.pxp(to_plot(x, self.xscale))
+    }
+
+    /// The pixel of an x in plotted units (a tick's).
+    fn pxp(&self, x: f64) -> f64 {
+        LEFT + (x - self.xr.0) / (self.xr.1 - self.xr.0) * PW
+    }
+
+    /// The pixel of a y in plotted units.
+    fn py(&self, y: f64) -> f64 {
+        self.y0 + self.h - (y - self.yr.0) / (self.yr.1 - self.yr.0) * self.h
+    }
+}
+
+/// The frame's box, grid and tick labels, its axis labels and its note.
+fn frame_and_labels(svg: &mut String, f: &Frame) {
+    let (y0, h, pw) = (f.y0, f.h, PW);
     let _ = writeln!(
         svg,
         r##"<rect x="{LEFT}" y="{y0}" width="{pw}" height="{h}" fill="none" stroke="#444"/>"##
     );
-    for (t, label) in f.xscale.ticks(xr, 8) {
-        let x = sxp(t);
+    for (t, label) in f.xscale.ticks(f.xr, 8) {
+        let x = f.pxp(t);
         let _ = writeln!(
             svg,
             r##"<line x1="{x:.1}" y1="{y0}" x2="{x:.1}" y2="{:.1}" stroke="#ddd"/><text x="{x:.1}" y="{:.1}" font-size="11" text-anchor="middle">{}</text>"##,
@@ -261,8 +292,8 @@ fn axes(svg: &mut String, f: &Frame, series: &[Series], bands: &[Band]) {
             label
         );
     }
-    for (t, label) in f.yscale.ticks(yr, 4) {
-        let y = sy(t);
+    for (t, label) in f.yscale.ticks(f.yr, 4) {
+        let y = f.py(t);
         let _ = writeln!(
             svg,
             r##"<line x1="{LEFT}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{label}</text>"##,
@@ -296,116 +327,118 @@ fn axes(svg: &mut String, f: &Frame, series: &[Series], bands: &[Band]) {
             escape(f.note)
         );
     }
-    for b in bands {
-        // One polygon per run of finite points: along hi, back along lo.
-        let n = b.x.len().min(b.lo.len()).min(b.hi.len());
-        let mut i = 0;
-        while i < n {
-            let ok = |j: usize| {
-                to_plot(b.x[j], f.xscale).is_finite()
-                    && to_plot(b.lo[j], f.yscale).is_finite()
-                    && to_plot(b.hi[j], f.yscale).is_finite()
-            };
-            if !ok(i) {
-                i += 1;
-                continue;
-            }
-            let mut j = i;
-            while j < n && ok(j) {
-                j += 1;
-            }
-            let mut pts = String::new();
-            for k in i..j {
-                let _ = write!(
-                    pts,
-                    "{:.1},{:.1} ",
-                    sx(b.x[k]),
-                    sy(to_plot(b.hi[k], f.yscale))
-                );
-            }
-            for k in (i..j).rev() {
-                let _ = write!(
-                    pts,
-                    "{:.1},{:.1} ",
-                    sx(b.x[k]),
-                    sy(to_plot(b.lo[k], f.yscale))
-                );
-            }
-            let _ = writeln!(
-                svg,
-                r##"<polygon points="{pts}" fill="{}" fill-opacity="0.25" stroke="none"/>"##,
-                b.color
-            );
-            i = j;
+}
+
+/// A band: one polygon per run of finite points, along hi and back along lo.
+fn band(svg: &mut String, f: &Frame, b: &Band) {
+    let n = b.x.len().min(b.lo.len()).min(b.hi.len());
+    let ok = |j: usize| {
+        to_plot(b.x[j], f.xscale).is_finite()
+            && to_plot(b.lo[j], f.yscale).is_finite()
+            && to_plot(b.hi[j], f.yscale).is_finite()
+    };
+    let mut i = 0;
+    while i < n {
+        if !ok(i) {
+            i += 1;
+            continue;
         }
-    }
-    for s in series {
-        // One polyline per run of finite points, so a gap stays a gap.
+        let mut j = i;
+        while j < n && ok(j) {
+            j += 1;
+        }
         let mut pts = String::new();
-        let mut flush = |pts: &mut String| {
-            if !pts.is_empty() {
-                let _ = writeln!(
-                    svg,
-                    r##"<polyline points="{pts}" fill="none" stroke="{}" stroke-width="1.3"/>"##,
-                    s.color
-                );
-                pts.clear();
-            }
-        };
-        for (&x, &y) in s.x.iter().zip(s.y) {
-            let y = to_plot(y, f.yscale);
-            if to_plot(x, f.xscale).is_finite() && y.is_finite() {
-                let _ = write!(pts, "{:.1},{:.1} ", sx(x), sy(y));
-            } else {
-                flush(&mut pts);
-            }
+        for k in i..j {
+            let _ = write!(
+                pts,
+                "{:.1},{:.1} ",
+                f.px(b.x[k]),
+                f.py(to_plot(b.hi[k], f.yscale))
+            );
         }
-        flush(&mut pts);
-    }
-    let legend = series.len() > 1
-        || series.iter().any(|s| !s.label.is_empty())
-        || bands.iter().any(|b| !b.label.is_empty());
-    if legend {
-        let lx = LEFT + pw - 150.0;
-        // Bands without a label (e.g. one quantile range per line) get no legend entry.
-        let count = series.len() + bands.iter().filter(|b| !b.label.is_empty()).count();
+        for k in (i..j).rev() {
+            let _ = write!(
+                pts,
+                "{:.1},{:.1} ",
+                f.px(b.x[k]),
+                f.py(to_plot(b.lo[k], f.yscale))
+            );
+        }
         let _ = writeln!(
             svg,
-            r##"<rect x="{:.1}" y="{:.1}" width="146" height="{:.1}" fill="white" fill-opacity="0.8"/>"##,
-            lx - 4.0,
-            y0 + 3.0,
-            14.0 * count as f64 + 2.0
+            r##"<polygon points="{pts}" fill="{}" fill-opacity="0.25" stroke="none"/>"##,
+            b.color
         );
-        let entries = series.iter().map(|s| (s.label, s.color, false)).chain(
-            bands
-                .iter()
-                .filter(|b| !b.label.is_empty())
-                .map(|b| (b.label, b.color, true)),
-        );
-        for (i, (label, color, band)) in entries.enumerate() {
-            let ly = y0 + 14.0 + 14.0 * i as f64;
-            if band {
-                let _ = writeln!(
-                    svg,
-                    r##"<rect x="{lx:.1}" y="{:.1}" width="18" height="8" fill="{color}" fill-opacity="0.25"/>"##,
-                    ly - 8.0
-                );
-            } else {
-                let _ = writeln!(
-                    svg,
-                    r##"<line x1="{lx:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{color}" stroke-width="2"/>"##,
-                    ly - 4.0,
-                    lx + 18.0,
-                    ly - 4.0,
-                );
-            }
+        i = j;
+    }
+}
+
+/// A line: one polyline per run of finite points, so a gap stays a gap.
+fn line(svg: &mut String, f: &Frame, s: &Series) {
+    let mut pts = String::new();
+    let mut flush = |pts: &mut String| {
+        if !pts.is_empty() {
             let _ = writeln!(
                 svg,
-                r##"<text x="{:.1}" y="{ly:.1}" font-size="11">{}</text>"##,
-                lx + 22.0,
-                escape(label)
+                r##"<polyline points="{pts}" fill="none" stroke="{}" stroke-width="1.3"/>"##,
+                s.color
+            );
+            pts.clear();
+        }
+    };
+    for (&x, &y) in s.x.iter().zip(s.y) {
+        let y = to_plot(y, f.yscale);
+        if to_plot(x, f.xscale).is_finite() && y.is_finite() {
+            let _ = write!(pts, "{:.1},{:.1} ", f.px(x), f.py(y));
+        } else {
+            flush(&mut pts);
+        }
+    }
+    flush(&mut pts);
+}
+
+/// The legend, top right: every line, and the bands with a label (e.g. not one quantile range
+/// per line).
+fn legend(svg: &mut String, f: &Frame, series: &[Series], bands: &[Band]) {
+    let lx = W - RIGHT - 150.0;
+    let y0 = f.y0;
+    let count = series.len() + bands.iter().filter(|b| !b.label.is_empty()).count();
+    let _ = writeln!(
+        svg,
+        r##"<rect x="{:.1}" y="{:.1}" width="146" height="{:.1}" fill="white" fill-opacity="0.8"/>"##,
+        lx - 4.0,
+        y0 + 3.0,
+        14.0 * count as f64 + 2.0
+    );
+    let entries = series.iter().map(|s| (s.label, s.color, false)).chain(
+        bands
+            .iter()
+            .filter(|b| !b.label.is_empty())
+            .map(|b| (b.label, b.color, true)),
+    );
+    for (i, (label, color, band)) in entries.enumerate() {
+        let ly = y0 + 14.0 + 14.0 * i as f64;
+        if band {
+            let _ = writeln!(
+                svg,
+                r##"<rect x="{lx:.1}" y="{:.1}" width="18" height="8" fill="{color}" fill-opacity="0.25"/>"##,
+                ly - 8.0
+            );
+        } else {
+            let _ = writeln!(
+                svg,
+                r##"<line x1="{lx:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{color}" stroke-width="2"/>"##,
+                ly - 4.0,
+                lx + 18.0,
+                ly - 4.0,
             );
         }
+        let _ = writeln!(
+            svg,
+            r##"<text x="{:.1}" y="{ly:.1}" font-size="11">{}</text>"##,
+            lx + 22.0,
+            escape(label)
+        );
     }
 }
 

@@ -4,6 +4,7 @@
 //! [`watch`] subscribes to the forecasts (as an autonomy stack or a display would). Both use
 //! [`super::ipc`], so they open the services exactly as the daemon does.
 
+use std::iter::Peekable;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -11,7 +12,8 @@ use anyhow::{Context, bail};
 
 use super::ipc::{self, Direction, Names, Receiver};
 use shipcast_msg::{
-    Forecast, ForecastJson, ShipState, ShipStateJson, Status, WaveField, WaveRecord, WaveScan,
+    Forecast, ForecastJson, ShipState, ShipStateJson, Status, WaveField, WaveFieldJson, WaveRecord,
+    WaveRecordJson, WaveScan, WaveScanJson,
 };
 use shipcast_voyage::Voyage;
 
@@ -185,16 +187,11 @@ pub fn replay_to(
     let node = ipc::node(&options.node_name)?;
     let names = Names::new(&options.prefix);
     let ship_stream = ipc::stream::<ShipState>(&node, &names.ship_state(), Direction::Input)?;
-    let wave_stream = ipc::stream::<WaveField>(&node, &names.wave_field(), Direction::Input)?;
-    let record_stream = ipc::stream::<WaveRecord>(&node, &names.wave_record(), Direction::Input)?;
     let mut ships = match ships_to {
         Some(sink) => ShipsOut::Sink(sink),
         None => ShipsOut::Ipc(Box::new(ship_stream.sender()?)),
     };
-    let waves = wave_stream.sender()?;
-    let records_out = record_stream.sender()?;
-    let scan_stream = ipc::stream::<WaveScan>(&node, &names.wave_scan(), Direction::Input)?;
-    let scans_out = scan_stream.sender()?;
+    let waves = WavesOut::open(&node, &names)?;
     // With flow control (always at full speed), stay at most MAX_AHEAD ship states ahead of
     // the daemon's last tick (its status), so its 16-sample buffer never overflows.
     let mut status: Option<Receiver<Status>> =
@@ -204,44 +201,14 @@ pub fn replay_to(
             None
         };
     let mut daemon_t: Option<f64> = None;
-    let waited = Instant::now();
-    while ship_stream.subscribers() == 0 {
-        if waited.elapsed() >= options.wait_for_subscriber {
-            tracing::warn!(
-                "no subscriber on {} yet: publishing anyway",
-                names.ship_state()
-            );
-            break;
-        }
-        if node.wait(Duration::from_millis(20)).is_err() {
-            return Ok(ReplaySummary {
-                interrupted: true,
-                ..ReplaySummary::default()
-            });
-        }
+    if !wait_for_subscriber(&node, &ship_stream, options, &names) {
+        return Ok(ReplaySummary {
+            interrupted: true,
+            ..ReplaySummary::default()
+        });
     }
     let mut summary = ReplaySummary::default();
-    let with = |c: Channel| !options.without.contains(&c);
-    let fields: &[shipcast_msg::WaveFieldJson] = if with(Channel::WaveField) {
-        &voyage.wave_fields
-    } else {
-        &[]
-    };
-    let mut fields = fields.iter().peekable();
-    // Records before the start are skipped (sent at once they would overflow the daemon's
-    // buffer); its reconstruction waits for a full window from the start.
-    let records: &[shipcast_msg::WaveRecordJson] = if with(Channel::WaveRecord) {
-        &voyage.wave_records
-    } else {
-        &[]
-    };
-    let mut records = records.iter().filter(|r| r.t >= options.from).peekable();
-    let scans: &[shipcast_msg::WaveScanJson] = if with(Channel::WaveScan) {
-        &voyage.wave_scans
-    } else {
-        &[]
-    };
-    let mut scans = scans.iter().filter(|r| r.t >= options.from).peekable();
+    let mut due = WavesDue::new(&voyage, options);
     let states: Vec<_> = voyage
         .ship_states
         .iter()
@@ -254,6 +221,7 @@ pub fn replay_to(
             options.from
         );
     };
+    let ahead_s = MAX_AHEAD as f64 * voyage_dt(&states);
     let (t0, mut wall0) = (first.t, Instant::now());
     summary.span = (t0, t0);
     for (i, s) in states.iter().enumerate() {
@@ -266,35 +234,18 @@ pub fn replay_to(
         }
         if let Some(rx) = &status {
             let waited = Instant::now();
-            let mut give_up = false;
-            loop {
-                if ship_stream.subscribers() == 0 {
+            let ready_at = s.t - ahead_s;
+            match hold_back(&node, &ship_stream, rx, &mut daemon_t, ready_at, t0)? {
+                Held::Go => {}
+                Held::GiveUp => status = None,
+                Held::Gone => {
                     tracing::info!("the daemon has gone: replay stops");
                     return Ok(summary);
                 }
-                rx.drain(|st, _| daemon_t = Some(daemon_t.map_or(st.t, |d: f64| d.max(st.t))))?;
-                let behind = s.t - daemon_t.unwrap_or(t0);
-                if behind <= MAX_AHEAD as f64 * voyage_dt(&states) + 1e-9 {
-                    break;
-                }
-                // A daemon that has published a status is waited for as long as it is there
-                // (a tick under heavy load can take seconds); one that never does is not
-                // pacing on data time.
-                if daemon_t.is_none() && waited.elapsed() > NO_STATUS_GIVE_UP {
-                    tracing::warn!(
-                        "no status from the daemon for {} s (is it in lockstep mode?): going on without flow control",
-                        NO_STATUS_GIVE_UP.as_secs()
-                    );
-                    give_up = true;
-                    break;
-                }
-                if node.wait(Duration::from_millis(1)).is_err() {
+                Held::Interrupted => {
                     summary.interrupted = true;
                     return Ok(summary);
                 }
-            }
-            if give_up {
-                status = None;
             }
             // Time spent waiting for the daemon moves the factor's schedule on: the replay
             // resumes at its pace instead of bursting to catch up.
@@ -302,34 +253,7 @@ pub fn replay_to(
             wall0 += held;
             summary.held_back_s += held.as_secs_f64();
         }
-        // Every field in effect by now (the latest before the start included) goes first.
-        while let Some(w) = fields.next_if(|w| w.t <= s.t) {
-            let payload =
-                WaveField::try_from(w).with_context(|| format!("wave field seq {}", w.seq))?;
-            waves.send(&payload)?;
-            summary.wave_fields += 1;
-        }
-        while let Some(r) = records.next_if(|r| r.t <= s.t) {
-            let payload =
-                WaveRecord::try_from(r).with_context(|| format!("wave record seq {}", r.seq))?;
-            records_out.send(&payload)?;
-            summary.wave_records += 1;
-        }
-        while let Some(m) = scans.next_if(|m| m.t <= s.t) {
-            // 70 kB: written in the loaned sample, not copied through the stack.
-            let mut failed = None;
-            scans_out.send_with(|p| match p.fill_from(m) {
-                Ok(()) => true,
-                Err(e) => {
-                    failed = Some(e);
-                    false
-                }
-            })?;
-            if let Some(e) = failed {
-                return Err(anyhow::Error::new(e).context(format!("wave scan seq {}", m.seq)));
-            }
-            summary.wave_scans += 1;
-        }
+        waves.send_due(&mut due, s.t, &mut summary)?;
         match &mut ships {
             ShipsOut::Sink(sink) => {
                 let (speed, w0) = (options.speed, wall0);
@@ -353,6 +277,167 @@ pub fn replay_to(
         summary.span.1 = s.t;
     }
     Ok(summary)
+}
+
+/// Waits up to `options.wait_for_subscriber` for the daemon to subscribe to the ship states
+/// (then publishes anyway, with a warning). False: interrupted by a signal.
+fn wait_for_subscriber(
+    node: &iceoryx2::node::Node<ipc::Svc>,
+    ship_stream: &ipc::Stream<ShipState>,
+    options: &ReplayOptions,
+    names: &Names,
+) -> bool {
+    let waited = Instant::now();
+    while ship_stream.subscribers() == 0 {
+        if waited.elapsed() >= options.wait_for_subscriber {
+            tracing::warn!(
+                "no subscriber on {} yet: publishing anyway",
+                names.ship_state()
+            );
+            break;
+        }
+        if node.wait(Duration::from_millis(20)).is_err() {
+            return false;
+        }
+    }
+    true
+}
+
+/// What the flow control found before a ship state went out.
+enum Held {
+    /// The daemon has caught up: send.
+    Go,
+    /// The daemon never published a status: send, and go on without flow control.
+    GiveUp,
+    /// The daemon has gone (no subscriber any more).
+    Gone,
+    /// A signal.
+    Interrupted,
+}
+
+/// Waits until the daemon's latest tick (`daemon_t`, kept up to date from its status `rx`) is
+/// at `ready_at` or later (a state at `ready_at + MAX_AHEAD dt` may then go out).
+fn hold_back(
+    node: &iceoryx2::node::Node<ipc::Svc>,
+    ship_stream: &ipc::Stream<ShipState>,
+    rx: &Receiver<Status>,
+    daemon_t: &mut Option<f64>,
+    ready_at: f64,
+    t0: f64,
+) -> anyhow::Result<Held> {
+    let waited = Instant::now();
+    loop {
+        if ship_stream.subscribers() == 0 {
+            return Ok(Held::Gone);
+        }
+        rx.drain(|st, _| *daemon_t = Some(daemon_t.map_or(st.t, |d: f64| d.max(st.t))))?;
+        if ready_at <= daemon_t.unwrap_or(t0) + 1e-9 {
+            return Ok(Held::Go);
+        }
+        // A daemon that has published a status is waited for as long as it is there (a tick
+        // under heavy load can take seconds); one that never does is not pacing on data time.
+        if daemon_t.is_none() && waited.elapsed() > NO_STATUS_GIVE_UP {
+            tracing::warn!(
+                "no status from the daemon for {} s (is it in lockstep mode?): going on without flow control",
+                NO_STATUS_GIVE_UP.as_secs()
+            );
+            return Ok(Held::GiveUp);
+        }
+        if node.wait(Duration::from_millis(1)).is_err() {
+            return Ok(Held::Interrupted);
+        }
+    }
+}
+
+/// The voyage's wave fields, records and scans still to send, in time order (less the
+/// channels `options.without` leaves out; records and scans before `options.from` skipped:
+/// sent at once they would overflow the daemon's buffer, and its reconstruction waits for a
+/// full window from the start).
+struct WavesDue<'v> {
+    fields: Peekable<std::vec::IntoIter<&'v WaveFieldJson>>,
+    records: Peekable<std::vec::IntoIter<&'v WaveRecordJson>>,
+    scans: Peekable<std::vec::IntoIter<&'v WaveScanJson>>,
+}
+
+impl<'v> WavesDue<'v> {
+    fn new(voyage: &'v Voyage, options: &ReplayOptions) -> Self {
+        let with = |c: Channel| !options.without.contains(&c);
+        let from = options.from;
+        let fields: Vec<_> = match with(Channel::WaveField) {
+            true => voyage.wave_fields.iter().collect(),
+            false => vec![],
+        };
+        let records: Vec<_> = match with(Channel::WaveRecord) {
+            true => voyage.wave_records.iter().filter(|r| r.t >= from).collect(),
+            false => vec![],
+        };
+        let scans: Vec<_> = match with(Channel::WaveScan) {
+            true => voyage.wave_scans.iter().filter(|r| r.t >= from).collect(),
+            false => vec![],
+        };
+        Self {
+            fields: fields.into_iter().peekable(),
+            records: records.into_iter().peekable(),
+            scans: scans.into_iter().peekable(),
+        }
+    }
+}
+
+/// The wave channels' publishers.
+struct WavesOut {
+    fields: ipc::Sender<WaveField>,
+    records: ipc::Sender<WaveRecord>,
+    scans: ipc::Sender<WaveScan>,
+}
+
+impl WavesOut {
+    fn open(node: &iceoryx2::node::Node<ipc::Svc>, names: &Names) -> anyhow::Result<Self> {
+        Ok(Self {
+            fields: ipc::stream::<WaveField>(node, &names.wave_field(), Direction::Input)?
+                .sender()?,
+            records: ipc::stream::<WaveRecord>(node, &names.wave_record(), Direction::Input)?
+                .sender()?,
+            scans: ipc::stream::<WaveScan>(node, &names.wave_scan(), Direction::Input)?.sender()?,
+        })
+    }
+
+    /// Sends everything of `due` in effect by data time `t` (the latest field before the start
+    /// included), counted in `summary`.
+    fn send_due(
+        &self,
+        due: &mut WavesDue<'_>,
+        t: f64,
+        summary: &mut ReplaySummary,
+    ) -> anyhow::Result<()> {
+        while let Some(w) = due.fields.next_if(|w| w.t <= t) {
+            let payload =
+                WaveField::try_from(w).with_context(|| format!("wave field seq {}", w.seq))?;
+            self.fields.send(&payload)?;
+            summary.wave_fields += 1;
+        }
+        while let Some(r) = due.records.next_if(|r| r.t <= t) {
+            let payload =
+                WaveRecord::try_from(r).with_context(|| format!("wave record seq {}", r.seq))?;
+            self.records.send(&payload)?;
+            summary.wave_records += 1;
+        }
+        while let Some(m) = due.scans.next_if(|m| m.t <= t) {
+            // 70 kB: written in the loaned sample, not copied through the stack.
+            let mut failed = None;
+            self.scans.send_with(|p| match p.fill_from(m) {
+                Ok(()) => true,
+                Err(e) => {
+                    failed = Some(e);
+                    false
+                }
+            })?;
+            if let Some(e) = failed {
+                return Err(anyhow::Error::new(e).context(format!("wave scan seq {}", m.seq)));
+            }
+            summary.wave_scans += 1;
+        }
+        Ok(())
+    }
 }
 
 /// What [`watch`] saw.

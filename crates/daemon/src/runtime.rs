@@ -258,35 +258,11 @@ fn run(
     limits: RunLimits,
 ) -> anyhow::Result<ServeSummary> {
     catch_sighup();
-    let mut model = Model::load(&config.model.dir)
-        .with_context(|| format!("model.dir = {}", config.model.dir.display()))?;
-    use_source_calibration(&mut model, &config);
-    let settings = config.tick_settings(model.dt());
-    if let Err((key, reason)) = settings.check(&model) {
-        bail!("ensemble.{key}: {reason}");
-    }
-    let mut standby = start_standby(&config, &model, &settings)?;
-    // A keyframe the turning model wrote (the daemon stopped in a turn): resume with it.
-    if let Some(sb) = &mut standby
-        && config.keyframe.enabled
-        && keyframe::read(&keyframe::path_of(&config))
-            .is_ok_and(|k| k.model_id == sb.model.id_hex())
-    {
-        std::mem::swap(&mut model, &mut sb.model);
-        sb.state = TickState::new(&sb.model, &settings)?;
-        tracing::info!("the keyframe is the turning model's: resuming with it");
-    }
+    let (model, settings, standby) = load_models(&config)?;
     let dt = model.dt();
     let node = ipc::node(&config.services.node_name)?;
     let names = Names::new(&config.services.prefix);
-    let ship_stream = ipc::stream::<ShipState>(&node, &names.ship_state(), Direction::Input)?;
-    let wave_stream = ipc::stream::<WaveField>(&node, &names.wave_field(), Direction::Input)?;
-    let ship_in: Receiver<ShipState> = ship_stream.receiver()?;
-    let wave_in: Receiver<WaveField> = wave_stream.receiver()?;
-    let record_stream = ipc::stream::<WaveRecord>(&node, &names.wave_record(), Direction::Input)?;
-    let record_in: Receiver<WaveRecord> = record_stream.receiver()?;
-    let scan_stream = ipc::stream::<WaveScan>(&node, &names.wave_scan(), Direction::Input)?;
-    let scan_in: Receiver<WaveScan> = scan_stream.receiver()?;
+    let inputs = Inputs::open(&node, &names)?;
     let recon = if config.reconstruction.enabled {
         Some(Reconstructor::start(&config.reconstruction).context("starting the reconstruction")?)
     } else {
@@ -308,16 +284,16 @@ fn run(
         config.inputs.ship_state_max_age_s.max(0.05),
     )?;
     let ship_guard = waitset
-        .attach_deadline(&ship_in.listener, deadline)
+        .attach_deadline(&inputs.ship_in.listener, deadline)
         .map_err(|e| anyhow::anyhow!("iceoryx2: attaching ship_state: {e:?}"))?;
     let _wave_guard = waitset
-        .attach_notification(&wave_in.listener)
+        .attach_notification(&inputs.wave_in.listener)
         .map_err(|e| anyhow::anyhow!("iceoryx2: attaching wave_field: {e:?}"))?;
     let _record_guard = waitset
-        .attach_notification(&record_in.listener)
+        .attach_notification(&inputs.record_in.listener)
         .map_err(|e| anyhow::anyhow!("iceoryx2: attaching wave_record: {e:?}"))?;
     let _scan_guard = waitset
-        .attach_notification(&scan_in.listener)
+        .attach_notification(&inputs.scan_in.listener)
         .map_err(|e| anyhow::anyhow!("iceoryx2: attaching wave_scan: {e:?}"))?;
     let _interval = waitset
         .attach_interval(seconds("model.json estimated_frame.dt / 5", dt / 5.0)?)
@@ -351,23 +327,7 @@ fn run(
         },
         last_quality: 0,
         compute: VecDeque::with_capacity(COMPUTE_WINDOW),
-        shed: (config.shed.enabled && config.clock.mode == ClockMode::Live).then(|| {
-            let full = tick::Work {
-                members: settings.members,
-                horizon: settings.horizon,
-            };
-            let s = Shedder::new(full, &config.shed, dt);
-            if !(config.shed.cold_start && s.levels().len() > 1) {
-                return s;
-            }
-            let s = s.cold();
-            tracing::info!(
-                "shedding work to keep the deadline: a live start runs at the least work ({} members, {} steps) and climbs to the most its ticks are measured to fit ([shed] cold_start)",
-                s.work().members,
-                s.work().horizon
-            );
-            s
-        }),
+        shed: shedder(&config, &settings, dt),
         started: Instant::now(),
         last_housekeeping: Instant::now(),
         last_summary: Instant::now(),
@@ -392,13 +352,18 @@ fn run(
                 )
             });
         }
-        d.wake(&ship_in, &wave_in, &record_in, &scan_in);
+        d.wake(
+            &inputs.ship_in,
+            &inputs.wave_in,
+            &inputs.record_in,
+            &inputs.scan_in,
+        );
         if d.last_housekeeping.elapsed() >= Duration::from_secs(1) {
             d.housekeeping(&[
-                &ship_stream.cleanup_dead_nodes(),
-                &wave_stream.cleanup_dead_nodes(),
-                &record_stream.cleanup_dead_nodes(),
-                &scan_stream.cleanup_dead_nodes(),
+                &inputs.ship_stream.cleanup_dead_nodes(),
+                &inputs.wave_stream.cleanup_dead_nodes(),
+                &inputs.record_stream.cleanup_dead_nodes(),
+                &inputs.scan_stream.cleanup_dead_nodes(),
             ]);
             let since = d.latest.map(|(_, at)| at.elapsed());
             let (kind, line) = systemd::status_line(&d.status, &names.prefix, since);
@@ -414,6 +379,87 @@ fn run(
         }
     });
     stop(d, result)
+}
+
+/// The model (the course-keeping one, or the turning one when the keyframe is its: the daemon
+/// stopped in a turn), the tick's settings checked against it, and the standby model.
+fn load_models(config: &ServeConfig) -> anyhow::Result<(Model, TickSettings, Option<Standby>)> {
+    let mut model = Model::load(&config.model.dir)
+        .with_context(|| format!("model.dir = {}", config.model.dir.display()))?;
+    use_source_calibration(&mut model, config);
+    let settings = config.tick_settings(model.dt());
+    if let Err((key, reason)) = settings.check(&model) {
+        bail!("ensemble.{key}: {reason}");
+    }
+    let mut standby = start_standby(config, &model, &settings)?;
+    // A keyframe the turning model wrote (the daemon stopped in a turn): resume with it.
+    if let Some(sb) = &mut standby
+        && config.keyframe.enabled
+        && keyframe::read(&keyframe::path_of(config)).is_ok_and(|k| k.model_id == sb.model.id_hex())
+    {
+        std::mem::swap(&mut model, &mut sb.model);
+        sb.state = TickState::new(&sb.model, &settings)?;
+        tracing::info!("the keyframe is the turning model's: resuming with it");
+    }
+    Ok((model, settings, standby))
+}
+
+/// The input services and their receivers (the streams kept for their dead-node cleanup).
+struct Inputs {
+    ship_stream: ipc::Stream<ShipState>,
+    wave_stream: ipc::Stream<WaveField>,
+    record_stream: ipc::Stream<WaveRecord>,
+    scan_stream: ipc::Stream<WaveScan>,
+    ship_in: Receiver<ShipState>,
+    wave_in: Receiver<WaveField>,
+    record_in: Receiver<WaveRecord>,
+    scan_in: Receiver<WaveScan>,
+}
+
+impl Inputs {
+    fn open(node: &Node<Svc>, names: &Names) -> anyhow::Result<Self> {
+        let ship_stream = ipc::stream::<ShipState>(&node, &names.ship_state(), Direction::Input)?;
+        let wave_stream = ipc::stream::<WaveField>(&node, &names.wave_field(), Direction::Input)?;
+        let ship_in: Receiver<ShipState> = ship_stream.receiver()?;
+        let wave_in: Receiver<WaveField> = wave_stream.receiver()?;
+        let record_stream =
+            ipc::stream::<WaveRecord>(&node, &names.wave_record(), Direction::Input)?;
+        let record_in: Receiver<WaveRecord> = record_stream.receiver()?;
+        let scan_stream = ipc::stream::<WaveScan>(&node, &names.wave_scan(), Direction::Input)?;
+        let scan_in: Receiver<WaveScan> = scan_stream.receiver()?;
+        Ok(Self {
+            ship_stream,
+            wave_stream,
+            record_stream,
+            scan_stream,
+            ship_in,
+            wave_in,
+            record_in,
+            scan_in,
+        })
+    }
+}
+
+/// The load shedder of a live daemon with `[shed] enabled` (at the least work first with
+/// `cold_start`); `None` otherwise.
+fn shedder(config: &ServeConfig, settings: &TickSettings, dt: f64) -> Option<Shedder> {
+    (config.shed.enabled && config.clock.mode == ClockMode::Live).then(|| {
+        let full = tick::Work {
+            members: settings.members,
+            horizon: settings.horizon,
+        };
+        let s = Shedder::new(full, &config.shed, dt);
+        if !(config.shed.cold_start && s.levels().len() > 1) {
+            return s;
+        }
+        let s = s.cold();
+        tracing::info!(
+            "shedding work to keep the deadline: a live start runs at the least work ({} members, {} steps) and climbs to the most its ticks are measured to fit ([shed] cold_start)",
+            s.work().members,
+            s.work().horizon
+        );
+        s
+    })
 }
 
 /// With `[model] turning_dir`: the turning model beside the course-keeping `dir`, checked as

@@ -211,7 +211,8 @@ impl Emitter {
         out
     }
 
-    /// The datagrams of one instant `t_ms` (data time, ms).
+    /// The datagrams of one instant `t_ms` (data time, ms): the sentences due then, framed,
+    /// and the motion sensor's binary telegram when `attitude` is due.
     fn instant(
         &mut self,
         s: &ShipStateJson,
@@ -220,136 +221,21 @@ impl Emitter {
         gnss: bool,
         second: bool,
     ) -> Vec<Vec<u8>> {
-        let unix_ms = self.s.epoch_unix_ms + t_ms;
-        let (lat, lon) = self.s.datum.to_geodetic(s.x, s.y);
-        let heading = heading_of_yaw(s.yaw);
-        let (sy, cy) = s.yaw.sin_cos();
-        let (ve, vn) = (s.u * cy - s.v * sy, s.u * sy + s.v * cy);
-        let (sog, cog) = (ve.hypot(vn), ve.atan2(vn).to_degrees().rem_euclid(360.0));
-        let mut lines: Vec<(usize, &'static str, String)> = Vec::new(); // (station, talker, sentence)
-        let gga = |lines: &mut Vec<_>| {
-            let (la, ns) = ddmm(lat, 2, ['N', 'S']);
-            let (lo, ew) = ddmm(lon, 3, ['E', 'W']);
-            let f = [
-                hhmmss(unix_ms, 2),
-                la,
-                ns.to_string(),
-                lo,
-                ew.to_string(),
-                "4".into(),
-                "14".into(),
-                "0.7".into(),
-                "12.3".into(),
-                "M".into(),
-                "48.1".into(),
-                "M".into(),
-                String::new(),
-                String::new(),
-            ];
-            lines.push((0, "GP", sentence("GP", "GGA", &f)));
-        };
-        let rmc = |lines: &mut Vec<_>| {
-            let (la, ns) = ddmm(lat, 2, ['N', 'S']);
-            let (lo, ew) = ddmm(lon, 3, ['E', 'W']);
-            let (d, m, y) = ddmmyy(unix_ms);
-            let f = [
-                hhmmss(unix_ms, 2),
-                "A".into(),
-                la,
-                ns.to_string(),
-                lo,
-                ew.to_string(),
-                format!("{:.3}", sog / KNOT),
-                format!("{cog:.2}"),
-                format!("{d:02}{m:02}{:02}", y % 100),
-                String::new(),
-                String::new(),
-                "R".into(),
-            ];
-            lines.push((0, "GP", sentence("GP", "RMC", &f)));
-        };
-        match self.s.suite {
-            Suite::Nmea | Suite::Em3000 => {
-                if gnss {
-                    gga(&mut lines);
-                    let f = [
-                        format!("{cog:.2}"),
-                        "T".into(),
-                        String::new(),
-                        "M".into(),
-                        format!("{:.3}", sog / KNOT),
-                        "N".into(),
-                        format!("{:.3}", sog * 3.6),
-                        "K".into(),
-                        "R".into(),
-                    ];
-                    lines.push((0, "GP", sentence("GP", "VTG", &f)));
-                    lines.push((
-                        1,
-                        "HE",
-                        sentence("HE", "HDT", &[format!("{heading:.2}"), "T".into()]),
-                    ));
-                    let rot = -s.r.to_degrees() * 60.0;
-                    lines.push((
-                        1,
-                        "HE",
-                        sentence("HE", "ROT", &[format!("{rot:.2}"), "A".into()]),
-                    ));
-                }
-                if gnss && self.s.suite == Suite::Nmea {
-                    let f = [
-                        String::new(),
-                        String::new(),
-                        "V".into(),
-                        format!("{:.3}", s.u / KNOT),
-                        format!("{:.3}", -s.v / KNOT),
-                        "A".into(),
-                    ];
-                    lines.push((2, "VD", sentence("VD", "VBW", &f)));
-                }
-                if second {
-                    rmc(&mut lines);
-                    let (d, m, y) = ddmmyy(unix_ms);
-                    let f = [
-                        hhmmss(unix_ms, 2),
-                        format!("{d:02}"),
-                        format!("{m:02}"),
-                        format!("{y:04}"),
-                        "00".into(),
-                        "00".into(),
-                    ];
-                    lines.push((0, "GP", sentence("GP", "ZDA", &f)));
-                }
-                if attitude && self.s.suite == Suite::Nmea {
-                    let f23 = [
-                        "23".into(),
-                        format!("{:.2}", s.roll.to_degrees()),
-                        format!("{:.2}", -s.pitch.to_degrees()),
-                        format!("{heading:.2}"),
-                        format!("{:.2}", -s.z),
-                    ];
-                    lines.push((3, "", sentence("", "PSXN", &f23)));
-                    let f24 = [
-                        "24".into(),
-                        format!("{:.2}", s.p.to_degrees()),
-                        format!("{:.2}", -s.q.to_degrees()),
-                        format!("{:.2}", -s.r.to_degrees()),
-                        format!("{:.2}", -s.w),
-                    ];
-                    lines.push((3, "", sentence("", "PSXN", &f24)));
-                }
-            }
-            Suite::Seapath23 => {
-                if second {
-                    gga(&mut lines);
-                    rmc(&mut lines);
-                }
-            }
+        let at = At::of(s, &self.s.datum, self.s.epoch_unix_ms + t_ms);
+        let lines = sentences(self.s.suite, s, &at, attitude, gnss, second);
+        let mut out = self.framed(lines, at.unix_ms);
+        if attitude && let Some(t) = telegram(self.s.suite, s, &at) {
+            out.push(t);
         }
-        let mut out = Vec::new();
+        out
+    }
+
+    /// The sentences `(station, talker, sentence)` of one instant in datagrams, by the framing.
+    fn framed(&mut self, lines: Vec<(usize, &'static str, String)>, unix_ms: i64) -> Vec<Vec<u8>> {
         match self.s.framing {
-            Framing::Iec450 => {
-                for (station, talker, line) in lines {
+            Framing::Iec450 => lines
+                .into_iter()
+                .map(|(station, talker, line)| {
                     self.lines[station] = self.lines[station] % 999 + 1;
                     let src = match station {
                         0 => "GP0001".to_owned(),
@@ -361,47 +247,218 @@ impl Emitter {
                     let sum = tag.bytes().fold(0u8, |a, b| a ^ b);
                     let mut d = IEC_450_HEADER.to_vec();
                     d.extend(format!("\\{tag}*{sum:02X}\\{line}").bytes());
-                    out.push(d);
-                }
+                    d
+                })
+                .collect(),
+            Framing::Plain if lines.is_empty() => vec![],
+            Framing::Plain => vec![lines.iter().flat_map(|(_, _, l)| l.bytes()).collect()],
+        }
+    }
+}
+
+/// What every message of one instant is made from: the time and the ship's geodetic position,
+/// heading and velocity over ground.
+struct At {
+    unix_ms: i64,
+    lat: f64,
+    lon: f64,
+    /// True heading (deg).
+    heading: f64,
+    /// Velocity east and north (m/s).
+    ve: f64,
+    vn: f64,
+    /// Speed (m/s) and course (deg) over ground.
+    sog: f64,
+    cog: f64,
+}
+
+impl At {
+    fn of(s: &ShipStateJson, datum: &Datum, unix_ms: i64) -> Self {
+        let (lat, lon) = datum.to_geodetic(s.x, s.y);
+        let (sy, cy) = s.yaw.sin_cos();
+        let (ve, vn) = (s.u * cy - s.v * sy, s.u * sy + s.v * cy);
+        Self {
+            unix_ms,
+            lat,
+            lon,
+            heading: heading_of_yaw(s.yaw),
+            ve,
+            vn,
+            sog: ve.hypot(vn),
+            cog: ve.atan2(vn).to_degrees().rem_euclid(360.0),
+        }
+    }
+}
+
+/// The sentences `(station, talker, sentence)` the `suite` sends at one instant: GNSS, gyro and
+/// speed log when `gnss` is due, RMC and ZDA on the `second`, the motion sensor's PSXN when
+/// `attitude` is (the `nmea` suite; the others send their attitude as telegrams).
+fn sentences(
+    suite: Suite,
+    s: &ShipStateJson,
+    at: &At,
+    attitude: bool,
+    gnss: bool,
+    second: bool,
+) -> Vec<(usize, &'static str, String)> {
+    let mut lines = Vec::new();
+    let (heading, knots) = (at.heading, at.sog / KNOT);
+    match suite {
+        Suite::Nmea | Suite::Em3000 => {
+            if gnss {
+                lines.push((0, "GP", gga(at)));
+                let f = [
+                    format!("{:.2}", at.cog),
+                    "T".into(),
+                    String::new(),
+                    "M".into(),
+                    format!("{knots:.3}"),
+                    "N".into(),
+                    format!("{:.3}", at.sog * 3.6),
+                    "K".into(),
+                    "R".into(),
+                ];
+                lines.push((0, "GP", sentence("GP", "VTG", &f)));
+                let hdt = [format!("{heading:.2}"), "T".into()];
+                lines.push((1, "HE", sentence("HE", "HDT", &hdt)));
+                let rot = -s.r.to_degrees() * 60.0;
+                lines.push((
+                    1,
+                    "HE",
+                    sentence("HE", "ROT", &[format!("{rot:.2}"), "A".into()]),
+                ));
             }
-            Framing::Plain => {
-                if !lines.is_empty() {
-                    out.push(lines.iter().flat_map(|(_, _, l)| l.bytes()).collect());
-                }
+            if gnss && suite == Suite::Nmea {
+                let f = [
+                    String::new(),
+                    String::new(),
+                    "V".into(),
+                    format!("{:.3}", s.u / KNOT),
+                    format!("{:.3}", -s.v / KNOT),
+                    "A".into(),
+                ];
+                lines.push((2, "VD", sentence("VD", "VBW", &f)));
+            }
+            if second {
+                lines.push((0, "GP", rmc(at)));
+                let (d, m, y) = ddmmyy(at.unix_ms);
+                let f = [
+                    hhmmss(at.unix_ms, 2),
+                    format!("{d:02}"),
+                    format!("{m:02}"),
+                    format!("{y:04}"),
+                    "00".into(),
+                    "00".into(),
+                ];
+                lines.push((0, "GP", sentence("GP", "ZDA", &f)));
+            }
+            if attitude && suite == Suite::Nmea {
+                let f23 = [
+                    "23".into(),
+                    format!("{:.2}", s.roll.to_degrees()),
+                    format!("{:.2}", -s.pitch.to_degrees()),
+                    format!("{heading:.2}"),
+                    format!("{:.2}", -s.z),
+                ];
+                lines.push((3, "", sentence("", "PSXN", &f23)));
+                let f24 = [
+                    "24".into(),
+                    format!("{:.2}", s.p.to_degrees()),
+                    format!("{:.2}", -s.q.to_degrees()),
+                    format!("{:.2}", -s.r.to_degrees()),
+                    format!("{:.2}", -s.w),
+                ];
+                lines.push((3, "", sentence("", "PSXN", &f24)));
             }
         }
-        if attitude {
-            match self.s.suite {
-                Suite::Seapath23 => {
-                    let t = Seapath23 {
-                        unix: unix_ms as f64 / 1000.0,
-                        lat_deg: lat,
-                        lon_deg: lon,
-                        height: s.z,
-                        heave_down: -s.z,
-                        vel_ned: [vn, ve, -s.w],
-                        roll_deg: s.roll.to_degrees(),
-                        pitch_deg: -s.pitch.to_degrees(),
-                        heading_deg: heading,
-                        rates_deg: [s.p.to_degrees(), -s.q.to_degrees(), -s.r.to_degrees()],
-                        status: 0,
-                    };
-                    out.push(t.encode().to_vec());
-                }
-                Suite::Em3000 => {
-                    let t = Em3000 {
-                        status: 0x90,
-                        roll_deg: s.roll.to_degrees(),
-                        pitch_deg: -s.pitch.to_degrees(),
-                        heave_up: s.z,
-                        heading_deg: heading,
-                    };
-                    out.push(t.encode().to_vec());
-                }
-                Suite::Nmea => {}
+        Suite::Seapath23 => {
+            if second {
+                lines.push((0, "GP", gga(at)));
+                lines.push((0, "GP", rmc(at)));
             }
         }
-        out
+    }
+    lines
+}
+
+/// The GNSS position fix (GGA) of one instant.
+fn gga(at: &At) -> String {
+    let (la, ns) = ddmm(at.lat, 2, ['N', 'S']);
+    let (lo, ew) = ddmm(at.lon, 3, ['E', 'W']);
+    let f = [
+        hhmmss(at.unix_ms, 2),
+        la,
+        ns.to_string(),
+        lo,
+        ew.to_string(),
+        "4".into(),
+        "14".into(),
+        "0.7".into(),
+        "12.3".into(),
+        "M".into(),
+        "48.1".into(),
+        "M".into(),
+        String::new(),
+        String::new(),
+    ];
+    sentence("GP", "GGA", &f)
+}
+
+/// The GNSS recommended minimum (RMC) of one instant.
+fn rmc(at: &At) -> String {
+    let (la, ns) = ddmm(at.lat, 2, ['N', 'S']);
+    let (lo, ew) = ddmm(at.lon, 3, ['E', 'W']);
+    let (d, m, y) = ddmmyy(at.unix_ms);
+    let f = [
+        hhmmss(at.unix_ms, 2),
+        "A".into(),
+        la,
+        ns.to_string(),
+        lo,
+        ew.to_string(),
+        format!("{:.3}", at.sog / KNOT),
+        format!("{:.2}", at.cog),
+        format!("{d:02}{m:02}{:02}", y % 100),
+        String::new(),
+        String::new(),
+        "R".into(),
+    ];
+    sentence("GP", "RMC", &f)
+}
+
+/// The motion sensor's binary telegram of one instant (`None` for the `nmea` suite, whose
+/// motion sensor sends PSXN sentences).
+fn telegram(suite: Suite, s: &ShipStateJson, at: &At) -> Option<Vec<u8>> {
+    match suite {
+        Suite::Seapath23 => Some(
+            Seapath23 {
+                unix: at.unix_ms as f64 / 1000.0,
+                lat_deg: at.lat,
+                lon_deg: at.lon,
+                height: s.z,
+                heave_down: -s.z,
+                vel_ned: [at.vn, at.ve, -s.w],
+                roll_deg: s.roll.to_degrees(),
+                pitch_deg: -s.pitch.to_degrees(),
+                heading_deg: at.heading,
+                rates_deg: [s.p.to_degrees(), -s.q.to_degrees(), -s.r.to_degrees()],
+                status: 0,
+            }
+            .encode()
+            .to_vec(),
+        ),
+        Suite::Em3000 => Some(
+            Em3000 {
+                status: 0x90,
+                roll_deg: s.roll.to_degrees(),
+                pitch_deg: -s.pitch.to_degrees(),
+                heave_up: s.z,
+                heading_deg: at.heading,
+            }
+            .encode()
+            .to_vec(),
+        ),
+        Suite::Nmea => None,
     }
 }
 

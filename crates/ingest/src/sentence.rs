@@ -322,221 +322,257 @@ pub fn parse(line: &str, formats: &Formats) -> Result<Option<Reading>, Rejected>
     Ok(Some(r))
 }
 
-fn reading(format: &'static str, stamp: Stamp, values: Vec<Measured>) -> Option<Reading> {
-    Some(Reading::new(format, stamp, values))
+fn reading(
+    format: &'static str,
+    stamp: Stamp,
+    values: Vec<Measured>,
+) -> Result<Option<Reading>, Rejected> {
+    Ok(Some(Reading::new(format, stamp, values)))
 }
 
+/// The reading of a frame of a known sentence type; `None` for one that is not read.
 fn decode(frame: &NmeaFrame, formats: &Formats) -> Result<Option<Reading>, Rejected> {
     let raw = &frame.fields[..];
-    Ok(match frame.sentence_type {
-        "GGA" => {
-            let f = Fields { name: "GGA", raw };
-            f.at_least(6)?;
-            let s = Gga::parse(raw);
-            let time = time_of_day("GGA", &f.need(0, "UTC time", s.time.clone())?)?;
-            if f.need(5, "fix quality", s.quality)? == 0 {
-                return Err(Rejected::new(Kind::Invalid, "GGA: fix quality 0 (no fix)"));
-            }
-            let p = position(&f, 1, s.lat, s.ns, s.lon, s.ew)?;
-            reading("GGA", Stamp::TimeOfDay(time), vec![p])
+    match frame.sentence_type {
+        "GGA" => gga(raw),
+        "RMC" => rmc(raw),
+        "VTG" => vtg(raw),
+        "VBW" => vbw(raw),
+        "HDT" => hdt(raw),
+        "THS" => ths(raw),
+        "ROT" => rot(raw),
+        "ZDA" => zda(raw),
+        "PASHR" => pashr(raw, formats),
+        "PSXN" => psxn(raw),
+        _ => Ok(None),
+    }
+}
+
+/// GGA: position fix: time, position (rejected without a fix).
+fn gga(raw: &[&str]) -> Result<Option<Reading>, Rejected> {
+    let f = Fields { name: "GGA", raw };
+    f.at_least(6)?;
+    let s = Gga::parse(raw);
+    let time = time_of_day("GGA", &f.need(0, "UTC time", s.time.clone())?)?;
+    if f.need(5, "fix quality", s.quality)? == 0 {
+        return Err(Rejected::new(Kind::Invalid, "GGA: fix quality 0 (no fix)"));
+    }
+    let p = position(&f, 1, s.lat, s.ns, s.lon, s.ew)?;
+    reading("GGA", Stamp::TimeOfDay(time), vec![p])
+}
+
+/// RMC: recommended minimum: time, position, course and speed over ground, date.
+fn rmc(raw: &[&str]) -> Result<Option<Reading>, Rejected> {
+    let f = Fields { name: "RMC", raw };
+    f.at_least(9)?;
+    let s = Rmc::parse(raw);
+    let time = time_of_day("RMC", &f.need(0, "UTC time", s.time.clone())?)?;
+    f.status(1, "status", s.status, &['A'])?;
+    let mut values = vec![position(&f, 2, s.lat, s.ns, s.lon, s.ew)?];
+    let sog = f.value(6, "speed over ground", s.sog)?;
+    let cog = f.value(7, "course over ground", s.cog)?;
+    if let (Some(sog), Some(cog)) = (sog, cog) {
+        values.push(Measured::CourseSpeed {
+            cog_deg: within("RMC", "course over ground", widen(cog), 0.0, 360.0)?,
+            sog: within("RMC", "speed over ground", widen(sog), 0.0, 90.0)? * KNOT,
+        });
+    }
+    if let Some(d) = f.value(8, "date", s.date.clone())? {
+        let bad = || Rejected::new(Kind::Garbled, format!("RMC: date {d:?} is not ddmmyy"));
+        if d.len() != 6 || !d.bytes().all(|b| b.is_ascii_digit()) {
+            return Err(bad());
         }
-        "RMC" => {
-            let f = Fields { name: "RMC", raw };
-            f.at_least(9)?;
-            let s = Rmc::parse(raw);
-            let time = time_of_day("RMC", &f.need(0, "UTC time", s.time.clone())?)?;
-            f.status(1, "status", s.status, &['A'])?;
-            let mut values = vec![position(&f, 2, s.lat, s.ns, s.lon, s.ew)?];
-            let sog = f.value(6, "speed over ground", s.sog)?;
-            let cog = f.value(7, "course over ground", s.cog)?;
-            if let (Some(sog), Some(cog)) = (sog, cog) {
-                values.push(Measured::CourseSpeed {
-                    cog_deg: within("RMC", "course over ground", widen(cog), 0.0, 360.0)?,
-                    sog: within("RMC", "speed over ground", widen(sog), 0.0, 90.0)? * KNOT,
-                });
-            }
-            if let Some(d) = f.value(8, "date", s.date.clone())? {
-                let bad = || Rejected::new(Kind::Garbled, format!("RMC: date {d:?} is not ddmmyy"));
-                if d.len() != 6 || !d.bytes().all(|b| b.is_ascii_digit()) {
-                    return Err(bad());
-                }
-                let (dd, mm, yy): (u32, u32, i64) = (
-                    d[0..2].parse().map_err(|_| bad())?,
-                    d[2..4].parse().map_err(|_| bad())?,
-                    d[4..6].parse().map_err(|_| bad())?,
-                );
-                let year = if yy < 80 { 2000 + yy } else { 1900 + yy };
-                values.push(Measured::Date {
-                    unix: date_unix("RMC", year, mm, dd)? + time,
-                });
-            }
-            reading("RMC", Stamp::TimeOfDay(time), values)
-        }
-        "VTG" => {
-            let f = Fields { name: "VTG", raw };
-            f.at_least(5)?;
-            let s = Vtg::parse(raw);
-            f.status(8, "mode", s.mode, &['A', 'D', 'P', 'R', 'F', 'E', 'M', 'S'])?;
-            let cog = f.need(0, "course over ground", s.course_true)?;
-            let sog = f.need(4, "speed over ground", s.speed_kts)?;
-            reading(
-                "VTG",
-                Stamp::None,
-                vec![Measured::CourseSpeed {
-                    cog_deg: within("VTG", "course over ground", widen(cog), 0.0, 360.0)?,
-                    sog: within("VTG", "speed over ground", widen(sog), 0.0, 90.0)? * KNOT,
-                }],
-            )
-        }
-        "VBW" => {
-            let f = Fields { name: "VBW", raw };
-            f.at_least(6)?;
-            let s = Vbw::parse(raw);
-            f.status(5, "ground speed status", s.ground_spd_status, &['A'])?;
-            let u = f.need(3, "longitudinal ground speed", s.long_ground_spd)?;
-            let v = f.need(4, "transverse ground speed", s.trans_ground_spd)?;
-            reading(
-                "VBW",
-                Stamp::None,
-                vec![Measured::BodyGroundSpeed {
-                    u: within("VBW", "longitudinal ground speed", widen(u), -90.0, 90.0)? * KNOT,
-                    v: -within("VBW", "transverse ground speed", widen(v), -90.0, 90.0)? * KNOT,
-                }],
-            )
-        }
-        "HDT" => {
-            let f = Fields { name: "HDT", raw };
-            f.at_least(1)?;
-            reading(
-                "HDT",
-                Stamp::None,
-                vec![heading(&f, 0, Hdt::parse(raw).heading_true)?],
-            )
-        }
-        "THS" => {
-            let f = Fields { name: "THS", raw };
-            f.at_least(2)?;
-            let s = Ths::parse(raw);
-            f.status(1, "mode", s.mode, &['A', 'E', 'M', 'S'])?;
-            reading("THS", Stamp::None, vec![heading(&f, 0, s.heading_true)?])
-        }
-        "ROT" => {
-            let f = Fields { name: "ROT", raw };
-            f.at_least(2)?;
-            let s = Rot::parse(raw);
-            f.status(1, "status", s.valid, &['A'])?;
-            let rot = f.need(0, "rate of turn", s.rate_of_turn)?;
-            let rot = within("ROT", "rate of turn", widen(rot), -3600.0, 3600.0)?;
-            reading(
-                "ROT",
-                Stamp::None,
-                vec![Measured::YawRate {
-                    r: -(rot / 60.0).to_radians(),
-                }],
-            )
-        }
-        "ZDA" => {
-            let f = Fields { name: "ZDA", raw };
-            f.at_least(4)?;
-            let s = Zda::parse(raw);
-            let time = time_of_day("ZDA", &f.need(0, "UTC time", s.time.clone())?)?;
-            let day = f.need(1, "day", s.day)?;
-            let month = f.need(2, "month", s.month)?;
-            let year = f.need(3, "year", s.year)?;
-            let unix = date_unix("ZDA", i64::from(year), u32::from(month), u32::from(day))? + time;
-            reading("ZDA", Stamp::TimeOfDay(time), vec![Measured::Date { unix }])
-        }
-        "PASHR" => {
-            let f = Fields { name: "PASHR", raw };
-            f.at_least(6)?;
-            let s = Pashr::parse(raw);
-            let time = time_of_day("PASHR", &f.need(0, "UTC time", s.time.clone())?)?;
-            let roll = widen(f.need(3, "roll", s.roll)?);
-            let pitch = widen(f.need(4, "pitch", s.pitch)?);
-            let mut values = vec![
-                heading(&f, 1, s.heading)?,
-                Measured::Attitude {
-                    roll: within("PASHR", "roll", roll, -90.0, 90.0)?.to_radians(),
-                    pitch: -within("PASHR", "pitch", pitch, -90.0, 90.0)?.to_radians(),
-                },
-            ];
-            let sense = match formats.pashr_heave {
-                PashrHeave::Up => Some(1.0),
-                PashrHeave::Down => Some(-1.0),
-                PashrHeave::Reserved => None,
+        let (dd, mm, yy): (u32, u32, i64) = (
+            d[0..2].parse().map_err(|_| bad())?,
+            d[2..4].parse().map_err(|_| bad())?,
+            d[4..6].parse().map_err(|_| bad())?,
+        );
+        let year = if yy < 80 { 2000 + yy } else { 1900 + yy };
+        values.push(Measured::Date {
+            unix: date_unix("RMC", year, mm, dd)? + time,
+        });
+    }
+    reading("RMC", Stamp::TimeOfDay(time), values)
+}
+
+/// VTG: course and speed over ground.
+fn vtg(raw: &[&str]) -> Result<Option<Reading>, Rejected> {
+    let f = Fields { name: "VTG", raw };
+    f.at_least(5)?;
+    let s = Vtg::parse(raw);
+    f.status(8, "mode", s.mode, &['A', 'D', 'P', 'R', 'F', 'E', 'M', 'S'])?;
+    let cog = f.need(0, "course over ground", s.course_true)?;
+    let sog = f.need(4, "speed over ground", s.speed_kts)?;
+    reading(
+        "VTG",
+        Stamp::None,
+        vec![Measured::CourseSpeed {
+            cog_deg: within("VTG", "course over ground", widen(cog), 0.0, 360.0)?,
+            sog: within("VTG", "speed over ground", widen(sog), 0.0, 90.0)? * KNOT,
+        }],
+    )
+}
+
+/// VBW: ground speed along and across the hull (the transverse one's sign turned to the body
+/// frame's).
+fn vbw(raw: &[&str]) -> Result<Option<Reading>, Rejected> {
+    let f = Fields { name: "VBW", raw };
+    f.at_least(6)?;
+    let s = Vbw::parse(raw);
+    f.status(5, "ground speed status", s.ground_spd_status, &['A'])?;
+    let u = f.need(3, "longitudinal ground speed", s.long_ground_spd)?;
+    let v = f.need(4, "transverse ground speed", s.trans_ground_spd)?;
+    reading(
+        "VBW",
+        Stamp::None,
+        vec![Measured::BodyGroundSpeed {
+            u: within("VBW", "longitudinal ground speed", widen(u), -90.0, 90.0)? * KNOT,
+            v: -within("VBW", "transverse ground speed", widen(v), -90.0, 90.0)? * KNOT,
+        }],
+    )
+}
+
+/// HDT: true heading.
+fn hdt(raw: &[&str]) -> Result<Option<Reading>, Rejected> {
+    let f = Fields { name: "HDT", raw };
+    f.at_least(1)?;
+    reading(
+        "HDT",
+        Stamp::None,
+        vec![heading(&f, 0, Hdt::parse(raw).heading_true)?],
+    )
+}
+
+/// THS: true heading with its mode.
+fn ths(raw: &[&str]) -> Result<Option<Reading>, Rejected> {
+    let f = Fields { name: "THS", raw };
+    f.at_least(2)?;
+    let s = Ths::parse(raw);
+    f.status(1, "mode", s.mode, &['A', 'E', 'M', 'S'])?;
+    reading("THS", Stamp::None, vec![heading(&f, 0, s.heading_true)?])
+}
+
+/// ROT: rate of turn (°/min; its sign turned to the body frame's).
+fn rot(raw: &[&str]) -> Result<Option<Reading>, Rejected> {
+    let f = Fields { name: "ROT", raw };
+    f.at_least(2)?;
+    let s = Rot::parse(raw);
+    f.status(1, "status", s.valid, &['A'])?;
+    let rot = f.need(0, "rate of turn", s.rate_of_turn)?;
+    let rot = within("ROT", "rate of turn", widen(rot), -3600.0, 3600.0)?;
+    reading(
+        "ROT",
+        Stamp::None,
+        vec![Measured::YawRate {
+            r: -(rot / 60.0).to_radians(),
+        }],
+    )
+}
+
+/// ZDA: time and date.
+fn zda(raw: &[&str]) -> Result<Option<Reading>, Rejected> {
+    let f = Fields { name: "ZDA", raw };
+    f.at_least(4)?;
+    let s = Zda::parse(raw);
+    let time = time_of_day("ZDA", &f.need(0, "UTC time", s.time.clone())?)?;
+    let day = f.need(1, "day", s.day)?;
+    let month = f.need(2, "month", s.month)?;
+    let year = f.need(3, "year", s.year)?;
+    let unix = date_unix("ZDA", i64::from(year), u32::from(month), u32::from(day))? + time;
+    reading("ZDA", Stamp::TimeOfDay(time), vec![Measured::Date { unix }])
+}
+
+/// PASHR: attitude and heave (its sign by `[sensors] pashr_heave`).
+fn pashr(raw: &[&str], formats: &Formats) -> Result<Option<Reading>, Rejected> {
+    let f = Fields { name: "PASHR", raw };
+    f.at_least(6)?;
+    let s = Pashr::parse(raw);
+    let time = time_of_day("PASHR", &f.need(0, "UTC time", s.time.clone())?)?;
+    let roll = widen(f.need(3, "roll", s.roll)?);
+    let pitch = widen(f.need(4, "pitch", s.pitch)?);
+    let mut values = vec![
+        heading(&f, 1, s.heading)?,
+        Measured::Attitude {
+            roll: within("PASHR", "roll", roll, -90.0, 90.0)?.to_radians(),
+            pitch: -within("PASHR", "pitch", pitch, -90.0, 90.0)?.to_radians(),
+        },
+    ];
+    let sense = match formats.pashr_heave {
+        PashrHeave::Up => Some(1.0),
+        PashrHeave::Down => Some(-1.0),
+        PashrHeave::Reserved => None,
+    };
+    if let Some(sense) = sense
+        && let Some(h) = f.value(5, "heave", s.heave)?
+    {
+        values.push(Measured::Heave {
+            z: sense * within("PASHR", "heave", widen(h), -100.0, 100.0)?,
+        });
+    }
+    reading("PASHR", Stamp::TimeOfDay(time), values)
+}
+
+/// PSXN: Kongsberg Seatex proprietary: 23 attitude and heave, 24 rates and vertical velocity (others ignored).
+fn psxn(raw: &[&str]) -> Result<Option<Reading>, Rejected> {
+    let f = Fields { name: "PSXN", raw };
+    f.at_least(1)?;
+    match raw[0].trim() {
+        "23" => {
+            let f = Fields {
+                name: "PSXN,23",
+                raw,
             };
-            if let Some(sense) = sense
-                && let Some(h) = f.value(5, "heave", s.heave)?
-            {
-                values.push(Measured::Heave {
-                    z: sense * within("PASHR", "heave", widen(h), -100.0, 100.0)?,
-                });
-            }
-            reading("PASHR", Stamp::TimeOfDay(time), values)
+            f.at_least(5)?;
+            let roll = within(f.name, "roll", f.number(1, "roll")?, -90.0, 90.0)?;
+            let pitch = within(f.name, "pitch", f.number(2, "pitch")?, -90.0, 90.0)?;
+            let head = within(f.name, "heading", f.number(3, "heading")?, 0.0, 360.0)?;
+            let heave = within(f.name, "heave", f.number(4, "heave")?, -100.0, 100.0)?;
+            reading(
+                "PSXN,23",
+                Stamp::None,
+                vec![
+                    Measured::Attitude {
+                        roll: roll.to_radians(),
+                        pitch: -pitch.to_radians(),
+                    },
+                    Measured::Heading { deg: head },
+                    Measured::Heave { z: -heave },
+                ],
+            )
         }
-        "PSXN" => {
-            let f = Fields { name: "PSXN", raw };
-            f.at_least(1)?;
-            match raw[0].trim() {
-                "23" => {
-                    let f = Fields {
-                        name: "PSXN,23",
-                        raw,
-                    };
-                    f.at_least(5)?;
-                    let roll = within(f.name, "roll", f.number(1, "roll")?, -90.0, 90.0)?;
-                    let pitch = within(f.name, "pitch", f.number(2, "pitch")?, -90.0, 90.0)?;
-                    let head = within(f.name, "heading", f.number(3, "heading")?, 0.0, 360.0)?;
-                    let heave = within(f.name, "heave", f.number(4, "heave")?, -100.0, 100.0)?;
-                    reading(
-                        "PSXN,23",
-                        Stamp::None,
-                        vec![
-                            Measured::Attitude {
-                                roll: roll.to_radians(),
-                                pitch: -pitch.to_radians(),
-                            },
-                            Measured::Heading { deg: head },
-                            Measured::Heave { z: -heave },
-                        ],
-                    )
-                }
-                "24" => {
-                    let f = Fields {
-                        name: "PSXN,24",
-                        raw,
-                    };
-                    f.at_least(5)?;
-                    let rate = |i, name| -> Result<f64, Rejected> {
-                        Ok(within(f.name, name, f.number(i, name)?, -572.0, 572.0)?.to_radians())
-                    };
-                    let (p, q, yaw) = (
-                        rate(1, "roll rate")?,
-                        rate(2, "pitch rate")?,
-                        rate(3, "yaw rate")?,
-                    );
-                    let w = within(
-                        f.name,
-                        "vertical velocity",
-                        f.number(4, "vertical velocity")?,
-                        -50.0,
-                        50.0,
-                    )?;
-                    reading(
-                        "PSXN,24",
-                        Stamp::None,
-                        vec![
-                            Measured::RollPitchRate { p, q: -q },
-                            Measured::YawRate { r: -yaw },
-                            Measured::VerticalVelocity { w: -w },
-                        ],
-                    )
-                }
-                _ => None,
-            }
+        "24" => {
+            let f = Fields {
+                name: "PSXN,24",
+                raw,
+            };
+            f.at_least(5)?;
+            let rate = |i, name| -> Result<f64, Rejected> {
+                Ok(within(f.name, name, f.number(i, name)?, -572.0, 572.0)?.to_radians())
+            };
+            let (p, q, yaw) = (
+                rate(1, "roll rate")?,
+                rate(2, "pitch rate")?,
+                rate(3, "yaw rate")?,
+            );
+            let w = within(
+                f.name,
+                "vertical velocity",
+                f.number(4, "vertical velocity")?,
+                -50.0,
+                50.0,
+            )?;
+            reading(
+                "PSXN,24",
+                Stamp::None,
+                vec![
+                    Measured::RollPitchRate { p, q: -q },
+                    Measured::YawRate { r: -yaw },
+                    Measured::VerticalVelocity { w: -w },
+                ],
+            )
         }
-        _ => None,
-    })
+        _ => Ok(None),
+    }
 }
 
 #[cfg(test)]

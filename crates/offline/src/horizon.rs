@@ -409,7 +409,6 @@ pub fn add_voyage_with(
         return Ok(());
     };
     let h = opts.settings.horizon;
-    let dt = model.dt();
     let outputs = model.meta.outputs;
     let labels: Vec<[f64; FORECAST_DOFS]> = states.iter().map(|s| outputs.label(s)).collect();
     let mut quiet = opts.settings.clone();
@@ -423,13 +422,6 @@ pub fn add_voyage_with(
     let mut state = TickState::new(model, &opts.settings)?;
     let mut feed = input.map(Feeding::new);
     let mut out = Box::<Forecast>::default();
-    let scale = |d: usize, lead: usize| {
-        model
-            .meta
-            .calibration
-            .as_ref()
-            .map_or(1.0, |c| c.scale(d, lead))
-    };
     let mut scored = ScoredTicks::new(from, opts.score_every);
     if let Some(f) = report.flags.as_mut() {
         f.flagged_at.push(Vec::new());
@@ -491,65 +483,102 @@ pub fn add_voyage_with(
             radar::score(report, model, received, field, &states[i..=i + h]);
         }
         report.forecasts += 1;
-        let truth_at = |lead: usize, d: usize| labels[i + lead][d];
-        for d in 0..FORECAST_DOFS {
-            let (m0, s0) = (out.nowcast_mean[d], out.nowcast_std[d]);
-            for lead in 0..=h {
-                let (m, sd) = if lead == 0 {
-                    (m0, s0)
-                } else {
-                    (out.mean[d][lead - 1], out.std[d][lead - 1])
-                };
-                let y = truth_at(lead, d);
-                report.main[d][lead].add(m, sd, y);
-                let raw = sd / scale(d, lead);
-                report.raw[d][lead].add(m, raw, y);
-                report.persistence[d][lead].add(m0, 0.0, y);
-                if let Some(z) = report.z.get_mut(d) {
-                    z[lead].push((y - m) / raw.max(1e-12));
-                }
-            }
-        }
-        if !opts.baselines {
-            continue;
-        }
-        let true_path: Vec<Pose> = states[i..=i + h]
-            .iter()
-            .map(|s| sample(s, outputs).pose)
-            .collect();
-        let mut start_path = Vec::with_capacity(h + 1);
-        frame::anchored_path(
-            &model.meta.estimated_frame,
-            ship.pose,
-            t - first.t,
-            dt,
-            h + 1,
-            &mut start_path,
-        );
-        let mean_motion_path = if report.mean_motion.is_some() {
-            let live = tick::live_frame(model, &state.track, &ship, t);
-            tick::frame_path(model, &live, h)
-        } else {
-            Vec::new()
-        };
-        for (path, scores) in [
-            (&true_path, report.true_track.as_mut()),
-            (&start_path, report.start_anchored.as_mut()),
-            (&mean_motion_path, report.mean_motion.as_mut()),
-        ] {
-            let Some(scores) = scores else { continue };
-            let (mean, std) = tick::ahead_on_path(&state, model, &received.field, t, path)?;
-            for (d, row) in scores.iter_mut().enumerate() {
-                row[0].add(out.nowcast_mean[d], out.nowcast_std[d], truth_at(0, d));
-                for (lead, cell) in row.iter_mut().enumerate().skip(1) {
-                    let k = (lead - 1) * FORECAST_DOFS + d;
-                    cell.add(mean[k], std[k], truth_at(lead, d));
-                }
-            }
+        score_forecast(report, model, &out, &labels[i..=i + h]);
+        if opts.baselines {
+            let (ahead, labels) = (&states[i..=i + h], &labels[i..=i + h]);
+            score_other_frames(
+                report, model, &state, &out, &ship, received, ahead, labels, first.t,
+            )?;
         }
     }
     report.voyages += 1;
     report.seconds += started.elapsed().as_secs_f64();
+    Ok(())
+}
+
+/// Scores one forecast `out` against the truth `labels[lead]` (`lead = 0..=H`): the published
+/// σ, the raw MC-dropout σ (the calibration's scale taken out), persistence, and the z-scores.
+fn score_forecast(
+    report: &mut HorizonReport,
+    model: &Model,
+    out: &Forecast,
+    labels: &[[f64; FORECAST_DOFS]],
+) {
+    let scale = |d: usize, lead: usize| {
+        model
+            .meta
+            .calibration
+            .as_ref()
+            .map_or(1.0, |c| c.scale(d, lead))
+    };
+    for d in 0..FORECAST_DOFS {
+        let (m0, s0) = (out.nowcast_mean[d], out.nowcast_std[d]);
+        for (lead, truth) in labels.iter().enumerate() {
+            let (m, sd) = if lead == 0 {
+                (m0, s0)
+            } else {
+                (out.mean[d][lead - 1], out.std[d][lead - 1])
+            };
+            let y = truth[d];
+            report.main[d][lead].add(m, sd, y);
+            let raw = sd / scale(d, lead);
+            report.raw[d][lead].add(m, raw, y);
+            report.persistence[d][lead].add(m0, 0.0, y);
+            if let Some(z) = report.z.get_mut(d) {
+                z[lead].push((y - m) / raw.max(1e-12));
+            }
+        }
+    }
+}
+
+/// Scores the forecast (its nowcast `out`'s) the tick's state gives along the other frames the report compares
+/// (the voyage's true future track `ahead`, the frame of the daemon's start at `t0`, the live
+/// mean motion's), against `labels` (`ahead`'s outputs), for those the report keeps.
+#[allow(clippy::too_many_arguments)]
+fn score_other_frames(
+    report: &mut HorizonReport,
+    model: &Model,
+    state: &TickState,
+    out: &Forecast,
+    ship: &ShipSample,
+    received: &FieldSample,
+    ahead: &[ShipStateJson],
+    labels: &[[f64; FORECAST_DOFS]],
+    t0: f64,
+) -> Result<(), ModelError> {
+    let (h, dt, t) = (ahead.len() - 1, model.dt(), ship.t);
+    let outputs = model.meta.outputs;
+    let true_path: Vec<Pose> = ahead.iter().map(|s| sample(s, outputs).pose).collect();
+    let mut start_path = Vec::with_capacity(h + 1);
+    frame::anchored_path(
+        &model.meta.estimated_frame,
+        ship.pose,
+        t - t0,
+        dt,
+        h + 1,
+        &mut start_path,
+    );
+    let mean_motion_path = if report.mean_motion.is_some() {
+        let live = tick::live_frame(model, &state.track, ship, t);
+        tick::frame_path(model, &live, h)
+    } else {
+        Vec::new()
+    };
+    for (path, scores) in [
+        (&true_path, report.true_track.as_mut()),
+        (&start_path, report.start_anchored.as_mut()),
+        (&mean_motion_path, report.mean_motion.as_mut()),
+    ] {
+        let Some(scores) = scores else { continue };
+        let (mean, std) = tick::ahead_on_path(state, model, &received.field, t, path)?;
+        for (d, row) in scores.iter_mut().enumerate() {
+            row[0].add(out.nowcast_mean[d], out.nowcast_std[d], labels[0][d]);
+            for (lead, cell) in row.iter_mut().enumerate().skip(1) {
+                let k = (lead - 1) * FORECAST_DOFS + d;
+                cell.add(mean[k], std[k], labels[lead][d]);
+            }
+        }
+    }
     Ok(())
 }
 

@@ -1,6 +1,7 @@
 //! The tick's tests: the prediction zone's steps and flag, the members' trajectories.
 
 use super::*;
+use shipcast_core::frame::Motion;
 use shipcast_core::model::ensemble::RolloutMasks;
 use shipcast_core::waves::reconstruct::{PredictionZone, SensorTrack};
 

@@ -141,10 +141,7 @@ pub fn skill(study: &SkillStudy) -> Result<Vec<SkillRow>, ReconstructError> {
 /// sensor, clean and with noise (SVG charts and `skill.json` in `out`), and the cost of one
 /// reconstruction per update. Each summary line goes to `say`.
 pub fn check(out: &Path, seeds: u64, say: &mut dyn FnMut(String)) -> Result<()> {
-    use shipcast_core::plot::{Chart, Series, XAxis, charts};
-    use shipcast_core::waves::{
-        ElevationRecords, PointRecord, ReconstructConfig, SeaConfig, Spectrum, realise, reconstruct,
-    };
+    use shipcast_core::waves::{ReconstructConfig, SeaConfig, Spectrum};
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let sea = SeaConfig::new(Spectrum::Bretschneider { hs: 7.5, tp: 15.0 }, 135.0);
     let distances = [100.0, 200.0, 400.0, 800.0];
@@ -163,85 +160,122 @@ pub fn check(out: &Path, seeds: u64, say: &mut dyn FnMut(String)) -> Result<()> 
         };
         let rows = skill(&study)?;
         report.insert(tag.into(), serde_json::to_value(&rows)?);
-        let pick = |d: f64, inside: bool, f: fn(&SkillRow) -> f64| {
-            rows.iter()
-                .filter(|r| r.distance == d)
-                .map(|r| if r.inside == inside { f(r) } else { f64::NAN })
-                .collect::<Vec<f64>>()
-        };
-        for (metric, ylabel, f) in [
-            (
-                "correlation",
-                "correlation (-)",
-                (|r: &SkillRow| r.correlation) as fn(&_) -> f64,
-            ),
-            ("rms-error", "RMS error (m)", |r| r.rms_error),
-        ] {
-            let data: Vec<(Vec<f64>, Vec<f64>)> = distances
-                .iter()
-                .map(|&d| (pick(d, true, f), pick(d, false, f)))
-                .collect();
-            let notes: Vec<String> = distances
-                .iter()
-                .map(|d| format!("target {d:.0} m down-wave of the sensor"))
-                .collect();
-            let chart_list: Vec<Chart> = data
-                .iter()
-                .zip(&notes)
-                .map(|((inside, outside), note)| Chart {
-                    ylabel,
-                    xlabel: "prediction time after the window's end (s)",
-                    note,
-                    series: vec![
-                        Series {
-                            label: "inside the zone",
-                            x: &leads,
-                            y: inside,
-                            color: "#1f77b4",
-                        },
-                        Series {
-                            label: "outside the zone",
-                            x: &leads,
-                            y: outside,
-                            color: "#d62728",
-                        },
-                    ],
-                    ..Chart::default()
-                })
-                .collect();
-            let title = format!(
+        let title = |metric: &str| {
+            format!(
                 "SS7 reconstruction from one fixed sensor, {metric} vs prediction time ({tag}, {} cases per point)",
                 seeds * 3
-            );
-            let path = out.join(format!("{metric}-{tag}.svg"));
-            std::fs::write(&path, charts(&title, XAxis::Shared, &chart_list))
-                .with_context(|| format!("writing {}", path.display()))?;
-        }
+            )
+        };
+        skill_charts(out, &rows, &distances, &leads, tag, &title)?;
         for &d in &distances {
-            let sel = |inside: bool| -> (f64, f64, usize) {
-                let r: Vec<_> = rows
-                    .iter()
-                    .filter(|r| r.distance == d && r.inside == inside && r.lead >= 0.0)
-                    .collect();
-                let n = r.len().max(1) as f64;
-                (
-                    r.iter().map(|r| r.correlation).sum::<f64>() / n,
-                    r.iter().map(|r| r.rms_error).sum::<f64>() / n,
-                    r.len(),
-                )
-            };
-            let (ci, ei, ni) = sel(true);
-            let (co, eo, no) = sel(false);
-            say(format!(
-                "{tag:10} x {d:4.0} m: leads >= 0 inside ({ni:2}): corr {ci:.3}, RMS err {ei:.3} m | outside ({no:2}): corr {co:.3}, RMS err {eo:.3} m"
-            ));
+            say(skill_line(&rows, d, tag));
         }
     }
     let json_path = out.join("skill.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&report)?)
         .with_context(|| format!("writing {}", json_path.display()))?;
-    // Cost of one reconstruction per update.
-    let field = realise(&sea, 0.0, 1)?;
+    cost(&sea, say)?;
+    say(format!(
+        "wrote {} and the SVGs in {}",
+        json_path.display(),
+        out.display()
+    ));
+    Ok(())
+}
+
+/// The correlation and RMS error charts of one noise case (`{metric}-{tag}.svg`): a chart per
+/// distance, inside and outside the zone against the lead.
+fn skill_charts(
+    out: &Path,
+    rows: &[SkillRow],
+    distances: &[f64],
+    leads: &[f64],
+    tag: &str,
+    title: &dyn Fn(&str) -> String,
+) -> Result<()> {
+    use shipcast_core::plot::{Chart, Series, XAxis, charts};
+    let pick = |d: f64, inside: bool, f: fn(&SkillRow) -> f64| {
+        rows.iter()
+            .filter(|r| r.distance == d)
+            .map(|r| if r.inside == inside { f(r) } else { f64::NAN })
+            .collect::<Vec<f64>>()
+    };
+    for (metric, ylabel, f) in [
+        (
+            "correlation",
+            "correlation (-)",
+            (|r: &SkillRow| r.correlation) as fn(&_) -> f64,
+        ),
+        ("rms-error", "RMS error (m)", |r| r.rms_error),
+    ] {
+        let data: Vec<(Vec<f64>, Vec<f64>)> = distances
+            .iter()
+            .map(|&d| (pick(d, true, f), pick(d, false, f)))
+            .collect();
+        let notes: Vec<String> = distances
+            .iter()
+            .map(|d| format!("target {d:.0} m down-wave of the sensor"))
+            .collect();
+        let chart_list: Vec<Chart> = data
+            .iter()
+            .zip(&notes)
+            .map(|((inside, outside), note)| Chart {
+                ylabel,
+                xlabel: "prediction time after the window's end (s)",
+                note,
+                series: vec![
+                    Series {
+                        label: "inside the zone",
+                        x: leads,
+                        y: inside,
+                        color: "#1f77b4",
+                    },
+                    Series {
+                        label: "outside the zone",
+                        x: leads,
+                        y: outside,
+                        color: "#d62728",
+                    },
+                ],
+                ..Chart::default()
+            })
+            .collect();
+        let path = out.join(format!("{metric}-{tag}.svg"));
+        std::fs::write(&path, charts(&title(metric), XAxis::Shared, &chart_list))
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// The summary line of one distance: mean correlation and RMS error over the leads ≥ 0 inside
+/// and outside the zone.
+fn skill_line(rows: &[SkillRow], d: f64, tag: &str) -> String {
+    let sel = |inside: bool| -> (f64, f64, usize) {
+        let r: Vec<_> = rows
+            .iter()
+            .filter(|r| r.distance == d && r.inside == inside && r.lead >= 0.0)
+            .collect();
+        let n = r.len().max(1) as f64;
+        (
+            r.iter().map(|r| r.correlation).sum::<f64>() / n,
+            r.iter().map(|r| r.rms_error).sum::<f64>() / n,
+            r.len(),
+        )
+    };
+    let (ci, ei, ni) = sel(true);
+    let (co, eo, no) = sel(false);
+    format!(
+        "{tag:10} x {d:4.0} m: leads >= 0 inside ({ni:2}): corr {ci:.3}, RMS err {ei:.3} m | outside ({no:2}): corr {co:.3}, RMS err {eo:.3} m"
+    )
+}
+
+/// The cost of one reconstruction per update (median of 21 runs) for windows of 60 and 120 s
+/// at 2 and 4 Hz from one point (direction given) or three (direction estimated).
+fn cost(sea: &shipcast_core::waves::SeaConfig, say: &mut dyn FnMut(String)) -> Result<()> {
+    use shipcast_core::waves::{
+        ElevationRecords, PointRecord, ReconstructConfig, realise, reconstruct,
+    };
+    let field = realise(sea, 0.0, 1)?;
     say("reconstruction cost per update (median of 21 runs, this build):".to_string());
     for window_s in [60.0, 120.0] {
         for rate in [2.0, 4.0] {
@@ -293,10 +327,5 @@ pub fn check(out: &Path, seeds: u64, say: &mut dyn FnMut(String)) -> Result<()> 
             }
         }
     }
-    say(format!(
-        "wrote {} and the SVGs in {}",
-        json_path.display(),
-        out.display()
-    ));
     Ok(())
 }

@@ -105,16 +105,7 @@ pub fn run(
     obs: &mut dyn Observer,
 ) -> Result<Outcome, StudyError> {
     let started = Instant::now();
-    std::fs::create_dir_all(out).map_err(io("creating study directory", out))?;
-    let data = out.join(&config.data.dir);
-    std::fs::create_dir_all(&data).map_err(io("creating data directory", &data))?;
-    if data.parent() == Some(out)
-        && let Some(name) = data.file_name()
-    {
-        let gi = out.join(".gitignore");
-        let line = format!("{}/\n", name.to_string_lossy());
-        std::fs::write(&gi, line).map_err(io("writing", &gi))?;
-    }
+    let data = make_dirs(config, out)?;
     let scenarios: Vec<Scenario> = (0..config.scenarios.len())
         .map(|n| config.load_scenario(n))
         .collect::<Result<_, _>>()?;
@@ -123,139 +114,23 @@ pub fn run(
     let v = config.data.validation_voyages;
     // The progress total: simulation, training and evaluation of every model.
     let sims = scenarios.len() as u64 * (max_runs + v) as u64 * SIM_UNITS;
-    let work = |k: &ModelKey| {
-        (config.fit_runs(k.runs) * config.epochs(k.runs)) as u64 + (v as u64) * EVAL_UNITS
-    };
-    let total = sims + plan.iter().map(work).sum::<u64>();
-    let mut done = 0u64;
-
-    let mut sets = Vec::new();
-    for (n, sc) in scenarios.iter().enumerate() {
-        let name = sc.config.name.clone();
-        let skip = config.scenarios[n].skip_diverged;
-        let mut sets_of = Vec::new();
-        for (kind, seed, count) in [
-            ("train", config.data.train_seed, max_runs),
-            ("validation", config.data.validation_seed, v),
-        ] {
-            let dir = data.join("voyages").join(format!("{name}-{kind}-s{seed}"));
-            obs.progress(Progress {
-                done,
-                total,
-                message: format!("voyages {name} {kind}"),
-            });
-            let (voyages, simulated) = ensure_voyages(sc, seed, count, &dir, skip)?;
-            done += count as u64 * SIM_UNITS;
-            obs.line(format!(
-                "{name} {kind}: {} voyages in {} ({simulated} simulated, {} reused)",
-                voyages.len(),
-                dir.display(),
-                voyages.len() - simulated
-            ));
-            sets_of.push(voyages);
-        }
-        let val = sets_of.pop().unwrap_or_default();
-        let train = sets_of.pop().unwrap_or_default();
-        sets.push((train, val));
-    }
+    let total = sims + plan.iter().map(|k| work_of(config, k)).sum::<u64>();
+    let mut tally = Tally { done: 0, total };
+    let sets = stage_voyages(config, &scenarios, &data, max_runs, obs, &mut tally)?;
 
     let (mut trained, mut evaluated, mut skipped) = (0, 0, 0);
     let mut entries = Vec::new();
     for key in &plan {
         let (train, val) = &sets[key.scenario];
         let name = &scenarios[key.scenario].config.name;
-        let id = format!("{name}/{}", key.dir_name());
-        let rel = Path::new(&config.data.dir)
-            .join("models")
-            .join(name)
-            .join(key.dir_name());
-        let dir = out.join(&rel);
-        let base = done;
-        let file = config.train_file(key);
-        let subset = &train[..key.runs.min(train.len())];
-        let hash_train = voyages_hash(&subset.iter().map(|v| v.path.clone()).collect::<Vec<_>>())
-            .map_err(|e| model_err(&id, e))?;
-        let hash_val = voyages_hash(&val.iter().map(|v| v.path.clone()).collect::<Vec<_>>())
-            .map_err(|e| model_err(&id, e))?;
-        let model_hash = sha(&serde_json::json!({
-            "study_version": STUDY_VERSION,
-            "train": file,
-            "voyages": hash_train,
-        }));
-        let key_hash = sha(&serde_json::json!({
-            "model": model_hash,
-            "validation": hash_val,
-            "ensemble": config.ensemble,
-            "baseline": config.baseline,
-        }));
-        if let Some(e) = read_entry(&dir.join("entry.json"))
-            && e.key_hash == key_hash
-        {
-            skipped += 1;
-            done = base + work(key);
-            obs.line(format!("{id}: done before, skipped"));
-            entries.push(e);
-            continue;
+        let base = tally.done;
+        let (entry, how) = one_model(config, key, name, train, val, out, obs, &tally)?;
+        match how {
+            Obtained::Skipped => skipped += 1,
+            Obtained::Trained => trained += 1,
+            Obtained::Loaded => evaluated += 1,
         }
-        let (model, fitted_record, was_trained) = obtain_model(
-            &dir,
-            &model_hash,
-            subset,
-            &hash_train,
-            &file,
-            &id,
-            &mut |epoch, msg| {
-                let d = base + (config.fit_runs(key.runs) * epoch) as u64;
-                obs.progress(Progress {
-                    done: d,
-                    total,
-                    message: format!("{id} epoch {epoch}/{} {msg}", file.train.epochs),
-                });
-            },
-        )?;
-        let train_seconds = fitted_record.seconds;
-        obs.progress(Progress {
-            done: base + (config.fit_runs(key.runs) * config.epochs(key.runs)) as u64,
-            total,
-            message: format!("{id} evaluating"),
-        });
-        let t1 = Instant::now();
-        let entry = evaluate_model(
-            config,
-            key,
-            &model,
-            subset,
-            val,
-            &dir,
-            rel.to_string_lossy().into_owned(),
-            key_hash,
-            name,
-            &id,
-            fitted_record,
-        )?;
-        let entry = ModelEntry {
-            eval_seconds: t1.elapsed().as_secs_f64(),
-            ..entry
-        };
-        write_json(&dir.join("entry.json"), &entry)?;
-        if was_trained {
-            trained += 1;
-        } else {
-            evaluated += 1;
-        }
-        done = base + work(key);
-        obs.line(format!(
-            "{id}: {} {} epochs (best {}), {:.0} s training, {:.0} s evaluation; roll L2 {}",
-            if was_trained { "trained" } else { "loaded" },
-            entry.epochs_run,
-            entry.best_epoch,
-            train_seconds,
-            entry.eval_seconds,
-            entry.lstm.get(3).map_or("–".into(), |d| format!(
-                "{:.3}°",
-                d.l2.median.to_degrees()
-            )),
-        ));
+        tally.done = base + work_of(config, key);
         entries.push(entry);
     }
     obs.progress(Progress {
@@ -272,6 +147,194 @@ pub fn run(
         skipped,
         seconds,
     })
+}
+
+/// The progress so far and its total (work units).
+struct Tally {
+    done: u64,
+    total: u64,
+}
+
+/// How a model's entry was had.
+enum Obtained {
+    /// Its entry was current: nothing done.
+    Skipped,
+    /// Trained (or its training resumed) and evaluated.
+    Trained,
+    /// Loaded from a finished training and evaluated.
+    Loaded,
+}
+
+/// The work units of one model: its training epochs over its fit voyages, its evaluation.
+fn work_of(config: &StudyConfig, k: &ModelKey) -> u64 {
+    let v = config.data.validation_voyages as u64;
+    (config.fit_runs(k.runs) * config.epochs(k.runs)) as u64 + v * EVAL_UNITS
+}
+
+/// The study's directory and its data directory (created; a data directory inside the study's
+/// is git-ignored there).
+fn make_dirs(config: &StudyConfig, out: &Path) -> Result<PathBuf, StudyError> {
+    std::fs::create_dir_all(out).map_err(io("creating study directory", out))?;
+    let data = out.join(&config.data.dir);
+    std::fs::create_dir_all(&data).map_err(io("creating data directory", &data))?;
+    if data.parent() == Some(out)
+        && let Some(name) = data.file_name()
+    {
+        let gi = out.join(".gitignore");
+        let line = format!("{}/\n", name.to_string_lossy());
+        std::fs::write(&gi, line).map_err(io("writing", &gi))?;
+    }
+    Ok(data)
+}
+
+/// Every scenario's training (`max_runs`) and validation voyages, simulated where they are not
+/// there yet: `(train, validation)` per scenario.
+fn stage_voyages(
+    config: &StudyConfig,
+    scenarios: &[Scenario],
+    data: &Path,
+    max_runs: usize,
+    obs: &mut dyn Observer,
+    tally: &mut Tally,
+) -> Result<Vec<(Vec<VoyageData>, Vec<VoyageData>)>, StudyError> {
+    let mut sets = Vec::new();
+    for (n, sc) in scenarios.iter().enumerate() {
+        let name = sc.config.name.clone();
+        let skip = config.scenarios[n].skip_diverged;
+        let mut sets_of = Vec::new();
+        for (kind, seed, count) in [
+            ("train", config.data.train_seed, max_runs),
+            (
+                "validation",
+                config.data.validation_seed,
+                config.data.validation_voyages,
+            ),
+        ] {
+            let dir = data.join("voyages").join(format!("{name}-{kind}-s{seed}"));
+            obs.progress(Progress {
+                done: tally.done,
+                total: tally.total,
+                message: format!("voyages {name} {kind}"),
+            });
+            let (voyages, simulated) = ensure_voyages(sc, seed, count, &dir, skip)?;
+            tally.done += count as u64 * SIM_UNITS;
+            obs.line(format!(
+                "{name} {kind}: {} voyages in {} ({simulated} simulated, {} reused)",
+                voyages.len(),
+                dir.display(),
+                voyages.len() - simulated
+            ));
+            sets_of.push(voyages);
+        }
+        let val = sets_of.pop().unwrap_or_default();
+        let train = sets_of.pop().unwrap_or_default();
+        sets.push((train, val));
+    }
+    Ok(sets)
+}
+
+/// One model of the plan: its entry reused when current, else the model trained (or loaded)
+/// on the first `key.runs` of `train` and evaluated on `val`, its entry written.
+#[allow(clippy::too_many_arguments)]
+fn one_model(
+    config: &StudyConfig,
+    key: &ModelKey,
+    name: &str,
+    train: &[VoyageData],
+    val: &[VoyageData],
+    out: &Path,
+    obs: &mut dyn Observer,
+    tally: &Tally,
+) -> Result<(ModelEntry, Obtained), StudyError> {
+    let id = format!("{name}/{}", key.dir_name());
+    let rel = Path::new(&config.data.dir)
+        .join("models")
+        .join(name)
+        .join(key.dir_name());
+    let dir = out.join(&rel);
+    let (base, total) = (tally.done, tally.total);
+    let file = config.train_file(key);
+    let subset = &train[..key.runs.min(train.len())];
+    let hash_train = voyages_hash(&subset.iter().map(|v| v.path.clone()).collect::<Vec<_>>())
+        .map_err(|e| model_err(&id, e))?;
+    let hash_val = voyages_hash(&val.iter().map(|v| v.path.clone()).collect::<Vec<_>>())
+        .map_err(|e| model_err(&id, e))?;
+    let model_hash = sha(&serde_json::json!({
+        "study_version": STUDY_VERSION,
+        "train": file,
+        "voyages": hash_train,
+    }));
+    let key_hash = sha(&serde_json::json!({
+        "model": model_hash,
+        "validation": hash_val,
+        "ensemble": config.ensemble,
+        "baseline": config.baseline,
+    }));
+    if let Some(e) = read_entry(&dir.join("entry.json"))
+        && e.key_hash == key_hash
+    {
+        obs.line(format!("{id}: done before, skipped"));
+        return Ok((e, Obtained::Skipped));
+    }
+    let (model, fitted_record, was_trained) = obtain_model(
+        &dir,
+        &model_hash,
+        subset,
+        &hash_train,
+        &file,
+        &id,
+        &mut |epoch, msg| {
+            let d = base + (config.fit_runs(key.runs) * epoch) as u64;
+            obs.progress(Progress {
+                done: d,
+                total,
+                message: format!("{id} epoch {epoch}/{} {msg}", file.train.epochs),
+            });
+        },
+    )?;
+    let train_seconds = fitted_record.seconds;
+    obs.progress(Progress {
+        done: base + (config.fit_runs(key.runs) * config.epochs(key.runs)) as u64,
+        total,
+        message: format!("{id} evaluating"),
+    });
+    let t1 = Instant::now();
+    let entry = evaluate_model(
+        config,
+        key,
+        &model,
+        subset,
+        val,
+        &dir,
+        rel.to_string_lossy().into_owned(),
+        key_hash,
+        name,
+        &id,
+        fitted_record,
+    )?;
+    let entry = ModelEntry {
+        eval_seconds: t1.elapsed().as_secs_f64(),
+        ..entry
+    };
+    write_json(&dir.join("entry.json"), &entry)?;
+    obs.line(format!(
+        "{id}: {} {} epochs (best {}), {:.0} s training, {:.0} s evaluation; roll L2 {}",
+        if was_trained { "trained" } else { "loaded" },
+        entry.epochs_run,
+        entry.best_epoch,
+        train_seconds,
+        entry.eval_seconds,
+        entry.lstm.get(3).map_or("–".into(), |d| format!(
+            "{:.3}°",
+            d.l2.median.to_degrees()
+        )),
+    ));
+    let how = if was_trained {
+        Obtained::Trained
+    } else {
+        Obtained::Loaded
+    };
+    Ok((entry, how))
 }
 
 pub(super) fn model_err(id: &str, e: impl std::fmt::Display) -> StudyError {
