@@ -603,7 +603,8 @@ pub fn run(
 
 mod calibration;
 pub use calibration::{
-    CalibrationMethod, CalibrationSource, calibrate_dir, calibration, fit_calibration,
+    CalibrationMethod, CalibrationSource, SMOOTH_S, calibrate_dir, calibration, fit_calibration,
+    smooth_over_leads,
 };
 pub mod operability;
 pub mod overview;

@@ -1,6 +1,6 @@
 //! The σ calibration: normalised errors of the daemon's tick on calibration voyages (the field
 //! received or reconstructed as the daemon would), their 95 % quantile (or RMS) per DoF and
-//! lead, written into the model's `model.json`.
+//! lead, smoothed over the leads ([`SMOOTH_S`]), written into the model's `model.json`.
 
 use std::path::Path;
 
@@ -9,9 +9,17 @@ use super::{
 };
 use shipcast_daemon::tick::Model;
 
+/// The half width (s) of the window the σ scale is smoothed over, lead by lead. Fitted lead by
+/// lead alone, a 95 % quantile of a few hundred forecasts jitters by ±5 % between leads half a
+/// second apart, and the coverage on other voyages follows the jitter (measured: the most
+/// covered lead of a fit's card, 98.4 %, sat on a scale 5 % above its neighbours'); the true
+/// scale is a smooth function of the lead.
+pub const SMOOTH_S: f64 = 2.0;
+
 /// The calibration block from a report run with [`HorizonOptions::keep_z`] on calibration
-/// voyages (hash `voyages_hash`): both methods' scales are fitted, `method`'s is applied and
-/// the other's kept in `info` for comparison.
+/// voyages (hash `voyages_hash`): both methods' scales are fitted and smoothed over the leads
+/// ([`smooth_over_leads`]), `method`'s is applied; the other's, and `method`'s lead by lead
+/// before the smoothing, are kept in `info` for comparison.
 pub fn calibration(
     report: &HorizonReport,
     method: CalibrationMethod,
@@ -27,10 +35,15 @@ pub fn calibration(
         serde_json::Value::Null => serde_json::Map::new(),
         v => serde_json::Map::from_iter([("note".to_owned(), v)]),
     };
+    let half = (SMOOTH_S / report.dt).round() as usize;
     info.insert(
         format!("scale_{}", other.as_str()),
-        serde_json::json!(fit_calibration(&report.z, other)),
+        serde_json::json!(smooth_over_leads(&fit_calibration(&report.z, other), half)),
     );
+    let per_lead = fit_calibration(&report.z, method);
+    let scale = smooth_over_leads(&per_lead, half);
+    info.insert("scale_per_lead".into(), serde_json::json!(per_lead));
+    info.insert("smoothed_over_s".into(), serde_json::json!(SMOOTH_S));
     shipcast_core::model::dir::Calibration {
         method: method.as_str().into(),
         voyages_hash,
@@ -41,7 +54,7 @@ pub fn calibration(
         frame: report.frame.clone(),
         masks: report.masks.clone(),
         warmup_s: report.warmup_s,
-        scale: fit_calibration(&report.z, method),
+        scale,
         info: info.into(),
     }
 }
@@ -200,6 +213,38 @@ impl CalibrationMethod {
             CalibrationMethod::Rms => "rms",
         }
     }
+}
+
+/// Each DoF's scale over the leads smoothed by a local straight line: at lead `i`, the least
+/// squares line through the leads `i − half ..= i + half` (as many as there are at either
+/// end), taken at `i`. A trend (the scale's growth with the lead, its fall over the first
+/// seconds) passes unbiased; the jitter between neighbouring leads is averaged out.
+pub fn smooth_over_leads(scale: &[Vec<f64>], half: usize) -> Vec<Vec<f64>> {
+    scale
+        .iter()
+        .map(|s| {
+            let n = s.len();
+            (0..n)
+                .map(|i| {
+                    let (a, b) = (i.saturating_sub(half), (i + half).min(n - 1));
+                    let m = (b - a + 1) as f64;
+                    let (mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0);
+                    for (j, &y) in s.iter().enumerate().take(b + 1).skip(a) {
+                        let x = j as f64 - i as f64;
+                        (sx, sy, sxx, sxy) = (sx + x, sy + y, sxx + x * x, sxy + x * y);
+                    }
+                    let var = sxx - sx * sx / m;
+                    let slope = if var > 0.0 {
+                        (sxy - sx * sy / m) / var
+                    } else {
+                        0.0
+                    };
+                    // The line at x = 0 (lead i).
+                    (sy / m - slope * sx / m).max(1e-6)
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// The σ scale `[dof][lead]` from normalised errors `z[dof][lead]`. The conformal quantile is

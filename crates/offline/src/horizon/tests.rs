@@ -60,6 +60,27 @@ fn gaussian_crps_known_values() {
 }
 
 #[test]
+fn the_scale_is_smoothed_over_the_leads_without_bending_its_trend() {
+    // A straight trend passes unchanged, at the ends too.
+    let line: Vec<f64> = (0..20).map(|i| 1.0 + 0.1 * i as f64).collect();
+    let s = smooth_over_leads(std::slice::from_ref(&line), 4);
+    for (a, b) in s[0].iter().zip(&line) {
+        assert!((a - b).abs() < 1e-12, "{a} against {b}");
+    }
+    // A spike of one lead is spread over its window: a ninth of it stays at its lead.
+    let mut spiky = vec![2.0; 21];
+    spiky[10] = 2.9;
+    let s = smooth_over_leads(&[spiky], 4);
+    assert!((s[0][10] - 2.1).abs() < 1e-12, "{}", s[0][10]);
+    assert!((s[0][0] - 2.0).abs() < 1e-12);
+    // Nothing to smooth with a window of one lead.
+    assert_eq!(
+        smooth_over_leads(&[vec![3.0, 1.0]], 0),
+        vec![vec![3.0, 1.0]]
+    );
+}
+
+#[test]
 fn calibration_scales_by_quantile_or_rms() {
     // 19 errors |z| = 1..19 (both signs) and one of 100: the ⌈21 · 0.95⌉ = 20th smallest
     // |z| is 100 → scale 50; RMS is sqrt((Σ k², k = 1..19, + 100²) / 20).
