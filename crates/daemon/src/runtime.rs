@@ -418,14 +418,14 @@ struct Inputs {
 
 impl Inputs {
     fn open(node: &Node<Svc>, names: &Names) -> anyhow::Result<Self> {
-        let ship_stream = ipc::stream::<ShipState>(&node, &names.ship_state(), Direction::Input)?;
-        let wave_stream = ipc::stream::<WaveField>(&node, &names.wave_field(), Direction::Input)?;
+        let ship_stream = ipc::stream::<ShipState>(node, &names.ship_state(), Direction::Input)?;
+        let wave_stream = ipc::stream::<WaveField>(node, &names.wave_field(), Direction::Input)?;
         let ship_in: Receiver<ShipState> = ship_stream.receiver()?;
         let wave_in: Receiver<WaveField> = wave_stream.receiver()?;
         let record_stream =
-            ipc::stream::<WaveRecord>(&node, &names.wave_record(), Direction::Input)?;
+            ipc::stream::<WaveRecord>(node, &names.wave_record(), Direction::Input)?;
         let record_in: Receiver<WaveRecord> = record_stream.receiver()?;
-        let scan_stream = ipc::stream::<WaveScan>(&node, &names.wave_scan(), Direction::Input)?;
+        let scan_stream = ipc::stream::<WaveScan>(node, &names.wave_scan(), Direction::Input)?;
         let scan_in: Receiver<WaveScan> = scan_stream.receiver()?;
         Ok(Self {
             ship_stream,

@@ -187,6 +187,9 @@ fn make_dirs(config: &StudyConfig, out: &Path) -> Result<PathBuf, StudyError> {
     Ok(data)
 }
 
+/// One scenario's training and validation voyages.
+type VoyageSets = (Vec<VoyageData>, Vec<VoyageData>);
+
 /// Every scenario's training (`max_runs`) and validation voyages, simulated where they are not
 /// there yet: `(train, validation)` per scenario.
 fn stage_voyages(
@@ -196,7 +199,7 @@ fn stage_voyages(
     max_runs: usize,
     obs: &mut dyn Observer,
     tally: &mut Tally,
-) -> Result<Vec<(Vec<VoyageData>, Vec<VoyageData>)>, StudyError> {
+) -> Result<Vec<VoyageSets>, StudyError> {
     let mut sets = Vec::new();
     for (n, sc) in scenarios.iter().enumerate() {
         let name = sc.config.name.clone();
