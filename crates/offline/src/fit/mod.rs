@@ -603,10 +603,13 @@ fn calibrate_stage(
     ledger: &mut Ledger,
     obs: &mut dyn Observer,
 ) -> Result<String> {
+    // The smoothing is part of what makes the block: a calibration fitted before it (or with
+    // another window) is not current.
     let key = ledger::key(&serde_json::json!([
         train_key,
         sets.calibration.hash,
-        format!("{:?}", plan.tick)
+        format!("{:?}", plan.tick),
+        crate::horizon::SMOOTH_S
     ]));
     if ledger.current(Stage::Calibrate, &key) {
         obs.stage(Stage::Calibrate, true, "σ is calibrated (fit.json)");

@@ -12,7 +12,7 @@ use shipcast_daemon::tick::Model;
 /// The half width (s) of the window the σ scale is smoothed over, lead by lead. Fitted lead by
 /// lead alone, a 95 % quantile of a few hundred forecasts jitters by ±5 % between leads half a
 /// second apart, and the coverage on other voyages follows the jitter (measured: the most
-/// covered lead of a fit's card, 98.4 %, sat on a scale 5 % above its neighbours'); the true
+/// covered lead of a fit's card, 98.4 %, sat on a scale 2–5 % above its neighbours'); the true
 /// scale is a smooth function of the lead.
 pub const SMOOTH_S: f64 = 2.0;
 
